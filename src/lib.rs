@@ -1,0 +1,10 @@
+//! SIMPLe (Safe Interactive Movement Primitives Learning) for single- and dual-arm Panda robots,
+//! simulated in MuJoCo 2.2.2.
+//!
+//! Only [`mujoco`] may use `unsafe`; the lint below enforces that for every other module.
+#![deny(unsafe_code)]
+
+#[allow(unsafe_code)]
+pub mod mujoco;
+
+pub mod app;

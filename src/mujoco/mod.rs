@@ -1,0 +1,23 @@
+//! Safe bindings to MuJoCo 2.2.2: the only module of the crate that contains `unsafe`.
+//!
+//! [`Model`] owns a compiled `mjModel`; [`Data`] owns an `mjData` and borrows its model, so it
+//! cannot outlive it. MuJoCo errors, warnings and silent resets come back as [`MjError`].
+
+mod data;
+mod error;
+mod model;
+#[allow(unsafe_code)]
+pub(crate) mod sys;
+
+pub use data::{Contact, Data};
+pub use error::{take_thread_warnings, MjError, ObjKind, Warning};
+pub use model::{ActuatorId, BodyId, GeomId, Integrator, JointId, JointType, KeyId, Model, SiteId};
+
+/// The MuJoCo version the bindings were generated for, as `mj_version` reports it (2.2.2).
+pub const HEADER_VERSION: i32 = sys::mjVERSION_HEADER as i32;
+
+/// The version of the loaded MuJoCo library (222 for 2.2.2).
+pub fn library_version() -> i32 {
+    // SAFETY: mj_version has no preconditions and cannot fail.
+    unsafe { sys::mj_version() }
+}

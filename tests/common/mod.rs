@@ -1,0 +1,51 @@
+//! Small MJCF models shared by the integration tests.
+#![allow(dead_code)]
+
+/// A 3-link pendulum with motors, and a free box that falls onto a plane and tumbles against
+/// the pendulum: enough joints, contacts and constraints to exercise a full step.
+pub const PENDULUM_AND_BOX: &str = r#"
+<mujoco model="pendulum_and_box">
+  <option timestep="0.001" integrator="implicit"/>
+  <worldbody>
+    <geom name="floor" type="plane" size="2 2 0.1"/>
+    <body name="link1" pos="0 0 1">
+      <joint name="left_joint1" type="hinge" axis="0 1 0" damping="0.1"/>
+      <geom type="capsule" fromto="0 0 0 0.3 0 0" size="0.03" mass="1"/>
+      <body name="link2" pos="0.3 0 0">
+        <joint name="left_joint2" type="hinge" axis="0 1 0" damping="0.1"/>
+        <geom type="capsule" fromto="0 0 0 0.3 0 0" size="0.03" mass="1"/>
+        <body name="link3" pos="0.3 0 0">
+          <joint name="left_joint3" type="hinge" axis="0 0 1" damping="0.1"/>
+          <geom type="capsule" fromto="0 0 0 0.2 0 0" size="0.03" mass="0.5"/>
+          <site name="left_ee" pos="0.2 0 0"/>
+        </body>
+      </body>
+    </body>
+    <body name="box" pos="0.4 0.0 0.3">
+      <freejoint name="box_free"/>
+      <geom name="box_geom" type="box" size="0.05 0.05 0.05" mass="0.3"/>
+    </body>
+  </worldbody>
+  <actuator>
+    <motor name="left_motor1" joint="left_joint1" ctrllimited="true" ctrlrange="-20 20"/>
+    <motor name="left_motor2" joint="left_joint2" ctrllimited="true" ctrlrange="-20 20"/>
+    <motor name="left_motor3" joint="left_joint3" ctrllimited="true" ctrlrange="-5 5"/>
+  </actuator>
+  <keyframe>
+    <key name="bent" qpos="0.3 -0.6 0.2  0.4 0 0.3 1 0 0 0"/>
+  </keyframe>
+</mujoco>
+"#;
+
+/// Two boxes resting on a plane with a data stack far too small for their contacts: the model
+/// loads and `mj_makeData` succeeds, but the first step raises "Stack overflow" in mju_error.
+pub const STACK_TOO_SMALL: &str = r#"
+<mujoco model="stack_too_small">
+  <size nstack="300"/>
+  <worldbody>
+    <geom type="plane" size="1 1 0.1"/>
+    <body pos="0 0 0.05"><freejoint/><geom type="box" size="0.05 0.05 0.05"/></body>
+    <body pos="0 0 0.2"><freejoint/><geom type="box" size="0.05 0.05 0.05"/></body>
+  </worldbody>
+</mujoco>
+"#;
