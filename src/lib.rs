@@ -8,3 +8,6 @@
 pub mod mujoco;
 
 pub mod app;
+pub mod io;
+pub mod robot;
+pub mod scene;

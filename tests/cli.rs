@@ -112,3 +112,98 @@ fn help_explains_every_subcommand() {
         "{text}"
     );
 }
+
+const SCENES: [&str; 4] = ["dual_panda", "crate", "crate_high", "handover"];
+
+fn scene_path(name: &str) -> std::path::PathBuf {
+    common::repo_path(&format!("models/{name}.xml"))
+}
+
+#[test]
+fn every_committed_scene_passes_model_check_with_both_arms() {
+    for name in SCENES {
+        let out = simple().args(["model", "check"]).arg(scene_path(name)).output().unwrap();
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert_eq!(out.status.code(), Some(0), "{name}: {}", String::from_utf8_lossy(&out.stderr));
+        assert!(text.contains("arm left") && text.contains("arm right"), "{name}:\n{text}");
+        assert!(text.contains("left_flange, left_ee"), "{name}:\n{text}");
+        assert!(!text.contains("warning"), "{name} compiles with warnings:\n{text}");
+    }
+}
+
+#[test]
+fn model_fk_prints_base_and_world_frames() {
+    let q = "0,-0.7853981633974483,0,-2.356194490192345,0,1.5707963267948966,0.7853981633974483";
+    let out = simple()
+        .args(["model", "fk"])
+        .arg(scene_path("dual_panda"))
+        .args(["--arm", "left", "--q", q])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let num = |path: &[&str], i: usize| {
+        let mut node = &v;
+        for k in path {
+            node = &node[*k];
+        }
+        node[i].as_f64().unwrap()
+    };
+    // The flange at the ready pose (panda.md §2), and the left base at y = −0.625 m.
+    assert!((num(&["base", "flange", "pos"], 0) - 0.3069).abs() < 1e-3);
+    assert!((num(&["base", "flange", "pos"], 2) - 0.5903).abs() < 1e-3);
+    assert!((num(&["world", "flange", "pos"], 1) + 0.625).abs() < 1e-9);
+    // R = [[.707, −.707, 0], [−.707, −.707, 0], [0, 0, −1]] is the quaternion
+    // (0, ±0.924, ∓0.383, 0): a half turn about an axis in the x-y plane.
+    assert!(num(&["base", "flange", "quat"], 0).abs() < 1e-9);
+    assert!((num(&["base", "flange", "quat"], 1).abs() - 0.92388).abs() < 1e-4);
+    // The plate's TCP is 5 cm below the flange, which points down.
+    let dz = num(&["base", "flange", "pos"], 2) - num(&["base", "ee", "pos"], 2);
+    assert!((dz - 0.05).abs() < 1e-9);
+
+    // Bad input: six angles, an angle out of range, an unknown arm.
+    for args in [
+        vec!["--arm", "left", "--q", "0,0,0,0,0,0"],
+        vec!["--arm", "left", "--q", "0,0,0,0,0,0,0"],
+        vec!["--arm", "middle", "--q", q],
+    ] {
+        let out = simple()
+            .args(["model", "fk"])
+            .arg(scene_path("dual_panda"))
+            .args(&args)
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        assert!(!String::from_utf8_lossy(&out.stderr).contains("panicked"));
+    }
+}
+
+#[test]
+fn model_info_reports_masses_limits_and_objects() {
+    let out = simple()
+        .args(["model", "info"])
+        .arg(scene_path("crate"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let arms = v["arms"].as_array().unwrap();
+    assert_eq!(arms.len(), 2);
+    for arm in arms {
+        let links = arm["links_mass_kg"].as_f64().unwrap();
+        assert!((links - 16.69).abs() < 0.005);
+        let total = arm["total_mass_kg"].as_f64().unwrap();
+        assert!((total - links - 0.382).abs() < 1e-9, "plus the plate");
+        let tau: Vec<f64> = arm["torque_limit_nm"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        assert_eq!(tau, [87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0]);
+        assert_eq!(arm["joint_range_rad"][3][1].as_f64(), Some(-0.0698));
+    }
+    assert_eq!(v["objects"][0]["name"], "crate");
+    assert_eq!(v["objects"][0]["mass_kg"].as_f64(), Some(2.0));
+    assert_eq!(v["targets"][0]["name"], "crate_place");
+}

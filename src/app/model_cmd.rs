@@ -4,7 +4,9 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use super::CliError;
-use crate::mujoco::{MjError, Model, ObjKind};
+use crate::mujoco::{Data, JointType, MjError, Model, ObjKind};
+use crate::robot::{ArmHandles, Pose, ARM_DOF};
+use crate::scene::{SceneParams, Side};
 
 /// The name prefixes that mark the two arms of a dual-arm scene.
 pub const ARM_PREFIXES: [&str; 2] = ["left_", "right_"];
@@ -79,4 +81,227 @@ pub fn check(path: &Path) -> Result<String, CliError> {
         let _ = writeln!(w, "warning     {warning}");
     }
     Ok(out)
+}
+
+/// Parses a comma-separated list of exactly seven finite joint angles, rad.
+pub fn parse_q(text: &str) -> Result<[f64; ARM_DOF], CliError> {
+    let values: Result<Vec<f64>, _> = text.split(',').map(|s| s.trim().parse::<f64>()).collect();
+    let values = values.map_err(|e| {
+        CliError::bad_input(format!("--q {text:?}: {e}; expected seven numbers in rad"))
+    })?;
+    let q: [f64; ARM_DOF] = values.as_slice().try_into().map_err(|_| {
+        CliError::bad_input(format!(
+            "--q has {} values; a Panda arm has {ARM_DOF} joints",
+            values.len()
+        ))
+    })?;
+    if let Some(bad) = q.iter().find(|v| !v.is_finite()) {
+        return Err(CliError::bad_input(format!("--q holds a non-finite angle {bad}")));
+    }
+    Ok(q)
+}
+
+fn engine(e: MjError) -> CliError {
+    CliError::failure(e.to_string())
+}
+
+fn arm_handles(model: &Model, side: Side) -> Result<ArmHandles, CliError> {
+    ArmHandles::resolve(model, side).map_err(|e| {
+        CliError::bad_input(format!("the model has no complete {} arm: {e}", side.name()))
+    })
+}
+
+/// Frames of one arm reported by `model fk`.
+#[derive(Debug, serde::Serialize)]
+pub struct ArmFrames {
+    pub flange: Pose,
+    pub ee: Pose,
+}
+
+/// Output of `model fk`: the frames in the arm's base frame and in the world frame.
+#[derive(Debug, serde::Serialize)]
+pub struct FkReport {
+    pub base: ArmFrames,
+    pub world: ArmFrames,
+}
+
+/// Forward kinematics of one arm at `q` (other joints at the model's default).
+pub fn forward_kinematics(
+    model: &Model,
+    side: Side,
+    q: &[f64; ARM_DOF],
+) -> Result<FkReport, CliError> {
+    let arm = arm_handles(model, side)?;
+    for (i, (&qi, &j)) in q.iter().zip(&arm.joints).enumerate() {
+        if let Some([lo, hi]) = model.joint_range(j) {
+            if qi < lo || qi > hi {
+                return Err(CliError::bad_input(format!(
+                    "q{} = {qi} rad is outside the joint range [{lo}, {hi}]",
+                    i + 1
+                )));
+            }
+        }
+    }
+    let mut data = Data::new(model).map_err(engine)?;
+    for (&adr, &qi) in arm.qpos_adr.iter().zip(q) {
+        data.qpos_mut()[adr] = qi;
+    }
+    data.forward().map_err(engine)?;
+    let base = Pose::from_pos_quat(data.body_pos(arm.base), data.body_quat(arm.base));
+    let site = |s| Pose::from_pos_mat(data.site_pos(s), data.site_mat(s));
+    let world = ArmFrames {
+        flange: site(arm.flange),
+        ee: site(arm.ee),
+    };
+    Ok(FkReport {
+        base: ArmFrames {
+            flange: world.flange.relative_to(&base),
+            ee: world.ee.relative_to(&base),
+        },
+        world,
+    })
+}
+
+/// `simple model fk SCENE --arm SIDE --q ...`: JSON of the flange and TCP poses.
+pub fn fk(path: &Path, side: Side, q: &str) -> Result<String, CliError> {
+    let q = parse_q(q)?;
+    let model = load(path)?;
+    let report = forward_kinematics(&model, side, &q)?;
+    Ok(to_json(&report))
+}
+
+fn to_json(value: &impl serde::Serialize) -> String {
+    super::json::to_pretty(value)
+}
+
+/// One arm in `model info`.
+#[derive(Debug, serde::Serialize)]
+pub struct ArmInfo {
+    pub side: &'static str,
+    /// Mass of everything carried by the arm (links 0–7 and end-effector), kg.
+    pub total_mass_kg: f64,
+    /// Mass of links 0–7 only, kg.
+    pub links_mass_kg: f64,
+    pub joint_range_rad: Vec<[f64; 2]>,
+    pub torque_limit_nm: Vec<f64>,
+    pub has_gripper: bool,
+}
+
+/// A free object in `model info`.
+#[derive(Debug, serde::Serialize)]
+pub struct ObjectInfo {
+    pub name: String,
+    pub mass_kg: f64,
+    /// Initial position in the world frame, m.
+    pub pos_m: [f64; 3],
+}
+
+/// A target site (a place pose) in `model info`.
+#[derive(Debug, serde::Serialize)]
+pub struct TargetInfo {
+    pub name: String,
+    pub pos_m: [f64; 3],
+}
+
+#[derive(Debug, serde::Serialize)]
+pub struct ModelInfo {
+    pub arms: Vec<ArmInfo>,
+    pub objects: Vec<ObjectInfo>,
+    pub targets: Vec<TargetInfo>,
+}
+
+/// Collects per-arm masses and limits, and the scene's objects and targets.
+pub fn model_info(model: &Model) -> Result<ModelInfo, CliError> {
+    let mut arms = Vec::new();
+    for side in Side::BOTH {
+        let Ok(arm) = ArmHandles::resolve(model, side) else {
+            continue;
+        };
+        let mut total = 0.0;
+        let mut links = 0.0;
+        for (id, name) in model.names(ObjKind::Body) {
+            if let Some(rest) = name.strip_prefix(side.prefix()) {
+                let body = model.body_at(id).map_err(engine)?;
+                total += model.body_mass(body);
+                if rest.strip_prefix("link").is_some_and(|n| n.parse::<u8>().is_ok()) {
+                    links += model.body_mass(body);
+                }
+            }
+        }
+        arms.push(ArmInfo {
+            side: side.name(),
+            total_mass_kg: total,
+            links_mass_kg: links,
+            joint_range_rad: arm
+                .joints
+                .iter()
+                .map(|&j| model.joint_range(j).unwrap_or([f64::NEG_INFINITY, f64::INFINITY]))
+                .collect(),
+            torque_limit_nm: arm
+                .actuators
+                .iter()
+                .map(|&a| model.actuator_ctrl_range(a).map_or(f64::INFINITY, |r| r[1]))
+                .collect(),
+            has_gripper: arm.gripper.is_some(),
+        });
+    }
+    let mut data = Data::new(model).map_err(engine)?;
+    data.forward().map_err(engine)?;
+    let mut objects = Vec::new();
+    for (_, name) in model.names(ObjKind::Joint) {
+        let joint = model.joint(name).map_err(engine)?;
+        if model.joint_type(joint) != JointType::Free {
+            continue;
+        }
+        let body = model.joint_body(joint);
+        objects.push(ObjectInfo {
+            name: model
+                .name(ObjKind::Body, body.index())
+                .unwrap_or(name)
+                .to_owned(),
+            mass_kg: model.body_mass(body),
+            pos_m: data.body_pos(body),
+        });
+    }
+    let world = model.body_at(0).map_err(engine)?;
+    let mut targets = Vec::new();
+    for (_, name) in model.names(ObjKind::Site) {
+        let site = model.site(name).map_err(engine)?;
+        if model.site_body(site) == world {
+            targets.push(TargetInfo {
+                name: name.to_owned(),
+                pos_m: data.site_pos(site),
+            });
+        }
+    }
+    Ok(ModelInfo {
+        arms,
+        objects,
+        targets,
+    })
+}
+
+/// `simple model info SCENE`: JSON of per-arm masses and limits, objects and targets.
+pub fn info(path: &Path) -> Result<String, CliError> {
+    let model = load(path)?;
+    Ok(to_json(&model_info(&model)?))
+}
+
+/// `simple model generate --out DIR`: writes every scene's MJCF into DIR, atomically.
+pub fn generate(out: &Path) -> Result<String, CliError> {
+    std::fs::create_dir_all(out)
+        .map_err(|e| CliError::bad_input(format!("cannot create {}: {e}", out.display())))?;
+    let mut report = String::new();
+    for scene in SceneParams::all() {
+        let xml = scene.to_mjcf();
+        // Check that MuJoCo compiles it before it replaces a working file.
+        Model::from_xml_str(&xml).map_err(|e| {
+            CliError::failure(format!("generated scene {} does not load: {e}", scene.name))
+        })?;
+        let path = out.join(format!("{}.xml", scene.name));
+        crate::io::write_atomic(&path, xml.as_bytes())
+            .map_err(|e| CliError::bad_input(format!("cannot write {}: {e}", path.display())))?;
+        let _ = writeln!(report, "wrote {}", path.display());
+    }
+    Ok(report)
 }

@@ -442,10 +442,11 @@ impl<'m> Data<'m> {
     /// (`mj_solveM`, using the factorisation of the last `forward`/`step1`).
     pub fn solve_mass(&mut self, xy: &mut [f64]) -> Result<(), MjError> {
         let nv = self.model.nv();
-        if nv == 0 || xy.len() % nv != 0 {
+        if nv == 0 || xy.is_empty() || !xy.len().is_multiple_of(nv) {
+            // Report the nearest whole number of right-hand sides (at least one).
             return Err(MjError::SizeMismatch {
-                what: "mass solve",
-                expected: nv.max(1) * (xy.len() / nv.max(1)).max(1),
+                what: "mass solve (a multiple of nv)",
+                expected: nv * (xy.len() / nv.max(1)).max(1),
                 got: xy.len(),
             });
         }
