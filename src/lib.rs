@@ -8,6 +8,11 @@
 pub mod mujoco;
 
 pub mod app;
+pub mod control;
+mod error;
+pub mod experiment;
 pub mod io;
 pub mod robot;
 pub mod scene;
+
+pub use error::Error;

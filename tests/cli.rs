@@ -122,12 +122,27 @@ fn scene_path(name: &str) -> std::path::PathBuf {
 #[test]
 fn every_committed_scene_passes_model_check_with_both_arms() {
     for name in SCENES {
-        let out = simple().args(["model", "check"]).arg(scene_path(name)).output().unwrap();
+        let out = simple()
+            .args(["model", "check"])
+            .arg(scene_path(name))
+            .output()
+            .unwrap();
         let text = String::from_utf8_lossy(&out.stdout);
-        assert_eq!(out.status.code(), Some(0), "{name}: {}", String::from_utf8_lossy(&out.stderr));
-        assert!(text.contains("arm left") && text.contains("arm right"), "{name}:\n{text}");
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{name}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(
+            text.contains("arm left") && text.contains("arm right"),
+            "{name}:\n{text}"
+        );
         assert!(text.contains("left_flange, left_ee"), "{name}:\n{text}");
-        assert!(!text.contains("warning"), "{name} compiles with warnings:\n{text}");
+        assert!(
+            !text.contains("warning"),
+            "{name} compiles with warnings:\n{text}"
+        );
     }
 }
 
@@ -140,7 +155,12 @@ fn model_fk_prints_base_and_world_frames() {
         .args(["--arm", "left", "--q", q])
         .output()
         .unwrap();
-    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let num = |path: &[&str], i: usize| {
         let mut node = &v;

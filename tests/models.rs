@@ -24,7 +24,9 @@ const DH: [(f64, f64, f64); 8] = [
 ];
 
 /// Joint limits from the same documentation.
-const Q_MIN: [f64; 7] = [-2.8973, -1.7628, -2.8973, -3.0718, -2.8973, -0.0175, -2.8973];
+const Q_MIN: [f64; 7] = [
+    -2.8973, -1.7628, -2.8973, -3.0718, -2.8973, -0.0175, -2.8973,
+];
 const Q_MAX: [f64; 7] = [2.8973, 1.7628, 2.8973, -0.0698, 2.8973, 3.7525, 2.8973];
 
 const Q_READY: [f64; 7] = [
@@ -110,7 +112,10 @@ fn flange_pose_equals_modified_dh_kinematics_for_both_arms() {
             worst = (worst.0.max(dp), worst.1.max(dr));
         }
     }
-    assert!(worst.0 < 1e-6 && worst.1 < 1e-6, "worst error {worst:?} (m, rad)");
+    assert!(
+        worst.0 < 1e-6 && worst.1 < 1e-6,
+        "worst error {worst:?} (m, rad)"
+    );
 }
 
 #[test]
@@ -217,9 +222,17 @@ fn an_arm_falls_without_torque_and_holds_with_gravity_compensation() {
     let held = flange_drift(&model, true, steps);
     let fallen = flange_drift(&model, false, steps);
     for k in 0..2 {
-        assert!(held[k] < 1e-4, "arm {k} drifted {} m while compensated", held[k]);
+        assert!(
+            held[k] < 1e-4,
+            "arm {k} drifted {} m while compensated",
+            held[k]
+        );
         // 18.6 Nm of gravity on joint 4 against at most 0.65 Nm of friction: it falls.
-        assert!(fallen[k] > 0.05, "arm {k} moved only {} m without torque", fallen[k]);
+        assert!(
+            fallen[k] > 0.05,
+            "arm {k} moved only {} m without torque",
+            fallen[k]
+        );
     }
 }
 
@@ -246,9 +259,15 @@ fn crate_rests_on_the_table() {
             data.step2().unwrap();
         }
         let end = data.body_pos(crate_body);
-        let moved = (0..3).map(|k| (end[k] - start[k]).powi(2)).sum::<f64>().sqrt();
+        let moved = (0..3)
+            .map(|k| (end[k] - start[k]).powi(2))
+            .sum::<f64>()
+            .sqrt();
         assert!(moved < 1e-3, "{scene}: the crate moved {moved} m");
-        assert!(!data.contacts().is_empty(), "{scene}: the crate touches its support");
+        assert!(
+            !data.contacts().is_empty(),
+            "{scene}: the crate touches its support"
+        );
     }
 }
 
@@ -277,8 +296,15 @@ fn gripper_opening_follows_its_command_between_0_and_8_cm() {
             data.step2().unwrap();
         }
         let (a, b) = (data.qpos()[f1], data.qpos()[f2]);
-        assert!((a + b - width).abs() < 2e-3, "opening {} for {width}", a + b);
-        assert!((a - b).abs() < 1e-3, "fingers move symmetrically: {a} vs {b}");
+        assert!(
+            (a + b - width).abs() < 2e-3,
+            "opening {} for {width}",
+            a + b
+        );
+        assert!(
+            (a - b).abs() < 1e-3,
+            "fingers move symmetrically: {a} vs {b}"
+        );
     }
 }
 

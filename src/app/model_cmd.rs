@@ -96,7 +96,9 @@ pub fn parse_q(text: &str) -> Result<[f64; ARM_DOF], CliError> {
         ))
     })?;
     if let Some(bad) = q.iter().find(|v| !v.is_finite()) {
-        return Err(CliError::bad_input(format!("--q holds a non-finite angle {bad}")));
+        return Err(CliError::bad_input(format!(
+            "--q holds a non-finite angle {bad}"
+        )));
     }
     Ok(q)
 }
@@ -107,7 +109,10 @@ fn engine(e: MjError) -> CliError {
 
 fn arm_handles(model: &Model, side: Side) -> Result<ArmHandles, CliError> {
     ArmHandles::resolve(model, side).map_err(|e| {
-        CliError::bad_input(format!("the model has no complete {} arm: {e}", side.name()))
+        CliError::bad_input(format!(
+            "the model has no complete {} arm: {e}",
+            side.name()
+        ))
     })
 }
 
@@ -223,7 +228,10 @@ pub fn model_info(model: &Model) -> Result<ModelInfo, CliError> {
             if let Some(rest) = name.strip_prefix(side.prefix()) {
                 let body = model.body_at(id).map_err(engine)?;
                 total += model.body_mass(body);
-                if rest.strip_prefix("link").is_some_and(|n| n.parse::<u8>().is_ok()) {
+                if rest
+                    .strip_prefix("link")
+                    .is_some_and(|n| n.parse::<u8>().is_ok())
+                {
                     links += model.body_mass(body);
                 }
             }
@@ -235,7 +243,11 @@ pub fn model_info(model: &Model) -> Result<ModelInfo, CliError> {
             joint_range_rad: arm
                 .joints
                 .iter()
-                .map(|&j| model.joint_range(j).unwrap_or([f64::NEG_INFINITY, f64::INFINITY]))
+                .map(|&j| {
+                    model
+                        .joint_range(j)
+                        .unwrap_or([f64::NEG_INFINITY, f64::INFINITY])
+                })
                 .collect(),
             torque_limit_nm: arm
                 .actuators

@@ -332,6 +332,13 @@ impl<'m> Data<'m> {
         [q[4 * b], q[4 * b + 1], q[4 * b + 2], q[4 * b + 3]]
     }
 
+    /// Centre of mass of a body in the world frame, m (`xipos`): where `xfrc_applied` acts.
+    pub fn body_com(&self, body: BodyId) -> [f64; 3] {
+        let b = self.checked(ObjKind::Body, body.index());
+        let p = self.array(self.raw().xipos, 3 * self.model.nbody());
+        [p[3 * b], p[3 * b + 1], p[3 * b + 2]]
+    }
+
     /// 6-D velocity [rot; lin] of a body (`cvel`): world axes, about the centre of mass of the
     /// subtree the body belongs to (not about the body's origin).
     pub fn body_cvel(&self, body: BodyId) -> [f64; 6] {
@@ -349,6 +356,25 @@ impl<'m> Data<'m> {
         // SAFETY: `contact` holds `ncon` initialised entries, and `Contact` is a transparent
         // wrapper of `mjContact`, so the cast keeps layout and alignment.
         unsafe { std::slice::from_raw_parts(self.raw().contact as *const Contact, n) }
+    }
+
+    /// The wrench of contact `index` (`mj_contactForce`) in its contact frame: normal force
+    /// first, then the tangential ones, then torques; N and Nm. `None` for a bad index.
+    pub fn contact_force(&self, index: usize) -> Option<[f64; 6]> {
+        if index >= self.contacts().len() {
+            return None;
+        }
+        let mut out = [0.0; 6];
+        // SAFETY: the index is below ncon; `out` has the 6 entries MuJoCo writes.
+        unsafe {
+            sys::mj_contactForce(
+                self.model.as_ptr(),
+                self.raw.as_ptr(),
+                index as i32,
+                out.as_mut_ptr(),
+            )
+        };
+        Some(out)
     }
 
     /// Checks an id against the model; an id from another model is a programming error.

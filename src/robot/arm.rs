@@ -104,3 +104,13 @@ impl Pose {
         Pose::from_iso(&(frame.to_iso().inverse() * self.to_iso()))
     }
 }
+
+impl ArmHandles {
+    /// Writes joint torques into the arm's actuator controls (gear 1 motors: ctrl = τ).
+    pub fn write_torque(&self, data: &mut crate::mujoco::Data, tau: &[f64; ARM_DOF]) {
+        let ctrl = data.ctrl_mut();
+        for (a, t) in self.actuators.iter().zip(tau) {
+            ctrl[a.index()] = *t;
+        }
+    }
+}

@@ -97,7 +97,11 @@ pub fn fmt_num(v: f64) -> String {
 }
 
 pub fn fmt_nums(values: &[f64]) -> String {
-    values.iter().map(|v| fmt_num(*v)).collect::<Vec<_>>().join(" ")
+    values
+        .iter()
+        .map(|v| fmt_num(*v))
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 fn escape(s: &str) -> String {
@@ -127,7 +131,7 @@ mod tests {
     #[test]
     fn trigonometric_noise_is_rounded_away() {
         assert_eq!(fmt_num(std::f64::consts::FRAC_PI_2.cos()), "0");
-        assert_eq!(fmt_num(0.7071067811865476), "0.7071067811865476");
+        assert_eq!(fmt_num(std::f64::consts::FRAC_1_SQRT_2), "0.7071067811865476");
         assert_eq!(fmt_num(-0.0), "0");
     }
 }

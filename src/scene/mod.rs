@@ -82,9 +82,9 @@ pub struct FreeBox {
     pub rgba: [f64; 4],
 }
 
-/// A fixed box standing on the table (a raised support).
+/// A fixed box in the scene (a raised support, a wall).
 #[derive(Debug, Clone, PartialEq)]
-pub struct Support {
+pub struct Fixture {
     pub name: String,
     /// Full size, m.
     pub size: [f64; 3],
@@ -120,7 +120,7 @@ pub struct SceneParams {
     /// Table width along y, m.
     pub table_width: f64,
     pub objects: Vec<FreeBox>,
-    pub supports: Vec<Support>,
+    pub fixtures: Vec<Fixture>,
     pub targets: Vec<Target>,
     /// Simulation step, s: the 1 kHz rate of the Panda's torque interface [LF kDeltaT].
     pub timestep: f64,
@@ -158,7 +158,7 @@ impl SceneParams {
             table_x: [-0.3, 1.0],
             table_width: 2.4,
             objects: Vec::new(),
-            supports: Vec::new(),
+            fixtures: Vec::new(),
             targets: Vec::new(),
             timestep: 0.001,
         }
@@ -182,7 +182,7 @@ impl SceneParams {
         SceneParams {
             name: "crate_high".to_owned(),
             objects: vec![crate_box([CRATE_PICK_X, 0.0, s + h / 2.0])],
-            supports: vec![Support {
+            fixtures: vec![Fixture {
                 name: "crate_support".to_owned(),
                 size: [CRATE_SIZE[0], CRATE_SIZE[1] - 0.12, s],
                 pos: [CRATE_PICK_X, 0.0, s / 2.0],
@@ -577,7 +577,7 @@ fn environment(params: &SceneParams) -> Vec<Element> {
             .nums("pos", &[(x0 + x1) / 2.0, 0.0, -h / 2.0])
             .attr("material", "table"),
     ];
-    for s in &params.supports {
+    for s in &params.fixtures {
         out.push(
             Element::new("geom")
                 .attr("name", s.name.clone())
@@ -668,7 +668,9 @@ fn ready_keyframe(params: &SceneParams) -> Element {
         qpos.extend_from_slice(&o.pos);
         qpos.extend_from_slice(&[1.0, 0.0, 0.0, 0.0]);
     }
-    let mut key = Element::new("key").attr("name", "ready").nums("qpos", &qpos);
+    let mut key = Element::new("key")
+        .attr("name", "ready")
+        .nums("qpos", &qpos);
     if params.end_effector == EndEffector::Gripper {
         let mut ctrl = Vec::new();
         for _side in Side::BOTH {

@@ -26,13 +26,41 @@ const HALF_PI: f64 = std::f64::consts::FRAC_PI_2;
 
 /// Rows for joints 1–7 [D].
 pub const MDH: [MdhRow; 7] = [
-    MdhRow { a: 0.0, d: 0.333, alpha: 0.0 },
-    MdhRow { a: 0.0, d: 0.0, alpha: -HALF_PI },
-    MdhRow { a: 0.0, d: 0.316, alpha: HALF_PI },
-    MdhRow { a: 0.0825, d: 0.0, alpha: HALF_PI },
-    MdhRow { a: -0.0825, d: 0.384, alpha: -HALF_PI },
-    MdhRow { a: 0.0, d: 0.0, alpha: HALF_PI },
-    MdhRow { a: 0.088, d: 0.0, alpha: HALF_PI },
+    MdhRow {
+        a: 0.0,
+        d: 0.333,
+        alpha: 0.0,
+    },
+    MdhRow {
+        a: 0.0,
+        d: 0.0,
+        alpha: -HALF_PI,
+    },
+    MdhRow {
+        a: 0.0,
+        d: 0.316,
+        alpha: HALF_PI,
+    },
+    MdhRow {
+        a: 0.0825,
+        d: 0.0,
+        alpha: HALF_PI,
+    },
+    MdhRow {
+        a: -0.0825,
+        d: 0.384,
+        alpha: -HALF_PI,
+    },
+    MdhRow {
+        a: 0.0,
+        d: 0.0,
+        alpha: HALF_PI,
+    },
+    MdhRow {
+        a: 0.088,
+        d: 0.0,
+        alpha: HALF_PI,
+    },
 ];
 
 /// The flange frame: a pure translation along z of link 7 [D].

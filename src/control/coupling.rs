@@ -1,0 +1,98 @@
+//! The dual-arm coupling spring–damper between the two end-effectors (paper eq. 16–17):
+//! F_c^l = K_c (x_r − x_l − Δx_rel^des) + D_c (ẋ_r − ẋ_l), and F_c^r = −F_c^l. Translational
+//! only; saturated (eq. 9, 14) and regulated (eq. 15) like the per-arm terms.
+
+use nalgebra::Vector3;
+
+use super::stiffness::{saturate_displacement, BlockLimits, Principal};
+use crate::robot::ArmState;
+
+/// Coupling parameters.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct CouplingParams {
+    /// K_c, N/m: 800 at paper time (authors' controller; simple-reference.md §7).
+    pub stiffness: f64,
+    /// Its safety limits; the default saturates the relative error at 0.05 m (the authors'
+    /// delta_lim), i.e. 40 N at √800·0.05/2 ≈ 0.71 m/s.
+    pub limits: BlockLimits,
+}
+
+/// Paper-time coupling stiffness, N/m.
+pub const PAPER_COUPLING_STIFFNESS: f64 = 800.0;
+/// Saturation of the relative position error, m.
+pub const PAPER_COUPLING_DISPLACEMENT: f64 = 0.05;
+
+impl Default for CouplingParams {
+    fn default() -> CouplingParams {
+        CouplingParams::with_stiffness(PAPER_COUPLING_STIFFNESS)
+    }
+}
+
+impl CouplingParams {
+    /// K_c with the limits of the (K_c, 0.05 m) form, so that the relative error is saturated
+    /// at 0.05 m whatever K_c is. K_c = 0 disables the coupling.
+    pub fn with_stiffness(stiffness: f64) -> CouplingParams {
+        // With K_c = 0 the limits are irrelevant; keep them finite.
+        let k_for_limits = if stiffness > 0.0 {
+            stiffness
+        } else {
+            PAPER_COUPLING_STIFFNESS
+        };
+        CouplingParams {
+            stiffness,
+            limits: BlockLimits::from_stiffness_and_displacement(
+                k_for_limits,
+                PAPER_COUPLING_DISPLACEMENT,
+            ),
+        }
+    }
+}
+
+/// The coupling forces on the left and the right end-effector, N. `desired_rel` is
+/// Δx_rel^des = x_r^des − x_l^des, from the two arms' goals; `beta` regulates K_c.
+pub fn coupling_forces(
+    left: &ArmState,
+    right: &ArmState,
+    desired_rel: &Vector3<f64>,
+    params: &CouplingParams,
+    beta: f64,
+) -> (Vector3<f64>, Vector3<f64>) {
+    let k = Principal::isotropic(params.stiffness)
+        .saturated(&params.limits)
+        .scaled(beta);
+    let (km, dm) = (k.matrix(), k.paper_damping());
+    let error = right.pos - left.pos - desired_rel;
+    let error = saturate_displacement(&error, &km, &dm, params.limits.v_max);
+    let rel_vel = right.twist.fixed_rows::<3>(0) - left.twist.fixed_rows::<3>(0);
+    let f_left = km * error + dm * rel_vel;
+    (f_left, -f_left)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn forces_are_opposite_saturated_and_vanish_at_the_desired_offset() {
+        let mut l = ArmState::default();
+        let mut r = ArmState::default();
+        l.pos = Vector3::new(0.5, -0.2, 0.3);
+        r.pos = Vector3::new(0.5, 0.2, 0.3);
+        let p = CouplingParams::default();
+        let desired = Vector3::new(0.0, 0.4, 0.0);
+        let (fl, fr) = coupling_forces(&l, &r, &desired, &p, 1.0);
+        assert!(fl.norm() < 1e-12 && fr.norm() < 1e-12);
+        // 1 cm too far apart: the left arm is pulled towards the right with 8 N.
+        r.pos.y += 0.01;
+        let (fl, fr) = coupling_forces(&l, &r, &desired, &p, 1.0);
+        assert!((fl - Vector3::new(0.0, 8.0, 0.0)).norm() < 1e-9);
+        assert_eq!(fr, -fl);
+        // 30 cm too far: saturated at 0.05 m, i.e. 40 N.
+        r.pos.y += 0.29;
+        let (fl, _) = coupling_forces(&l, &r, &desired, &p, 1.0);
+        assert!((fl.norm() - 40.0).abs() < 1e-9);
+        // Disabled.
+        let (fl, _) = coupling_forces(&l, &r, &desired, &CouplingParams::with_stiffness(0.0), 1.0);
+        assert_eq!(fl, Vector3::zeros());
+    }
+}

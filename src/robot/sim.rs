@@ -1,0 +1,108 @@
+//! [`Robot`]: one simulated scene with its arms under the impedance controller. Each call to
+//! [`Robot::step`] is one 1 kHz control cycle: `mj_step1`, read the arm states, compute the
+//! torques, write them, `mj_step2`. All buffers are allocated once.
+
+use nalgebra::Vector3;
+
+use super::arm::{ArmHandles, ARM_DOF};
+use super::state::{ArmState, StateReader};
+use crate::control::{ArmCommand, ArmTorque, Controller, CouplingCommand};
+use crate::mujoco::{Data, MjError, Model};
+use crate::scene::Side;
+
+pub struct Robot<'m> {
+    pub data: Data<'m>,
+    reader: StateReader,
+    states: Vec<ArmState>,
+    pub controller: Controller,
+    torques: Vec<ArmTorque>,
+    /// External forces to apply at each end-effector this step (e.g. a hand), N.
+    ee_forces: Vec<Vector3<f64>>,
+}
+
+impl<'m> Robot<'m> {
+    /// Resolves the given arms in `model` and starts from keyframe `ready` if the model has
+    /// one. The controller is built by the caller with one limiter per arm.
+    pub fn new(model: &'m Model, sides: &[Side], controller: Controller) -> Result<Self, MjError> {
+        let arms: Vec<ArmHandles> = sides
+            .iter()
+            .map(|&s| ArmHandles::resolve(model, s))
+            .collect::<Result<_, _>>()?;
+        let n = arms.len();
+        let mut data = Data::new(model)?;
+        if let Ok(key) = model.key("ready") {
+            data.reset_to_key(key)?;
+        }
+        let mut robot = Robot {
+            data,
+            reader: StateReader::new(arms, model.nv()),
+            states: vec![ArmState::default(); n],
+            controller,
+            torques: Vec::new(),
+            ee_forces: vec![Vector3::zeros(); n],
+        };
+        robot.refresh()?;
+        robot.torques = vec![ArmTorque::default(); n];
+        Ok(robot)
+    }
+
+    /// Recomputes kinematics and re-reads the arm states without stepping.
+    pub fn refresh(&mut self) -> Result<(), MjError> {
+        self.data.forward()?;
+        self.reader.read(&self.data, &mut self.states)
+    }
+
+    pub fn arms(&self) -> &[ArmHandles] {
+        self.reader.arms()
+    }
+
+    /// The arm states of the last step (or `refresh`).
+    pub fn states(&self) -> &[ArmState] {
+        &self.states
+    }
+
+    /// The torques sent at the last step.
+    pub fn torques(&self) -> &[ArmTorque] {
+        &self.torques
+    }
+
+    /// Sets the external force on arm `i`'s end-effector for the following steps, N.
+    pub fn set_ee_force(&mut self, i: usize, force: Vector3<f64>) {
+        self.ee_forces[i] = force;
+    }
+
+    /// One control cycle.
+    pub fn step(
+        &mut self,
+        commands: &[ArmCommand],
+        coupling: Option<&CouplingCommand>,
+    ) -> Result<(), MjError> {
+        self.data.step1()?;
+        self.reader.read(&self.data, &mut self.states)?;
+        self.controller
+            .compute(&self.states, commands, coupling, &mut self.torques);
+        self.apply_ee_forces();
+        for (arm, t) in self.reader.arms().iter().zip(&self.torques) {
+            let tau: [f64; ARM_DOF] = t.tau.into();
+            arm.write_torque(&mut self.data, &tau);
+        }
+        self.data.step2()
+    }
+
+    /// Writes the end-effector forces into xfrc_applied of each end-effector's body, as a force
+    /// at the centre of mass plus the torque that moves it to the TCP.
+    fn apply_ee_forces(&mut self) {
+        let model = self.data.model();
+        for (i, arm) in self.reader.arms().iter().enumerate() {
+            let body = model.site_body(arm.ee);
+            let f = self.ee_forces[i];
+            let com = Vector3::from(self.data.body_com(body));
+            let lever = self.states[i].pos - com;
+            let torque = lever.cross(&f);
+            let x = self.data.xfrc_applied_mut();
+            let b = 6 * body.index();
+            x[b..b + 3].copy_from_slice(f.as_slice());
+            x[b + 3..b + 6].copy_from_slice(torque.as_slice());
+        }
+    }
+}

@@ -1,0 +1,172 @@
+//! [`ArmState`]: what the controller knows about one arm at one control step, read from MuJoCo
+//! between `mj_step1` and `mj_step2` so that J, M and qfrc_bias describe the current state.
+
+use nalgebra::{Matrix6, SMatrix, SVector, UnitQuaternion, Vector3, Vector6};
+
+use super::arm::{ArmHandles, ARM_DOF};
+use crate::mujoco::{Data, MjError};
+
+pub type Vector7 = SVector<f64, ARM_DOF>;
+pub type Matrix7 = SMatrix<f64, ARM_DOF, ARM_DOF>;
+pub type Matrix6x7 = SMatrix<f64, 6, ARM_DOF>;
+pub type Matrix7x6 = SMatrix<f64, ARM_DOF, 6>;
+
+/// Damping of the Cartesian-inertia inverse: Λ = V diag(a / (a² + ρ²)) Vᵀ for the eigenvalues
+/// a of J M⁻¹ Jᵀ. Far from singularities (a ≫ ρ) this is the exact inverse; as a → 0 the
+/// inertia along the lost direction goes smoothly to 0 instead of infinity, so nothing that
+/// uses Λ (nullspace projection, inertia-aware damping) blows up. J M⁻¹ Jᵀ has units of 1/kg
+/// (translation) and 1/(kg·m²) (rotation); for the Panda its eigenvalues are 0.1–10 away from
+/// singularities, so ρ = 1e-3 changes Λ there by less than 1e-4 relative.
+pub const LAMBDA_DAMPING: f64 = 1e-3;
+
+/// One arm's kinematic and dynamic state. All vectors are in the world frame; twists and
+/// wrenches are [linear; angular].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ArmState {
+    /// Joint positions, rad.
+    pub q: Vector7,
+    /// Joint velocities, rad/s.
+    pub dq: Vector7,
+    /// Tool-centre-point position, m.
+    pub pos: Vector3<f64>,
+    /// Tool-centre-point orientation.
+    pub rot: UnitQuaternion<f64>,
+    /// Geometric Jacobian of the TCP site: rows 0–2 linear, 3–5 angular.
+    pub jac: Matrix6x7,
+    /// TCP twist J q̇: m/s and rad/s.
+    pub twist: Vector6<f64>,
+    /// The arm's block of the joint-space mass matrix, kg·m².
+    pub mass: Matrix7,
+    /// Its inverse.
+    pub mass_inv: Matrix7,
+    /// Cartesian inertia Λ = (J M⁻¹ Jᵀ)⁻¹ (damped, see [`LAMBDA_DAMPING`]).
+    pub lambda: Matrix6<f64>,
+    /// Gravity, Coriolis and centrifugal torques (qfrc_bias), Nm.
+    pub bias: Vector7,
+}
+
+impl Default for ArmState {
+    fn default() -> ArmState {
+        ArmState {
+            q: Vector7::zeros(),
+            dq: Vector7::zeros(),
+            pos: Vector3::zeros(),
+            rot: UnitQuaternion::identity(),
+            jac: Matrix6x7::zeros(),
+            twist: Vector6::zeros(),
+            mass: Matrix7::identity(),
+            mass_inv: Matrix7::identity(),
+            lambda: Matrix6::identity(),
+            bias: Vector7::zeros(),
+        }
+    }
+}
+
+/// Reads [`ArmState`]s from a `Data`, with every buffer allocated once.
+#[derive(Debug, Clone)]
+pub struct StateReader {
+    arms: Vec<ArmHandles>,
+    nv: usize,
+    jacp: Vec<f64>,
+    jacr: Vec<f64>,
+    full_mass: Vec<f64>,
+}
+
+impl StateReader {
+    pub fn new(arms: Vec<ArmHandles>, nv: usize) -> StateReader {
+        StateReader {
+            arms,
+            nv,
+            jacp: vec![0.0; 3 * nv],
+            jacr: vec![0.0; 3 * nv],
+            full_mass: vec![0.0; nv * nv],
+        }
+    }
+
+    pub fn arms(&self) -> &[ArmHandles] {
+        &self.arms
+    }
+
+    /// Fills `states[i]` for arm i. Call after `step1` (or `forward`). No allocation.
+    pub fn read(&mut self, data: &Data, states: &mut [ArmState]) -> Result<(), MjError> {
+        assert_eq!(states.len(), self.arms.len(), "one state per arm");
+        data.full_mass_matrix(&mut self.full_mass)?;
+        for (arm, state) in self.arms.iter().zip(states.iter_mut()) {
+            data.jac_site(arm.ee, Some(&mut self.jacp), Some(&mut self.jacr))?;
+            let nv = self.nv;
+            for (c, &dof) in arm.dof_adr.iter().enumerate() {
+                state.q[c] = data.qpos()[arm.qpos_adr[c]];
+                state.dq[c] = data.qvel()[dof];
+                state.bias[c] = data.qfrc_bias()[dof];
+                for r in 0..3 {
+                    state.jac[(r, c)] = self.jacp[r * nv + dof];
+                    state.jac[(r + 3, c)] = self.jacr[r * nv + dof];
+                }
+                for (c2, &dof2) in arm.dof_adr.iter().enumerate() {
+                    state.mass[(c, c2)] = self.full_mass[dof * nv + dof2];
+                }
+            }
+            state.pos = Vector3::from(data.site_pos(arm.ee));
+            let m = nalgebra::Matrix3::from_row_slice(&data.site_mat(arm.ee));
+            state.rot = UnitQuaternion::from_rotation_matrix(
+                &nalgebra::Rotation3::from_matrix_unchecked(m),
+            );
+            state.twist = state.jac * state.dq;
+            derive_inertias(state);
+        }
+        Ok(())
+    }
+}
+
+/// Fills `mass_inv` and `lambda` from `mass` and `jac`.
+pub fn derive_inertias(state: &mut ArmState) {
+    // M is symmetric positive definite for a physical arm (armature makes it strictly so).
+    state.mass_inv = match state.mass.cholesky() {
+        Some(c) => c.inverse(),
+        None => state.mass.try_inverse().unwrap_or_else(Matrix7::identity),
+    };
+    let a = state.jac * state.mass_inv * state.jac.transpose();
+    state.lambda = damped_inverse(&((a + a.transpose()) * 0.5), LAMBDA_DAMPING);
+}
+
+/// V diag(a / (a² + ρ²)) Vᵀ of a symmetric positive semi-definite matrix A = V diag(a) Vᵀ,
+/// computed without an eigen-decomposition as (A² + ρ² I)⁻¹ A: A² + ρ² I is positive definite,
+/// so one 6×6 Cholesky factorisation suffices.
+pub fn damped_inverse(a: &Matrix6<f64>, rho: f64) -> Matrix6<f64> {
+    let regularised = a * a + Matrix6::identity() * (rho * rho);
+    match regularised.cholesky() {
+        Some(chol) => chol.solve(a),
+        // Only for non-finite input: fall back to no inertia rather than NaN.
+        None => Matrix6::zeros(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn damped_inverse_equals_the_eigen_form_and_the_exact_inverse_when_well_conditioned() {
+        let hash = |k: usize| ((k as f64 * 12.9898).sin() * 43758.5453).fract() - 0.5;
+        let b = Matrix6::from_fn(|r, c| hash(6 * r + c + 1));
+        // Eigenvalues spread from about 1e-4 to 10: one nearly singular direction.
+        let eig = nalgebra::SymmetricEigen::new(b * b.transpose());
+        let values = nalgebra::Vector6::new(1e-4, 0.05, 0.3, 1.0, 3.0, 10.0);
+        let a = eig.eigenvectors * Matrix6::from_diagonal(&values) * eig.eigenvectors.transpose();
+        let rho = 1e-3;
+        let want = eig.eigenvectors
+            * Matrix6::from_diagonal(&values.map(|v| v / (v * v + rho * rho)))
+            * eig.eigenvectors.transpose();
+        let got = damped_inverse(&a, rho);
+        assert!(
+            (got - want).norm() < 1e-8 * want.norm(),
+            "{}",
+            (got - want).norm()
+        );
+        // Along a well-conditioned direction it is the inverse, up to (ρ/a)² = 1e-8 for a = 10.
+        let v = eig.eigenvectors.column(5).into_owned();
+        assert!((got * a * v - v).norm() < 2e-8);
+        // Along the nearly singular one the inertia stays bounded (1e-4/(1e-8+1e-6) ≈ 99).
+        assert!(got.norm() < 1e3);
+    }
+}

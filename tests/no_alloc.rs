@@ -1,0 +1,50 @@
+//! The 1 kHz control cycle allocates nothing: `Robot::step` (mj_step1, state read, the
+//! controller for both arms with coupling, mj_step2) is measured with allocation-counter.
+//! Needs `--features count-allocations` (the README's test command uses `--all-features`).
+#![cfg(feature = "count-allocations")]
+
+use simple_bimanual::control::{
+    ArmCommand, Controller, CouplingCommand, CouplingParams, ImpedanceParams,
+};
+use simple_bimanual::mujoco::Model;
+use simple_bimanual::robot::{Robot, Vector7};
+use simple_bimanual::scene::{panda, SceneParams, Side};
+
+#[test]
+fn control_cycle_does_not_allocate() {
+    let model = Model::from_xml_str(&SceneParams::crate_scene().to_mjcf()).unwrap();
+    let controller = Controller::new(
+        2,
+        ImpedanceParams::default(),
+        CouplingParams::default(),
+        model.timestep(),
+    );
+    let mut robot = Robot::new(&model, &Side::BOTH, controller).unwrap();
+    let mut commands: Vec<ArmCommand> = robot
+        .states()
+        .iter()
+        .map(|s| ArmCommand::hold(s.pos, s.rot, Vector7::from(panda::Q_READY)))
+        .collect();
+    commands[1].goal_pos.x += 0.2;
+    let coupling = CouplingCommand {
+        desired_rel: commands[1].goal_pos - commands[0].goal_pos,
+        beta: 1.0,
+    };
+    // Warm up, then count over 1000 cycles.
+    for _ in 0..10 {
+        robot.step(&commands, Some(&coupling)).unwrap();
+    }
+    let start = robot.states()[1].pos;
+    let info = allocation_counter::measure(|| {
+        for _ in 0..1000 {
+            robot.step(&commands, Some(&coupling)).unwrap();
+        }
+    });
+    assert_eq!(
+        info.count_total, 0,
+        "{} allocations in 1000 cycles",
+        info.count_total
+    );
+    // The loop was real: the right arm moved towards its goal.
+    assert!((robot.states()[1].pos - start).norm() > 0.05);
+}
