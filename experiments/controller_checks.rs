@@ -21,6 +21,9 @@ struct Args {
     /// Rate of the time-series CSVs, Hz (the controller itself runs at 1 kHz).
     #[arg(long, default_value_t = 100.0, value_parser = positive)]
     log_rate: f64,
+    /// Accepted for uniformity with the other experiments: the checks use no randomness.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
 }
 
 fn positive(s: &str) -> Result<f64, String> {
@@ -32,6 +35,7 @@ fn positive(s: &str) -> Result<f64, String> {
 
 fn main() -> ExitCode {
     let args = Args::parse();
+    let _ = args.seed;
     let params = CheckParams {
         log_rate_hz: args.log_rate,
         ..CheckParams::default()

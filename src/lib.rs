@@ -12,6 +12,7 @@ pub mod control;
 mod error;
 pub mod experiment;
 pub mod io;
+pub mod policy;
 pub mod robot;
 pub mod scene;
 

@@ -2,5 +2,10 @@
 
 pub mod controller_checks;
 pub mod output;
+pub mod parallel;
+pub mod plot;
+pub mod rollouts;
+pub mod seed;
+pub mod vector_fields;
 
 pub use output::{write_manifest, CsvTable};

@@ -131,7 +131,10 @@ mod tests {
     #[test]
     fn trigonometric_noise_is_rounded_away() {
         assert_eq!(fmt_num(std::f64::consts::FRAC_PI_2.cos()), "0");
-        assert_eq!(fmt_num(std::f64::consts::FRAC_1_SQRT_2), "0.7071067811865476");
+        assert_eq!(
+            fmt_num(std::f64::consts::FRAC_1_SQRT_2),
+            "0.7071067811865476"
+        );
         assert_eq!(fmt_num(-0.0), "0");
     }
 }

@@ -1,0 +1,248 @@
+//! Figures: SVG drawn with plotters, and PNG rasterised from that SVG with resvg (fonts from
+//! the system, e.g. Debian's fonts-dejavu-core). A figure is a grid of panels, each a list of
+//! layers in data coordinates.
+
+use std::path::Path;
+
+use plotters::prelude::*;
+
+/// An RGB colour.
+pub type Rgb = (u8, u8, u8);
+
+pub const RED: Rgb = (200, 30, 30);
+pub const BLACK: Rgb = (20, 20, 20);
+pub const BLUE: Rgb = (30, 90, 200);
+pub const GREEN: Rgb = (20, 150, 60);
+pub const GREY: Rgb = (150, 150, 150);
+
+/// One thing drawn in a panel.
+#[derive(Debug, Clone)]
+pub enum Layer {
+    /// A polyline; `dashed` draws it as short segments.
+    Line {
+        points: Vec<(f64, f64)>,
+        color: Rgb,
+        width: u32,
+        dashed: bool,
+        label: Option<String>,
+    },
+    /// Dots of radius `size` px.
+    Points {
+        points: Vec<(f64, f64)>,
+        color: Rgb,
+        size: u32,
+        label: Option<String>,
+    },
+    /// A filled band between `lower` and `upper` over the same abscissae.
+    Band {
+        x: Vec<f64>,
+        lower: Vec<f64>,
+        upper: Vec<f64>,
+        color: Rgb,
+    },
+    /// Arrows from (x, y) along (u, v), already scaled to data units.
+    Arrows {
+        arrows: Vec<(f64, f64, f64, f64)>,
+        color: Rgb,
+    },
+}
+
+/// A panel: title, axis labels, ranges, layers.
+#[derive(Debug, Clone)]
+pub struct Panel {
+    pub title: String,
+    pub x_label: String,
+    pub y_label: String,
+    pub x_range: (f64, f64),
+    pub y_range: (f64, f64),
+    pub layers: Vec<Layer>,
+}
+
+/// A grid of panels.
+#[derive(Debug, Clone)]
+pub struct Figure {
+    pub columns: usize,
+    pub panel_size: (u32, u32),
+    pub panels: Vec<Panel>,
+}
+
+fn rgb(c: Rgb) -> RGBColor {
+    RGBColor(c.0, c.1, c.2)
+}
+
+impl Figure {
+    /// The SVG text of the figure.
+    pub fn to_svg(&self) -> Result<String, String> {
+        let rows = self.panels.len().div_ceil(self.columns.max(1));
+        let (w, h) = (
+            self.panel_size.0 * self.columns as u32,
+            self.panel_size.1 * rows as u32,
+        );
+        let mut svg = String::new();
+        {
+            let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
+            root.fill(&WHITE).map_err(|e| e.to_string())?;
+            let areas = root.split_evenly((rows, self.columns.max(1)));
+            for (panel, area) in self.panels.iter().zip(areas.iter()) {
+                draw_panel(panel, area).map_err(|e| e.to_string())?;
+            }
+            root.present().map_err(|e| e.to_string())?;
+        }
+        Ok(svg)
+    }
+
+    /// Writes `<stem>.svg` and `<stem>.png` into `dir`, atomically.
+    pub fn write(&self, dir: &Path, stem: &str) -> Result<(), String> {
+        let svg = self.to_svg()?;
+        let png = svg_to_png(&svg)?;
+        crate::io::write_atomic(&dir.join(format!("{stem}.svg")), svg.as_bytes())
+            .map_err(|e| format!("{stem}.svg: {e}"))?;
+        crate::io::write_atomic(&dir.join(format!("{stem}.png")), &png)
+            .map_err(|e| format!("{stem}.png: {e}"))
+    }
+}
+
+fn draw_panel<DB: DrawingBackend>(
+    panel: &Panel,
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let mut chart = ChartBuilder::on(area)
+        .caption(&panel.title, ("sans-serif", 18))
+        .margin(10)
+        .x_label_area_size(35)
+        .y_label_area_size(45)
+        .build_cartesian_2d(
+            panel.x_range.0..panel.x_range.1,
+            panel.y_range.0..panel.y_range.1,
+        )?;
+    chart
+        .configure_mesh()
+        .x_desc(&panel.x_label)
+        .y_desc(&panel.y_label)
+        .x_labels(6)
+        .y_labels(6)
+        .bold_line_style(RGBColor(225, 225, 225))
+        .light_line_style(TRANSPARENT)
+        .draw()?;
+    let mut legend = false;
+    for layer in &panel.layers {
+        match layer {
+            Layer::Band {
+                x,
+                lower,
+                upper,
+                color,
+            } => {
+                let mut poly: Vec<(f64, f64)> =
+                    x.iter().copied().zip(upper.iter().copied()).collect();
+                poly.extend(x.iter().copied().zip(lower.iter().copied()).rev());
+                chart.draw_series(std::iter::once(Polygon::new(
+                    poly,
+                    rgb(*color).mix(0.25).filled(),
+                )))?;
+            }
+            Layer::Line {
+                points,
+                color,
+                width,
+                dashed,
+                label,
+            } => {
+                let style = ShapeStyle::from(&rgb(*color)).stroke_width(*width);
+                let series = if *dashed {
+                    let segments: Vec<_> = points
+                        .windows(2)
+                        .enumerate()
+                        .filter(|(i, _)| i % 2 == 0)
+                        .map(|(_, w)| PathElement::new(vec![w[0], w[1]], style))
+                        .collect();
+                    chart.draw_series(segments)?
+                } else {
+                    chart.draw_series(std::iter::once(PathElement::new(points.clone(), style)))?
+                };
+                if let Some(l) = label {
+                    legend = true;
+                    let c = rgb(*color);
+                    series.label(l.as_str()).legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2))
+                    });
+                }
+            }
+            Layer::Points {
+                points,
+                color,
+                size,
+                label,
+            } => {
+                let c = rgb(*color);
+                let series =
+                    chart.draw_series(points.iter().map(|&p| Circle::new(p, *size, c.filled())))?;
+                if let Some(l) = label {
+                    legend = true;
+                    let s = *size;
+                    series
+                        .label(l.as_str())
+                        .legend(move |(x, y)| Circle::new((x + 9, y), s + 1, c.filled()));
+                }
+            }
+            Layer::Arrows { arrows, color } => {
+                let style = ShapeStyle::from(&rgb(*color)).stroke_width(1);
+                chart.draw_series(arrows.iter().flat_map(|&(x, y, u, v)| {
+                    // Shaft plus a two-stroke head at a quarter of the length.
+                    let (hx, hy) = (x + u, y + v);
+                    let (bx, by) = (-u * 0.3, -v * 0.3);
+                    let (px, py) = (-by * 0.5, bx * 0.5);
+                    [
+                        PathElement::new(vec![(x, y), (hx, hy)], style),
+                        PathElement::new(vec![(hx, hy), (hx + bx + px, hy + by + py)], style),
+                        PathElement::new(vec![(hx, hy), (hx + bx - px, hy + by - py)], style),
+                    ]
+                }))?;
+            }
+        }
+    }
+    if legend {
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(RGBColor(180, 180, 180))
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()?;
+    }
+    Ok(())
+}
+
+/// Rasterises an SVG (at its own size) to PNG bytes.
+pub fn svg_to_png(svg: &str) -> Result<Vec<u8>, String> {
+    use resvg::{tiny_skia, usvg};
+    let mut options = usvg::Options::default();
+    let db = options.fontdb_mut();
+    db.load_system_fonts();
+    // plotters writes the generic family "sans-serif", which fontdb maps to Arial by default;
+    // map it to a font that is installed (Debian's fonts-dejavu-core, or any other).
+    let family = ["DejaVu Sans", "Liberation Sans", "Noto Sans"]
+        .into_iter()
+        .find(|f| {
+            db.faces()
+                .any(|face| face.families.iter().any(|(n, _)| n == f))
+        })
+        .map(str::to_owned)
+        .or_else(|| {
+            db.faces()
+                .next()
+                .and_then(|f| f.families.first().map(|(n, _)| n.clone()))
+        });
+    if let Some(family) = family {
+        db.set_sans_serif_family(family);
+    }
+    let tree = usvg::Tree::from_str(svg, &options).map_err(|e| e.to_string())?;
+    let size = tree.size().to_int_size();
+    let mut pixmap = tiny_skia::Pixmap::new(size.width(), size.height())
+        .ok_or_else(|| "empty figure".to_owned())?;
+    resvg::render(
+        &tree,
+        tiny_skia::Transform::identity(),
+        &mut pixmap.as_mut(),
+    );
+    pixmap.encode_png().map_err(|e| e.to_string())
+}

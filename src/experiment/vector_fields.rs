@@ -1,0 +1,281 @@
+//! The paper's vector fields of the position-only GP and GGP on the letter B (Fig. 3), and of
+//! the pose + time-belief GGP for several time beliefs (Fig. 5).
+//!
+//! For the GGP the field at x is the attractor direction, label(x) − x; for the GP it is the
+//! predicted step μ(x) (regressed from x_i to x_{i+1} − x_i), which fades to 0 away from the
+//! data.
+
+use super::output::{exact, CsvTable};
+use super::plot::{Figure, Layer, Panel, BLUE, GREEN, RED};
+use crate::policy::gp::{FullGp, GpParams};
+use crate::policy::{Demonstration, Ggp, GgpParams, StateKind};
+
+/// Parameters of the fields.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct FieldParams {
+    pub ggp: GgpParams,
+    pub gp: GpParams,
+    /// Grid points per axis.
+    pub grid: usize,
+    /// Margin around the demonstration's bounding box, demonstration units.
+    pub margin: f64,
+    /// Time beliefs for Fig. 5, as fractions of the demonstration's duration.
+    pub time_beliefs: Vec<f64>,
+    pub seed: u64,
+}
+
+impl Default for FieldParams {
+    fn default() -> FieldParams {
+        FieldParams {
+            ggp: GgpParams::default(),
+            gp: GpParams::default(),
+            grid: 25,
+            margin: 0.15,
+            time_beliefs: vec![0.0, 0.2, 0.4, 0.6, 0.8, 1.0],
+            seed: 0,
+        }
+    }
+}
+
+/// One sampled field.
+#[derive(Debug, Clone)]
+pub struct Field {
+    pub name: String,
+    /// Time belief, s (NaN for fields without one).
+    pub t_b: f64,
+    /// (x, y, u, v, uncertainty): σ for the GGP, the predictive variance for the GP.
+    pub samples: Vec<[f64; 5]>,
+    /// The node the time belief points at, for Fig. 5.
+    pub highlight: Option<[f64; 2]>,
+}
+
+fn bounds(demo: &Demonstration<2>, margin: f64) -> ([f64; 2], [f64; 2]) {
+    let mut lo = [f64::INFINITY; 2];
+    let mut hi = [f64::NEG_INFINITY; 2];
+    for p in &demo.positions {
+        for k in 0..2 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    (
+        [lo[0] - margin, lo[1] - margin],
+        [hi[0] + margin, hi[1] + margin],
+    )
+}
+
+fn grid(demo: &Demonstration<2>, params: &FieldParams) -> Vec<[f64; 2]> {
+    let (lo, hi) = bounds(demo, params.margin);
+    let n = params.grid.max(2);
+    let mut pts = Vec::with_capacity(n * n);
+    for j in 0..n {
+        for i in 0..n {
+            let fx = i as f64 / (n - 1) as f64;
+            let fy = j as f64 / (n - 1) as f64;
+            pts.push([lo[0] + fx * (hi[0] - lo[0]), lo[1] + fy * (hi[1] - lo[1])]);
+        }
+    }
+    pts
+}
+
+/// All fields: GP, GGP (pose only), and the pose + time GGP at each time belief.
+pub fn fields(demo: &Demonstration<2>, params: &FieldParams) -> Result<Vec<Field>, String> {
+    let pts = grid(demo, params);
+    let gp = FullGp::fit_steps(&demo.positions, params.gp).map_err(|e| e.to_string())?;
+    let mut out = vec![Field {
+        name: "gp".into(),
+        t_b: f64::NAN,
+        samples: pts
+            .iter()
+            .map(|p| {
+                let m = gp.mean(p);
+                [p[0], p[1], m[0], m[1], gp.variance(p)]
+            })
+            .collect(),
+        highlight: None,
+    }];
+    let make = |state| {
+        Ggp::new(
+            demo.positions.clone(),
+            demo.times.clone(),
+            GgpParams {
+                state,
+                ..params.ggp
+            },
+        )
+        .map_err(|e| e.to_string())
+    };
+    let attractor_field = |ggp: &Ggp<2>, t_b: f64| -> Vec<[f64; 5]> {
+        pts.iter()
+            .map(|p| {
+                let s = ggp.query(p, t_b);
+                let g = ggp.label_point(&s);
+                [p[0], p[1], g[0] - p[0], g[1] - p[1], s.sigma]
+            })
+            .collect()
+    };
+    let pose = make(StateKind::Pose)?;
+    out.push(Field {
+        name: "ggp".into(),
+        t_b: f64::NAN,
+        samples: attractor_field(&pose, 0.0),
+        highlight: None,
+    });
+    let pose_time = make(StateKind::PoseTime)?;
+    let t0 = demo.times[0];
+    for &f in &params.time_beliefs {
+        let t_b = t0 + f * demo.duration();
+        // The node at the time belief: the first sample at or after it.
+        let idx = demo.times.partition_point(|&t| t < t_b).min(demo.len() - 1);
+        out.push(Field {
+            name: format!("ggp_tb_{f:.1}"),
+            t_b,
+            samples: attractor_field(&pose_time, t_b),
+            highlight: Some(demo.positions[idx]),
+        });
+    }
+    Ok(out)
+}
+
+/// field.csv: field, t_b_s, x, y, u, v, uncertainty.
+pub fn fields_table(fields: &[Field]) -> CsvTable {
+    let mut t = CsvTable::new(&["field", "t_b_s", "x", "y", "u", "v", "uncertainty"]);
+    for f in fields {
+        for s in &f.samples {
+            t.push(vec![
+                f.name.clone(),
+                if f.t_b.is_nan() {
+                    String::new()
+                } else {
+                    exact(f.t_b)
+                },
+                exact(s[0]),
+                exact(s[1]),
+                exact(s[2]),
+                exact(s[3]),
+                exact(s[4]),
+            ]);
+        }
+    }
+    t
+}
+
+/// A figure of some fields over the demonstration. GGP arrows have a fixed length (the field's
+/// direction); GP arrows are scaled by |μ| relative to the largest, since its magnitude fading
+/// away from the data is the point of the comparison.
+pub fn figure(
+    demo: &Demonstration<2>,
+    fields: &[&Field],
+    params: &FieldParams,
+    columns: usize,
+) -> Figure {
+    let (lo, hi) = bounds(demo, params.margin);
+    let spacing = ((hi[0] - lo[0]).max(hi[1] - lo[1])) / params.grid.max(2) as f64;
+    let panels = fields
+        .iter()
+        .map(|f| {
+            // GP arrows are scaled by the 95th percentile of |μ|, so that a few extrapolated
+            // values do not shrink all others (longer ones are capped).
+            let mut norms: Vec<f64> = f.samples.iter().map(|s| s[2].hypot(s[3])).collect();
+            norms.sort_by(f64::total_cmp);
+            let max = norms
+                .get(norms.len() * 95 / 100)
+                .copied()
+                .unwrap_or(0.0)
+                .max(1e-12);
+            let arrows = f
+                .samples
+                .iter()
+                .map(|s| {
+                    let n = s[2].hypot(s[3]);
+                    let len = if f.name == "gp" {
+                        0.8 * spacing * (n / max).min(1.0)
+                    } else {
+                        0.8 * spacing
+                    };
+                    let k = if n > 0.0 { len / n } else { 0.0 };
+                    (s[0], s[1], s[2] * k, s[3] * k)
+                })
+                .collect();
+            let mut layers = vec![
+                Layer::Points {
+                    points: demo.positions.iter().map(|p| (p[0], p[1])).collect(),
+                    color: RED,
+                    size: 2,
+                    label: None,
+                },
+                Layer::Arrows {
+                    arrows,
+                    color: BLUE,
+                },
+            ];
+            if let Some(h) = f.highlight {
+                layers.push(Layer::Points {
+                    points: vec![(h[0], h[1])],
+                    color: GREEN,
+                    size: 7,
+                    label: None,
+                });
+            }
+            let title = match f.name.as_str() {
+                "gp" => "GP (position)".to_owned(),
+                "ggp" => "GGP (position)".to_owned(),
+                _ => format!(
+                    "GGP, t_b = {:.1}",
+                    (f.t_b - demo.times[0]) / demo.duration().max(1e-12)
+                ),
+            };
+            Panel {
+                title,
+                x_label: "x (units)".into(),
+                y_label: "y (units)".into(),
+                x_range: (lo[0], hi[0]),
+                y_range: (lo[1], hi[1]),
+                layers,
+            }
+        })
+        .collect();
+    Figure {
+        columns,
+        panel_size: (420, 520),
+        panels,
+    }
+}
+
+/// Writes field.csv, demo.csv, manifest.json, and the figures gp_vs_ggp (Fig. 3) and
+/// time_belief (Fig. 5) as SVG and PNG into `out`.
+pub fn write_all(
+    out: &std::path::Path,
+    demo: &Demonstration<2>,
+    demo_name: &str,
+    params: &FieldParams,
+) -> Result<Vec<Field>, crate::Error> {
+    std::fs::create_dir_all(out).map_err(|e| crate::Error::io(out, e))?;
+    let fields = fields(demo, params).map_err(crate::Error::Input)?;
+    let io =
+        |name: &str, r: std::io::Result<()>| r.map_err(|e| crate::Error::io(&out.join(name), e));
+    io(
+        "field.csv",
+        fields_table(&fields).write(&out.join("field.csv")),
+    )?;
+    io("demo.csv", demo.write_csv(&out.join("demo.csv")))?;
+    let manifest = serde_json::json!({
+        "demonstration": demo_name,
+        "demonstration_samples": demo.len(),
+        "units": "lengths in the demonstration's unit; t_b in s; uncertainty is σ for GGP fields and the predictive variance for the GP",
+        "parameters": params,
+    });
+    io(
+        "manifest.json",
+        super::write_manifest(out, "vector_fields", &manifest),
+    )?;
+    let fig3: Vec<&Field> = fields.iter().take(2).collect();
+    figure(demo, &fig3, params, 2)
+        .write(out, "gp_vs_ggp")
+        .map_err(crate::Error::Input)?;
+    let fig5: Vec<&Field> = fields.iter().skip(2).collect();
+    figure(demo, &fig5, params, 3)
+        .write(out, "time_belief")
+        .map_err(crate::Error::Input)?;
+    Ok(fields)
+}

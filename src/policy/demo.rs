@@ -1,0 +1,201 @@
+//! Demonstrations: timestamps, positions (2-D or 3-D), and optionally orientations and gripper
+//! widths. The label of sample i is sample i + 1 (the next sample); the last is its own label.
+
+use std::path::Path;
+
+/// A recorded or synthetic demonstration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Demonstration<const D: usize> {
+    /// s, non-decreasing.
+    pub times: Vec<f64>,
+    /// In the demonstration's length unit (m on the robot).
+    pub positions: Vec<[f64; D]>,
+    /// Unit quaternions w, x, y, z, one per sample, if recorded.
+    pub orientations: Option<Vec<[f64; 4]>>,
+    /// Gripper opening widths, m, if recorded.
+    pub gripper: Option<Vec<f64>>,
+}
+
+/// Problems reading or using a demonstration.
+#[derive(Debug, thiserror::Error)]
+pub enum DemoError {
+    #[error("{path}: {source}")]
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error("{path}: {message}")]
+    Format { path: String, message: String },
+}
+
+impl<const D: usize> Demonstration<D> {
+    /// Positions with timestamps only.
+    pub fn new(times: Vec<f64>, positions: Vec<[f64; D]>) -> Demonstration<D> {
+        Demonstration {
+            times,
+            positions,
+            orientations: None,
+            gripper: None,
+        }
+    }
+
+    pub fn len(&self) -> usize {
+        self.positions.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.positions.is_empty()
+    }
+
+    /// The label (goal) of sample i: the next sample, or itself at the end.
+    pub fn label(&self, i: usize) -> usize {
+        (i + 1).min(self.len().saturating_sub(1))
+    }
+
+    /// Duration from the first to the last sample, s.
+    pub fn duration(&self) -> f64 {
+        match (self.times.first(), self.times.last()) {
+            (Some(a), Some(b)) => b - a,
+            _ => 0.0,
+        }
+    }
+
+    /// The largest side of the bounding box of the positions.
+    pub fn extent(&self) -> f64 {
+        (0..D)
+            .map(|k| {
+                let (lo, hi) = self
+                    .positions
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| {
+                        (l.min(p[k]), h.max(p[k]))
+                    });
+                hi - lo
+            })
+            .fold(0.0, f64::max)
+    }
+}
+
+/// Column names for the position axes.
+const AXES: [&str; 3] = ["x", "y", "z"];
+
+impl<const D: usize> Demonstration<D> {
+    /// Reads a CSV with a header naming columns `t` (or `t_s`) and `x`, `y` (and `z` for 3-D),
+    /// optionally with unit suffixes (`x_m`). Other columns are ignored. Timestamps must be
+    /// finite and non-decreasing.
+    pub fn read_csv(path: &Path) -> Result<Demonstration<D>, DemoError> {
+        let name = path.display().to_string();
+        let format = |message: String| DemoError::Format {
+            path: name.clone(),
+            message,
+        };
+        let mut reader = csv::ReaderBuilder::new()
+            .trim(csv::Trim::All)
+            .from_path(path)
+            .map_err(|e| match e.into_kind() {
+                csv::ErrorKind::Io(source) => DemoError::Io {
+                    path: name.clone(),
+                    source,
+                },
+                other => format(format!("{other:?}")),
+            })?;
+        let headers = reader.headers().map_err(|e| format(e.to_string()))?.clone();
+        let column = |want: &str| {
+            headers.iter().position(|h| {
+                let h = h.to_ascii_lowercase();
+                h == want
+                    || h.strip_prefix(want)
+                        .is_some_and(|rest| rest.starts_with('_'))
+            })
+        };
+        let t_col = column("t").ok_or_else(|| format("no column `t`".to_owned()))?;
+        let mut axis_cols = [0usize; D];
+        for (k, col) in axis_cols.iter_mut().enumerate() {
+            *col = column(AXES[k]).ok_or_else(|| format(format!("no column `{}`", AXES[k])))?;
+        }
+        let mut demo = Demonstration::new(Vec::new(), Vec::new());
+        for (row, record) in reader.records().enumerate() {
+            let line = row + 2;
+            let record = record.map_err(|e| format(format!("line {line}: {e}")))?;
+            let field = |c: usize| -> Result<f64, DemoError> {
+                let text = record.get(c).unwrap_or("");
+                let v: f64 = text
+                    .parse()
+                    .map_err(|_| format(format!("line {line}: {text:?} is not a number")))?;
+                if v.is_finite() {
+                    Ok(v)
+                } else {
+                    Err(format(format!("line {line}: {text:?} is not finite")))
+                }
+            };
+            let t = field(t_col)?;
+            if demo.times.last().is_some_and(|&last| t < last) {
+                return Err(format(format!("line {line}: time goes backwards ({t} s)")));
+            }
+            let mut p = [0.0; D];
+            for k in 0..D {
+                p[k] = field(axis_cols[k])?;
+            }
+            demo.times.push(t);
+            demo.positions.push(p);
+        }
+        if demo.len() < 2 {
+            return Err(format(
+                "a demonstration needs at least two samples".to_owned(),
+            ));
+        }
+        Ok(demo)
+    }
+
+    /// The CSV text: `t,x,y[,z]`, the format `read_csv` takes.
+    pub fn to_csv(&self) -> Vec<u8> {
+        let mut w = csv::Writer::from_writer(Vec::new());
+        let mut header = vec!["t".to_owned()];
+        header.extend(AXES[..D].iter().map(|s| s.to_string()));
+        w.write_record(&header).expect("in-memory CSV");
+        for (t, p) in self.times.iter().zip(&self.positions) {
+            let mut row = vec![format!("{t}")];
+            row.extend(p.iter().map(|v| format!("{v}")));
+            w.write_record(&row).expect("in-memory CSV");
+        }
+        w.into_inner().expect("in-memory CSV")
+    }
+
+    /// Writes `to_csv` atomically.
+    pub fn write_csv(&self, path: &Path) -> std::io::Result<()> {
+        crate::io::write_atomic(path, &self.to_csv())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn csv_round_trip_and_errors() {
+        let dir = std::env::temp_dir().join(format!("simple-demo-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let demo = Demonstration::new(
+            vec![0.0, 0.5, 1.0],
+            vec![[0.0, 1.0], [0.25, -1e-7], [1.0 / 3.0, 2.0]],
+        );
+        let path = dir.join("d.csv");
+        demo.write_csv(&path).unwrap();
+        let back = Demonstration::<2>::read_csv(&path).unwrap();
+        assert_eq!(back, demo);
+        std::fs::write(&path, "t_s,x_m,y_m,extra\n0,1,2,a\n1,3,4,b\n").unwrap();
+        let d = Demonstration::<2>::read_csv(&path).unwrap();
+        assert_eq!(d.positions, vec![[1.0, 2.0], [3.0, 4.0]]);
+        std::fs::write(&path, "t,x,y\n0,1,2\n-1,3,4\n").unwrap();
+        let e = Demonstration::<2>::read_csv(&path).unwrap_err().to_string();
+        assert!(e.contains("line 3") && e.contains("backwards"), "{e}");
+        std::fs::write(&path, "t,x\n0,1\n").unwrap();
+        assert!(Demonstration::<2>::read_csv(&path)
+            .unwrap_err()
+            .to_string()
+            .contains("`y`"));
+        std::fs::write(&path, "t,x,y\n0,1,nan\n1,2,3\n").unwrap();
+        assert!(Demonstration::<2>::read_csv(&path).is_err());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

@@ -1,0 +1,328 @@
+//! The Graph Gaussian Process movement primitive (paper §III, eq. 5–7).
+//!
+//! The nodes are the demonstration's samples; the label of node i is sample i + 1 (the last
+//! node is its own label, the goal). The saturated kernel correlates a query only with its
+//! most correlated node, so the posterior mean is that node's label and σ = 1 − k_max
+//! (eq. 7 with a normalised kernel). Three states are supported: pose only, time only, and
+//! pose + time belief, the last with the product kernel k_x · k_t.
+//!
+//! Queries are exact and fast: pose-only uses a k-d tree; time and pose + time exploit the
+//! time ordering, scanning outward from the time belief until the time cost alone exceeds the
+//! best total cost. `query_brute` is the O(n) reference both must equal, ties included.
+
+use super::kdtree::{dist2, KdTree};
+use super::kernel::Kernel;
+
+/// What the GGP's state is made of.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum StateKind {
+    /// Pose only: a reactive "feedback" policy.
+    Pose,
+    /// Time only: a "feed-forward" policy.
+    Time,
+    /// Pose and time belief, with the product kernel (SIMPLe's choice).
+    PoseTime,
+}
+
+impl std::str::FromStr for StateKind {
+    type Err = String;
+    fn from_str(s: &str) -> Result<StateKind, String> {
+        match s {
+            "pose" | "pose_only" => Ok(StateKind::Pose),
+            "time" | "time_only" => Ok(StateKind::Time),
+            "pose_time" | "pose+time" => Ok(StateKind::PoseTime),
+            other => Err(format!(
+                "unknown state {other:?}: pose_only, time_only or pose_time"
+            )),
+        }
+    }
+}
+
+/// GGP hyper-parameters.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct GgpParams {
+    pub state: StateKind,
+    pub kernel_pose: Kernel,
+    pub kernel_time: Kernel,
+    /// λ_x, in the demonstration's length unit (m on the robot): 0.05 (paper; authors' code).
+    pub lambda_pose: f64,
+    /// λ_t, s: 0.05 (paper).
+    pub lambda_time: f64,
+}
+
+impl Default for GgpParams {
+    fn default() -> GgpParams {
+        GgpParams {
+            state: StateKind::PoseTime,
+            kernel_pose: Kernel::NegExp,
+            kernel_time: Kernel::NegExp,
+            lambda_pose: 0.05,
+            lambda_time: 0.05,
+        }
+    }
+}
+
+/// Why a GGP could not be built.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum GgpError {
+    #[error("a GGP needs at least one node")]
+    Empty,
+    #[error("{points} positions but {times} timestamps")]
+    SizeMismatch { points: usize, times: usize },
+    #[error("timestamps must be finite and non-decreasing (sample {index})")]
+    BadTime { index: usize },
+    #[error("position {index} is not finite")]
+    BadPosition { index: usize },
+    #[error(
+        "length scales must be positive and finite (λ_x = {lambda_pose}, λ_t = {lambda_time})"
+    )]
+    BadLengthScale { lambda_pose: f64, lambda_time: f64 },
+}
+
+/// The result of one query.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Selection {
+    /// The most correlated node.
+    pub node: usize,
+    /// Its label: the next node (the goal), or itself at the end.
+    pub label: usize,
+    /// −ln k_max.
+    pub cost: f64,
+    /// σ = 1 − k_max ∈ [0, 1].
+    pub sigma: f64,
+}
+
+/// A GGP over positions in D dimensions with timestamps.
+#[derive(Debug, Clone)]
+pub struct Ggp<const D: usize> {
+    params: GgpParams,
+    points: Vec<[f64; D]>,
+    times: Vec<f64>,
+    tree: Option<KdTree<D>>,
+}
+
+impl<const D: usize> Ggp<D> {
+    pub fn new(
+        points: Vec<[f64; D]>,
+        times: Vec<f64>,
+        params: GgpParams,
+    ) -> Result<Self, GgpError> {
+        if points.is_empty() {
+            return Err(GgpError::Empty);
+        }
+        if points.len() != times.len() {
+            return Err(GgpError::SizeMismatch {
+                points: points.len(),
+                times: times.len(),
+            });
+        }
+        let ok = |v: f64| v.is_finite() && v > 0.0;
+        if !ok(params.lambda_pose) || !ok(params.lambda_time) {
+            return Err(GgpError::BadLengthScale {
+                lambda_pose: params.lambda_pose,
+                lambda_time: params.lambda_time,
+            });
+        }
+        for (i, t) in times.iter().enumerate() {
+            if !t.is_finite() || (i > 0 && *t < times[i - 1]) {
+                return Err(GgpError::BadTime { index: i });
+            }
+        }
+        if let Some(i) = points.iter().position(|p| p.iter().any(|v| !v.is_finite())) {
+            return Err(GgpError::BadPosition { index: i });
+        }
+        let tree = (params.state == StateKind::Pose).then(|| KdTree::new(&points));
+        Ok(Ggp {
+            params,
+            points,
+            times,
+            tree,
+        })
+    }
+
+    pub fn params(&self) -> &GgpParams {
+        &self.params
+    }
+
+    pub fn len(&self) -> usize {
+        self.points.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.points.is_empty()
+    }
+
+    pub fn points(&self) -> &[[f64; D]] {
+        &self.points
+    }
+
+    pub fn times(&self) -> &[f64] {
+        &self.times
+    }
+
+    /// σ_th: σ at distance λ (eq. 15's threshold).
+    pub fn sigma_threshold(&self) -> f64 {
+        match self.params.state {
+            StateKind::Time => self.params.kernel_time.sigma_threshold(),
+            _ => self.params.kernel_pose.sigma_threshold(),
+        }
+    }
+
+    fn label(&self, node: usize) -> usize {
+        (node + 1).min(self.points.len() - 1)
+    }
+
+    fn selection(&self, node: usize, cost: f64) -> Selection {
+        // No node had a comparable cost (a NaN query): report node 0 with no correlation.
+        let (node, cost) = if node == usize::MAX {
+            (0, f64::INFINITY)
+        } else {
+            (node, cost)
+        };
+        Selection {
+            node,
+            label: self.label(node),
+            cost,
+            sigma: 1.0 - (-cost).exp(),
+        }
+    }
+
+    #[inline]
+    fn pose_cost(&self, x: &[f64; D], i: usize) -> f64 {
+        self.params
+            .kernel_pose
+            .cost_sq(dist2(x, &self.points[i]), self.params.lambda_pose)
+    }
+
+    #[inline]
+    fn time_cost(&self, t_b: f64, i: usize) -> f64 {
+        self.params
+            .kernel_time
+            .cost((self.times[i] - t_b).abs(), self.params.lambda_time)
+    }
+
+    /// The canonical cost of node i: the quantity both query paths minimise.
+    #[inline]
+    fn cost(&self, x: &[f64; D], t_b: f64, i: usize) -> f64 {
+        match self.params.state {
+            StateKind::Pose => self.pose_cost(x, i),
+            StateKind::Time => self.time_cost(t_b, i),
+            StateKind::PoseTime => self.pose_cost(x, i) + self.time_cost(t_b, i),
+        }
+    }
+
+    /// The reference O(n) scan: least cost, ties to the lowest index.
+    pub fn query_brute(&self, x: &[f64; D], t_b: f64) -> Selection {
+        let mut best = (usize::MAX, f64::INFINITY);
+        for i in 0..self.points.len() {
+            let c = self.cost(x, t_b, i);
+            if c < best.1 || (c == best.1 && i < best.0) {
+                best = (i, c);
+            }
+        }
+        self.selection(best.0, best.1)
+    }
+
+    /// The GGP query at position `x` and time belief `t_b` (ignored by a pose-only GGP,
+    /// `x` ignored by a time-only one). Equal to [`Ggp::query_brute`].
+    pub fn query(&self, x: &[f64; D], t_b: f64) -> Selection {
+        match (self.params.state, &self.tree) {
+            (StateKind::Pose, Some(tree)) => {
+                let (i, c) = tree
+                    .nearest(x, self.params.kernel_pose, self.params.lambda_pose)
+                    .unwrap_or((usize::MAX, f64::INFINITY));
+                self.selection(i, c)
+            }
+            _ => self.scan_from_time(x, t_b),
+        }
+    }
+
+    /// Scans outward from the time belief in time order. Every node's cost is at least its
+    /// time cost, which grows monotonically away from t_b, so each direction stops once the
+    /// time cost alone exceeds the best total.
+    fn scan_from_time(&self, x: &[f64; D], t_b: f64) -> Selection {
+        let n = self.times.len();
+        let start = self.times.partition_point(|&t| t < t_b);
+        let mut best = (usize::MAX, f64::INFINITY);
+        let consider = |i: usize, best: &mut (usize, f64)| {
+            let c = self.cost(x, t_b, i);
+            if c < best.1 || (c == best.1 && i < best.0) {
+                *best = (i, c);
+            }
+        };
+        // Upwards from the first node at or after t_b.
+        for i in start..n {
+            if self.time_cost(t_b, i) > best.1 {
+                break;
+            }
+            consider(i, &mut best);
+        }
+        // Downwards from the last node before t_b.
+        for i in (0..start).rev() {
+            if self.time_cost(t_b, i) > best.1 {
+                break;
+            }
+            consider(i, &mut best);
+        }
+        self.selection(best.0, best.1)
+    }
+
+    /// The time of a selection's label: the new time belief (t_b ← time of the selected goal).
+    pub fn label_time(&self, sel: &Selection) -> f64 {
+        self.times[sel.label]
+    }
+
+    /// The position of a selection's label: the GGP's mean, the attractor.
+    pub fn label_point(&self, sel: &Selection) -> [f64; D] {
+        self.points[sel.label]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn line(n: usize) -> Ggp<2> {
+        let pts = (0..n).map(|i| [i as f64 * 0.01, 0.0]).collect();
+        let ts = (0..n).map(|i| i as f64 / 30.0).collect();
+        Ggp::new(pts, ts, GgpParams::default()).unwrap()
+    }
+
+    #[test]
+    fn mean_is_the_next_node_and_sigma_grows_with_distance() {
+        let g = line(50);
+        let s = g.query(&[0.10, 0.0], g.times()[10]);
+        assert_eq!((s.node, s.label), (10, 11));
+        assert!(s.sigma.abs() < 1e-12);
+        // At distance λ from the trajectory (same time), σ is the threshold.
+        let s = g.query(&[0.10, 0.05], g.times()[10]);
+        assert_eq!(s.node, 10);
+        assert!((s.sigma - g.sigma_threshold()).abs() < 1e-12);
+        // A NaN query does not panic: no correlation at all.
+        let s = g.query(&[f64::NAN, 0.0], f64::NAN);
+        assert_eq!((s.node, s.sigma), (0, 1.0));
+        // The end is its own goal.
+        let s = g.query(&[0.49, 0.0], g.times()[49]);
+        assert_eq!((s.node, s.label), (49, 49));
+        assert!(s.sigma < 1.0);
+    }
+
+    #[test]
+    fn bad_input_is_rejected() {
+        let p = GgpParams::default();
+        assert_eq!(
+            Ggp::<2>::new(vec![], vec![], p).unwrap_err(),
+            GgpError::Empty
+        );
+        assert!(matches!(
+            Ggp::new(vec![[0.0, 0.0]; 2], vec![1.0, 0.5], p),
+            Err(GgpError::BadTime { index: 1 })
+        ));
+        let bad = GgpParams {
+            lambda_pose: 0.0,
+            ..p
+        };
+        assert!(Ggp::new(vec![[0.0, 0.0]], vec![0.0], bad).is_err());
+        assert!(Ggp::new(vec![[f64::NAN, 0.0]], vec![0.0], p).is_err());
+    }
+}

@@ -1,0 +1,13 @@
+//! Movement primitives: kernels, the Graph Gaussian Process (GGP), the full-GP baseline, and
+//! demonstrations with their file formats.
+
+pub mod demo;
+pub mod ggp;
+pub mod gp;
+pub mod kdtree;
+pub mod kernel;
+pub mod letters;
+
+pub use demo::{DemoError, Demonstration};
+pub use ggp::{Ggp, GgpError, GgpParams, Selection, StateKind};
+pub use kernel::Kernel;
