@@ -10,10 +10,12 @@ pub mod mujoco;
 pub mod app;
 pub mod control;
 mod error;
+pub mod execution;
 pub mod experiment;
 pub mod io;
 pub mod policy;
 pub mod robot;
 pub mod scene;
+pub mod teacher;
 
 pub use error::Error;

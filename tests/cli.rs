@@ -227,3 +227,136 @@ fn model_info_reports_masses_limits_and_objects() {
     assert_eq!(v["objects"][0]["mass_kg"].as_f64(), Some(2.0));
     assert_eq!(v["targets"][0]["name"], "crate_place");
 }
+
+fn recordings() -> std::path::PathBuf {
+    common::repo_path("../shared/data/simple-recordings")
+}
+
+#[test]
+fn teach_execute_and_correct_from_the_command_line() {
+    let dir = std::env::temp_dir().join(format!("simple-cli-session-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let wp = dir.join("waypoints.csv");
+    std::fs::write(&wp, "x_m,y_m,z_m\n0.45,0.0,0.35\n0.5,-0.1,0.3\n").unwrap();
+    let demo = dir.join("taught.npz");
+    let out = simple()
+        .args(["teach"])
+        .arg(scene_path("dual_panda"))
+        .args(["--arm", "right", "--seed", "4", "--path"])
+        .arg(&wp)
+        .arg("--out")
+        .arg(&demo)
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // The taught .npz ends near the last waypoint (the hand pulled the arm there).
+    let rec =
+        simple_bimanual::policy::Recording::read(&demo, 30.0, simple_bimanual::scene::Side::Right)
+            .unwrap();
+    let end = rec.arms[0].1.positions.last().copied().unwrap();
+    let d =
+        ((end[0] - 0.5f64).powi(2) + (end[1] + 0.1f64).powi(2) + (end[2] - 0.3f64).powi(2)).sqrt();
+    assert!(d < 0.02, "taught path ends {d} m from the last waypoint");
+
+    let run = dir.join("run");
+    let out = simple()
+        .args(["execute"])
+        .arg(scene_path("dual_panda"))
+        .arg(format!("--demo=right={}", demo.display()))
+        .arg("--out")
+        .arg(&run)
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(run.join("trajectory.csv")).unwrap();
+    let header = text.lines().next().unwrap();
+    assert!(header
+        .starts_with("t,arm,x,y,z,qw,qx,qy,qz,goal_x,goal_y,goal_z,k_lin,sigma,time_belief,f_ext"));
+    assert!(text.lines().count() > 100);
+    assert!(run.join("manifest.json").is_file() && run.join("executed.csv").is_file());
+
+    let corrected = dir.join("corrected.csv");
+    let out = simple()
+        .args(["correct"])
+        .arg(scene_path("dual_panda"))
+        .arg(format!("--demo=right={}", demo.display()))
+        .args(["--push", "right:0.5:2:0,0.04,0", "--out"])
+        .arg(&corrected)
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(corrected.is_file());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn bad_demonstration_files_exit_2_and_write_nothing() {
+    let dir = std::env::temp_dir().join(format!("simple-cli-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let header = "t_s,x_m,y_m,z_m,qw,qx,qy,qz,gripper_m\n";
+    let row = |t: f64| format!("{t},0.5,0,0.4,0,1,0,0,0\n");
+    let cases = [
+        (
+            "missing_column.csv",
+            "t_s,x_m,y_m,qw,qx,qy,qz,gripper_m\n0,0,0,1,0,0,0,0\n".to_owned(),
+            "z_m",
+        ),
+        (
+            "nan.csv",
+            format!("{header}{}0.1,nan,0,0.4,0,1,0,0,0\n", row(0.0)),
+            "finite",
+        ),
+        ("empty.csv", String::new(), ""),
+        (
+            "time.csv",
+            format!("{header}{}{}", row(0.2), row(0.1)),
+            "time",
+        ),
+    ];
+    for (name, text, needle) in cases {
+        let file = dir.join(name);
+        std::fs::write(&file, text).unwrap();
+        let out_dir = dir.join(format!("out-{name}"));
+        let out = simple()
+            .args(["execute"])
+            .arg(scene_path("dual_panda"))
+            .arg(format!("--demo=right={}", file.display()))
+            .arg("--out")
+            .arg(&out_dir)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{name}: {err}");
+        assert!(err.contains(needle) && err.contains(name), "{name}: {err}");
+        assert!(!out_dir.exists(), "{name}: output was written");
+    }
+    let out = simple()
+        .args(["execute"])
+        .arg(scene_path("dual_panda"))
+        .arg(format!(
+            "--demo=right={}",
+            recordings().join("dual_last.npz").display()
+        ))
+        .args(["--rate", "-3", "--out"])
+        .arg(dir.join("out-rate"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(!dir.join("out-rate").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -56,6 +56,12 @@ fn check<const D: usize>(seed: u64, cases: usize) {
             },
             lambda_pose: rng.uniform(0.01, 0.2),
             lambda_time: rng.uniform(0.01, 0.2),
+            // Half the cases with the capped time cost, half with the plain product kernel.
+            time_cost_cap: if case % 6 < 3 {
+                Some(rng.uniform(0.3, 3.0))
+            } else {
+                None
+            },
         };
         let ggp = Ggp::new(points.clone(), times.clone(), params).unwrap();
         let t_end = *times.last().unwrap();

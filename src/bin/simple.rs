@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+use simple_bimanual::app::session_cmd::{ActionArg, DemoArg};
 use simple_bimanual::app::{self, CliError};
 use simple_bimanual::scene::Side;
 
@@ -25,6 +26,78 @@ enum Command {
     /// Inspect MJCF models: load, summarise, forward kinematics.
     #[command(subcommand)]
     Model(ModelCommand),
+    /// Kinesthetic teaching: the simulated teacher drags one arm (in teaching mode) along
+    /// waypoints; the recording at --rate is written as the demonstration (our CSV, or the
+    /// authors' .npz if OUT ends in .npz). Positions are in the arm's base frame.
+    Teach {
+        /// The scene, e.g. models/dual_panda.xml.
+        scene: PathBuf,
+        /// The arm to teach: left or right.
+        #[arg(long, value_parser = parse_side)]
+        arm: Side,
+        /// Waypoints CSV: columns x_m, y_m, z_m in the arm's base frame (m), optionally qw,
+        /// qx, qy, qz for the orientation the hand holds there.
+        #[arg(long)]
+        path: PathBuf,
+        /// Seed of the teacher's per-trial variation (speed ±10 %, tremor phase).
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Recording rate, Hz.
+        #[arg(long, default_value_t = 30.0)]
+        rate: f64,
+        /// Output demonstration file (.csv or .npz).
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Execute demonstrations with the SIMPLe policy (pose + time-belief GGP at --rate,
+    /// impedance control at 1 kHz), each arm from its demonstration's start pose. Writes
+    /// OUT/trajectory.csv (t, arm, x, y, z, qw, qx, qy, qz, goal_x, goal_y, goal_z, k_lin, sigma,
+    /// time_belief, f_ext, phase; base-frame m, s, N/m, N), OUT/executed.csv and
+    /// OUT/manifest.json.
+    Execute {
+        /// The scene, e.g. models/dual_panda.xml.
+        scene: PathBuf,
+        /// ARM=FILE, once per arm: our CSV or an authors' .npz (dual files give both arms).
+        #[arg(long = "demo", required = true)]
+        demos: Vec<DemoArg>,
+        /// Sample rate of .npz files and policy rate, Hz.
+        #[arg(long, default_value_t = 30.0)]
+        rate: f64,
+        /// Couple the two arms with the paper's spring–damper (eq. 16–17).
+        #[arg(long)]
+        coupled: bool,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Active teaching: execute while the teacher pushes or holds an arm, and write what the
+    /// arms did as the new demonstration (our CSV, or .npz).
+    Correct {
+        /// The scene.
+        scene: PathBuf,
+        /// ARM=FILE, once per arm.
+        #[arg(long = "demo", required = true)]
+        demos: Vec<DemoArg>,
+        /// ARM:START:END:DX,DY,DZ — push the arm by this offset (m, world frame) relative to
+        /// its attractor between START and END (s of execution).
+        #[arg(long = "push")]
+        pushes: Vec<ActionArg>,
+        /// ARM:START:END — hold the arm still between START and END (s).
+        #[arg(long = "hold")]
+        holds: Vec<ActionArg>,
+        /// Seed of the teacher's variation.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Sample rate of .npz files and policy rate, Hz.
+        #[arg(long, default_value_t = 30.0)]
+        rate: f64,
+        /// Couple the two arms (eq. 16–17).
+        #[arg(long)]
+        coupled: bool,
+        /// Output demonstration file.
+        #[arg(long)]
+        out: PathBuf,
+    },
 }
 
 #[derive(Subcommand, Debug)]
@@ -77,6 +150,31 @@ fn run(cli: Cli) -> Result<String, CliError> {
         Command::Model(ModelCommand::Fk { scene, arm, q }) => app::model_cmd::fk(&scene, arm, &q),
         Command::Model(ModelCommand::Info { scene }) => app::model_cmd::info(&scene),
         Command::Model(ModelCommand::Generate { out }) => app::model_cmd::generate(&out),
+        Command::Teach {
+            scene,
+            arm,
+            path,
+            seed,
+            rate,
+            out,
+        } => app::session_cmd::teach(&scene, arm, &path, seed, rate, &out),
+        Command::Execute {
+            scene,
+            demos,
+            rate,
+            coupled,
+            out,
+        } => app::session_cmd::execute(&scene, &demos, rate, coupled, &out),
+        Command::Correct {
+            scene,
+            demos,
+            pushes,
+            holds,
+            seed,
+            rate,
+            coupled,
+            out,
+        } => app::session_cmd::correct(&scene, &demos, &pushes, &holds, seed, rate, coupled, &out),
     }
 }
 

@@ -16,4 +16,4 @@ pub use impedance::{
 };
 pub use limits::{JointLimits, TorqueRateLimiter};
 pub use pose_error::orientation_error;
-pub use stiffness::{regulation_factor, BlockLimits, Principal, SafetyLimits};
+pub use stiffness::{regulation_factor, BlockLimits, Principal, SafetyLimits, PAPER_STIFFNESS};

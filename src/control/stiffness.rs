@@ -52,6 +52,8 @@ pub const PAPER_STIFFNESS_LINEAR: f64 = 600.0;
 pub const PAPER_STIFFNESS_ANGULAR: f64 = 30.0;
 pub const PAPER_DISPLACEMENT_LINEAR: f64 = 0.05;
 pub const PAPER_DISPLACEMENT_ANGULAR: f64 = 0.15;
+/// (linear N/m, angular Nm/rad).
+pub const PAPER_STIFFNESS: (f64, f64) = (PAPER_STIFFNESS_LINEAR, PAPER_STIFFNESS_ANGULAR);
 
 impl Default for SafetyLimits {
     fn default() -> SafetyLimits {

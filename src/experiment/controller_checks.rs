@@ -173,26 +173,8 @@ impl<'m> Harness<'m> {
         self.ext_force[arm] = f.norm();
     }
 
-    /// The summed contact force on arm `i`'s end-effector body, world frame, N.
     fn ee_contact_force(&self, i: usize) -> Vector3<f64> {
-        let data = &self.robot.data;
-        let model = data.model();
-        let ee_body = model.site_body(self.robot.arms()[i].ee);
-        let mut total = Vector3::zeros();
-        for (k, c) in data.contacts().iter().enumerate() {
-            let (g1, g2) = c.geoms();
-            let (b1, b2) = (model.geom_body(g1), model.geom_body(g2));
-            if b1 != ee_body && b2 != ee_body {
-                continue;
-            }
-            let f = data.contact_force(k).unwrap_or_default();
-            let frame = nalgebra::Matrix3::from_row_slice(&c.frame());
-            // The contact frame's rows are its axes in the world; the force acts on geom2
-            // along +normal, so it acts on geom1 along −normal.
-            let world = frame.transpose() * Vector3::new(f[0], f[1], f[2]);
-            total += if b1 == ee_body { -world } else { world };
-        }
-        total
+        self.robot.ee_contact_force(i)
     }
 
     /// Runs `duration` seconds of control cycles.

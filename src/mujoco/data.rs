@@ -274,6 +274,10 @@ impl<'m> Data<'m> {
         let (p, n) = (self.raw().ctrl, self.model.nu());
         self.array_mut(p, n)
     }
+    /// Actuator lengths (nu): the joint or tendon position each actuator acts on, m or rad.
+    pub fn actuator_length(&self) -> &[f64] {
+        self.array(self.raw().actuator_length, self.model.nu())
+    }
     /// Bias forces (nv): gravity, Coriolis and centrifugal, i.e. `mj_rne` at zero acceleration.
     pub fn qfrc_bias(&self) -> &[f64] {
         self.array(self.raw().qfrc_bias, self.model.nv())

@@ -48,6 +48,16 @@ pub struct GgpParams {
     pub lambda_pose: f64,
     /// λ_t, s: 0.05 (paper).
     pub lambda_time: f64,
+    /// Cap on the time part of the cost −ln k_t, i.e. a floor e^{−cap} on the time kernel:
+    /// a node far from the time belief is penalised by at most this much, so a pose match
+    /// can still win there. Without it (`None`, the plain product kernel) the time term
+    /// dominates whenever the demonstration moves slower than λ_x / λ_t (1 m/s by default):
+    /// the time belief then keeps running ahead of an arm that is held still. The authors'
+    /// code clips the time term at 1 (simple-reference.md §2); we use 2 (k_t ≥ e⁻²): with 1,
+    /// an arm that lags 5 cm behind its goal can already match an earlier pass of the path
+    /// and loop (seen in coupled execution of the dual recording); with 3 or more a held arm's
+    /// belief runs ahead as without a cap (tests/execution.rs).
+    pub time_cost_cap: Option<f64>,
 }
 
 impl Default for GgpParams {
@@ -58,6 +68,7 @@ impl Default for GgpParams {
             kernel_time: Kernel::NegExp,
             lambda_pose: 0.05,
             lambda_time: 0.05,
+            time_cost_cap: Some(2.0),
         }
     }
 }
@@ -131,7 +142,11 @@ impl<const D: usize> Ggp<D> {
         if let Some(i) = points.iter().position(|p| p.iter().any(|v| !v.is_finite())) {
             return Err(GgpError::BadPosition { index: i });
         }
-        let tree = (params.state == StateKind::Pose).then(|| KdTree::new(&points));
+        // The tree serves pose-only queries, and pose + time ones when the time cost is capped
+        // (then a node far in time can win on pose alone).
+        let needs_tree = params.state == StateKind::Pose
+            || (params.state == StateKind::PoseTime && params.time_cost_cap.is_some());
+        let tree = needs_tree.then(|| KdTree::new(&points));
         Ok(Ggp {
             params,
             points,
@@ -194,11 +209,22 @@ impl<const D: usize> Ggp<D> {
             .cost_sq(dist2(x, &self.points[i]), self.params.lambda_pose)
     }
 
+    /// The uncapped time cost (monotone in |t_i − t_b|).
     #[inline]
-    fn time_cost(&self, t_b: f64, i: usize) -> f64 {
+    fn raw_time_cost(&self, t_b: f64, i: usize) -> f64 {
         self.params
             .kernel_time
             .cost((self.times[i] - t_b).abs(), self.params.lambda_time)
+    }
+
+    #[inline]
+    fn cap(&self) -> f64 {
+        self.params.time_cost_cap.unwrap_or(f64::INFINITY)
+    }
+
+    #[inline]
+    fn time_cost(&self, t_b: f64, i: usize) -> f64 {
+        self.raw_time_cost(t_b, i).min(self.cap())
     }
 
     /// The canonical cost of node i: the quantity both query paths minimise.
@@ -227,7 +253,7 @@ impl<const D: usize> Ggp<D> {
     /// `x` ignored by a time-only one). Equal to [`Ggp::query_brute`].
     pub fn query(&self, x: &[f64; D], t_b: f64) -> Selection {
         match (self.params.state, &self.tree) {
-            (StateKind::Pose, Some(tree)) => {
+            (StateKind::Pose, Some(tree)) if !self.is_empty() => {
                 let (i, c) = tree
                     .nearest(x, self.params.kernel_pose, self.params.lambda_pose)
                     .unwrap_or((usize::MAX, f64::INFINITY));
@@ -239,30 +265,68 @@ impl<const D: usize> Ggp<D> {
 
     /// Scans outward from the time belief in time order. Every node's cost is at least its
     /// time cost, which grows monotonically away from t_b, so each direction stops once the
-    /// time cost alone exceeds the best total.
+    /// time cost alone exceeds the best total. With a cap on the time cost, the nodes whose
+    /// time cost reaches the cap (outside the window around t_b) all pay exactly the cap, so
+    /// the best of them is the pose-nearest one outside the window, from the k-d tree.
     fn scan_from_time(&self, x: &[f64; D], t_b: f64) -> Selection {
         let n = self.times.len();
+        let cap = self.cap();
         let start = self.times.partition_point(|&t| t < t_b);
         let mut best = (usize::MAX, f64::INFINITY);
-        let consider = |i: usize, best: &mut (usize, f64)| {
-            let c = self.cost(x, t_b, i);
+        let consider = |i: usize, c: f64, best: &mut (usize, f64)| {
             if c < best.1 || (c == best.1 && i < best.0) {
                 *best = (i, c);
             }
         };
-        // Upwards from the first node at or after t_b.
+        // Upwards from the first node at or after t_b, then downwards from the one before.
         for i in start..n {
-            if self.time_cost(t_b, i) > best.1 {
+            let tc = self.raw_time_cost(t_b, i);
+            if tc > best.1 || tc >= cap {
                 break;
             }
-            consider(i, &mut best);
+            consider(i, self.cost(x, t_b, i), &mut best);
         }
-        // Downwards from the last node before t_b.
         for i in (0..start).rev() {
-            if self.time_cost(t_b, i) > best.1 {
+            let tc = self.raw_time_cost(t_b, i);
+            if tc > best.1 || tc >= cap {
                 break;
             }
-            consider(i, &mut best);
+            consider(i, self.cost(x, t_b, i), &mut best);
+        }
+        if cap.is_finite() && best.1 >= cap {
+            // The window of nodes whose time cost is below the cap: [lo, hi).
+            let hi = (start..n)
+                .find(|&i| self.raw_time_cost(t_b, i) >= cap)
+                .unwrap_or(n);
+            let lo = (0..start)
+                .rev()
+                .find(|&i| self.raw_time_cost(t_b, i) >= cap)
+                .map_or(0, |i| i + 1);
+            let outside = match self.params.state {
+                StateKind::Time => {
+                    let i = if lo > 0 {
+                        Some(0)
+                    } else if hi < n {
+                        Some(hi)
+                    } else {
+                        None
+                    };
+                    i.map(|i| (i, cap))
+                }
+                _ => self.tree.as_ref().and_then(|tree| {
+                    tree.nearest_outside(
+                        x,
+                        self.params.kernel_pose,
+                        self.params.lambda_pose,
+                        lo,
+                        hi,
+                    )
+                    .map(|(i, pose)| (i, pose + cap))
+                }),
+            };
+            if let Some((i, c)) = outside {
+                consider(i, c, &mut best);
+            }
         }
         self.selection(best.0, best.1)
     }

@@ -104,21 +104,38 @@ impl<const D: usize> KdTree<D> {
     /// The point of least `kernel.cost_sq(d², λ)` to `x`, as (original index, cost); ties go
     /// to the lowest index. `None` for an empty tree.
     pub fn nearest(&self, x: &[f64; D], kernel: Kernel, lambda: f64) -> Option<(usize, f64)> {
-        self.least(x, &|d2| kernel.cost_sq(d2, lambda))
+        self.least(x, &|d2| kernel.cost_sq(d2, lambda), &|_| true)
+    }
+
+    /// Like [`KdTree::nearest`], among the points whose original index is outside `lo..hi`.
+    pub fn nearest_outside(
+        &self,
+        x: &[f64; D],
+        kernel: Kernel,
+        lambda: f64,
+        lo: usize,
+        hi: usize,
+    ) -> Option<(usize, f64)> {
+        self.least(x, &|d2| kernel.cost_sq(d2, lambda), &|i| i < lo || i >= hi)
     }
 
     /// The nearest point to `x` as (original index, squared distance).
     pub fn nearest_dist2(&self, x: &[f64; D]) -> Option<(usize, f64)> {
-        self.least(x, &|d2| d2)
+        self.least(x, &|d2| d2, &|_| true)
     }
 
     /// The point of least `cost(d²)` for a cost non-decreasing in d².
-    fn least(&self, x: &[f64; D], cost: &impl Fn(f64) -> f64) -> Option<(usize, f64)> {
+    fn least(
+        &self,
+        x: &[f64; D],
+        cost: &impl Fn(f64) -> f64,
+        keep: &impl Fn(usize) -> bool,
+    ) -> Option<(usize, f64)> {
         if self.nodes.is_empty() {
             return None;
         }
         let mut best = (u32::MAX, f64::INFINITY);
-        self.search(0, x, cost, &mut best);
+        self.search(0, x, cost, keep, &mut best);
         (best.0 != u32::MAX).then_some((best.0 as usize, best.1))
     }
 
@@ -127,13 +144,17 @@ impl<const D: usize> KdTree<D> {
         node: u32,
         x: &[f64; D],
         cost_of: &impl Fn(f64) -> f64,
+        keep: &impl Fn(usize) -> bool,
         best: &mut (u32, f64),
     ) {
         match self.nodes[node as usize] {
             KdNode::Leaf { start, end } => {
                 for p in start..end {
-                    let cost = cost_of(dist2(x, &self.points[p as usize]));
                     let i = self.index[p as usize];
+                    if !keep(i as usize) {
+                        continue;
+                    }
+                    let cost = cost_of(dist2(x, &self.points[p as usize]));
                     if cost < best.1 || (cost == best.1 && i < best.0) {
                         *best = (i, cost);
                     }
@@ -151,11 +172,11 @@ impl<const D: usize> KdTree<D> {
                 } else {
                     (right, left)
                 };
-                self.search(near, x, cost_of, best);
+                self.search(near, x, cost_of, keep, best);
                 // Any point beyond the plane is at least |delta| away; costs are monotone in
                 // the distance, so the far side can only tie or win if this bound does.
                 if cost_of(delta * delta) <= best.1 {
-                    self.search(far, x, cost_of, best);
+                    self.search(far, x, cost_of, keep, best);
                 }
             }
         }

@@ -7,7 +7,9 @@ pub mod gp;
 pub mod kdtree;
 pub mod kernel;
 pub mod letters;
+pub mod recording;
 
 pub use demo::{DemoError, Demonstration};
 pub use ggp::{Ggp, GgpError, GgpParams, Selection, StateKind};
 pub use kernel::Kernel;
+pub use recording::{ArmDemo, Recording};

@@ -16,8 +16,8 @@ pub struct Robot<'m> {
     states: Vec<ArmState>,
     pub controller: Controller,
     torques: Vec<ArmTorque>,
-    /// External forces to apply at each end-effector this step (e.g. a hand), N.
-    ee_forces: Vec<Vector3<f64>>,
+    /// External force (N) and torque (Nm) to apply at each end-effector (e.g. a hand).
+    ee_wrenches: Vec<(Vector3<f64>, Vector3<f64>)>,
 }
 
 impl<'m> Robot<'m> {
@@ -39,7 +39,7 @@ impl<'m> Robot<'m> {
             states: vec![ArmState::default(); n],
             controller,
             torques: Vec::new(),
-            ee_forces: vec![Vector3::zeros(); n],
+            ee_wrenches: vec![(Vector3::zeros(), Vector3::zeros()); n],
         };
         robot.refresh()?;
         robot.torques = vec![ArmTorque::default(); n];
@@ -68,7 +68,34 @@ impl<'m> Robot<'m> {
 
     /// Sets the external force on arm `i`'s end-effector for the following steps, N.
     pub fn set_ee_force(&mut self, i: usize, force: Vector3<f64>) {
-        self.ee_forces[i] = force;
+        self.ee_wrenches[i] = (force, Vector3::zeros());
+    }
+
+    /// Sets the external force (N) and torque (Nm) on arm `i`'s end-effector.
+    pub fn set_ee_wrench(&mut self, i: usize, force: Vector3<f64>, torque: Vector3<f64>) {
+        self.ee_wrenches[i] = (force, torque);
+    }
+
+    /// The summed contact force on arm `i`'s end-effector body, world frame, N.
+    pub fn ee_contact_force(&self, i: usize) -> Vector3<f64> {
+        let data = &self.data;
+        let model = data.model();
+        let ee_body = model.site_body(self.reader.arms()[i].ee);
+        let mut total = Vector3::zeros();
+        for (k, c) in data.contacts().iter().enumerate() {
+            let (g1, g2) = c.geoms();
+            let (b1, b2) = (model.geom_body(g1), model.geom_body(g2));
+            if b1 != ee_body && b2 != ee_body {
+                continue;
+            }
+            let f = data.contact_force(k).unwrap_or_default();
+            let frame = nalgebra::Matrix3::from_row_slice(&c.frame());
+            // The contact frame's rows are its axes in the world; the force acts on geom2
+            // along +normal, hence on geom1 along −normal.
+            let world = frame.transpose() * Vector3::new(f[0], f[1], f[2]);
+            total += if b1 == ee_body { -world } else { world };
+        }
+        total
     }
 
     /// One control cycle.
@@ -95,10 +122,10 @@ impl<'m> Robot<'m> {
         let model = self.data.model();
         for (i, arm) in self.reader.arms().iter().enumerate() {
             let body = model.site_body(arm.ee);
-            let f = self.ee_forces[i];
+            let (f, tau) = self.ee_wrenches[i];
             let com = Vector3::from(self.data.body_com(body));
             let lever = self.states[i].pos - com;
-            let torque = lever.cross(&f);
+            let torque = lever.cross(&f) + tau;
             let x = self.data.xfrc_applied_mut();
             let b = 6 * body.index();
             x[b..b + 3].copy_from_slice(f.as_slice());

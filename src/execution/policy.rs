@@ -1,0 +1,124 @@
+//! [`ArmPolicy`]: one arm's pose + time-belief GGP over its demonstration, in the arm's base
+//! frame, with the orientation and gripper labels, updated at the policy rate.
+
+use nalgebra::{Isometry3, Point3, Quaternion, UnitQuaternion, Vector3};
+
+use crate::control::regulation_factor;
+use crate::policy::{ArmDemo, Ggp, GgpError, GgpParams};
+
+/// What the policy commands after an update.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PolicyOut {
+    /// The attractor, world frame, m.
+    pub goal_world: Vector3<f64>,
+    pub goal_rot_world: UnitQuaternion<f64>,
+    /// Gripper width, m.
+    pub gripper: f64,
+    pub sigma: f64,
+    /// Eq. 15's stiffness factor.
+    pub beta: f64,
+    /// The time belief after this update, s.
+    pub time_belief: f64,
+    pub node: usize,
+}
+
+#[derive(Debug, Clone)]
+pub struct ArmPolicy {
+    demo: ArmDemo,
+    ggp: Ggp<3>,
+    base: Isometry3<f64>,
+    t_b: f64,
+    last: PolicyOut,
+}
+
+fn unit(q: [f64; 4]) -> UnitQuaternion<f64> {
+    UnitQuaternion::from_quaternion(Quaternion::new(q[0], q[1], q[2], q[3]))
+}
+
+impl ArmPolicy {
+    /// `demo` is in the arm's base frame; `base` maps that frame to the world.
+    pub fn new(
+        demo: ArmDemo,
+        base: Isometry3<f64>,
+        params: GgpParams,
+    ) -> Result<ArmPolicy, GgpError> {
+        let ggp = Ggp::new(demo.positions.clone(), demo.times.clone(), params)?;
+        let mut p = ArmPolicy {
+            t_b: demo.times[0],
+            last: PolicyOut {
+                goal_world: Vector3::zeros(),
+                goal_rot_world: UnitQuaternion::identity(),
+                gripper: 0.0,
+                sigma: 0.0,
+                beta: 1.0,
+                time_belief: demo.times[0],
+                node: 0,
+            },
+            demo,
+            ggp,
+            base,
+        };
+        let (pos, rot) = p.start_pose_world();
+        p.last.goal_world = pos;
+        p.last.goal_rot_world = rot;
+        Ok(p)
+    }
+
+    pub fn demo(&self) -> &ArmDemo {
+        &self.demo
+    }
+
+    fn pose_world(&self, i: usize) -> (Vector3<f64>, UnitQuaternion<f64>) {
+        let p = self.base * Point3::from(Vector3::from(self.demo.positions[i]));
+        let q = self
+            .demo
+            .orientations
+            .as_ref()
+            .map_or(UnitQuaternion::identity(), |o| unit(o[i]));
+        (p.coords, self.base.rotation * q)
+    }
+
+    pub fn start_pose_world(&self) -> (Vector3<f64>, UnitQuaternion<f64>) {
+        self.pose_world(0)
+    }
+
+    pub fn end_pose_world(&self) -> (Vector3<f64>, UnitQuaternion<f64>) {
+        self.pose_world(self.demo.len() - 1)
+    }
+
+    /// Back to the start of the demonstration (time belief at its first sample).
+    pub fn reset(&mut self) {
+        self.t_b = self.demo.times[0];
+        self.last.time_belief = self.t_b;
+        self.last.node = 0;
+    }
+
+    /// One policy step at the end-effector position `ee_world`: select the node, take its
+    /// label as the goal and the goal's time as the new time belief, and regulate β by σ.
+    pub fn update(&mut self, ee_world: &Vector3<f64>) -> PolicyOut {
+        let x = self.base.inverse() * Point3::from(*ee_world);
+        let sel = self.ggp.query(&[x.x, x.y, x.z], self.t_b);
+        self.t_b = self.ggp.label_time(&sel);
+        let (goal, rot) = self.pose_world(sel.label);
+        self.last = PolicyOut {
+            goal_world: goal,
+            goal_rot_world: rot,
+            gripper: self.demo.gripper.as_ref().map_or(0.0, |g| g[sel.label]),
+            sigma: sel.sigma,
+            beta: regulation_factor(sel.sigma, self.ggp.sigma_threshold()),
+            time_belief: self.t_b,
+            node: sel.node,
+        };
+        self.last
+    }
+
+    pub fn last(&self) -> &PolicyOut {
+        &self.last
+    }
+
+    /// Whether the last update selected the final node or its predecessor (whose label is
+    /// the final node).
+    pub fn at_end(&self) -> bool {
+        self.last.node + 2 >= self.demo.len()
+    }
+}
