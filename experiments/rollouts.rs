@@ -8,7 +8,7 @@ use std::process::ExitCode;
 use clap::Parser;
 use simple_bimanual::experiment::parallel::default_jobs;
 use simple_bimanual::experiment::rollouts::{write_all, RolloutParams, Variant};
-use simple_bimanual::policy::{letters, Demonstration, Kernel};
+use simple_bimanual::policy::{letters, Kernel};
 
 /// Rollouts of a GGP from the demonstration's start (paper §III-E, Fig. 6). Writes
 /// summary.csv (variant, rollouts, steps, final_err_mean, final_err_max, path_rmse,
@@ -65,15 +65,12 @@ fn non_negative(s: &str) -> Result<f64, String> {
 
 fn main() -> ExitCode {
     let args = Args::parse();
-    let (demo, name) = match &args.demo {
-        None => (letters::letter_b(), "builtin:B".to_owned()),
-        Some(path) => match Demonstration::<2>::read_csv(path) {
-            Ok(d) => (d, path.display().to_string()),
-            Err(e) => {
-                eprintln!("error: {e}");
-                return ExitCode::from(2);
-            }
-        },
+    let (demo, name) = match letters::demo_or_builtin_b(args.demo.as_deref()) {
+        Ok(d) => d,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
     };
     let mut params = RolloutParams {
         rollouts: args.rollouts as usize,

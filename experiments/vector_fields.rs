@@ -7,7 +7,7 @@ use std::process::ExitCode;
 
 use clap::Parser;
 use simple_bimanual::experiment::vector_fields::{write_all, FieldParams};
-use simple_bimanual::policy::{letters, Demonstration};
+use simple_bimanual::policy::letters;
 
 /// GP vs GGP vector fields and time-belief fields on a 2-D demonstration. Writes field.csv
 /// (field, t_b_s, x, y, u, v, uncertainty), demo.csv, manifest.json, gp_vs_ggp.svg/.png and
@@ -31,15 +31,12 @@ struct Args {
 
 fn main() -> ExitCode {
     let args = Args::parse();
-    let (demo, name) = match &args.demo {
-        None => (letters::letter_b(), "builtin:B".to_owned()),
-        Some(path) => match Demonstration::<2>::read_csv(path) {
-            Ok(d) => (d, path.display().to_string()),
-            Err(e) => {
-                eprintln!("error: {e}");
-                return ExitCode::from(2);
-            }
-        },
+    let (demo, name) = match letters::demo_or_builtin_b(args.demo.as_deref()) {
+        Ok(d) => d,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
     };
     let params = FieldParams {
         grid: args.grid as usize,

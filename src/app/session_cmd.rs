@@ -355,7 +355,6 @@ pub fn correct(
     let model = load_model(scene)?;
     let params = session_params(rate, coupled)?;
     let arm_demos = load_demos(demos, rate)?;
-    let index = |s: Side| Side::BOTH.iter().position(|x| *x == s).expect("two sides");
     let mut teacher = Teacher::new(
         HandParams::default(),
         Vec::new(),
@@ -366,7 +365,7 @@ pub fn correct(
             .offset
             .ok_or_else(|| CliError::bad_input("--push needs an offset DX,DY,DZ"))?;
         teacher.push(Action {
-            arm: index(p.side),
+            arm: p.side.index(),
             start_s: p.start_s,
             end_s: p.end_s,
             kind: ActionKind::Push {
@@ -377,7 +376,7 @@ pub fn correct(
     }
     for h in holds {
         teacher.push(Action {
-            arm: index(h.side),
+            arm: h.side.index(),
             start_s: h.start_s,
             end_s: h.end_s,
             kind: ActionKind::Hold,

@@ -86,6 +86,17 @@ pub fn letter_b() -> Demonstration<2> {
     normalise(&resample(&poly, B_SAMPLES), 1.5)
 }
 
+/// The demonstration of a 2-D study: the CSV at `path` (columns t, x, y) if given, else the
+/// built-in B; with the name the manifest records.
+pub fn demo_or_builtin_b(
+    path: Option<&Path>,
+) -> Result<(Demonstration<2>, String), super::DemoError> {
+    match path {
+        None => Ok((letter_b(), "builtin:B".to_owned())),
+        Some(p) => Ok((Demonstration::read_csv(p)?, p.display().to_string())),
+    }
+}
+
 /// Folder of Debian's `hershey-fonts-data`.
 pub const HERSHEY_DIR: &str = "/usr/share/hershey-fonts";
 

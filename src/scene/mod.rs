@@ -43,6 +43,14 @@ impl Side {
             Side::Right => "right",
         }
     }
+
+    /// Position in [`Side::BOTH`]: the arm's index in a dual-arm session (left 0, right 1).
+    pub fn index(self) -> usize {
+        match self {
+            Side::Left => 0,
+            Side::Right => 1,
+        }
+    }
 }
 
 impl std::str::FromStr for Side {
