@@ -164,10 +164,19 @@ pub fn execute(
     demos: &[DemoArg],
     rate: f64,
     coupled: bool,
+    log_rate: f64,
     out: &Path,
 ) -> Result<String, CliError> {
     let model = load_model(scene)?;
-    let params = session_params(rate, coupled)?;
+    if !(log_rate.is_finite() && log_rate > 0.0 && log_rate <= 1000.0) {
+        return Err(CliError::bad_input(format!(
+            "--log-rate {log_rate}: expected 0 < rate ≤ 1000 Hz"
+        )));
+    }
+    let params = SessionParams {
+        log_rate_hz: log_rate,
+        ..session_params(rate, coupled)?
+    };
     let arm_demos = load_demos(demos, rate)?;
     let result = run_session(&model, arm_demos, Teacher::idle(), params.clone())?;
     std::fs::create_dir_all(out)

@@ -66,6 +66,9 @@ enum Command {
         /// Couple the two arms with the paper's spring–damper (eq. 16–17).
         #[arg(long)]
         coupled: bool,
+        /// Rate of trajectory.csv, Hz; 1000 logs every control step.
+        #[arg(long, default_value_t = 50.0)]
+        log_rate: f64,
         /// Output folder.
         #[arg(long)]
         out: PathBuf,

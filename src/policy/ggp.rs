@@ -237,8 +237,24 @@ impl<const D: usize> Ggp<D> {
         }
     }
 
-    /// The reference O(n) scan: least cost, ties to the lowest index.
+    /// The reference O(n) scan: least cost, ties to the lowest index. For a pose-only GGP the
+    /// comparison is on the squared distance, of which the cost is a monotone function (so the
+    /// argmin is the same, and no square root is needed per node).
     pub fn query_brute(&self, x: &[f64; D], t_b: f64) -> Selection {
+        if self.params.state == StateKind::Pose {
+            let mut best = (usize::MAX, f64::INFINITY);
+            for (i, p) in self.points.iter().enumerate() {
+                let d2 = dist2(x, p);
+                if d2 < best.1 || (d2 == best.1 && i < best.0) {
+                    best = (i, d2);
+                }
+            }
+            let cost = self
+                .params
+                .kernel_pose
+                .cost_sq(best.1, self.params.lambda_pose);
+            return self.selection(best.0, cost);
+        }
         let mut best = (usize::MAX, f64::INFINITY);
         for i in 0..self.points.len() {
             let c = self.cost(x, t_b, i);
@@ -253,12 +269,13 @@ impl<const D: usize> Ggp<D> {
     /// `x` ignored by a time-only one). Equal to [`Ggp::query_brute`].
     pub fn query(&self, x: &[f64; D], t_b: f64) -> Selection {
         match (self.params.state, &self.tree) {
-            (StateKind::Pose, Some(tree)) if !self.is_empty() => {
-                let (i, c) = tree
-                    .nearest(x, self.params.kernel_pose, self.params.lambda_pose)
-                    .unwrap_or((usize::MAX, f64::INFINITY));
-                self.selection(i, c)
-            }
+            (StateKind::Pose, Some(tree)) if !self.is_empty() => match tree.nearest_dist2(x) {
+                Some((i, d2)) => {
+                    let c = self.params.kernel_pose.cost_sq(d2, self.params.lambda_pose);
+                    self.selection(i, c)
+                }
+                None => self.selection(usize::MAX, f64::INFINITY),
+            },
             _ => self.scan_from_time(x, t_b),
         }
     }

@@ -101,13 +101,8 @@ impl<const D: usize> KdTree<D> {
         id
     }
 
-    /// The point of least `kernel.cost_sq(d², λ)` to `x`, as (original index, cost); ties go
-    /// to the lowest index. `None` for an empty tree.
-    pub fn nearest(&self, x: &[f64; D], kernel: Kernel, lambda: f64) -> Option<(usize, f64)> {
-        self.least(x, &|d2| kernel.cost_sq(d2, lambda), &|_| true)
-    }
-
-    /// Like [`KdTree::nearest`], among the points whose original index is outside `lo..hi`.
+    /// The point of least `kernel.cost_sq(d², λ)` to `x` among those whose original index is
+    /// outside `lo..hi`, as (original index, cost); ties go to the lowest index.
     pub fn nearest_outside(
         &self,
         x: &[f64; D],
