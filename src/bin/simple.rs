@@ -166,8 +166,9 @@ fn run(cli: Cli) -> Result<String, CliError> {
             demos,
             rate,
             coupled,
+            log_rate,
             out,
-        } => app::session_cmd::execute(&scene, &demos, rate, coupled, &out),
+        } => app::session_cmd::execute(&scene, &demos, rate, coupled, log_rate, &out),
         Command::Correct {
             scene,
             demos,
