@@ -69,7 +69,7 @@
                     <site name="left_flange" pos="0 0 0.107"/>
                     <body name="left_plate" pos="0 0 0.107">
                       <inertial pos="0 0 0.018" mass="0.382" diaginertia="0.001 0.001 0.001"/>
-                      <geom type="capsule" fromto="0 0 0 0 0 0.035" size="0.035"/>
+                      <geom type="cylinder" fromto="0 0 0 0 0 0.04" size="0.035"/>
                       <geom name="left_plate_pad" class="pad" type="box" size="0.07 0.07 0.005" pos="0 0 0.045000000000000005"/>
                       <site name="left_ee" pos="0 0 0.05"/>
                     </body>
@@ -117,7 +117,7 @@
                     <site name="right_flange" pos="0 0 0.107"/>
                     <body name="right_plate" pos="0 0 0.107">
                       <inertial pos="0 0 0.018" mass="0.382" diaginertia="0.001 0.001 0.001"/>
-                      <geom type="capsule" fromto="0 0 0 0 0 0.035" size="0.035"/>
+                      <geom type="cylinder" fromto="0 0 0 0 0 0.04" size="0.035"/>
                       <geom name="right_plate_pad" class="pad" type="box" size="0.07 0.07 0.005" pos="0 0 0.045000000000000005"/>
                       <site name="right_ee" pos="0 0 0.05"/>
                     </body>

@@ -361,7 +361,14 @@ fn end_effector(prefix: &str, ee: EndEffector) -> Option<Element> {
                             .num("mass", panda::PLATE.mass)
                             .nums("diaginertia", &panda::PLATE.inertia[..3]),
                     )
-                    .child(capsule([0.0, 0.0, 0.0], [0.0, 0.0, 0.035], 0.035))
+                    // The mount between flange and pad: a flat cylinder that ends at the pad's
+                    // back face (a capsule's round cap would stick out through the pad).
+                    .child(
+                        Element::new("geom")
+                            .attr("type", "cylinder")
+                            .nums("fromto", &[0.0, 0.0, 0.0, 0.0, 0.0, panda::PLATE_OFFSET - thickness])
+                            .num("size", 0.035),
+                    )
                     .child(
                         Element::new("geom")
                             .attr("name", format!("{prefix}plate_pad"))
