@@ -14,6 +14,7 @@ const DEFAULT_INCLUDE_DIR: &str = "/usr/include";
 
 fn main() {
     println!("cargo:rerun-if-changed=build.rs");
+    git_revision();
     println!("cargo:rerun-if-env-changed=MUJOCO_INCLUDE_DIR");
 
     let include_dir =
@@ -78,6 +79,29 @@ fn main() {
     // Debian ships no pkg-config file for MuJoCo and its CMake config is broken (it points at a
     // missing qhull folder), so link the system library by name.
     println!("cargo:rustc-link-lib=dylib=mujoco");
+}
+
+/// Exposes the git revision being built as `SIMPLE_GIT_REVISION` (for the manifests), with
+/// "-dirty" if the work tree has changes; "unknown" outside a git checkout.
+fn git_revision() {
+    let run = |args: &[&str]| {
+        std::process::Command::new("git")
+            .args(args)
+            .output()
+            .ok()
+            .filter(|o| o.status.success())
+            .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_owned())
+    };
+    let rev = run(&["rev-parse", "HEAD"]).unwrap_or_else(|| "unknown".to_owned());
+    let dirty =
+        run(&["status", "--porcelain", "--untracked-files=no"]).is_some_and(|s| !s.is_empty());
+    let rev = if dirty { format!("{rev}-dirty") } else { rev };
+    println!("cargo:rustc-env=SIMPLE_GIT_REVISION={rev}");
+    for path in [".git/HEAD", ".git/index"] {
+        if Path::new(path).exists() {
+            println!("cargo:rerun-if-changed={path}");
+        }
+    }
 }
 
 /// Asks bindgen's clang loader whether libclang can be found; panics if not.

@@ -14,7 +14,12 @@ use simple_bimanual::scene::{panda, Side, CRATE_SIZE};
 /// returns (crate height gained after the lift, crate drop during the 2 s hold), m.
 fn lift(squeeze: f64) -> (f64, f64) {
     let model = Model::from_xml_file(common::repo_path("models/crate.xml")).unwrap();
-    let controller = Controller::new(2, ImpedanceParams::default(), CouplingParams::with_stiffness(0.0), model.timestep());
+    let controller = Controller::new(
+        2,
+        ImpedanceParams::default(),
+        CouplingParams::with_stiffness(0.0),
+        model.timestep(),
+    );
     let mut robot = Robot::new(&model, &Side::BOTH, controller).unwrap();
     let crate_body = model.body("crate").unwrap();
     let c0 = Vector3::from(robot.data.body_pos(crate_body));
@@ -53,7 +58,10 @@ fn squeezed_between_the_plates_the_crate_is_lifted_and_held() {
     // by two friction contacts with μ = 1.5 (54 N of friction available).
     let (gained, dropped) = lift(0.03);
     eprintln!("squeezed: crate rose {gained:.4} m, then dropped {dropped:.5} m in 2 s");
-    assert!(gained > 0.12, "the crate rose only {gained} m for a 0.2 m lift");
+    assert!(
+        gained > 0.12,
+        "the crate rose only {gained} m for a 0.2 m lift"
+    );
     assert!(dropped.abs() < 0.002, "the held crate slipped {dropped} m");
 }
 

@@ -3,6 +3,7 @@
 
 pub mod json;
 pub mod model_cmd;
+pub mod reproduce_cmd;
 pub mod session_cmd;
 
 use std::fmt;

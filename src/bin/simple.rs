@@ -8,6 +8,8 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 use simple_bimanual::app::session_cmd::{ActionArg, DemoArg};
 use simple_bimanual::app::{self, CliError};
+use simple_bimanual::experiment::parallel::default_jobs;
+use simple_bimanual::experiment::reproduce::Shard;
 use simple_bimanual::scene::Side;
 
 /// SIMPLe (Safe Interactive Movement Primitives Learning) for dual-arm Panda robots, simulated
@@ -26,6 +28,41 @@ enum Command {
     /// Inspect MJCF models: load, summarise, forward kinematics.
     #[command(subcommand)]
     Model(ModelCommand),
+    /// Reproduce every experiment into OUT (default: results/): controller_checks,
+    /// vector_fields (paper Figs. 3, 5) and rollouts (Fig. 6), each with CSV, figures and
+    /// manifest.json, plus OUT/README.md. Units of work run in parallel and write their
+    /// fragments atomically into OUT/.units, so the bytes do not depend on --jobs, a killed run
+    /// can be resumed, and shards can be merged. Timings go to OUT/run.log.
+    Reproduce {
+        /// Reduced sizes that finish in a few seconds (40 rollouts per variant, coarse grid).
+        #[arg(long)]
+        quick: bool,
+        /// Output folder.
+        #[arg(long, default_value = "results")]
+        out: PathBuf,
+        /// Worker threads (results do not depend on it).
+        #[arg(long, default_value_t = default_jobs() as u64, value_parser = clap::value_parser!(u64).range(1..))]
+        jobs: u64,
+        /// Seed of every random draw (each unit draws from its own stream).
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Run only the units whose fragments are missing (after an interrupted run).
+        #[arg(long)]
+        resume: bool,
+        /// Run only shard K of N (units k with k mod N = K), e.g. 0/4; join with `simple merge`.
+        #[arg(long)]
+        shard: Option<Shard>,
+    },
+    /// Join the fragments of shard folders into OUT and write every experiment's files, byte
+    /// for byte those of the full run.
+    Merge {
+        /// Shard output folders.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Kinesthetic teaching: the simulated teacher drags one arm (in teaching mode) along
     /// waypoints; the recording at --rate is written as the demonstration (our CSV, or the
     /// authors' .npz if OUT ends in .npz). Positions are in the arm's base frame.
@@ -153,6 +190,15 @@ fn run(cli: Cli) -> Result<String, CliError> {
         Command::Model(ModelCommand::Fk { scene, arm, q }) => app::model_cmd::fk(&scene, arm, &q),
         Command::Model(ModelCommand::Info { scene }) => app::model_cmd::info(&scene),
         Command::Model(ModelCommand::Generate { out }) => app::model_cmd::generate(&out),
+        Command::Reproduce {
+            quick,
+            out,
+            jobs,
+            seed,
+            resume,
+            shard,
+        } => app::reproduce_cmd::reproduce(&out, quick, jobs as usize, seed, resume, shard),
+        Command::Merge { dirs, out } => app::reproduce_cmd::merge(&dirs, &out),
         Command::Teach {
             scene,
             arm,

@@ -67,27 +67,27 @@ impl Default for CheckParams {
 }
 
 /// One line of summary.csv.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct CheckRow {
     pub name: String,
     pub measured: f64,
     pub bound: f64,
-    pub unit: &'static str,
+    pub unit: String,
     pub pass: bool,
 }
 
 impl CheckRow {
-    fn at_most(name: &str, measured: f64, bound: f64, unit: &'static str) -> CheckRow {
+    fn at_most(name: &str, measured: f64, bound: f64, unit: &str) -> CheckRow {
         CheckRow {
             name: name.to_owned(),
             measured,
             bound,
-            unit,
+            unit: unit.to_owned(),
             pass: measured <= bound,
         }
     }
 
-    fn at_least(name: &str, measured: f64, bound: f64, unit: &'static str) -> CheckRow {
+    fn at_least(name: &str, measured: f64, bound: f64, unit: &str) -> CheckRow {
         CheckRow {
             pass: measured >= bound,
             ..CheckRow::at_most(name, measured, bound, unit)
@@ -96,9 +96,9 @@ impl CheckRow {
 }
 
 /// One check: its time series and its summary rows.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct CheckRun {
-    pub name: &'static str,
+    pub name: String,
     pub series: CsvTable,
     pub rows: Vec<CheckRow>,
     /// Control steps (per arm) at which a torque or torque-rate limit was exceeded, and steps.
@@ -233,9 +233,9 @@ impl<'m> Harness<'m> {
         }
     }
 
-    fn finish(self, name: &'static str, rows: Vec<CheckRow>) -> CheckRun {
+    fn finish(self, name: &str, rows: Vec<CheckRow>) -> CheckRun {
         CheckRun {
-            name,
+            name: name.to_owned(),
             series: self.series,
             rows,
             torque_violations: self.torque_violations,
@@ -505,13 +505,22 @@ pub fn coupling(params: &CheckParams) -> Result<Vec<CheckRun>, MjError> {
     Ok(runs)
 }
 
-/// All checks, in summary order, with the limit rows counted over all of them.
-pub fn run_all(params: &CheckParams) -> Result<(Vec<CheckRun>, Vec<CheckRow>), MjError> {
-    let mut runs = speed(params)?;
-    runs.push(force(params)?);
-    runs.push(teach(params)?);
-    runs.push(regulation(params)?);
-    runs.extend(coupling(params)?);
+/// The checks as independent units of work, in summary order.
+pub const UNITS: [&str; 5] = ["speed", "force", "teach", "regulation", "coupling"];
+
+/// Runs unit `i` of [`UNITS`].
+pub fn run_unit(params: &CheckParams, i: usize) -> Result<Vec<CheckRun>, MjError> {
+    match i {
+        0 => speed(params),
+        1 => force(params).map(|r| vec![r]),
+        2 => teach(params).map(|r| vec![r]),
+        3 => regulation(params).map(|r| vec![r]),
+        _ => coupling(params),
+    }
+}
+
+/// The summary rows of some runs, with the limit rows counted over all of them.
+pub fn rows_of(runs: &[CheckRun]) -> Vec<CheckRow> {
     let mut rows: Vec<CheckRow> = runs.iter().flat_map(|r| r.rows.clone()).collect();
     let torque: usize = runs.iter().map(|r| r.torque_violations).sum();
     let rate: usize = runs.iter().map(|r| r.rate_violations).sum();
@@ -527,6 +536,16 @@ pub fn run_all(params: &CheckParams) -> Result<(Vec<CheckRun>, Vec<CheckRow>), M
         0.0,
         "steps",
     ));
+    rows
+}
+
+/// All checks, in summary order, with the limit rows counted over all of them.
+pub fn run_all(params: &CheckParams) -> Result<(Vec<CheckRun>, Vec<CheckRow>), MjError> {
+    let mut runs = Vec::new();
+    for i in 0..UNITS.len() {
+        runs.extend(run_unit(params, i)?);
+    }
+    let rows = rows_of(&runs);
     Ok((runs, rows))
 }
 
@@ -538,18 +557,22 @@ pub fn summary_table(rows: &[CheckRow]) -> CsvTable {
             r.name.clone(),
             exact(r.measured),
             exact(r.bound),
-            r.unit.to_owned(),
+            r.unit.clone(),
             r.pass.to_string(),
         ]);
     }
     t
 }
 
-/// Runs every check and writes `<name>.csv` per check, `summary.csv` and `manifest.json`.
-pub fn write_all(out: &Path, params: &CheckParams) -> Result<Vec<CheckRow>, crate::Error> {
+/// Writes `<name>.csv` per check, `summary.csv` and `manifest.json` from finished runs.
+pub fn write_runs(
+    out: &Path,
+    params: &CheckParams,
+    runs: &[CheckRun],
+) -> Result<Vec<CheckRow>, crate::Error> {
     std::fs::create_dir_all(out).map_err(|e| crate::Error::io(out, e))?;
-    let (runs, rows) = run_all(params)?;
-    for run in &runs {
+    let rows = rows_of(runs);
+    for run in runs {
         let path = out.join(format!("{}.csv", run.name));
         run.series
             .write(&path)
@@ -562,4 +585,10 @@ pub fn write_all(out: &Path, params: &CheckParams) -> Result<Vec<CheckRow>, crat
     super::write_manifest(out, "controller_checks", params)
         .map_err(|e| crate::Error::io(out, e))?;
     Ok(rows)
+}
+
+/// Runs every check and writes `<name>.csv` per check, `summary.csv` and `manifest.json`.
+pub fn write_all(out: &Path, params: &CheckParams) -> Result<Vec<CheckRow>, crate::Error> {
+    let (runs, _) = run_all(params)?;
+    write_runs(out, params, &runs)
 }

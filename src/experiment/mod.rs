@@ -4,6 +4,7 @@ pub mod controller_checks;
 pub mod output;
 pub mod parallel;
 pub mod plot;
+pub mod reproduce;
 pub mod rollouts;
 pub mod seed;
 pub mod vector_fields;

@@ -6,7 +6,7 @@ use std::path::Path;
 use crate::io::write_atomic;
 
 /// A CSV table built in memory and written in one go.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct CsvTable {
     header: Vec<String>,
     rows: Vec<Vec<String>>,
@@ -76,7 +76,8 @@ pub fn exact(x: f64) -> String {
     format!("{x}")
 }
 
-/// Writes `manifest.json` into `dir`: the experiment name, the crate and MuJoCo versions, and
+/// Writes `manifest.json` into `dir`: the experiment name, the crate version, the git revision
+/// it was built from, the MuJoCo version, and
 /// the exact parameters. No wall-clock time, so that equal runs give equal bytes.
 pub fn write_manifest(
     dir: &Path,
@@ -86,6 +87,7 @@ pub fn write_manifest(
     let manifest = serde_json::json!({
         "experiment": experiment,
         "crate_version": env!("CARGO_PKG_VERSION"),
+        "git_revision": env!("SIMPLE_GIT_REVISION"),
         "mujoco_version": crate::mujoco::library_version(),
         "parameters": parameters,
     });

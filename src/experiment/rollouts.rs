@@ -128,6 +128,82 @@ pub fn variant_ggp(
     Ggp::new(demo.positions.clone(), demo.times.clone(), ggp_params)
 }
 
+/// One rollout's outcome: its path, its final error and its path error.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct RolloutUnit {
+    pub path: Vec<[f64; 2]>,
+    pub final_err: f64,
+    pub path_err: f64,
+}
+
+/// What every rollout of a variant shares: its GGP and a k-d tree of the samples.
+pub struct VariantSetup {
+    ggp: Ggp<2>,
+    samples: crate::policy::kdtree::KdTree<2>,
+}
+
+impl VariantSetup {
+    pub fn new(
+        demo: &Demonstration<2>,
+        variant: Variant,
+        params: &RolloutParams,
+    ) -> Result<Self, GgpError> {
+        Ok(VariantSetup {
+            ggp: variant_ggp(demo, variant, params)?,
+            samples: crate::policy::kdtree::KdTree::new(&demo.positions),
+        })
+    }
+
+    /// Rollout r of the variant, drawing from the stream (seed, variant, r).
+    pub fn run(
+        &self,
+        demo: &Demonstration<2>,
+        variant: Variant,
+        params: &RolloutParams,
+        r: usize,
+    ) -> RolloutUnit {
+        let end = *demo.positions.last().expect("a GGP needs samples");
+        let mut rng = Rng::for_unit(params.seed, variant.name(), r as u64);
+        let path = rollout(&self.ggp, demo, params, &mut rng);
+        let last = *path.last().expect("the start is in the path");
+        let final_err = ((last[0] - end[0]).powi(2) + (last[1] - end[1]).powi(2)).sqrt();
+        let mse = path
+            .iter()
+            .map(|p| self.samples.nearest_dist2(p).map_or(0.0, |(_, d2)| d2))
+            .sum::<f64>()
+            / path.len() as f64;
+        RolloutUnit {
+            path,
+            final_err,
+            path_err: mse.sqrt(),
+        }
+    }
+}
+
+/// Gathers a variant's rollouts (in rollout order) into its result.
+pub fn assemble(
+    demo: &Demonstration<2>,
+    variant: Variant,
+    params: &RolloutParams,
+    units: Vec<RolloutUnit>,
+) -> VariantResult {
+    let tolerance = params.converged_fraction_of_extent * demo.extent();
+    let mut result = VariantResult {
+        variant,
+        paths: Vec::with_capacity(units.len()),
+        final_err: Vec::with_capacity(units.len()),
+        path_err: Vec::with_capacity(units.len()),
+        converged: Vec::with_capacity(units.len()),
+    };
+    for u in units {
+        result.converged.push(u.final_err <= tolerance);
+        result.paths.push(u.path);
+        result.final_err.push(u.final_err);
+        result.path_err.push(u.path_err);
+    }
+    result
+}
+
 /// Runs every rollout of one variant on up to `jobs` threads. Rollout r of variant v draws from
 /// the stream (seed, v, r), so the result does not depend on `jobs`.
 pub fn run_variant(
@@ -136,36 +212,11 @@ pub fn run_variant(
     params: &RolloutParams,
     jobs: usize,
 ) -> Result<VariantResult, GgpError> {
-    let ggp = variant_ggp(demo, variant, params)?;
-    let end = *demo.positions.last().expect("a GGP needs samples");
-    let tolerance = params.converged_fraction_of_extent * demo.extent();
-    let samples = crate::policy::kdtree::KdTree::new(&demo.positions);
-    let per_rollout = map_indexed(params.rollouts, jobs, |r| {
-        let mut rng = Rng::for_unit(params.seed, variant.name(), r as u64);
-        let path = rollout(&ggp, demo, params, &mut rng);
-        let last = *path.last().expect("the start is in the path");
-        let final_err = ((last[0] - end[0]).powi(2) + (last[1] - end[1]).powi(2)).sqrt();
-        let mse = path
-            .iter()
-            .map(|p| samples.nearest_dist2(p).map_or(0.0, |(_, d2)| d2))
-            .sum::<f64>()
-            / path.len() as f64;
-        (path, final_err, mse.sqrt())
+    let setup = VariantSetup::new(demo, variant, params)?;
+    let units = map_indexed(params.rollouts, jobs, |r| {
+        setup.run(demo, variant, params, r)
     });
-    let mut result = VariantResult {
-        variant,
-        paths: Vec::with_capacity(params.rollouts),
-        final_err: Vec::with_capacity(params.rollouts),
-        path_err: Vec::with_capacity(params.rollouts),
-        converged: Vec::with_capacity(params.rollouts),
-    };
-    for (path, f, p) in per_rollout {
-        result.paths.push(path);
-        result.final_err.push(f);
-        result.path_err.push(p);
-        result.converged.push(f <= tolerance);
-    }
-    Ok(result)
+    Ok(assemble(demo, variant, params, units))
 }
 
 /// The numbers of summary.csv for one variant.
@@ -292,42 +343,53 @@ pub fn write_all(
     variants: &[Variant],
     jobs: usize,
 ) -> Result<Vec<VariantResult>, crate::Error> {
-    std::fs::create_dir_all(out).map_err(|e| crate::Error::io(out, e))?;
     let results: Vec<VariantResult> = variants
         .iter()
         .map(|&v| run_variant(demo, v, params, jobs))
         .collect::<Result<_, _>>()
         .map_err(|e| crate::Error::Input(e.to_string()))?;
+    write_results(out, demo, demo_name, params, &results)?;
+    Ok(results)
+}
+
+/// Writes the files of finished variants (see [`write_all`]).
+pub fn write_results(
+    out: &std::path::Path,
+    demo: &Demonstration<2>,
+    demo_name: &str,
+    params: &RolloutParams,
+    results: &[VariantResult],
+) -> Result<(), crate::Error> {
+    std::fs::create_dir_all(out).map_err(|e| crate::Error::io(out, e))?;
     let io =
         |name: &str, r: std::io::Result<()>| r.map_err(|e| crate::Error::io(&out.join(name), e));
     io(
         "summary.csv",
-        summary_table(&results, params).write(&out.join("summary.csv")),
+        summary_table(results, params).write(&out.join("summary.csv")),
     )?;
     io(
         "steps.csv",
-        steps_table(&results).write(&out.join("steps.csv")),
+        steps_table(results).write(&out.join("steps.csv")),
     )?;
     io(
         "rollouts.csv",
-        rollouts_table(&results).write(&out.join("rollouts.csv")),
+        rollouts_table(results).write(&out.join("rollouts.csv")),
     )?;
     io("demo.csv", demo.write_csv(&out.join("demo.csv")))?;
     let manifest = RolloutManifest {
         demonstration: demo_name,
         demonstration_samples: demo.len(),
         units: "lengths in the demonstration's unit (the letters are 1.5 units tall); time in s",
-        variants: variants.iter().map(|v| v.name()).collect(),
+        variants: results.iter().map(|r| r.variant.name()).collect(),
         parameters: params,
     };
     io(
         "manifest.json",
         super::write_manifest(out, "rollouts", &manifest),
     )?;
-    figure(demo, &results)
+    figure(demo, results)
         .write(out, "rollouts")
-        .map_err(crate::Error::Input)?;
-    Ok(results)
+        .map_err(crate::Error::Input)
 }
 
 /// Paper Fig. 6: per variant, x and y against the step, the demonstration dashed red and the

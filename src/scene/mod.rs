@@ -366,7 +366,10 @@ fn end_effector(prefix: &str, ee: EndEffector) -> Option<Element> {
                     .child(
                         Element::new("geom")
                             .attr("type", "cylinder")
-                            .nums("fromto", &[0.0, 0.0, 0.0, 0.0, 0.0, panda::PLATE_OFFSET - thickness])
+                            .nums(
+                                "fromto",
+                                &[0.0, 0.0, 0.0, 0.0, 0.0, panda::PLATE_OFFSET - thickness],
+                            )
                             .num("size", 0.035),
                     )
                     .child(
