@@ -308,26 +308,7 @@ fn teach_execute_and_correct_from_the_command_line() {
 fn bad_demonstration_files_exit_2_and_write_nothing() {
     let dir = std::env::temp_dir().join(format!("simple-cli-bad-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let header = "t_s,x_m,y_m,z_m,qw,qx,qy,qz,gripper_m\n";
-    let row = |t: f64| format!("{t},0.5,0,0.4,0,1,0,0,0\n");
-    let cases = [
-        (
-            "missing_column.csv",
-            "t_s,x_m,y_m,qw,qx,qy,qz,gripper_m\n0,0,0,1,0,0,0,0\n".to_owned(),
-            "z_m",
-        ),
-        (
-            "nan.csv",
-            format!("{header}{}0.1,nan,0,0.4,0,1,0,0,0\n", row(0.0)),
-            "finite",
-        ),
-        ("empty.csv", String::new(), ""),
-        (
-            "time.csv",
-            format!("{header}{}{}", row(0.2), row(0.1)),
-            "time",
-        ),
-    ];
+    let cases = common::bad_recording_files();
     for (name, text, needle) in cases {
         let file = dir.join(name);
         std::fs::write(&file, text).unwrap();

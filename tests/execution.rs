@@ -379,26 +379,7 @@ fn teach_save_load_execute_is_bit_identical() {
 #[test]
 fn recording_files_with_problems_are_rejected_with_the_reason() {
     let dir = temp_dir("bad");
-    let header = "t_s,x_m,y_m,z_m,qw,qx,qy,qz,gripper_m\n";
-    let row = |t: f64| format!("{t},0.5,0,0.4,0,1,0,0,0\n");
-    let cases = [
-        (
-            "missing_column.csv",
-            "t_s,x_m,y_m,qw,qx,qy,qz,gripper_m\n0,0,0,1,0,0,0,0\n".to_owned(),
-            "z_m",
-        ),
-        (
-            "nan.csv",
-            format!("{header}{}0.1,nan,0,0.4,0,1,0,0,0\n", row(0.0)),
-            "finite",
-        ),
-        ("empty.csv", String::new(), ""),
-        (
-            "time.csv",
-            format!("{header}{}{}", row(0.1), row(0.1)),
-            "time",
-        ),
-    ];
+    let cases = common::bad_recording_files();
     for (name, text, needle) in cases {
         let p = dir.join(name);
         std::fs::write(&p, text).unwrap();

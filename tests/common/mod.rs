@@ -74,3 +74,28 @@ impl SplitMix {
 pub fn repo_path(rel: &str) -> std::path::PathBuf {
     std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
 }
+
+/// Demonstration files with one problem each, as (file name, contents, a word the error must
+/// contain): a missing column, a NaN, an empty file, and time that does not increase.
+pub fn bad_recording_files() -> Vec<(&'static str, String, &'static str)> {
+    let header = "t_s,x_m,y_m,z_m,qw,qx,qy,qz,gripper_m\n";
+    let row = |t: f64| format!("{t},0.5,0,0.4,0,1,0,0,0\n");
+    vec![
+        (
+            "missing_column.csv",
+            "t_s,x_m,y_m,qw,qx,qy,qz,gripper_m\n0,0,0,1,0,0,0,0\n".to_owned(),
+            "z_m",
+        ),
+        (
+            "nan.csv",
+            format!("{header}{}0.1,nan,0,0.4,0,1,0,0,0\n", row(0.0)),
+            "finite",
+        ),
+        ("empty.csv", String::new(), ""),
+        (
+            "time.csv",
+            format!("{header}{}{}", row(0.2), row(0.1)),
+            "time",
+        ),
+    ]
+}
