@@ -34,7 +34,7 @@ fn bench(c: &mut Criterion) {
             }
             data.step().unwrap();
             n += 1;
-            if n % 5000 == 0 {
+            if n.is_multiple_of(5000) {
                 data.reset_to_key(model.key("ready").unwrap()).unwrap();
             }
         })
@@ -69,7 +69,7 @@ fn bench(c: &mut Criterion) {
     group.bench_function("cosim_cycle", |b| {
         b.iter(|| {
             // The policy runs every 33rd cycle (30 Hz at 1 kHz).
-            if step % 33 == 0 {
+            if step.is_multiple_of(33) {
                 for (i, p) in policies.iter_mut().enumerate() {
                     let out = p.update(&robot.states()[i].pos);
                     commands[i].goal_pos = out.goal_world;
