@@ -23,7 +23,7 @@ fn bench(c: &mut Criterion) {
         .iter()
         .map(|&s| simple_bimanual::robot::ArmHandles::resolve(&model, s).unwrap())
         .collect();
-    let mut n = 0;
+    let mut n = 0usize;
     group.bench_function("mj_step", |b| {
         b.iter(|| {
             for arm in &arms {
