@@ -4,6 +4,8 @@
 //! `cargo bench --bench controller` prints criterion's estimates and then the ratio of the
 //! medians.
 
+mod common;
+
 use criterion::{black_box, criterion_group, Criterion};
 use simple_bimanual::control::{
     ArmCommand, ArmTorque, Controller, CouplingCommand, CouplingParams, ImpedanceParams,
@@ -78,11 +80,7 @@ fn bench(c: &mut Criterion) {
 
 /// Reads criterion's median estimate (ns) of one benchmark from its output folder.
 fn median_ns(name: &str) -> Option<f64> {
-    let dir = std::env::var("CARGO_TARGET_DIR").unwrap_or_else(|_| "target".to_owned());
-    let path = format!("{dir}/criterion/{GROUP}/{name}/new/estimates.json");
-    let text = std::fs::read_to_string(path).ok()?;
-    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
-    v["median"]["point_estimate"].as_f64()
+    common::median_ns(GROUP, name)
 }
 
 criterion_group!(benches, bench);

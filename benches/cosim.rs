@@ -2,6 +2,8 @@
 //! policy (GGP at 30 Hz on a real recording), the impedance controller and mj_step, against a
 //! raw mj_step of the same scene, both in the same run (target ≥ 0.95 of raw).
 
+mod common;
+
 use criterion::{criterion_group, Criterion};
 use simple_bimanual::control::{ArmCommand, Controller, CouplingParams, ImpedanceParams};
 use simple_bimanual::execution::ArmPolicy;
@@ -85,12 +87,7 @@ fn bench(c: &mut Criterion) {
 }
 
 fn median_ns(name: &str) -> Option<f64> {
-    let dir = std::env::var("CARGO_TARGET_DIR").unwrap_or_else(|_| "target".to_owned());
-    let text =
-        std::fs::read_to_string(format!("{dir}/criterion/{GROUP}/{name}/new/estimates.json"))
-            .ok()?;
-    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
-    v["median"]["point_estimate"].as_f64()
+    common::median_ns(GROUP, name)
 }
 
 criterion_group!(benches, bench);
