@@ -78,17 +78,15 @@ fn bench(c: &mut Criterion) {
     group.finish();
 }
 
-/// Reads criterion's median estimate (ns) of one benchmark from its output folder.
-fn median_ns(name: &str) -> Option<f64> {
-    common::median_ns(GROUP, name)
-}
-
 criterion_group!(benches, bench);
 
 fn main() {
     benches();
     Criterion::default().configure_from_args().final_summary();
-    match (median_ns("mj_step"), median_ns("controller_two_arms")) {
+    match (
+        common::median_ns(GROUP, "mj_step"),
+        common::median_ns(GROUP, "controller_two_arms"),
+    ) {
         (Some(step), Some(ctrl)) => {
             let per_arm = ctrl / 2.0;
             println!(

@@ -86,16 +86,15 @@ fn bench(c: &mut Criterion) {
     group.finish();
 }
 
-fn median_ns(name: &str) -> Option<f64> {
-    common::median_ns(GROUP, name)
-}
-
 criterion_group!(benches, bench);
 
 fn main() {
     benches();
     Criterion::default().configure_from_args().final_summary();
-    if let (Some(raw), Some(cosim)) = (median_ns("mj_step"), median_ns("cosim_cycle")) {
+    if let (Some(raw), Some(cosim)) = (
+        common::median_ns(GROUP, "mj_step"),
+        common::median_ns(GROUP, "cosim_cycle"),
+    ) {
         println!(
             "\nmedians: mj_step {:.2} µs, co-simulation cycle {:.2} µs → throughput {:.3} of raw (target ≥ 0.95)",
             raw / 1e3,
