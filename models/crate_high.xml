@@ -18,6 +18,9 @@
       <default class="pad">
         <geom condim="4" friction="1.5 0.02 0.0001" solref="0.01 1" rgba="0.2 0.2 0.2 1"/>
       </default>
+      <default class="foam">
+        <geom condim="4" friction="1.5 0.02 0.0001" solref="0.2 1" solmix="1000" rgba="0.2 0.2 0.2 1"/>
+      </default>
       <default class="finger">
         <joint type="slide" range="0 0.04" damping="1" armature="0.01"/>
       </default>
@@ -33,8 +36,8 @@
     <light pos="0.5 0 2.5" dir="0 0 -1" directional="true"/>
     <geom name="floor" type="plane" size="3 3 0.1" pos="0 0 -0.8" material="floor"/>
     <geom name="table" type="box" size="0.65 1.2 0.4" pos="0.35 0 -0.4" material="table"/>
-    <geom name="crate_support" type="box" size="0.15 0.14 0.06" pos="0.55 0 0.06" material="table"/>
-    <site name="crate_place" class="marker" size="0.15 0.2 0.002" pos="0.4 0 0.14"/>
+    <geom name="crate_support" type="box" size="0.06 0.14 0.06" pos="0.55 0 0.06" material="table"/>
+    <site name="crate_place" class="marker" size="0.15 0.2 0.002" pos="0.25 0 0.14"/>
     <body name="left_link0" childclass="panda" pos="0 -0.625 0">
       <inertial pos="-0.041018 -0.00014 0.049974" mass="0.629769" fullinertia="0.00315 0.00388 0.004285 0.00000082904 0.00015 0.0000082299"/>
       <site name="left_base" class="marker"/>
@@ -71,8 +74,8 @@
                     <site name="left_flange" pos="0 0 0.107"/>
                     <body name="left_plate" pos="0 0 0.107">
                       <inertial pos="0 0 0.018" mass="0.382" diaginertia="0.001 0.001 0.001"/>
-                      <geom type="cylinder" fromto="0 0 0 0 0 0.04" size="0.035"/>
-                      <geom name="left_plate_pad" class="pad" type="box" size="0.07 0.07 0.005" pos="0 0 0.045000000000000005"/>
+                      <geom type="cylinder" fromto="0 0 0 0 0 0.010000000000000002" size="0.035"/>
+                      <geom name="left_plate_pad" class="foam" type="box" size="0.07 0.07 0.02" pos="0 0 0.030000000000000002"/>
                       <site name="left_ee" pos="0 0 0.05"/>
                     </body>
                   </body>
@@ -119,8 +122,8 @@
                     <site name="right_flange" pos="0 0 0.107"/>
                     <body name="right_plate" pos="0 0 0.107">
                       <inertial pos="0 0 0.018" mass="0.382" diaginertia="0.001 0.001 0.001"/>
-                      <geom type="cylinder" fromto="0 0 0 0 0 0.04" size="0.035"/>
-                      <geom name="right_plate_pad" class="pad" type="box" size="0.07 0.07 0.005" pos="0 0 0.045000000000000005"/>
+                      <geom type="cylinder" fromto="0 0 0 0 0 0.010000000000000002" size="0.035"/>
+                      <geom name="right_plate_pad" class="foam" type="box" size="0.07 0.07 0.02" pos="0 0 0.030000000000000002"/>
                       <site name="right_ee" pos="0 0 0.05"/>
                     </body>
                   </body>
@@ -133,7 +136,7 @@
     </body>
     <body name="crate" pos="0.55 0 0.26">
       <freejoint name="crate_free"/>
-      <geom name="crate_geom" type="box" size="0.15 0.2 0.14" mass="2" friction="1 0.005 0.0001" rgba="0.15 0.45 0.25 1"/>
+      <geom name="crate_geom" type="box" size="0.15 0.2 0.14" mass="1.5" friction="1 0.005 0.0001" rgba="0.15 0.45 0.25 1"/>
       <site name="crate_center" class="marker"/>
     </body>
   </worldbody>

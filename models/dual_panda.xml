@@ -18,6 +18,9 @@
       <default class="pad">
         <geom condim="4" friction="1.5 0.02 0.0001" solref="0.01 1" rgba="0.2 0.2 0.2 1"/>
       </default>
+      <default class="foam">
+        <geom condim="4" friction="1.5 0.02 0.0001" solref="0.2 1" solmix="1000" rgba="0.2 0.2 0.2 1"/>
+      </default>
       <default class="finger">
         <joint type="slide" range="0 0.04" damping="1" armature="0.01"/>
       </default>
@@ -69,8 +72,8 @@
                     <site name="left_flange" pos="0 0 0.107"/>
                     <body name="left_plate" pos="0 0 0.107">
                       <inertial pos="0 0 0.018" mass="0.382" diaginertia="0.001 0.001 0.001"/>
-                      <geom type="cylinder" fromto="0 0 0 0 0 0.04" size="0.035"/>
-                      <geom name="left_plate_pad" class="pad" type="box" size="0.07 0.07 0.005" pos="0 0 0.045000000000000005"/>
+                      <geom type="cylinder" fromto="0 0 0 0 0 0.010000000000000002" size="0.035"/>
+                      <geom name="left_plate_pad" class="foam" type="box" size="0.07 0.07 0.02" pos="0 0 0.030000000000000002"/>
                       <site name="left_ee" pos="0 0 0.05"/>
                     </body>
                   </body>
@@ -117,8 +120,8 @@
                     <site name="right_flange" pos="0 0 0.107"/>
                     <body name="right_plate" pos="0 0 0.107">
                       <inertial pos="0 0 0.018" mass="0.382" diaginertia="0.001 0.001 0.001"/>
-                      <geom type="cylinder" fromto="0 0 0 0 0 0.04" size="0.035"/>
-                      <geom name="right_plate_pad" class="pad" type="box" size="0.07 0.07 0.005" pos="0 0 0.045000000000000005"/>
+                      <geom type="cylinder" fromto="0 0 0 0 0 0.010000000000000002" size="0.035"/>
+                      <geom name="right_plate_pad" class="foam" type="box" size="0.07 0.07 0.02" pos="0 0 0.030000000000000002"/>
                       <site name="right_ee" pos="0 0 0.05"/>
                     </body>
                   </body>

@@ -18,6 +18,9 @@
       <default class="pad">
         <geom condim="4" friction="1.5 0.02 0.0001" solref="0.01 1" rgba="0.2 0.2 0.2 1"/>
       </default>
+      <default class="foam">
+        <geom condim="4" friction="1.5 0.02 0.0001" solref="0.2 1" solmix="1000" rgba="0.2 0.2 0.2 1"/>
+      </default>
       <default class="finger">
         <joint type="slide" range="0 0.04" damping="1" armature="0.01"/>
       </default>
@@ -33,8 +36,8 @@
     <light pos="0.5 0 2.5" dir="0 0 -1" directional="true"/>
     <geom name="floor" type="plane" size="3 3 0.1" pos="0 0 -0.8" material="floor"/>
     <geom name="table" type="box" size="0.65 1.2 0.4" pos="0.35 0 -0.4" material="table"/>
-    <site name="box_handover" class="marker" size="0.030000000000000002 0.030000000000000002 0.002" pos="0.45 0 0.025"/>
-    <site name="box_place" class="marker" size="0.030000000000000002 0.030000000000000002 0.002" pos="0.45 -0.35 0.025"/>
+    <site name="box_handover" class="marker" size="0.02 0.02 0.002" pos="0.45 0 0.015"/>
+    <site name="box_place" class="marker" size="0.02 0.02 0.002" pos="0.45 -0.35 0.015"/>
     <body name="left_link0" childclass="panda" pos="0 -0.5 0">
       <inertial pos="-0.041018 -0.00014 0.049974" mass="0.629769" fullinertia="0.00315 0.00388 0.004285 0.00000082904 0.00015 0.0000082299"/>
       <site name="left_base" class="marker"/>
@@ -149,9 +152,9 @@
         </body>
       </body>
     </body>
-    <body name="box" pos="0.45 0.35 0.025">
+    <body name="box" pos="0.45 0.35 0.015">
       <freejoint name="box_free"/>
-      <geom name="box_geom" type="box" size="0.025 0.025 0.025" mass="0.1" friction="1 0.005 0.0001" rgba="0.85 0.35 0.2 1"/>
+      <geom name="box_geom" type="box" size="0.015 0.015 0.015" mass="0.1" friction="1 0.005 0.0001" rgba="0.85 0.35 0.2 1"/>
       <site name="box_center" class="marker"/>
     </body>
   </worldbody>
@@ -188,6 +191,6 @@
     <general name="right_gripper" tendon="right_gripper_opening" class="gripper"/>
   </actuator>
   <keyframe>
-    <key name="ready" qpos="0 -0.7853981633974483 0 -2.356194490192345 0 1.5707963267948966 0.7853981633974483 0.04 0.04 0 -0.7853981633974483 0 -2.356194490192345 0 1.5707963267948966 0.7853981633974483 0.04 0.04 0.45 0.35 0.025 1 0 0 0" ctrl="0 0 0 0 0 0 0 0.08 0 0 0 0 0 0 0 0.08"/>
+    <key name="ready" qpos="0 -0.7853981633974483 0 -2.356194490192345 0 1.5707963267948966 0.7853981633974483 0.04 0.04 0 -0.7853981633974483 0 -2.356194490192345 0 1.5707963267948966 0.7853981633974483 0.04 0.04 0.45 0.35 0.015 1 0 0 0" ctrl="0 0 0 0 0 0 0 0.08 0 0 0 0 0 0 0 0.08"/>
   </keyframe>
 </mujoco>

@@ -224,7 +224,10 @@ fn model_info_reports_masses_limits_and_objects() {
         assert_eq!(arm["joint_range_rad"][3][1].as_f64(), Some(-0.0698));
     }
     assert_eq!(v["objects"][0]["name"], "crate");
-    assert_eq!(v["objects"][0]["mass_kg"].as_f64(), Some(2.0));
+    assert_eq!(
+        v["objects"][0]["mass_kg"].as_f64(),
+        Some(simple_bimanual::scene::CRATE_MASS)
+    );
     assert_eq!(v["targets"][0]["name"], "crate_place");
 }
 
@@ -280,8 +283,11 @@ fn teach_execute_and_correct_from_the_command_line() {
     );
     let text = std::fs::read_to_string(run.join("trajectory.csv")).unwrap();
     let header = text.lines().next().unwrap();
-    assert!(header
-        .starts_with("t,arm,x,y,z,qw,qx,qy,qz,goal_x,goal_y,goal_z,k_lin,sigma,time_belief,f_ext"));
+    assert_eq!(
+        header,
+        "t_s,arm,x_m,y_m,z_m,qw,qx,qy,qz,goal_x_m,goal_y_m,goal_z_m,k_lin_n_per_m,sigma,beta,\
+         time_belief_s,f_ext_n,gripper_m,phase"
+    );
     assert!(text.lines().count() > 100);
     assert!(run.join("manifest.json").is_file() && run.join("executed.csv").is_file());
 

@@ -1,6 +1,7 @@
 //! What the `simple` command-line tool does, one function per subcommand. The binary in
 //! `src/bin/simple.rs` only parses flags and dispatches here, so each command can be tested.
 
+pub mod bimanual_cmd;
 pub mod json;
 pub mod model_cmd;
 pub mod reproduce_cmd;

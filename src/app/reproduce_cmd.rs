@@ -37,9 +37,8 @@ fn clean_up_on_interrupt(out: &Path) {
 
 pub fn reproduce(
     out: &Path,
-    quick: bool,
+    plan: Plan,
     jobs: usize,
-    seed: u64,
     resume: bool,
     shard: Option<Shard>,
 ) -> Result<String, CliError> {
@@ -47,7 +46,7 @@ pub fn reproduce(
     clean_up_on_interrupt(out);
     let opts = RunOptions {
         out: out.to_owned(),
-        plan: Plan { quick, seed },
+        plan,
         jobs,
         resume,
         shard,

@@ -9,6 +9,7 @@ use clap::{Parser, Subcommand};
 use simple_bimanual::app::session_cmd::{ActionArg, DemoArg};
 use simple_bimanual::app::{self, CliError};
 use simple_bimanual::experiment::parallel::default_jobs;
+use simple_bimanual::experiment::reproduce::Plan;
 use simple_bimanual::experiment::reproduce::Shard;
 use simple_bimanual::scene::Side;
 
@@ -34,9 +35,14 @@ enum Command {
     /// fragments atomically into OUT/.units, so the bytes do not depend on --jobs, a killed run
     /// can be resumed, and shards can be merged. Timings go to OUT/run.log.
     Reproduce {
-        /// Reduced sizes that finish in a few seconds (40 rollouts per variant, coarse grid).
+        /// Reduced sizes that finish in a few minutes (40 rollouts per variant, a coarse grid,
+        /// one trial of two executions per dual-arm experiment).
         #[arg(long)]
         quick: bool,
+        /// Rate of the dual-arm experiments' time series, Hz: decimated so that the committed
+        /// results stay small (the experiment binaries log at 50 Hz).
+        #[arg(long, default_value_t = 10.0, value_parser = log_rate)]
+        log_rate: f64,
         /// Output folder.
         #[arg(long, default_value = "results")]
         out: PathBuf,
@@ -88,8 +94,8 @@ enum Command {
     },
     /// Execute demonstrations with the SIMPLe policy (pose + time-belief GGP at --rate,
     /// impedance control at 1 kHz), each arm from its demonstration's start pose. Writes
-    /// OUT/trajectory.csv (t, arm, x, y, z, qw, qx, qy, qz, goal_x, goal_y, goal_z, k_lin, sigma,
-    /// time_belief, f_ext, phase; base-frame m, s, N/m, N), OUT/executed.csv and
+    /// OUT/trajectory.csv (per arm at --log-rate: pose, attractor, stiffness, σ, β, time belief,
+    /// external force, gripper, phase; world frame, units in the header), OUT/executed.csv and
     /// OUT/manifest.json.
     Execute {
         /// The scene, e.g. models/dual_panda.xml.
@@ -184,6 +190,13 @@ fn parse_side(s: &str) -> Result<Side, String> {
     s.parse()
 }
 
+fn log_rate(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 && v <= 1000.0 => Ok(v),
+        _ => Err(format!("{s:?}: expected a rate in (0, 1000] Hz")),
+    }
+}
+
 fn run(cli: Cli) -> Result<String, CliError> {
     match cli.command {
         Command::Model(ModelCommand::Check { file }) => app::model_cmd::check(&file),
@@ -192,12 +205,23 @@ fn run(cli: Cli) -> Result<String, CliError> {
         Command::Model(ModelCommand::Generate { out }) => app::model_cmd::generate(&out),
         Command::Reproduce {
             quick,
+            log_rate,
             out,
             jobs,
             seed,
             resume,
             shard,
-        } => app::reproduce_cmd::reproduce(&out, quick, jobs as usize, seed, resume, shard),
+        } => app::reproduce_cmd::reproduce(
+            &out,
+            Plan {
+                quick,
+                seed,
+                log_rate_hz: log_rate,
+            },
+            jobs as usize,
+            resume,
+            shard,
+        ),
         Command::Merge { dirs, out } => app::reproduce_cmd::merge(&dirs, &out),
         Command::Teach {
             scene,

@@ -17,12 +17,28 @@ use nalgebra::{Isometry3, Matrix3, UnitQuaternion, Vector3};
 use crate::control::{
     ArmCommand, Controller, CouplingCommand, CouplingParams, ImpedanceParams, PAPER_STIFFNESS,
 };
-use crate::experiment::output::{f6, CsvTable};
-use crate::mujoco::{MjError, Model};
+use crate::experiment::output::{fixed, CsvTable};
+use crate::mujoco::{BodyId, MjError, Model};
 use crate::policy::{ArmDemo, Demonstration, GgpParams, Recording};
 use crate::robot::{Robot, Vector7};
 use crate::scene::Side;
 use crate::teacher::{Grasped, Teacher};
+
+/// The authors' grasp threshold, m (reference: `franka_gripper` grasp below 0.07 m).
+pub const GRASP_BELOW_M: f64 = 0.07;
+
+/// What a [`Session::run_with`] hook asks for after a control step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Flow {
+    /// End as usual: when every policy has finished and the teacher's script is over, or at
+    /// the time limit.
+    Default,
+    /// Keep running even if the usual end is reached (the hook ends the session itself; at
+    /// most ten times the usual time limit).
+    Continue,
+    /// End now.
+    Stop,
+}
 
 /// Parameters of a session.
 #[derive(Debug, Clone, serde::Serialize)]
@@ -50,6 +66,12 @@ pub struct SessionParams {
     pub finish_tolerance_rad: f64,
     pub max_duration_factor: f64,
     pub extra_time_s: f64,
+    /// Binary grasp, as the authors' gripper interface: a recorded width below this, m, closes
+    /// the gripper (it squeezes with its force limit), any other width opens it fully. None:
+    /// the recorded width is the servo's set point.
+    pub grasp_below_m: Option<f64>,
+    /// A free body whose world position is logged beside the arms (e.g. "crate").
+    pub object: Option<String>,
 }
 
 impl Default for SessionParams {
@@ -68,6 +90,8 @@ impl Default for SessionParams {
             finish_tolerance_rad: 0.05,
             max_duration_factor: 2.0,
             extra_time_s: 5.0,
+            grasp_below_m: Some(GRASP_BELOW_M),
+            object: None,
         }
     }
 }
@@ -87,29 +111,39 @@ pub struct SessionResult {
     pub betas: Vec<Vec<(f64, f64)>>,
     /// Duration of the execution phase, s.
     pub duration: f64,
+    /// Simulation time when the execution phase started (after the approach), s: the log's
+    /// `t_s` minus this is session time.
+    pub start_time: f64,
 }
 
-/// The columns of trajectory.csv: t in s, positions in the arm's base frame in m, k_lin in N/m
-/// (the mean principal stiffness in effect), f_ext in N (teacher plus contacts).
-pub const TRAJECTORY_HEADER: [&str; 17] = [
-    "t",
+/// The columns of trajectory.csv, one row per arm and logged instant, all in the world frame:
+/// time, the end-effector pose and the attractor, the mean principal stiffness in effect, σ,
+/// β (eq. 15), the time belief, the norm of the external force (teacher plus contacts), the
+/// gripper width and the phase; then, if the session follows an object, its position.
+pub const TRAJECTORY_HEADER: [&str; 19] = [
+    "t_s",
     "arm",
-    "x",
-    "y",
-    "z",
+    "x_m",
+    "y_m",
+    "z_m",
     "qw",
     "qx",
     "qy",
     "qz",
-    "goal_x",
-    "goal_y",
-    "goal_z",
-    "k_lin",
+    "goal_x_m",
+    "goal_y_m",
+    "goal_z_m",
+    "k_lin_n_per_m",
     "sigma",
-    "time_belief",
-    "f_ext",
+    "beta",
+    "time_belief_s",
+    "f_ext_n",
+    "gripper_m",
     "phase",
 ];
+
+/// The object columns appended to [`TRAJECTORY_HEADER`] when the session follows one.
+pub const OBJECT_HEADER: [&str; 3] = ["object_x_m", "object_y_m", "object_z_m"];
 
 /// One simulated scene with its arms, their policies and the teacher.
 pub struct Session<'m> {
@@ -119,6 +153,7 @@ pub struct Session<'m> {
     policies: Vec<Option<ArmPolicy>>,
     pub teacher: Teacher,
     params: SessionParams,
+    object: Option<BodyId>,
 }
 
 fn quat_wxyz(q: &UnitQuaternion<f64>) -> [f64; 4] {
@@ -166,6 +201,12 @@ impl<'m> Session<'m> {
             .map(|(d, base)| d.map(|d| ArmPolicy::new(d, *base, params.ggp)).transpose())
             .collect::<Result<Vec<_>, _>>()
             .map_err(|e| crate::Error::Input(e.to_string()))?;
+        let object = params
+            .object
+            .as_deref()
+            .map(|name| model.body(name))
+            .transpose()
+            .map_err(|e| crate::Error::Input(e.to_string()))?;
         Ok(Session {
             robot,
             sides: sides.to_vec(),
@@ -173,6 +214,7 @@ impl<'m> Session<'m> {
             policies,
             teacher,
             params,
+            object,
         })
     }
 
@@ -186,6 +228,34 @@ impl<'m> Session<'m> {
 
     /// Moves every arm with a policy to its demonstration's start pose (phase "approach").
     fn approach(&mut self, log: &mut Logger) -> Result<(), MjError> {
+        let targets: Vec<Option<(Vector3<f64>, UnitQuaternion<f64>)>> = self
+            .policies
+            .iter()
+            .map(|p| p.as_ref().map(ArmPolicy::start_pose_world))
+            .collect();
+        self.approach_to(log, &targets)
+    }
+
+    /// Moves the arms to the given world poses (None: hold where it is) with the nominal
+    /// stiffness, until every arm is within the approach tolerance and at rest, or at the
+    /// approach timeout. Nothing is logged: use it to set a scene up before [`Session::run`].
+    pub fn move_to(
+        &mut self,
+        targets: &[Option<(Vector3<f64>, UnitQuaternion<f64>)>],
+    ) -> Result<(), MjError> {
+        let mut log = Logger::new(
+            &self.params,
+            self.robot.data.model().timestep(),
+            self.object.is_some(),
+        );
+        self.approach_to(&mut log, targets)
+    }
+
+    fn approach_to(
+        &mut self,
+        log: &mut Logger,
+        targets: &[Option<(Vector3<f64>, UnitQuaternion<f64>)>],
+    ) -> Result<(), MjError> {
         let n = self.sides.len();
         let q_null: Vec<Vector7> = self.robot.states().iter().map(|s| s.q).collect();
         let mut commands: Vec<ArmCommand> = (0..n)
@@ -194,11 +264,10 @@ impl<'m> Session<'m> {
                 self.hold_command(i, s.pos, s.rot)
             })
             .collect();
-        for (i, p) in self.policies.iter().enumerate() {
-            if let Some(p) = p {
-                let (pos, rot) = p.start_pose_world();
-                commands[i].goal_pos = pos;
-                commands[i].goal_rot = rot;
+        for (i, target) in targets.iter().enumerate().take(n) {
+            if let Some((pos, rot)) = target {
+                commands[i].goal_pos = *pos;
+                commands[i].goal_rot = *rot;
                 commands[i].q_null = q_null[i];
             }
         }
@@ -209,9 +278,10 @@ impl<'m> Session<'m> {
             self.robot.step(&commands, None)?;
             log.maybe_log(self, &commands, "approach");
             let close = (0..n).all(|i| {
-                (self.robot.states()[i].pos - commands[i].goal_pos).norm()
-                    < self.params.approach_tolerance_m
-                    && self.robot.states()[i].twist.norm() < 0.02
+                let s = &self.robot.states()[i];
+                (s.pos - commands[i].goal_pos).norm() < self.params.approach_tolerance_m
+                    && s.rot.angle_to(&commands[i].goal_rot) < self.params.finish_tolerance_rad
+                    && s.twist.norm() < 0.02
             });
             settled = if close { settled + 1 } else { 0 };
             if settled > (0.2 / dt) as usize {
@@ -226,8 +296,23 @@ impl<'m> Session<'m> {
     // The loops index several per-arm arrays (commands, states, recordings) by arm.
     #[allow(clippy::needless_range_loop)]
     pub fn run(&mut self) -> Result<SessionResult, MjError> {
+        self.run_with(|_, _| Flow::Default)
+    }
+
+    /// [`Session::run`] with a hook called after every control step with the session time:
+    /// it may watch the scene, move objects, add to the teacher's script, and decide when the
+    /// session ends.
+    #[allow(clippy::needless_range_loop)]
+    pub fn run_with(
+        &mut self,
+        mut hook: impl FnMut(&mut Session<'m>, f64) -> Flow,
+    ) -> Result<SessionResult, MjError> {
         let n = self.sides.len();
-        let mut log = Logger::new(&self.params, self.robot.data.model().timestep());
+        let mut log = Logger::new(
+            &self.params,
+            self.robot.data.model().timestep(),
+            self.object.is_some(),
+        );
         if self.policies.iter().any(Option::is_some) {
             self.approach(&mut log)?;
         }
@@ -257,6 +342,7 @@ impl<'m> Session<'m> {
         for p in self.policies.iter_mut().flatten() {
             p.reset();
         }
+        let start_time = self.robot.data.time();
         loop {
             // Policy and recording at the policy rate (sample k at t = k / rate).
             if t + 0.5 * dt >= next_update {
@@ -275,11 +361,22 @@ impl<'m> Session<'m> {
                         time_beliefs[i].push((t, out.time_belief));
                         betas[i].push((t, out.beta));
                         if let Some(g) = self.robot.arms()[i].gripper {
-                            self.robot.data.ctrl_mut()[g.index()] = out.gripper;
+                            let width = match self.params.grasp_below_m {
+                                Some(th) if out.gripper < th => 0.0,
+                                Some(_) => crate::scene::panda::GRIPPER_MAX_OPENING,
+                                None => out.gripper,
+                            };
+                            self.robot.data.ctrl_mut()[g.index()] = width;
                         }
                     } else if commands[i].mode == crate::control::Mode::Teaching {
                         // After a demonstration the arm stiffens where it was left.
                         commands[i] = self.hold_command(i, s.pos, s.rot);
+                    }
+                    // The teacher's button overrides the policy's gripper.
+                    if let (Some(w), Some(g)) =
+                        (self.teacher.gripper(i, t), self.robot.arms()[i].gripper)
+                    {
+                        self.robot.data.ctrl_mut()[g.index()] = w;
                     }
                     self.record(i, t, &mut recorded[i]);
                 }
@@ -304,16 +401,22 @@ impl<'m> Session<'m> {
                 };
                 let (f, tau) = self.teacher.wrench(i, t, &grasped);
                 self.robot.set_ee_wrench(i, f, tau);
-                log.teacher_force[i] = f.norm();
+                log.teacher_force[i] = f;
             }
             self.robot.step(&commands, coupling.as_ref())?;
             step += 1;
             t = step as f64 * dt;
             log.maybe_log(self, &commands, "execute");
-            let script_over = t >= self.teacher.end();
-            let done = (0..n).all(|i| self.finished(i));
-            if (script_over && done) || t >= limit {
-                break;
+            match hook(self, t) {
+                Flow::Stop => break,
+                Flow::Continue if t < 10.0 * limit => {}
+                _ => {
+                    let script_over = t >= self.teacher.end();
+                    let done = (0..n).all(|i| self.finished(i));
+                    if (script_over && done) || t >= limit {
+                        break;
+                    }
+                }
             }
         }
         let finished = (0..n).map(|i| self.finished(i)).collect();
@@ -327,12 +430,13 @@ impl<'m> Session<'m> {
             time_beliefs,
             betas,
             duration: t,
+            start_time,
         })
     }
 
     /// An arm without a policy is always finished; one with a policy when it has reached its
     /// last node and is close to the end.
-    fn finished(&self, i: usize) -> bool {
+    pub fn finished(&self, i: usize) -> bool {
         match &self.policies[i] {
             None => true,
             Some(p) => {
@@ -371,6 +475,16 @@ impl<'m> Session<'m> {
         }
     }
 
+    /// The policy of arm i, if it has one.
+    pub fn policy(&self, i: usize) -> Option<&ArmPolicy> {
+        self.policies[i].as_ref()
+    }
+
+    /// The world pose of arm i's base.
+    pub fn base(&self, i: usize) -> Isometry3<f64> {
+        self.bases[i]
+    }
+
     /// The pose of arm i in its base frame.
     pub fn base_pose(&self, i: usize) -> Isometry3<f64> {
         let s = &self.robot.states()[i];
@@ -390,19 +504,25 @@ struct Logger {
     table: CsvTable,
     every: usize,
     count: usize,
-    teacher_force: Vec<f64>,
+    teacher_force: Vec<Vector3<f64>>,
 }
 
 impl Logger {
-    fn new(params: &SessionParams, dt: f64) -> Logger {
+    fn new(params: &SessionParams, dt: f64, object: bool) -> Logger {
+        let mut header: Vec<&str> = TRAJECTORY_HEADER.to_vec();
+        if object {
+            header.extend(OBJECT_HEADER);
+        }
         Logger {
-            table: CsvTable::new(&TRAJECTORY_HEADER),
+            table: CsvTable::new(&header),
             every: ((1.0 / params.log_rate_hz) / dt).round().max(1.0) as usize,
             count: 0,
-            teacher_force: vec![0.0; 2],
+            teacher_force: vec![Vector3::zeros(); 2],
         }
     }
 
+    /// Logs one row per arm every `every` steps. Decimals: time 1 ms, positions 0.1 mm,
+    /// quaternions 1e-4, stiffness 0.1 N/m, σ and β 1e-3, forces 0.1 N.
     #[allow(clippy::needless_range_loop)]
     fn maybe_log(&mut self, session: &Session, commands: &[ArmCommand], phase: &str) {
         self.count += 1;
@@ -410,38 +530,56 @@ impl Logger {
             return;
         }
         let t = session.robot.data.time();
+        let object = session.object.map(|b| session.robot.data.body_pos(b));
         for i in 0..session.sides.len() {
-            let pose = session.base_pose(i);
-            let q = quat_wxyz(&pose.rotation);
-            let goal = session.bases[i].inverse() * nalgebra::Point3::from(commands[i].goal_pos);
+            let s = &session.robot.states()[i];
+            let q = quat_wxyz(&s.rot);
+            let goal = commands[i].goal_pos;
             let tq = &session.robot.torques()[i];
-            let (sigma, tb) = session.policies[i]
-                .as_ref()
-                .map_or((f64::NAN, f64::NAN), |p| {
-                    (p.last().sigma, p.last().time_belief)
-                });
-            let f_ext = (session.robot.ee_contact_force(i).norm())
-                + self.teacher_force.get(i).copied().unwrap_or(0.0);
-            let num = |v: f64| if v.is_nan() { String::new() } else { f6(v) };
-            self.table.push(vec![
-                f6(t),
+            let (sigma, beta, tb) = match session.policies[i].as_ref() {
+                Some(p) if commands[i].mode != crate::control::Mode::Teaching => {
+                    (p.last().sigma, p.last().beta, p.last().time_belief)
+                }
+                _ => (f64::NAN, f64::NAN, f64::NAN),
+            };
+            let f_ext = (session.robot.ee_contact_force(i)
+                + self.teacher_force.get(i).copied().unwrap_or_default())
+            .norm();
+            let gripper = session.robot.arms()[i]
+                .gripper
+                .map(|g| session.robot.data.actuator_length()[g.index()]);
+            let num = |v: f64, d: usize| {
+                if v.is_nan() {
+                    String::new()
+                } else {
+                    fixed(v, d)
+                }
+            };
+            let mut row = vec![
+                fixed(t, 3),
                 session.sides[i].name().to_owned(),
-                f6(pose.translation.x),
-                f6(pose.translation.y),
-                f6(pose.translation.z),
-                f6(q[0]),
-                f6(q[1]),
-                f6(q[2]),
-                f6(q[3]),
-                f6(goal.x),
-                f6(goal.y),
-                f6(goal.z),
-                f6(tq.law.stiffness_linear.trace() / 3.0),
-                num(sigma),
-                num(tb),
-                f6(f_ext),
+                fixed(s.pos.x, 4),
+                fixed(s.pos.y, 4),
+                fixed(s.pos.z, 4),
+                fixed(q[0], 4),
+                fixed(q[1], 4),
+                fixed(q[2], 4),
+                fixed(q[3], 4),
+                fixed(goal.x, 4),
+                fixed(goal.y, 4),
+                fixed(goal.z, 4),
+                fixed(tq.law.stiffness_linear.trace() / 3.0, 1),
+                num(sigma, 3),
+                num(beta, 3),
+                num(tb, 3),
+                fixed(f_ext, 1),
+                gripper.map_or(String::new(), |w| fixed(w, 4)),
                 phase.to_owned(),
-            ]);
+            ];
+            if let Some(o) = object {
+                row.extend(o.iter().map(|&v| fixed(v, 4)));
+            }
+            self.table.push(row);
         }
     }
 }

@@ -1,5 +1,6 @@
 //! Experiments: the checks and paper reproductions, and their tidy CSV and manifest output.
 
+pub mod bimanual;
 pub mod controller_checks;
 pub mod output;
 pub mod parallel;

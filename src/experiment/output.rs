@@ -39,6 +39,40 @@ impl CsvTable {
         self.rows.is_empty()
     }
 
+    pub fn header(&self) -> &[String] {
+        &self.header
+    }
+
+    pub fn rows(&self) -> &[Vec<String>] {
+        &self.rows
+    }
+
+    /// The index of column `name`.
+    pub fn column(&self, name: &str) -> Option<usize> {
+        self.header.iter().position(|h| h == name)
+    }
+
+    /// The table with only the named columns, in that order (unknown names are skipped).
+    pub fn select(&self, names: &[&str]) -> CsvTable {
+        let idx: Vec<usize> = names.iter().filter_map(|n| self.column(n)).collect();
+        CsvTable {
+            header: idx.iter().map(|&i| self.header[i].clone()).collect(),
+            rows: self
+                .rows
+                .iter()
+                .map(|r| idx.iter().map(|&i| r[i].clone()).collect())
+                .collect(),
+        }
+    }
+
+    /// The table with only the rows for which `keep` is true.
+    pub fn filter(&self, keep: impl Fn(&[String]) -> bool) -> CsvTable {
+        CsvTable {
+            header: self.header.clone(),
+            rows: self.rows.iter().filter(|r| keep(r)).cloned().collect(),
+        }
+    }
+
     /// The CSV text.
     pub fn to_bytes(&self) -> Vec<u8> {
         let mut w = csv::Writer::from_writer(Vec::new());
@@ -59,13 +93,18 @@ impl CsvTable {
 /// A number for a time-series column: fixed six decimals (µm, µs, mN), which keeps logs small
 /// and byte-identical across runs.
 pub fn f6(x: f64) -> String {
-    let s = format!("{x:.6}");
-    // "-0.000000" and "0.000000" are the same value: write one form.
+    fixed(x, 6)
+}
+
+/// `x` with `decimals` fixed decimals; a negative zero is written as zero.
+pub fn fixed(x: f64, decimals: usize) -> String {
+    let s = format!("{x:.decimals$}");
+    // "-0.000" and "0.000" are the same value: write one form.
     if s.trim_start_matches('-')
         .bytes()
         .all(|b| b == b'0' || b == b'.')
     {
-        "0.000000".to_owned()
+        s.trim_start_matches('-').to_owned()
     } else {
         s
     }

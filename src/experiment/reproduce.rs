@@ -13,6 +13,7 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use super::bimanual::{self, Experiment, RunSize, Scenes, TrialOutcome};
 use super::controller_checks::{self as checks, CheckParams, CheckRun};
 use super::parallel::map_indexed;
 use super::rollouts::{self, RolloutParams, RolloutUnit, Variant, VariantSetup};
@@ -24,6 +25,8 @@ use crate::policy::letters;
 pub struct Plan {
     pub quick: bool,
     pub seed: u64,
+    /// Rate of the dual-arm experiments' time series, Hz.
+    pub log_rate_hz: f64,
 }
 
 impl Plan {
@@ -37,6 +40,15 @@ impl Plan {
             ..FieldParams::default()
         }
     }
+    /// Sizes of the dual-arm experiments: the paper's 5 trials × 5 executions, or 1 × 2.
+    pub fn bimanual(&self) -> RunSize {
+        RunSize {
+            trials: if self.quick { 1 } else { 5 },
+            executions: if self.quick { 2 } else { 5 },
+            seed: self.seed,
+            log_rate_hz: self.log_rate_hz,
+        }
+    }
     fn rollouts(&self) -> RolloutParams {
         RolloutParams {
             rollouts: if self.quick { 40 } else { 200 },
@@ -47,7 +59,14 @@ impl Plan {
 }
 
 /// The experiments, in output order.
-pub const EXPERIMENTS: [&str; 3] = ["controller_checks", "vector_fields", "rollouts"];
+pub const EXPERIMENTS: [&str; 6] = [
+    "controller_checks",
+    "vector_fields",
+    "rollouts",
+    "crate_async",
+    "crate_sync",
+    "handover",
+];
 
 /// One unit of work.
 #[derive(Debug, Clone, PartialEq)]
@@ -78,7 +97,21 @@ pub fn units(plan: &Plan) -> Vec<Unit> {
             });
         }
     }
+    for e in Experiment::ALL {
+        for k in 0..plan.bimanual().trials {
+            out.push(Unit {
+                experiment: e.name(),
+                id: format!("trial-{k:02}"),
+            });
+        }
+    }
     out
+}
+
+fn parse_trial_id(id: &str) -> Result<usize, String> {
+    id.strip_prefix("trial-")
+        .and_then(|k| k.parse().ok())
+        .ok_or_else(|| format!("bad trial unit {id}"))
 }
 
 /// A shard spec K/N (0 ≤ K < N).
@@ -156,7 +189,15 @@ fn run_unit(plan: &Plan, unit: &Unit) -> Result<Vec<u8>, String> {
             let setup = VariantSetup::new(&demo, variant, &params).map_err(|e| e.to_string())?;
             Ok(json(&setup.run(&demo, variant, &params, r)))
         }
-        other => Err(format!("unknown experiment {other}")),
+        other => {
+            let e = Experiment::from_name(other)
+                .ok_or_else(|| format!("unknown experiment {other}"))?;
+            let trial = parse_trial_id(&unit.id)?;
+            let scenes = Scenes::build().map_err(|e| e.to_string())?;
+            let outcome = bimanual::run_trial(e, &scenes, &plan.bimanual(), trial)
+                .map_err(|e| e.to_string())?;
+            Ok(json(&outcome))
+        }
     }
 }
 
@@ -196,53 +237,92 @@ fn fragment_ok(out: &Path, unit: &Unit) -> bool {
     std::fs::read(&p).is_ok_and(|b| serde_json::from_slice::<serde_json::Value>(&b).is_ok())
 }
 
-/// Progress on stderr: a redrawn line on a terminal, otherwise a line every 10 %.
+/// Progress on stderr, per experiment: a redrawn bar with the experiment's ETA on a terminal,
+/// otherwise a line at every tenth of an experiment's units (and at its end).
 struct Progress {
-    total: usize,
-    done: std::sync::atomic::AtomicUsize,
-    start: Instant,
     tty: bool,
-    last_decile: std::sync::atomic::AtomicUsize,
+    state: std::sync::Mutex<Vec<ExperimentProgress>>,
+}
+
+struct ExperimentProgress {
+    name: &'static str,
+    total: usize,
+    done: usize,
+    started: Option<Instant>,
+    last_decile: usize,
 }
 
 impl Progress {
-    fn new(total: usize) -> Progress {
+    fn new(units: &[Unit]) -> Progress {
+        let state = EXPERIMENTS
+            .iter()
+            .map(|&name| ExperimentProgress {
+                name,
+                total: units.iter().filter(|u| u.experiment == name).count(),
+                done: 0,
+                started: None,
+                last_decile: 0,
+            })
+            .filter(|e| e.total > 0)
+            .collect();
         Progress {
-            total,
-            done: 0.into(),
-            start: Instant::now(),
             tty: std::io::stderr().is_terminal(),
-            last_decile: 0.into(),
+            state: std::sync::Mutex::new(state),
         }
     }
 
+    fn with<R>(&self, unit: &Unit, f: impl FnOnce(&mut ExperimentProgress) -> R) -> Option<R> {
+        let mut state = self.state.lock().unwrap_or_else(|e| e.into_inner());
+        state.iter_mut().find(|e| e.name == unit.experiment).map(f)
+    }
+
+    fn start(&self, unit: &Unit) {
+        self.with(unit, |e| {
+            e.started.get_or_insert_with(Instant::now);
+        });
+    }
+
     fn tick(&self, unit: &Unit) {
-        use std::sync::atomic::Ordering::Relaxed;
-        let done = self.done.fetch_add(1, Relaxed) + 1;
-        let elapsed = self.start.elapsed().as_secs_f64();
-        let eta = elapsed / done as f64 * (self.total - done) as f64;
-        if self.tty {
-            let width = 30;
-            let filled = width * done / self.total.max(1);
-            eprint!(
-                "\r[{}{}] {done}/{} units  {}  ETA {eta:.0} s   ",
-                "#".repeat(filled),
-                "-".repeat(width - filled),
-                self.total,
-                unit.experiment
-            );
-            if done == self.total {
-                eprintln!();
-            }
-        } else {
-            let decile = 10 * done / self.total.max(1);
-            if decile > self.last_decile.swap(decile, Relaxed) || done == self.total {
-                eprintln!(
-                    "progress: {done}/{} units ({}), ETA {eta:.0} s",
-                    self.total, unit.experiment
+        let tty = self.tty;
+        self.with(unit, |e| {
+            e.done += 1;
+            let elapsed = e.started.map_or(0.0, |s| s.elapsed().as_secs_f64());
+            let eta = elapsed / e.done as f64 * (e.total - e.done) as f64;
+            if tty {
+                let width = 30;
+                let filled = width * e.done / e.total.max(1);
+                eprint!(
+                    "\r{:<18} [{}{}] {}/{}  {elapsed:.0} s, ETA {eta:.0} s      ",
+                    e.name,
+                    "#".repeat(filled),
+                    "-".repeat(width - filled),
+                    e.done,
+                    e.total
                 );
+                if e.done == e.total {
+                    eprintln!();
+                }
+            } else {
+                let decile = 10 * e.done / e.total.max(1);
+                if decile > e.last_decile || e.done == e.total {
+                    e.last_decile = decile;
+                    eprintln!(
+                        "progress: {} {}/{} units, {elapsed:.0} s, ETA {eta:.0} s",
+                        e.name, e.done, e.total
+                    );
+                }
             }
-        }
+        });
+    }
+}
+
+/// The relative cost of a unit, to start the long ones first (the order of the results does
+/// not depend on it).
+fn cost(unit: &Unit) -> u32 {
+    match unit.experiment {
+        "rollouts" => 1,
+        "controller_checks" | "vector_fields" => 100,
+        _ => 10_000,
     }
 }
 
@@ -293,16 +373,20 @@ pub fn run(opts: &RunOptions) -> Result<RunReport, crate::Error> {
         .filter(|(k, _)| opts.shard.is_none_or(|s| k % s.count == s.index))
         .map(|(_, u)| u.clone())
         .collect();
-    let pending: Vec<Unit> = mine
+    let mut pending: Vec<Unit> = mine
         .iter()
         .filter(|u| !(opts.resume && fragment_ok(out, u)))
         .cloned()
         .collect();
     let skipped = mine.len() - pending.len();
-    let progress = Progress::new(pending.len());
+    // Longest first, so that the workers finish together (a stable sort keeps the order
+    // within a kind).
+    pending.sort_by_key(|u| std::cmp::Reverse(cost(u)));
+    let progress = Progress::new(&pending);
     let log_start = Instant::now();
     let results = map_indexed(pending.len(), opts.jobs, |i| {
         let unit = &pending[i];
+        progress.start(unit);
         let t0 = Instant::now();
         let r = run_unit(&opts.plan, unit).and_then(|bytes| {
             let path = fragment_path(out, unit);
@@ -369,6 +453,15 @@ pub fn finish(out: &Path, plan: &Plan) -> Result<Vec<&'static str>, crate::Error
             }
             "vector_fields" => {
                 vector_fields::write_all(&dir, &letters::letter_b(), "builtin:B", &plan.fields())?;
+            }
+            other if Experiment::from_name(other).is_some() => {
+                let e = Experiment::from_name(other).expect("checked");
+                let outcomes: Vec<TrialOutcome> = mine
+                    .iter()
+                    .map(|u| read_fragment(out, u).ok_or_else(|| bad_fragment(u)))
+                    .collect::<Result<_, _>>()?;
+                let report = bimanual::report(e, &plan.bimanual(), outcomes);
+                bimanual::write_experiment(&dir, &report).map_err(crate::Error::Input)?;
             }
             _ => {
                 let demo = letters::letter_b();
@@ -450,6 +543,65 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<Vec<&'static str>, crate::E
     finish(out, &plan)
 }
 
+/// The README row of a dual-arm experiment, from its summary.csv and trials.csv.
+fn bimanual_row(read: &dyn Fn(&str) -> String, e: Experiment) -> String {
+    let summary = read(&format!("{}/summary.csv", e.name()));
+    let Some(line) = summary.lines().nth(1) else {
+        return String::new();
+    };
+    let f: Vec<&str> = line.split(',').collect();
+    if f.len() < 8 {
+        return String::new();
+    }
+    let num = |s: &str| s.parse::<f64>().unwrap_or(f64::NAN);
+    let trials = read(&format!("{}/trials.csv", e.name()));
+    let header: Vec<&str> = trials.lines().next().unwrap_or("").split(',').collect();
+    let col = |name: &str| -> Vec<String> {
+        let k = header.iter().position(|h| *h == name);
+        trials
+            .lines()
+            .skip(1)
+            .filter_map(|l| k.and_then(|k| l.split(',').nth(k)).map(str::to_owned))
+            .collect()
+    };
+    let mut extra = String::new();
+    if e == Experiment::CrateAsync {
+        let failed = col("uncorrected_success")
+            .iter()
+            .filter(|v| *v == "false")
+            .count();
+        let gap = |name: &str| {
+            col(name)
+                .iter()
+                .map(|v| num(v).abs())
+                .fold(0.0f64, f64::max)
+        };
+        extra = format!(
+            "; uncorrected execution failed in {failed} of {} trials; plates reach the crate \
+             up to {:.2} s apart before the corrections, {:.3} s after",
+            col("trial").len(),
+            gap("reach_gap_before_s"),
+            gap("reach_gap_after_s")
+        );
+    }
+    if e == Experiment::Handover {
+        let betas: Vec<f64> = col("drag_beta_min").iter().map(|v| num(v)).collect();
+        let b = betas.iter().copied().fold(f64::INFINITY, f64::min);
+        extra = format!("; stiffness fell to β = {b:.2} while dragged back");
+    }
+    format!(
+        "| {} | {} of {} executions succeed, final error {:.4} ± {:.4} m, {:.1} correction rounds per trial{extra} | {} ± {} m |\n",
+        e.name(),
+        f[2],
+        f[1],
+        num(f[3]),
+        num(f[4]),
+        num(f[7]),
+        f[5],
+        f[6]
+    )
+}
+
 /// results/README.md: the headline metrics beside the paper's, with the figures.
 fn write_readme(out: &Path, plan: &Plan) -> Result<(), crate::Error> {
     let read = |p: &str| std::fs::read_to_string(out.join(p)).unwrap_or_default();
@@ -480,8 +632,26 @@ fn write_readme(out: &Path, plan: &Plan) -> Result<(), crate::Error> {
             ));
         }
     }
+    for e in Experiment::ALL {
+        rows.push_str(&bimanual_row(&read, e));
+    }
+    let mut figures = String::new();
+    for e in Experiment::ALL {
+        figures.push_str(&format!(
+            "\n## {} (paper {})\n\n![{}]({}/{}.png)\n",
+            e.name(),
+            match e {
+                Experiment::CrateAsync => "§V-A, Fig. 7",
+                Experiment::CrateSync => "§V-B, Fig. 8",
+                Experiment::Handover => "§V-C, Fig. 9",
+            },
+            e.name(),
+            e.name(),
+            e.name()
+        ));
+    }
     let text = format!(
-        "# Results\n\nGenerated by `simple reproduce` ({} sizes, seed {}); every folder holds its CSV, figures and `manifest.json` (exact parameters, seed, git revision, MuJoCo and crate versions). Timings are in `run.log`.\n\n| experiment | ours | paper |\n|---|---|---|\n| controller checks | {passed} of {total} checks pass | (bounds of §IV-C to §IV-E) |\n{rows}\n## GP vs GGP (paper Fig. 3)\n\n![GP vs GGP](vector_fields/gp_vs_ggp.png)\n\n## Time-belief fields (paper Fig. 5)\n\n![time belief](vector_fields/time_belief.png)\n\n## Rollouts (paper Fig. 6)\n\n![rollouts](rollouts/rollouts.png)\n",
+        "# Results\n\nGenerated by `simple reproduce` ({} sizes, seed {}); every folder holds its CSV, figures and `manifest.json` (exact parameters, seed, git revision, MuJoCo and crate versions). Timings are in `run.log`.\n\n| experiment | ours | paper |\n|---|---|---|\n| controller checks | {passed} of {total} checks pass | (bounds of §IV-C to §IV-E) |\n{rows}\n## GP vs GGP (paper Fig. 3)\n\n![GP vs GGP](vector_fields/gp_vs_ggp.png)\n\n## Time-belief fields (paper Fig. 5)\n\n![time belief](vector_fields/time_belief.png)\n\n## Rollouts (paper Fig. 6)\n\n![rollouts](rollouts/rollouts.png)\n{figures}",
         if plan.quick { "quick" } else { "the paper's" },
         plan.seed
     );

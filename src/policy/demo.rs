@@ -52,6 +52,26 @@ impl<const D: usize> Demonstration<D> {
         (i + 1).min(self.len().saturating_sub(1))
     }
 
+    /// The samples with times in [t0, t1], their times shifted so that the first is 0.
+    pub fn window(&self, t0: f64, t1: f64) -> Demonstration<D> {
+        let keep: Vec<usize> = (0..self.len())
+            .filter(|&i| self.times[i] >= t0 && self.times[i] <= t1)
+            .collect();
+        let start = keep.first().map_or(0.0, |&i| self.times[i]);
+        Demonstration {
+            times: keep.iter().map(|&i| self.times[i] - start).collect(),
+            positions: keep.iter().map(|&i| self.positions[i]).collect(),
+            orientations: self
+                .orientations
+                .as_ref()
+                .map(|o| keep.iter().map(|&i| o[i]).collect()),
+            gripper: self
+                .gripper
+                .as_ref()
+                .map(|g| keep.iter().map(|&i| g[i]).collect()),
+        }
+    }
+
     /// Duration from the first to the last sample, s.
     pub fn duration(&self) -> f64 {
         match (self.times.first(), self.times.last()) {

@@ -172,8 +172,18 @@ impl Recording {
         Ok(rec)
     }
 
-    /// Our CSV text (prefixed columns for every arm).
+    /// Our CSV text (prefixed columns for every arm), every number in its shortest exact form.
     pub fn to_csv(&self) -> Vec<u8> {
+        self.csv_with(|v| format!("{v}"))
+    }
+
+    /// Our CSV text with `decimals` fixed decimals (6: µm and 1e-6 of a quaternion), for
+    /// result files; times keep their exact form.
+    pub fn to_csv_fixed(&self, decimals: usize) -> Vec<u8> {
+        self.csv_with(|v| crate::experiment::output::fixed(v, decimals))
+    }
+
+    fn csv_with(&self, num: impl Fn(f64) -> String) -> Vec<u8> {
         let mut w = csv::Writer::from_writer(Vec::new());
         let mut header = vec!["t_s".to_owned()];
         for (side, _) in &self.arms {
@@ -193,7 +203,7 @@ impl Recording {
                     .map_or([1.0, 0.0, 0.0, 0.0], |o| o[i]);
                 let g = d.gripper.as_ref().map_or(0.0, |g| g[i]);
                 for v in [p[0], p[1], p[2], q[0], q[1], q[2], q[3], g] {
-                    row.push(format!("{v}"));
+                    row.push(num(v));
                 }
             }
             w.write_record(&row).expect("in-memory CSV");

@@ -137,23 +137,30 @@ pub struct SceneParams {
 /// The default arm separation, m: the middle of the 1.2–1.3 m range the crate squeeze needs.
 pub const DEFAULT_ARM_SEPARATION: f64 = 1.25;
 
-/// The bottle crate: a European beverage crate footprint of 0.40 × 0.30 m, 0.28 m tall, 2 kg
-/// (panda.md §4; height and mass are a choice within the suggested 0.27–0.32 m, 1.5–2.5 kg).
+/// The bottle crate: a European beverage crate footprint of 0.40 × 0.30 m, 0.28 m tall, 1.5 kg
+/// (panda.md §4; height and mass are a choice within the suggested 0.27–0.32 m, 1.5–2.5 kg:
+/// the light end, since the plates hold it by friction alone).
 /// Its long side lies along y, between the plates.
 pub const CRATE_SIZE: [f64; 3] = [0.30, 0.40, 0.28];
-pub const CRATE_MASS: f64 = 2.0;
+pub const CRATE_MASS: f64 = 1.5;
 /// Where the crate is picked (x forward of the bases) and placed, m. The recorded picks are
 /// at x ≈ 0.55 m (panda.md §4).
 pub const CRATE_PICK_X: f64 = 0.55;
-pub const CRATE_PLACE_X: f64 = 0.40;
+pub const CRATE_PLACE_X: f64 = 0.25;
+/// Footprint of the raised support in `crate_high` along x and y, m: narrower than the crate,
+/// so that the plates reach its sides and the crate placed at `CRATE_PLACE_X` lands clear of
+/// the support even when it tilts in the grasp (its near edge is 9 cm beyond the placed crate).
+pub const CRATE_SUPPORT_SIZE: [f64; 2] = [0.12, 0.28];
 /// Height of the raised support in `crate_high`, m.
 pub const CRATE_SUPPORT_HEIGHT: f64 = 0.12;
 
 /// The hand-over scene uses a narrower base separation than the crate scenes, so that both
 /// grippers reach the centre line comfortably: 1.0 m, as franka_ros' dual-arm example.
 pub const HANDOVER_ARM_SEPARATION: f64 = 1.0;
-/// The hand-over box: a 5 cm cube, graspable within the 8 cm opening, 0.1 kg.
-pub const HANDOVER_BOX_SIZE: f64 = 0.05;
+/// The hand-over box: a 3 cm cube, 0.1 kg, leaving 2.5 cm on either side within the
+/// gripper's 8 cm opening: room for the placing error of one arm plus the static error of the
+/// other (each about 1 cm at 600 N/m against the joints' friction).
+pub const HANDOVER_BOX_SIZE: f64 = 0.03;
 
 impl SceneParams {
     /// Arms and table only.
@@ -192,7 +199,7 @@ impl SceneParams {
             objects: vec![crate_box([CRATE_PICK_X, 0.0, s + h / 2.0])],
             fixtures: vec![Fixture {
                 name: "crate_support".to_owned(),
-                size: [CRATE_SIZE[0], CRATE_SIZE[1] - 0.12, s],
+                size: [CRATE_SUPPORT_SIZE[0], CRATE_SUPPORT_SIZE[1], s],
                 pos: [CRATE_PICK_X, 0.0, s / 2.0],
             }],
             targets: vec![crate_place_target()],
@@ -350,7 +357,7 @@ fn end_effector(prefix: &str, ee: EndEffector) -> Option<Element> {
         // The bare flange is the tool centre point; its `ee` site is added by `arm`.
         EndEffector::None => None,
         EndEffector::Plate => {
-            let thickness = 0.01;
+            let thickness = PLATE_FOAM_THICKNESS;
             Some(
                 Element::new("body")
                     .attr("name", format!("{prefix}plate"))
@@ -375,7 +382,7 @@ fn end_effector(prefix: &str, ee: EndEffector) -> Option<Element> {
                     .child(
                         Element::new("geom")
                             .attr("name", format!("{prefix}plate_pad"))
-                            .attr("class", "pad")
+                            .attr("class", "foam")
                             .attr("type", "box")
                             .nums("size", &[0.07, 0.07, thickness / 2.0])
                             .nums("pos", &[0.0, 0.0, panda::PLATE_OFFSET - thickness / 2.0]),
@@ -497,6 +504,12 @@ fn actuators(params: &SceneParams, side: Side) -> Vec<Element> {
     out
 }
 
+/// Thickness of the plates' foam layer, m, and its contact softness (MuJoCo solref: time
+/// constant, s, and damping ratio). Measured with a 50 N squeeze on the crate
+/// (`tests/crate_grasp.rs`): see the test for the compression it gives.
+pub const PLATE_FOAM_THICKNESS: f64 = 0.04;
+const FOAM_SOLREF: [f64; 2] = [0.2, 1.0];
+
 /// Gripper servo gains: stiffness on the opening width, N/m, and damping, N·s/m. With the
 /// 70 N force limit of the Franka Hand's continuous grasp (datasheet), closing fully on a
 /// 5 cm box squeezes it with 50 N.
@@ -535,6 +548,22 @@ fn defaults() -> Element {
                                 .attr("condim", "4")
                                 .nums("friction", &[1.5, 0.02, 0.0001])
                                 .nums("solref", &[0.01, 1.0])
+                                .nums("rgba", &[0.2, 0.2, 0.2, 1.0]),
+                        ),
+                )
+                .child(
+                    Element::new("default")
+                        .attr("class", "foam")
+                        // The plates' soft foam layer (paper §V: "a layer of soft foam for
+                        // reducing the interaction forces during impacts"): a soft contact
+                        // whose softness dominates the pair (solmix), so that a hand's squeeze
+                        // compresses it by centimetres and a recording keeps that squeeze.
+                        .child(
+                            Element::new("geom")
+                                .attr("condim", "4")
+                                .nums("friction", &[1.5, 0.02, 0.0001])
+                                .nums("solref", &FOAM_SOLREF)
+                                .num("solmix", 1000.0)
                                 .nums("rgba", &[0.2, 0.2, 0.2, 1.0]),
                         ),
                 )

@@ -69,6 +69,42 @@ pub enum ActionKind {
     Press { force: Vector3<f64> },
     /// Drag it to `to` along a minimum-jerk path over the action's first `travel_s`, then hold.
     DragTo { to: Vector3<f64>, travel_s: f64 },
+    /// Press the gripper button: command this opening width, m (no force on the arm).
+    Gripper { width: f64 },
+    /// Reshape the motion relative to where the policy pulls it: keep the end-effector at
+    /// least at height `floor_z` (world, m) until `floor_until_s` (session time), and press
+    /// it by `press` (world, m, relative to the attractor) from `press_from_s` on; both ramp
+    /// in and out over `ramp_s`.
+    Reshape {
+        floor_z: f64,
+        floor_until_s: f64,
+        press: Vector3<f64>,
+        press_from_s: f64,
+        ramp_s: f64,
+    },
+    /// Guide the end-effector along a timed path: (session time, s; world position, m),
+    /// linearly interpolated and held at its ends, keeping the orientation it was grasped in.
+    Guide { path: Vec<(f64, Vector3<f64>)> },
+}
+
+/// The position on a timed path at time `t` (linear, clamped to the ends).
+pub fn path_at(path: &[(f64, Vector3<f64>)], t: f64) -> Option<Vector3<f64>> {
+    let first = path.first()?;
+    let last = path.last()?;
+    if t <= first.0 {
+        return Some(first.1);
+    }
+    if t >= last.0 {
+        return Some(last.1);
+    }
+    let k = path.partition_point(|p| p.0 <= t).saturating_sub(1);
+    let (a, b) = (path[k], path[(k + 1).min(path.len() - 1)]);
+    let u = if b.0 > a.0 {
+        (t - a.0) / (b.0 - a.0)
+    } else {
+        0.0
+    };
+    Some(a.1 + (b.1 - a.1) * u)
 }
 
 /// One scripted action on one arm.
@@ -222,11 +258,31 @@ impl Teacher {
         })
     }
 
-    /// Whether any action touches arm `arm` at time `t`.
-    pub fn touching(&self, arm: usize, t: f64) -> bool {
+    /// The gripper width the teacher commands on arm `arm` at time `t`, if any (the last
+    /// gripper action that has started holds until its end).
+    pub fn gripper(&self, arm: usize, t: f64) -> Option<f64> {
         self.script
             .iter()
-            .any(|a| a.arm == arm && t >= a.start_s && t < a.end_s)
+            .filter(|a| a.arm == arm && t >= a.start_s && t < a.end_s)
+            .filter_map(|a| match a.kind {
+                ActionKind::Gripper { width } => Some((a.start_s, width)),
+                _ => None,
+            })
+            .fold(None, |best: Option<(f64, f64)>, (s, w)| match best {
+                Some((bs, _)) if bs > s => best,
+                _ => Some((s, w)),
+            })
+            .map(|(_, w)| w)
+    }
+
+    /// Whether any action touches arm `arm` at time `t`.
+    pub fn touching(&self, arm: usize, t: f64) -> bool {
+        self.script.iter().any(|a| {
+            a.arm == arm
+                && t >= a.start_s
+                && t < a.end_s
+                && !matches!(a.kind, ActionKind::Gripper { .. })
+        })
     }
 
     /// The end time of the script, s.
@@ -288,6 +344,22 @@ impl Teacher {
                     (w.pos, w.rot.unwrap_or(*grab_rot))
                 }
                 ActionKind::Hold => (*grab_pos, *grab_rot),
+                ActionKind::Reshape {
+                    floor_z,
+                    floor_until_s,
+                    press,
+                    press_from_s,
+                    ramp_s,
+                } => {
+                    let r = ramp_s.max(1e-9);
+                    let ramp =
+                        |from: f64, to: f64| min_jerk((t - from) / r).min(min_jerk((to - t) / r));
+                    let mut target = s.goal + press * ramp(*press_from_s, a.end_s);
+                    let lift = (floor_z - target.z).max(0.0);
+                    target.z += lift * ramp(a.start_s, *floor_until_s);
+                    (target, s.rot)
+                }
+                ActionKind::Guide { path } => (path_at(path, t).unwrap_or(*grab_pos), *grab_rot),
                 ActionKind::Push { offset, ramp_s } => {
                     let r = *ramp_s;
                     let up = min_jerk(local / r.max(1e-9));
@@ -298,6 +370,7 @@ impl Teacher {
                     force += f;
                     continue;
                 }
+                ActionKind::Gripper { .. } => continue,
             };
             let spring =
                 (target + self.tremor(t) - s.pos) * self.hand.stiffness - s.vel * self.hand.damping;

@@ -1,0 +1,201 @@
+//! Synchronous crate picking (paper §V-B, Fig. 8): one bimanual demonstration (the teacher
+//! moves both plates at once and squeezes the crate), executed with the arms coupled
+//! (eq. 16–17). Then the crate stands higher (`crate_high`, on a support): during a coupled
+//! execution the teacher pushes both arms up while they approach it, so that they reach the
+//! crate where it is, and lets go when the plates reach it; the recording replaces the
+//! policy, which afterwards follows the original motion: lift, carry, place on the table,
+//! rest. Another round follows if an execution then misses the crate's height.
+
+use nalgebra::Vector3;
+
+use super::report::{ExecutionRecord, TrialOutcome, TrialRecord};
+use super::{
+    both, crate_async, executed_path, jitter, reach_gap, run_crate, teach, teacher, RunSize,
+    Stroke, TaskError, CRATE_BODY, CRATE_LIFT_M, SUCCESS_RADIUS_M,
+};
+use crate::control::CouplingParams;
+use crate::execution::SessionParams;
+use crate::experiment::seed::Rng;
+use crate::mujoco::Model;
+use crate::scene::{Side, CRATE_PICK_X, CRATE_PLACE_X};
+use crate::teacher::{Action, ActionKind, HandParams, Teacher};
+
+/// Parameters of the experiment.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct SyncParams {
+    /// Coupled: the paper's 800 N/m spring between the end-effectors.
+    pub session: SessionParams,
+    pub hand: HandParams,
+    pub object_jitter_m: f64,
+    /// In the bimanual demonstration the hands aim this far inside the crate's faces, m: each
+    /// squeezes with the hand's force limit, which the foam records as a squeeze.
+    pub demo_squeeze_m: f64,
+    /// The reshaping starts after this fraction of the time to reach the crate, and ramps in
+    /// and out over `push_ramp_s`; while the plates hold the crate the teacher also presses
+    /// them inwards, aiming this far inside the attractor, m.
+    pub press_offset_m: f64,
+    pub push_start_fraction: f64,
+    pub push_ramp_s: f64,
+    /// Another round when the plates reach the crate more than this below its centre, m.
+    pub height_tolerance_m: f64,
+    pub max_rounds: usize,
+}
+
+impl Default for SyncParams {
+    fn default() -> SyncParams {
+        SyncParams {
+            session: SessionParams {
+                object: Some(CRATE_BODY.0.to_owned()),
+                coupling: Some(CouplingParams::default()),
+                ..SessionParams::default()
+            },
+            hand: HandParams::default(),
+            object_jitter_m: 0.01,
+            demo_squeeze_m: 0.05,
+            press_offset_m: 0.05,
+            push_start_fraction: 0.3,
+            push_ramp_s: 0.5,
+            height_tolerance_m: 0.02,
+            max_rounds: 3,
+        }
+    }
+}
+
+/// The paper's result (§V-B), m.
+pub const PAPER_ERROR_M: (f64, f64) = (0.005, 0.004);
+
+/// The scenes of the experiment.
+pub struct Scenes<'a> {
+    /// The crate on the table (the demonstration).
+    pub low: &'a Model,
+    /// The crate on a support (the corrections and executions).
+    pub high: &'a Model,
+}
+
+/// One trial: the bimanual demonstration, its execution, the reshaping rounds for the higher
+/// crate and `size.executions` executions there.
+pub fn run_trial(
+    scenes: &Scenes,
+    p: &SyncParams,
+    size: &RunSize,
+    trial: usize,
+) -> Result<TrialOutcome, TaskError> {
+    let mut rng = Rng::for_unit(size.seed, "crate_sync", trial as u64);
+    let session = SessionParams {
+        log_rate_hz: size.log_rate_hz,
+        ..p.session.clone()
+    };
+    let low = crate_async::crate_center(scenes.low)?;
+    let high = crate_async::crate_center(scenes.high)?;
+    let offset = jitter(&mut rng, p.object_jitter_m);
+    let c = low + offset;
+    let mut out = TrialOutcome::new("crate_sync", trial);
+
+    // One bimanual demonstration, squeezing the crate.
+    let t = teacher(&mut rng, p.hand, 1.0);
+    let strokes: Vec<Vec<Stroke>> = Side::BOTH
+        .iter()
+        .map(|&s| crate_async::crate_strokes(s, c, p.demo_squeeze_m, CRATE_LIFT_M))
+        .collect();
+    let home = Side::BOTH.map(|s| Some(crate_async::crate_home(s, low)));
+    let (rec, res) = teach(
+        scenes.low,
+        &session,
+        t,
+        home,
+        [Some(&strokes[0]), Some(&strokes[1])],
+        |s| super::place_free_body(s, CRATE_BODY.1, c),
+    )?;
+    out.series("demo_both", &res.log);
+    out.recording("demo_both", &rec);
+    let demo_place = c + Vector3::new(CRATE_PLACE_X - CRATE_PICK_X, 0.0, 0.0);
+    let mut policy = both(&rec)?;
+
+    // Coupled execution of the demonstration, crate on the table.
+    let first = run_crate(scenes.low, &session, &policy, Teacher::idle(), c)?;
+    let first_err = (first.seen.object_end - demo_place).norm();
+
+    // Reshaping rounds for the higher crate.
+    let ch = high + offset;
+    let mut rounds = 0;
+    let mut reference = ch;
+    let mut last = first;
+    let mut lift_by = high.z - low.z;
+    let mut reach_height = low.z + offset.z;
+    while rounds < p.max_rounds && lift_by > p.height_tolerance_m {
+        // From the last execution: when the plates reached the crate, when the original lift
+        // came up to the new crate height, and when they let go.
+        let reach = last.seen.reach_s();
+        let mut t = Teacher::new(p.hand, Vec::new(), &mut rng);
+        for (i, side) in Side::BOTH.iter().enumerate() {
+            let r = reach[i].unwrap_or(0.3 * last.seen.duration_s);
+            let path = executed_path(&last.result, *side);
+            let join = path
+                .iter()
+                .find(|(t, x)| *t > r && x.z >= ch.z)
+                .map_or(r + 2.0, |(t, _)| *t);
+            let leave = last.seen.leave_s()[i].unwrap_or(join + 3.0);
+            t.push(Action {
+                arm: i,
+                start_s: r * p.push_start_fraction,
+                end_s: leave - 0.3,
+                kind: ActionKind::Reshape {
+                    floor_z: ch.z.min(reach_height + lift_by),
+                    floor_until_s: join + p.push_ramp_s,
+                    press: Vector3::new(0.0, -side.y_sign() * p.press_offset_m, 0.0),
+                    press_from_s: r - 0.3,
+                    ramp_s: p.push_ramp_s,
+                },
+            });
+        }
+        let corr = run_crate(scenes.high, &session, &policy, t, ch)?;
+        rounds += 1;
+        reference = corr.seen.object_end;
+        policy = both(&corr.result.recording)?;
+        out.recording(
+            &format!("correction_{rounds}_reshape"),
+            &corr.result.recording,
+        );
+        if rounds == 1 {
+            out.series("correction_1", &corr.result.log);
+        }
+        // Check: where do the plates reach the crate now?
+        last = run_crate(scenes.high, &session, &policy, Teacher::idle(), ch)?;
+        (lift_by, reach_height) = match last.seen.reach_z {
+            [Some(l), Some(r)] => (ch.z - 0.5 * (l + r), 0.5 * (l + r)),
+            _ => (high.z - low.z, low.z),
+        };
+    }
+
+    for j in 0..size.executions {
+        let mut erng = Rng::for_unit(size.seed, "crate_sync/execution", (trial * 1000 + j) as u64);
+        let e_off = jitter(&mut erng, p.object_jitter_m);
+        let r = run_crate(
+            scenes.high,
+            &session,
+            &policy,
+            Teacher::idle(),
+            high + e_off,
+        )?;
+        out.execution_log(j, &r.result.log);
+        out.executions.push(ExecutionRecord::new(
+            trial,
+            j,
+            e_off,
+            &r.seen,
+            reference.into(),
+            reach_gap(&r.seen),
+        ));
+    }
+    out.trial = TrialRecord {
+        trial,
+        object_dx_m: offset.x,
+        object_dy_m: offset.y,
+        correction_rounds: rounds,
+        uncorrected_error_m: Some(first_err),
+        uncorrected_success: Some(first_err < SUCCESS_RADIUS_M),
+        reference: reference.into(),
+        ..TrialRecord::default()
+    };
+    Ok(out)
+}

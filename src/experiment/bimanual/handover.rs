@@ -1,0 +1,411 @@
+//! Object hand-over (paper §V-C, Fig. 9): the right arm picks the box and places it on the
+//! centre line; the left arm picks it there and places it in front of itself. Each arm is
+//! demonstrated alone, with the gripper. In the correction round the teacher holds the left
+//! arm at its start until the right arm has placed the box and moved away; the recording of
+//! both arms (the left one now waits) replaces the policy. Then the task is executed several
+//! times in one session: whenever both arms have finished, the experimenter puts the box back
+//! and the teacher drags both arms back to the start (the stiffness drops while they are
+//! dragged away from the demonstration; the time belief re-localises) and holds the left arm
+//! until the right one has placed the box.
+
+use nalgebra::{UnitQuaternion, Vector3};
+
+use super::report::{ExecutionRecord, TrialOutcome, TrialRecord};
+use super::{both, jitter, place_free_body, teach, teacher, Observed, RunSize, Stroke, TaskError};
+use crate::execution::{Flow, Session, SessionParams};
+use crate::experiment::seed::Rng;
+use crate::mujoco::Model;
+use crate::policy::ArmDemo;
+use crate::scene::{panda, Side};
+use crate::teacher::{Action, ActionKind, HandParams, Teacher, Waypoint};
+
+/// Parameters of the experiment.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct HandoverParams {
+    pub session: SessionParams,
+    pub hand: HandParams,
+    pub object_jitter_m: f64,
+    /// Between executions the experimenter puts the box back on its marked spot, within ± this
+    /// on x and y, m.
+    pub replace_jitter_m: f64,
+    /// Height of the hand above the table when carrying, m.
+    pub carry_z: f64,
+    /// The teacher drags an arm back over this time, s, and keeps holding it this long after.
+    pub drag_s: f64,
+    pub drag_hold_s: f64,
+    /// After the right arm opens its gripper at the centre line, the left arm is released
+    /// this much later, s.
+    pub release_after_s: f64,
+    /// An execution that has not finished after this long is abandoned, s.
+    pub execution_timeout_s: f64,
+}
+
+impl Default for HandoverParams {
+    fn default() -> HandoverParams {
+        HandoverParams {
+            session: SessionParams {
+                object: Some(BOX_BODY.0.to_owned()),
+                ..SessionParams::default()
+            },
+            // Placing small objects, people move more slowly than when guiding a crate.
+            hand: HandParams {
+                speed: 0.08,
+                ..HandParams::default()
+            },
+            object_jitter_m: 0.01,
+            replace_jitter_m: 0.005,
+            carry_z: 0.15,
+            drag_s: 2.0,
+            drag_hold_s: 1.0,
+            release_after_s: 1.0,
+            execution_timeout_s: 90.0,
+        }
+    }
+}
+
+/// The paper's result (§V-C), m.
+pub const PAPER_ERROR_M: (f64, f64) = (0.011, 0.008);
+
+/// The box body and its free joint.
+pub const BOX_BODY: (&str, &str) = ("box", "box_free");
+
+/// The gripper pointing down with its fingers closing along y (across the box's faces).
+pub fn grasp_orientation() -> UnitQuaternion<f64> {
+    UnitQuaternion::from_euler_angles(std::f64::consts::PI, 0.0, 0.0)
+}
+
+/// The hand's height (its TCP, between the fingertips) when grasping on the table, m: the
+/// pads reach 4 mm beyond the TCP, so their lower ends are 3 mm above the table and they
+/// hold the box by its lower part.
+const GRASP_Z: f64 = 0.007;
+
+/// The pick-and-place strokes: open, above `from`, wait, down, wait, close, up, above `to`, down, open,
+/// up, and a rest pose `rest` (`to` down, wait, open).
+pub fn pick_place_strokes(
+    from: Vector3<f64>,
+    to: Vector3<f64>,
+    rest: Vector3<f64>,
+    carry_z: f64,
+) -> Vec<Stroke> {
+    let rot = Some(grasp_orientation());
+    let at = |p: Vector3<f64>| Stroke::Move(Waypoint { pos: p, rot });
+    let open = panda::GRIPPER_MAX_OPENING;
+    let above = |p: Vector3<f64>| Vector3::new(p.x, p.y, carry_z);
+    vec![
+        Stroke::Gripper {
+            width: open,
+            dwell_s: 0.3,
+        },
+        at(above(from)),
+        // ... and lines the hand up above the box before lowering it.
+        Stroke::Dwell(0.6),
+        at(Vector3::new(from.x, from.y, GRASP_Z)),
+        // A person settles the hand around the box before pressing the button.
+        Stroke::Dwell(0.6),
+        Stroke::Gripper {
+            width: 0.0,
+            dwell_s: 0.9,
+        },
+        at(above(from)),
+        at(above(to)),
+        Stroke::Dwell(0.6),
+        at(Vector3::new(to.x, to.y, GRASP_Z + 0.003)),
+        Stroke::Dwell(0.6),
+        Stroke::Gripper {
+            width: open,
+            dwell_s: 0.6,
+        },
+        at(above(to)),
+        at(rest),
+    ]
+}
+
+/// The poses of the scene: box start, centre-line hand-over, final place (world, m).
+pub struct Spots {
+    pub start: Vector3<f64>,
+    pub handover: Vector3<f64>,
+    pub place: Vector3<f64>,
+}
+
+fn spots(model: &Model) -> Result<Spots, TaskError> {
+    let setup = |e: crate::mujoco::MjError| TaskError::Setup(e.to_string());
+    let body = model.body(BOX_BODY.0).map_err(setup)?;
+    let start = Vector3::from(model.body_pos(body));
+    let mut data = crate::mujoco::Data::new(model)?;
+    data.forward()?;
+    let site = |n: &str| -> Result<Vector3<f64>, TaskError> {
+        Ok(Vector3::from(data.site_pos(model.site(n).map_err(setup)?)))
+    };
+    Ok(Spots {
+        start,
+        handover: site("box_handover")?,
+        place: site("box_place")?,
+    })
+}
+
+/// Where the arms start, world frame, m: in front of their bases, 0.3 m above the table.
+pub fn ready(side: Side) -> Vector3<f64> {
+    let y = side.y_sign() * (crate::scene::HANDOVER_ARM_SEPARATION / 2.0 - 0.2);
+    Vector3::new(0.35, y, 0.3)
+}
+
+/// Where they rest at the end: far enough from the start (0.17 m, more than the GGP's
+/// position scale times its time-cost cap) that dragging an arm back to its start re-localises
+/// its time belief there.
+pub fn rest(side: Side) -> Vector3<f64> {
+    ready(side) + Vector3::new(-0.1, side.y_sign() * 0.1, 0.1)
+}
+
+/// When the right arm's demonstration opens the gripper again after grasping (it has placed
+/// the box), s of demonstration time.
+fn reopen_time(demo: &ArmDemo) -> Option<f64> {
+    let g = demo.gripper.as_ref()?;
+    let closed = g.iter().position(|&w| w < 0.07)?;
+    let k = closed + g[closed..].iter().position(|&w| w >= 0.07)?;
+    Some(demo.times[k] - demo.times[0])
+}
+
+/// One trial: the two demonstrations, the correction round and the executions.
+pub fn run_trial(
+    model: &Model,
+    p: &HandoverParams,
+    size: &RunSize,
+    trial: usize,
+) -> Result<TrialOutcome, TaskError> {
+    let mut rng = Rng::for_unit(size.seed, "handover", trial as u64);
+    let session = SessionParams {
+        log_rate_hz: size.log_rate_hz,
+        ..p.session.clone()
+    };
+    let spots = spots(model)?;
+    let offset = jitter(&mut rng, p.object_jitter_m);
+    let start = spots.start + offset;
+    let mut out = TrialOutcome::new("handover", trial);
+    let home = Side::BOTH.map(|s| Some((ready(s), grasp_orientation())));
+
+    // The right arm: from the start to the centre line.
+    let right_strokes = pick_place_strokes(start, spots.handover, rest(Side::Right), p.carry_z);
+    let t = teacher(&mut rng, p.hand, 1.0);
+    let (rec_r, res) = teach(
+        model,
+        &session,
+        t,
+        home,
+        [None, Some(&right_strokes)],
+        |s| place_free_body(s, BOX_BODY.1, start),
+    )?;
+    out.series("demo_right", &res.log);
+    out.recording("demo_right", &rec_r);
+    // The left arm: the box put on the centre line for it.
+    let left_strokes = pick_place_strokes(spots.handover, spots.place, rest(Side::Left), p.carry_z);
+    let t = teacher(&mut rng, p.hand, 1.0);
+    let (rec_l, res) = teach(model, &session, t, home, [Some(&left_strokes), None], |s| {
+        place_free_body(s, BOX_BODY.1, spots.handover)
+    })?;
+    out.series("demo_left", &res.log);
+    out.recording("demo_left", &rec_l);
+    let get = |rec: &crate::policy::Recording, side| {
+        rec.arm(side)
+            .cloned()
+            .ok_or_else(|| TaskError::Setup("no demonstration".into()))
+    };
+    let policy = [get(&rec_l, Side::Left)?, get(&rec_r, Side::Right)?];
+    let reopen = reopen_time(&policy[1])
+        .ok_or_else(|| TaskError::Setup("the right demonstration never released the box".into()))?;
+
+    // Correction: hold the left arm until the right one has placed the box.
+    let mut t = Teacher::new(p.hand, Vec::new(), &mut rng);
+    t.push(Action {
+        arm: 0,
+        start_s: 0.0,
+        end_s: reopen + p.release_after_s,
+        kind: ActionKind::Hold,
+    });
+    let mut s = Session::new(
+        model,
+        &Side::BOTH,
+        policy.iter().cloned().map(Some).collect(),
+        t,
+        session.clone(),
+    )?;
+    place_free_body(&mut s, BOX_BODY.1, start)?;
+    let box_body = model
+        .body(BOX_BODY.0)
+        .map_err(|e| TaskError::Setup(e.to_string()))?;
+    let corr = s.run()?;
+    let reference = Vector3::from(s.robot.data.body_pos(box_body));
+    out.recording("correction_1_hold", &corr.recording);
+    let policy = both(&corr.recording)?;
+    let reopen = reopen_time(&policy[1]).unwrap_or(reopen);
+    // The teacher drags both arms back to their starts: a pose each demonstration passes
+    // only once (above the box is passed twice, before and after the grasp).
+
+    // Executions, repeated by dragging the arms back.
+    let mut session_exec = Session::new(
+        model,
+        &Side::BOTH,
+        policy.iter().cloned().map(Some).collect(),
+        Teacher::new(p.hand, Vec::new(), &mut rng),
+        session.clone(),
+    )?;
+    place_free_body(&mut session_exec, BOX_BODY.1, start)?;
+    let starts = [0, 1].map(|i| {
+        session_exec
+            .policy(i)
+            .map(|pl| pl.start_pose_world().0)
+            .unwrap_or_default()
+    });
+    let mut state = Repeat {
+        execution: 0,
+        started_s: 0.0,
+        settle_from: None,
+        offsets: vec![Vector3::zeros()],
+        finals: Vec::new(),
+        windows: Vec::new(),
+        beta_min: f64::INFINITY,
+        dragging_until: None,
+        belief_before: None,
+        belief_jump: None,
+    };
+    let n = size.executions;
+    let result =
+        session_exec.run_with(|s, t| state.step(s, t, n, p, &mut rng, start, starts, reopen))?;
+    out.series("executions", &result.log);
+    let t0 = result.start_time;
+    for (j, (a, b)) in state.windows.iter().enumerate() {
+        let (a, b) = (a + t0, b + t0);
+        let ti = result.log.column("t_s");
+        let part = result.log.filter(|r| {
+            ti.and_then(|k| r[k].parse::<f64>().ok())
+                .is_some_and(|t| t >= a - 1e-9 && t < b - 1e-9)
+        });
+        out.execution_log(j, &part);
+    }
+    for (j, fin) in state.finals.iter().enumerate() {
+        let seen = Observed {
+            events: [[None; 5]; 2],
+            reach_z: [None; 2],
+            object_start: start,
+            object_end: *fin,
+            max_lift_m: 0.0,
+            max_slip_m: 0.0,
+            duration_s: state.windows.get(j).map_or(0.0, |w| w.1 - w.0),
+        };
+        out.executions.push(ExecutionRecord::new(
+            trial,
+            j,
+            state.offsets[j],
+            &seen,
+            reference.into(),
+            None,
+        ));
+    }
+    out.trial = TrialRecord {
+        trial,
+        object_dx_m: offset.x,
+        object_dy_m: offset.y,
+        correction_rounds: 1,
+        reference: reference.into(),
+        drag_beta_min: state.beta_min.is_finite().then_some(state.beta_min),
+        drag_belief_jump_s: state.belief_jump,
+        ..TrialRecord::default()
+    };
+    Ok(out)
+}
+
+/// The hook's state while the task is repeated.
+struct Repeat {
+    execution: usize,
+    started_s: f64,
+    /// Both arms finished at this time; the box is recorded a moment later.
+    settle_from: Option<f64>,
+    offsets: Vec<Vector3<f64>>,
+    finals: Vec<Vector3<f64>>,
+    /// Session time windows of the executions, s.
+    windows: Vec<(f64, f64)>,
+    beta_min: f64,
+    dragging_until: Option<f64>,
+    belief_before: Option<f64>,
+    belief_jump: Option<f64>,
+}
+
+impl Repeat {
+    #[allow(clippy::too_many_arguments)]
+    fn step(
+        &mut self,
+        s: &mut Session,
+        t: f64,
+        n: usize,
+        p: &HandoverParams,
+        rng: &mut Rng,
+        spot: Vector3<f64>,
+        starts: [Vector3<f64>; 2],
+        reopen: f64,
+    ) -> Flow {
+        if let Some(until) = self.dragging_until {
+            for i in 0..2 {
+                if let Some(pl) = s.policy(i) {
+                    self.beta_min = self.beta_min.min(pl.last().beta);
+                }
+            }
+            if t >= until {
+                self.dragging_until = None;
+                if let (Some(b), Some(pl)) = (self.belief_before, s.policy(1)) {
+                    self.belief_jump.get_or_insert(b - pl.last().time_belief);
+                }
+            }
+        }
+        let done = s.finished(0) && s.finished(1) && s.teacher.end() <= t;
+        let timed_out = t - self.started_s > p.execution_timeout_s;
+        match self.settle_from {
+            None if done || timed_out => self.settle_from = Some(t),
+            Some(from) if t - from >= 0.5 => {
+                let model = s.robot.data.model();
+                let pos = model
+                    .body(BOX_BODY.0)
+                    .map(|b| Vector3::from(s.robot.data.body_pos(b)))
+                    .unwrap_or_default();
+                self.finals.push(pos);
+                self.windows.push((self.started_s, t));
+                self.execution += 1;
+                self.settle_from = None;
+                if self.execution >= n {
+                    return Flow::Stop;
+                }
+                // Put the box back and drag the arms to the start.
+                let off = super::jitter(rng, p.replace_jitter_m);
+                self.offsets.push(off);
+                if place_free_body(s, BOX_BODY.1, spot + off).is_err() {
+                    return Flow::Stop;
+                }
+                let drag_end = t + p.drag_s + p.drag_hold_s;
+                self.belief_before = s.policy(1).map(|pl| pl.last().time_belief);
+                s.teacher.push(Action {
+                    arm: 1,
+                    start_s: t,
+                    end_s: drag_end,
+                    kind: ActionKind::DragTo {
+                        to: starts[1],
+                        travel_s: p.drag_s,
+                    },
+                });
+                // The left arm: dragged to its start and held there until the right one has
+                // placed the box (the right needs `reopen` from its start, less the part
+                // before it is above the box).
+                s.teacher.push(Action {
+                    arm: 0,
+                    start_s: t,
+                    end_s: drag_end + reopen + p.release_after_s,
+                    kind: ActionKind::DragTo {
+                        to: starts[0],
+                        travel_s: p.drag_s,
+                    },
+                });
+                self.dragging_until = Some(drag_end);
+                self.started_s = t;
+            }
+            _ => {}
+        }
+        Flow::Continue
+    }
+}
