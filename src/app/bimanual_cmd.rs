@@ -141,6 +141,15 @@ fn run(e: Experiment, args: Args) -> Result<String, CliError> {
     })
     .map_err(|err| CliError::failure(format!("{} (seed {}): {err}", e.name(), size.seed)))?;
     write_whole(&out, &report)?;
+    if let Some(peak) = crate::io::peak_resident_bytes() {
+        eprintln!(
+            "{}: {:.1} s with {} jobs, peak resident memory {:.1} MB",
+            e.name(),
+            start.elapsed().as_secs_f64(),
+            args.jobs,
+            peak as f64 / 1e6
+        );
+    }
     let (n, ok, m, s, rounds) = report.headline();
     let (pm, ps) = e.paper();
     Ok(format!(

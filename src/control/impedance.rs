@@ -140,7 +140,8 @@ fn block_damping(k: &Principal, lambda_block: Matrix3<f64>, design: DampingDesig
 /// The dynamically consistent nullspace projector Nᵀ = I − Jᵀ J̄ᵀ with J̄ = M⁻¹ Jᵀ Λ: torques
 /// through it produce no task-space acceleration.
 pub fn nullspace_projector(state: &ArmState) -> Matrix7 {
-    let jbar_t = state.lambda * state.jac * state.mass_inv;
+    // J M⁻¹ = (M⁻¹ Jᵀ)ᵀ, M being symmetric.
+    let jbar_t = state.lambda * state.minv_jt.transpose();
     Matrix7::identity() - state.jac.transpose() * jbar_t
 }
 
@@ -224,10 +225,12 @@ mod tests {
         let tau0 = Vector7::from_fn(|i, _| (i as f64).cos());
         // ẍ = J M⁻¹ τ for τ = N τ0 must vanish. The damped Λ (ρ = 1e-3) is off by a relative
         // (ρ/a_min)² along the weakest direction a_min of J M⁻¹ Jᵀ, and so is the residual.
-        let a = s.jac * s.mass_inv * s.jac.transpose();
+        let mass_inv = s.mass.try_inverse().unwrap();
+        assert!((s.minv_jt - mass_inv * s.jac.transpose()).norm() < 1e-12);
+        let a = s.jac * mass_inv * s.jac.transpose();
         let a_min = a.symmetric_eigenvalues().min();
-        let scale = (s.jac * s.mass_inv).norm() * tau0.norm();
-        let acc = s.jac * s.mass_inv * (n * tau0);
+        let scale = (s.jac * mass_inv).norm() * tau0.norm();
+        let acc = s.jac * mass_inv * (n * tau0);
         let rho = crate::robot::LAMBDA_DAMPING;
         assert!(acc.norm() < 10.0 * (rho / a_min).powi(2) * scale, "{acc}");
         // Without damping the projection is exact.
@@ -235,7 +238,7 @@ mod tests {
             lambda: a.try_inverse().unwrap(),
             ..s.clone()
         };
-        let acc = s.jac * s.mass_inv * (nullspace_projector(&exact) * tau0);
+        let acc = s.jac * mass_inv * (nullspace_projector(&exact) * tau0);
         assert!(acc.norm() < 1e-9 * tau0.norm(), "{acc}");
     }
 

@@ -420,6 +420,12 @@ pub fn run(opts: &RunOptions) -> Result<RunReport, crate::Error> {
         log_start.elapsed().as_secs_f64(),
         opts.jobs
     ));
+    if let Some(peak) = crate::io::peak_resident_bytes() {
+        log.push_str(&format!(
+            "peak resident memory {:.1} MB\n",
+            peak as f64 / 1e6
+        ));
+    }
     let _ = crate::io::write_atomic(&out.join("run.log"), log.as_bytes());
     let finished = finish(out, &opts.plan)?;
     Ok(RunReport {

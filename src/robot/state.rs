@@ -37,8 +37,8 @@ pub struct ArmState {
     pub twist: Vector6<f64>,
     /// The arm's block of the joint-space mass matrix, kg·m².
     pub mass: Matrix7,
-    /// Its inverse.
-    pub mass_inv: Matrix7,
+    /// M⁻¹ Jᵀ, m/(kg·m²) and 1/(kg·m²): from one Cholesky solve, without forming M⁻¹.
+    pub minv_jt: Matrix7x6,
     /// Cartesian inertia Λ = (J M⁻¹ Jᵀ)⁻¹ (damped, see [`LAMBDA_DAMPING`]).
     pub lambda: Matrix6<f64>,
     /// Gravity, Coriolis and centrifugal torques (qfrc_bias), Nm.
@@ -55,7 +55,7 @@ impl Default for ArmState {
             jac: Matrix6x7::zeros(),
             twist: Vector6::zeros(),
             mass: Matrix7::identity(),
-            mass_inv: Matrix7::identity(),
+            minv_jt: Matrix7x6::zeros(),
             lambda: Matrix6::identity(),
             bias: Vector7::zeros(),
         }
@@ -118,14 +118,15 @@ impl StateReader {
     }
 }
 
-/// Fills `mass_inv` and `lambda` from `mass` and `jac`.
+/// Fills `minv_jt` and `lambda` from `mass` and `jac`.
 pub fn derive_inertias(state: &mut ArmState) {
     // M is symmetric positive definite for a physical arm (armature makes it strictly so).
-    state.mass_inv = match state.mass.cholesky() {
-        Some(c) => c.inverse(),
-        None => state.mass.try_inverse().unwrap_or_else(Matrix7::identity),
+    let jt = state.jac.transpose();
+    state.minv_jt = match state.mass.cholesky() {
+        Some(c) => c.solve(&jt),
+        None => state.mass.try_inverse().unwrap_or_else(Matrix7::identity) * jt,
     };
-    let a = state.jac * state.mass_inv * state.jac.transpose();
+    let a = state.jac * state.minv_jt;
     state.lambda = damped_inverse(&((a + a.transpose()) * 0.5), LAMBDA_DAMPING);
 }
 
