@@ -8,7 +8,7 @@
 
 use nalgebra::Vector3;
 
-use super::report::{ExecutionRecord, TrialOutcome, TrialRecord};
+use super::report::{TrialOutcome, TrialRecord};
 use super::{
     both, executed_path, jitter, plate_facing, reach_gap, run_crate, teach, teacher, Observed,
     RunSize, Stroke, TaskError, CRATE_BODY, CRATE_LIFT_M, SUCCESS_RADIUS_M,
@@ -289,24 +289,16 @@ pub fn run_trial(
     let gap_after = reach_gap(&last.seen);
 
     // Executions of the final policy, the crate put back by hand each time.
-    for j in 0..size.executions {
-        let mut erng = Rng::for_unit(
-            size.seed,
-            "crate_async/execution",
-            (trial * 1000 + j) as u64,
-        );
-        let e_off = jitter(&mut erng, p.object_jitter_m);
-        let r = run_crate(model, &p.session, &policy, Teacher::idle(), nominal + e_off)?;
-        out.execution_log(j, &r.result.log);
-        out.executions.push(ExecutionRecord::new(
-            trial,
-            j,
-            e_off,
-            &r.seen,
-            reference.into(),
-            reach_gap(&r.seen),
-        ));
-    }
+    super::crate_executions(
+        &mut out,
+        model,
+        &p.session,
+        &policy,
+        nominal,
+        p.object_jitter_m,
+        reference,
+        size,
+    )?;
     out.trial = TrialRecord {
         trial,
         object_dx_m: offset.x,

@@ -8,10 +8,10 @@
 
 use nalgebra::Vector3;
 
-use super::report::{ExecutionRecord, TrialOutcome, TrialRecord};
+use super::report::{TrialOutcome, TrialRecord};
 use super::{
-    both, crate_async, executed_path, jitter, reach_gap, run_crate, teach, teacher, RunSize,
-    Stroke, TaskError, CRATE_BODY, CRATE_LIFT_M, SUCCESS_RADIUS_M,
+    both, crate_async, executed_path, jitter, run_crate, teach, teacher, RunSize, Stroke,
+    TaskError, CRATE_BODY, CRATE_LIFT_M, SUCCESS_RADIUS_M,
 };
 use crate::control::CouplingParams;
 use crate::execution::SessionParams;
@@ -167,26 +167,16 @@ pub fn run_trial(
         };
     }
 
-    for j in 0..size.executions {
-        let mut erng = Rng::for_unit(size.seed, "crate_sync/execution", (trial * 1000 + j) as u64);
-        let e_off = jitter(&mut erng, p.object_jitter_m);
-        let r = run_crate(
-            scenes.high,
-            &session,
-            &policy,
-            Teacher::idle(),
-            high + e_off,
-        )?;
-        out.execution_log(j, &r.result.log);
-        out.executions.push(ExecutionRecord::new(
-            trial,
-            j,
-            e_off,
-            &r.seen,
-            reference.into(),
-            reach_gap(&r.seen),
-        ));
-    }
+    super::crate_executions(
+        &mut out,
+        scenes.high,
+        &session,
+        &policy,
+        high,
+        p.object_jitter_m,
+        reference,
+        size,
+    )?;
     out.trial = TrialRecord {
         trial,
         object_dx_m: offset.x,

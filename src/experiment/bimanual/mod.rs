@@ -462,6 +462,39 @@ pub fn run_crate(
     Ok(CrateRun { result, seen })
 }
 
+/// The executions of a crate trial's final policy: for each, the crate put back by hand at
+/// `nominal` ± `jitter_m` (from (seed, `experiment`/execution, trial, j)), one run, its time
+/// series and its record against `reference`.
+#[allow(clippy::too_many_arguments)]
+pub fn crate_executions(
+    out: &mut TrialOutcome,
+    model: &Model,
+    params: &SessionParams,
+    policy: &[ArmDemo; 2],
+    nominal: Vector3<f64>,
+    jitter_m: f64,
+    reference: Vector3<f64>,
+    size: &RunSize,
+) -> Result<(), TaskError> {
+    let trial = out.trial.trial;
+    let stream = format!("{}/execution", out.experiment);
+    for j in 0..size.executions {
+        let mut rng = Rng::for_unit(size.seed, &stream, (trial * 1000 + j) as u64);
+        let offset = jitter(&mut rng, jitter_m);
+        let r = run_crate(model, params, policy, Teacher::idle(), nominal + offset)?;
+        out.execution_log(j, &r.result.log);
+        out.executions.push(ExecutionRecord::new(
+            trial,
+            j,
+            offset,
+            &r.seen,
+            reference.into(),
+            reach_gap(&r.seen),
+        ));
+    }
+    Ok(())
+}
+
 /// How high the crate is lifted, m.
 pub const CRATE_LIFT_M: f64 = 0.15;
 
