@@ -135,13 +135,17 @@ pub fn run_trial(
                 .find(|(t, x)| *t > r && x.z >= ch.z)
                 .map_or(r + 2.0, |(t, _)| *t);
             let leave = last.seen.leave_s()[i].unwrap_or(join + 3.0);
+            // Once the plates hold the higher crate, the time belief jumps to where the
+            // original lift passes that height: the rest comes (join − r) earlier, and the
+            // teacher stops pressing before the plates let go.
+            let release = (leave - (join - r) - 0.3).max(r + 2.0 * p.push_ramp_s);
             t.push(Action {
                 arm: i,
                 start_s: r * p.push_start_fraction,
-                end_s: leave - 0.3,
+                end_s: release,
                 kind: ActionKind::Reshape {
                     floor_z: ch.z.min(reach_height + lift_by),
-                    floor_until_s: join + p.push_ramp_s,
+                    floor_until_s: (join + p.push_ramp_s).min(release),
                     press: Vector3::new(0.0, -side.y_sign() * p.press_offset_m, 0.0),
                     press_from_s: r - 0.3,
                     ramp_s: p.push_ramp_s,
