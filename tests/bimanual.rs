@@ -195,3 +195,45 @@ fn jobs_do_not_change_a_byte_and_bad_input_exits_2() {
         std::fs::remove_dir_all(d).unwrap();
     }
 }
+
+#[test]
+fn the_log_rate_changes_only_the_time_series() {
+    // The teacher plans from the executed path at the policy rate, not from the log.
+    let bin = env!("CARGO_BIN_EXE_crate_async");
+    let dirs = [temp("rate10"), temp("rate50")];
+    for (dir, rate) in dirs.iter().zip(["10", "50"]) {
+        let o = Command::new(bin)
+            .args([
+                "--trials",
+                "1",
+                "--executions",
+                "1",
+                "--log-rate",
+                rate,
+                "--out",
+            ])
+            .arg(dir)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    for name in ["executions.csv", "trials.csv", "summary.csv"] {
+        let a = std::fs::read(dirs[0].join(name)).unwrap();
+        let b = std::fs::read(dirs[1].join(name)).unwrap();
+        assert!(a == b, "{name} depends on --log-rate");
+    }
+    let rows = |d: &PathBuf| {
+        std::fs::read_to_string(d.join("trial_0/execution_0.csv"))
+            .unwrap()
+            .lines()
+            .count()
+    };
+    let (slow, fast) = (rows(&dirs[0]), rows(&dirs[1]));
+    assert!(
+        (fast as f64 / slow as f64 - 5.0).abs() < 0.1,
+        "{slow} rows at 10 Hz, {fast} at 50 Hz"
+    );
+    for d in dirs {
+        std::fs::remove_dir_all(d).unwrap();
+    }
+}

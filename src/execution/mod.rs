@@ -111,6 +111,9 @@ pub struct SessionResult {
     pub betas: Vec<Vec<(f64, f64)>>,
     /// Duration of the execution phase, s.
     pub duration: f64,
+    /// Per arm: the end-effector's world position at each policy update, with its session
+    /// time (s, m): the executed path, at the policy rate whatever the log rate.
+    pub paths: Vec<Vec<(f64, Vector3<f64>)>>,
     /// Simulation time when the execution phase started (after the approach), s: the log's
     /// `t_s` minus this is session time.
     pub start_time: f64,
@@ -335,6 +338,7 @@ impl<'m> Session<'m> {
         let mut recorded: Vec<ArmDemo> = (0..n).map(|_| empty_arm_demo()).collect();
         let mut time_beliefs = vec![Vec::new(); n];
         let mut betas = vec![Vec::new(); n];
+        let mut paths = vec![Vec::new(); n];
         let mut coupling = None;
         let mut t = 0.0;
         let mut next_update = 0.0;
@@ -379,6 +383,7 @@ impl<'m> Session<'m> {
                         self.robot.data.ctrl_mut()[g.index()] = w;
                     }
                     self.record(i, t, &mut recorded[i]);
+                    paths[i].push((t, self.robot.states()[i].pos));
                 }
                 coupling = match (self.params.coupling, n) {
                     (Some(_), 2) => Some(CouplingCommand {
@@ -429,6 +434,7 @@ impl<'m> Session<'m> {
             finished,
             time_beliefs,
             betas,
+            paths,
             duration: t,
             start_time,
         })

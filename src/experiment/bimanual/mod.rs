@@ -403,29 +403,10 @@ pub fn execute(
     Ok((result, watch.observed()))
 }
 
-/// Arm `arm`'s executed end-effector path in a session's log: (session time, s; world
-/// position, m).
+/// Arm `arm`'s executed end-effector path: (session time, s; world position, m), at the
+/// policy rate (independent of the log rate).
 pub fn executed_path(result: &SessionResult, arm: Side) -> Vec<(f64, Vector3<f64>)> {
-    let log = &result.log;
-    let (Some(t), Some(a), Some(x), Some(ph)) = (
-        log.column("t_s"),
-        log.column("arm"),
-        log.column("x_m"),
-        log.column("phase"),
-    ) else {
-        return Vec::new();
-    };
-    let num = |s: &str| s.parse::<f64>().unwrap_or(f64::NAN);
-    log.rows()
-        .iter()
-        .filter(|r| r[a] == arm.name() && r[ph] == "execute")
-        .map(|r| {
-            (
-                num(&r[t]) - result.start_time,
-                Vector3::new(num(&r[x]), num(&r[x + 1]), num(&r[x + 2])),
-            )
-        })
-        .collect()
+    result.paths.get(arm.index()).cloned().unwrap_or_default()
 }
 
 /// One execution of the crate task and what it gave.
