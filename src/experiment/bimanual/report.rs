@@ -372,7 +372,7 @@ impl ExperimentReport {
                     if !(solid || name.ends_with(arm) || name.ends_with("both")) {
                         continue;
                     }
-                    let pts = series_points(table, arm, col, !solid);
+                    let pts = series_points(table, arm, col);
                     for &(t, v) in &pts {
                         lo = lo.min(v);
                         hi = hi.max(v);
@@ -414,9 +414,8 @@ impl ExperimentReport {
     }
 }
 
-/// (t, value) of one arm's column, time from the first row; for demonstrations only the
-/// rows while the arm was being demonstrated (its time belief is empty then and it moves).
-fn series_points(table: &CsvTable, arm: &str, col: &str, _demo: bool) -> Vec<(f64, f64)> {
+/// (t, value) of one arm's column, the time counted from that arm's first row.
+fn series_points(table: &CsvTable, arm: &str, col: &str) -> Vec<(f64, f64)> {
     let (Some(ti), Some(ai), Some(ci)) =
         (table.column("t_s"), table.column("arm"), table.column(col))
     else {
