@@ -1,8 +1,18 @@
 //! Co-simulation throughput: one 1 kHz cycle of the dual-arm crate scene with the SIMPLe
-//! policy (GGP at 30 Hz on a real recording), the impedance controller and mj_step, against a
-//! raw mj_step of the same scene, both in the same run (target ≥ 0.95 of raw).
+//! policy (GGP at 30 Hz on a real recording), the impedance controller and mj_step, against
+//! raw mj_step of exactly the same motion, both in the same run (target ≥ 0.95 of raw).
+//!
+//! The same motion: a segment of the co-simulation is recorded once (qpos, qvel, the solver's
+//! warm start and the controls before every step). `cosim_cycle` runs that segment again and
+//! again from its first state (policies and rate limiters restored too, so it is the same
+//! trajectory); `mj_step_replay` steps MuJoCo from each recorded state with its recorded
+//! controls, so the physics does the same work (same contacts, same solver iterations) and
+//! the difference is what the policy and the controller add. Restoring a state costs the raw
+//! side a copy of 2 nv + nq + nu numbers per step (about 0.1 % of a step).
 
 mod common;
+
+use std::time::{Duration, Instant};
 
 use criterion::{criterion_group, Criterion};
 use simple_bimanual::control::{ArmCommand, Controller, CouplingParams, ImpedanceParams};
@@ -13,35 +23,51 @@ use simple_bimanual::robot::Robot;
 use simple_bimanual::scene::{SceneParams, Side};
 
 const GROUP: &str = "cosim_vs_step";
+/// Cycles in the replayed segment (2 s of motion), after this many cycles of warm-up.
+const SEGMENT: usize = 2000;
+const WARM_UP: usize = 3000;
+
+/// The co-simulation's state outside the robot: policies, commands and the cycle counter.
+#[derive(Clone)]
+struct Cosim {
+    policies: Vec<ArmPolicy>,
+    commands: Vec<ArmCommand>,
+    step: usize,
+}
+
+/// The physical state before a step and the controls it ran with.
+struct Snapshot {
+    time: f64,
+    qpos: Vec<f64>,
+    qvel: Vec<f64>,
+    warmstart: Vec<f64>,
+    ctrl: Vec<f64>,
+}
+
+fn restore(data: &mut Data, s: &Snapshot) {
+    data.set_time(s.time);
+    data.qpos_mut().copy_from_slice(&s.qpos);
+    data.qvel_mut().copy_from_slice(&s.qvel);
+    data.qacc_warmstart_mut().copy_from_slice(&s.warmstart);
+    data.ctrl_mut().copy_from_slice(&s.ctrl);
+}
+
+fn cycle(robot: &mut Robot, c: &mut Cosim) {
+    // The policy runs every 33rd cycle (30 Hz at 1 kHz).
+    if c.step.is_multiple_of(33) {
+        for (i, p) in c.policies.iter_mut().enumerate() {
+            let out = p.update(&robot.states()[i].pos);
+            c.commands[i].goal_pos = out.goal_world;
+            c.commands[i].goal_rot = out.goal_rot_world;
+            c.commands[i].beta = out.beta;
+        }
+    }
+    robot.step(&c.commands, None).unwrap();
+    c.step += 1;
+}
 
 fn bench(c: &mut Criterion) {
     let model = Model::from_xml_str(&SceneParams::crate_scene().to_mjcf()).unwrap();
-    let mut group = c.benchmark_group(GROUP);
-    // Raw stepping in the same physical situation: the arms hold themselves (ctrl = the last
-    // step's qfrc_bias, a copy of 14 numbers), so the contacts are the same as under control.
-    let mut data = Data::new(&model).unwrap();
-    data.reset_to_key(model.key("ready").unwrap()).unwrap();
-    let arms: Vec<_> = Side::BOTH
-        .iter()
-        .map(|&s| simple_bimanual::robot::ArmHandles::resolve(&model, s).unwrap())
-        .collect();
-    let mut n = 0usize;
-    group.bench_function("mj_step", |b| {
-        b.iter(|| {
-            for arm in &arms {
-                for j in 0..7 {
-                    let u = data.qfrc_bias()[arm.dof_adr[j]];
-                    data.ctrl_mut()[arm.actuators[j].index()] = u;
-                }
-            }
-            data.step().unwrap();
-            n += 1;
-            if n.is_multiple_of(5000) {
-                data.reset_to_key(model.key("ready").unwrap()).unwrap();
-            }
-        })
-    });
-
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../shared/data/simple-recordings/dual_last.npz");
     let rec = Recording::read(&dir, 30.0, Side::Right)
@@ -53,7 +79,7 @@ fn bench(c: &mut Criterion) {
         model.timestep(),
     );
     let mut robot = Robot::new(&model, &Side::BOTH, controller).unwrap();
-    let mut policies: Vec<ArmPolicy> = Side::BOTH
+    let policies: Vec<ArmPolicy> = Side::BOTH
         .iter()
         .enumerate()
         .map(|(i, s)| {
@@ -62,25 +88,94 @@ fn bench(c: &mut Criterion) {
             ArmPolicy::new(rec.arm(*s).unwrap().clone(), base, GgpParams::default()).unwrap()
         })
         .collect();
-    let mut commands: Vec<ArmCommand> = robot
+    let commands: Vec<ArmCommand> = robot
         .states()
         .iter()
         .map(|s| ArmCommand::hold(s.pos, s.rot, s.q))
         .collect();
-    let mut step = 0usize;
-    group.bench_function("cosim_cycle", |b| {
-        b.iter(|| {
-            // The policy runs every 33rd cycle (30 Hz at 1 kHz).
-            if step.is_multiple_of(33) {
-                for (i, p) in policies.iter_mut().enumerate() {
-                    let out = p.update(&robot.states()[i].pos);
-                    commands[i].goal_pos = out.goal_world;
-                    commands[i].goal_rot = out.goal_rot_world;
-                    commands[i].beta = out.beta;
-                }
+    let mut sim = Cosim {
+        policies,
+        commands,
+        step: 0,
+    };
+    for _ in 0..WARM_UP {
+        cycle(&mut robot, &mut sim);
+    }
+    // The segment's start, and every state of it with its controls.
+    let snapshot = |data: &Data| Snapshot {
+        time: data.time(),
+        qpos: data.qpos().to_vec(),
+        qvel: data.qvel().to_vec(),
+        warmstart: data.qacc_warmstart().to_vec(),
+        ctrl: data.ctrl().to_vec(),
+    };
+    let start = (snapshot(&robot.data), sim.clone(), robot.controller.clone());
+    let mut segment = Vec::with_capacity(SEGMENT);
+    for _ in 0..SEGMENT {
+        let mut s = snapshot(&robot.data);
+        cycle(&mut robot, &mut sim);
+        s.ctrl = robot.data.ctrl().to_vec();
+        segment.push(s);
+    }
+
+    // The replay is the same motion: from the segment's start the co-simulation reaches the
+    // same final state, and so does stepping the recorded states.
+    let end = robot.data.qpos().to_vec();
+    restore(&mut robot.data, &start.0);
+    robot.refresh().unwrap();
+    let mut again = start.1.clone();
+    robot.controller = start.2.clone();
+    for _ in 0..SEGMENT {
+        cycle(&mut robot, &mut again);
+    }
+    let mut data = Data::new(&model).unwrap();
+    restore(&mut data, &segment[SEGMENT - 1]);
+    data.step().unwrap();
+    for (name, q) in [
+        ("co-simulation", robot.data.qpos()),
+        ("replay", data.qpos()),
+    ] {
+        let diff = q
+            .iter()
+            .zip(&end)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(
+            diff < 1e-9,
+            "the {name} left the recorded segment by {diff}"
+        );
+    }
+
+    let mut group = c.benchmark_group(GROUP);
+    group.bench_function("mj_step_replay", |b| {
+        b.iter_custom(|iters| {
+            let t0 = Instant::now();
+            for i in 0..iters as usize {
+                restore(&mut data, &segment[i % SEGMENT]);
+                data.step().unwrap();
             }
-            robot.step(&commands, None).unwrap();
-            step += 1;
+            t0.elapsed()
+        })
+    });
+    group.bench_function("cosim_cycle", |b| {
+        b.iter_custom(|iters| {
+            let mut total = Duration::ZERO;
+            let mut left = iters as usize;
+            while left > 0 {
+                // Back to the segment's start (not timed).
+                restore(&mut robot.data, &start.0);
+                robot.refresh().unwrap();
+                let mut s = start.1.clone();
+                robot.controller = start.2.clone();
+                let n = left.min(SEGMENT);
+                let t0 = Instant::now();
+                for _ in 0..n {
+                    cycle(&mut robot, &mut s);
+                }
+                total += t0.elapsed();
+                left -= n;
+            }
+            total
         })
     });
     group.finish();
@@ -92,11 +187,11 @@ fn main() {
     benches();
     Criterion::default().configure_from_args().final_summary();
     if let (Some(raw), Some(cosim)) = (
-        common::median_ns(GROUP, "mj_step"),
+        common::median_ns(GROUP, "mj_step_replay"),
         common::median_ns(GROUP, "cosim_cycle"),
     ) {
         println!(
-            "\nmedians: mj_step {:.2} µs, co-simulation cycle {:.2} µs → throughput {:.3} of raw (target ≥ 0.95)",
+            "\nmedians: mj_step (same motion) {:.2} µs, co-simulation cycle {:.2} µs → throughput {:.3} of raw (target ≥ 0.95)",
             raw / 1e3,
             cosim / 1e3,
             raw / cosim

@@ -262,6 +262,15 @@ impl<'m> Data<'m> {
         let (p, n) = (self.raw().qvel, self.model.nv());
         self.array_mut(p, n)
     }
+    /// The constraint solver's warm start (nv): with qpos, qvel, ctrl and the applied forces it
+    /// makes the next step exactly reproducible (same solver iterations).
+    pub fn qacc_warmstart(&self) -> &[f64] {
+        self.array(self.raw().qacc_warmstart, self.model.nv())
+    }
+    pub fn qacc_warmstart_mut(&mut self) -> &mut [f64] {
+        let (p, n) = (self.raw().qacc_warmstart, self.model.nv());
+        self.array_mut(p, n)
+    }
     /// Joint accelerations (nv), from the last forward dynamics.
     pub fn qacc(&self) -> &[f64] {
         self.array(self.raw().qacc, self.model.nv())

@@ -118,14 +118,62 @@ impl StateReader {
     }
 }
 
+/// X = A⁻¹ B for a symmetric positive definite A, by Cholesky factorisation A = L Lᵀ and two
+/// triangular substitutions, with plain loops over fixed sizes (nalgebra's generic
+/// `Cholesky::solve` was half of the controller's time). None if A is not positive definite.
+// Index loops read as the textbook recurrences.
+#[allow(clippy::needless_range_loop)]
+pub fn spd_solve<const N: usize, const M: usize>(
+    a: &SMatrix<f64, N, N>,
+    b: &SMatrix<f64, N, M>,
+) -> Option<SMatrix<f64, N, M>> {
+    let mut l = [[0.0f64; N]; N];
+    for j in 0..N {
+        let mut d = a[(j, j)];
+        for k in 0..j {
+            d -= l[j][k] * l[j][k];
+        }
+        // Not positive (or NaN): not positive definite.
+        if d.is_nan() || d <= 0.0 {
+            return None;
+        }
+        let d = d.sqrt();
+        l[j][j] = d;
+        for i in j + 1..N {
+            let mut v = a[(i, j)];
+            for k in 0..j {
+                v -= l[i][k] * l[j][k];
+            }
+            l[i][j] = v / d;
+        }
+    }
+    let mut x = *b;
+    for c in 0..M {
+        // L y = b, then Lᵀ x = y.
+        for i in 0..N {
+            let mut v = x[(i, c)];
+            for k in 0..i {
+                v -= l[i][k] * x[(k, c)];
+            }
+            x[(i, c)] = v / l[i][i];
+        }
+        for i in (0..N).rev() {
+            let mut v = x[(i, c)];
+            for k in i + 1..N {
+                v -= l[k][i] * x[(k, c)];
+            }
+            x[(i, c)] = v / l[i][i];
+        }
+    }
+    Some(x)
+}
+
 /// Fills `minv_jt` and `lambda` from `mass` and `jac`.
 pub fn derive_inertias(state: &mut ArmState) {
     // M is symmetric positive definite for a physical arm (armature makes it strictly so).
     let jt = state.jac.transpose();
-    state.minv_jt = match state.mass.cholesky() {
-        Some(c) => c.solve(&jt),
-        None => state.mass.try_inverse().unwrap_or_else(Matrix7::identity) * jt,
-    };
+    state.minv_jt = spd_solve(&state.mass, &jt)
+        .unwrap_or_else(|| state.mass.try_inverse().unwrap_or_else(Matrix7::identity) * jt);
     let a = state.jac * state.minv_jt;
     state.lambda = damped_inverse(&((a + a.transpose()) * 0.5), LAMBDA_DAMPING);
 }
@@ -135,16 +183,31 @@ pub fn derive_inertias(state: &mut ArmState) {
 /// so one 6×6 Cholesky factorisation suffices.
 pub fn damped_inverse(a: &Matrix6<f64>, rho: f64) -> Matrix6<f64> {
     let regularised = a * a + Matrix6::identity() * (rho * rho);
-    match regularised.cholesky() {
-        Some(chol) => chol.solve(a),
-        // Only for non-finite input: fall back to no inertia rather than NaN.
-        None => Matrix6::zeros(),
-    }
+    // Only for non-finite input is it not positive definite: then no inertia rather than NaN.
+    spd_solve(&regularised, a).unwrap_or_else(Matrix6::zeros)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn spd_solve_matches_a_general_solve_and_rejects_indefinite_matrices() {
+        let hash = |k: usize| ((k as f64 * 12.9898).sin() * 43758.5453).fract() - 0.5;
+        let g = Matrix7::from_fn(|r, c| hash(r * 7 + c + 1));
+        let a = g * g.transpose() + Matrix7::identity() * 0.1;
+        let b = Matrix7x6::from_fn(|r, c| hash(100 + r * 6 + c));
+        let x = spd_solve(&a, &b).unwrap();
+        let reference = a.lu().solve(&b).unwrap();
+        assert!(
+            (x - reference).norm() < 1e-10 * reference.norm(),
+            "{x} vs {reference}"
+        );
+        let mut indefinite = a;
+        indefinite[(3, 3)] = -1.0;
+        assert!(spd_solve(&indefinite, &b).is_none());
+        assert!(spd_solve(&(a * f64::NAN), &b).is_none());
+    }
 
     #[test]
     fn damped_inverse_equals_the_eigen_form_and_the_exact_inverse_when_well_conditioned() {
