@@ -71,12 +71,16 @@ fn about(e: Experiment) -> &'static str {
     }
 }
 
+/// The folder that holds `out` (the output folder is staged beside it).
+fn parent_of(out: &Path) -> &Path {
+    out.parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."))
+}
+
 /// Writes the report into a fresh sibling folder, then swaps it in for `out`.
 fn write_whole(out: &Path, report: &bimanual::ExperimentReport) -> Result<(), CliError> {
-    let parent = out
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
+    let parent = parent_of(out);
     let name = out
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
@@ -101,25 +105,11 @@ fn write_whole(out: &Path, report: &bimanual::ExperimentReport) -> Result<(), Cl
     Ok(())
 }
 
-fn check_writable(out: &Path) -> Result<(), CliError> {
-    let parent = out
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    std::fs::create_dir_all(parent)
-        .and_then(|()| {
-            let probe = parent.join(format!(".write-test-{}", std::process::id()));
-            std::fs::write(&probe, b"")?;
-            std::fs::remove_file(&probe)
-        })
-        .map_err(|e| CliError::bad_input(format!("cannot write into {}: {e}", parent.display())))
-}
-
 fn run(e: Experiment, args: Args) -> Result<String, CliError> {
     let out = args
         .out
         .unwrap_or_else(|| PathBuf::from("results").join(e.name()));
-    check_writable(&out)?;
+    super::check_writable(parent_of(&out))?;
     let size = RunSize {
         trials: args.trials as usize,
         executions: args.executions as usize,

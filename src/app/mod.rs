@@ -45,3 +45,15 @@ impl fmt::Display for CliError {
 }
 
 impl std::error::Error for CliError {}
+
+/// Checks that the folder `dir` can be created and written before any work starts (exit code 2
+/// otherwise).
+pub(crate) fn check_writable(dir: &std::path::Path) -> Result<(), CliError> {
+    std::fs::create_dir_all(dir)
+        .and_then(|()| {
+            let probe = dir.join(format!(".write-test-{}", std::process::id()));
+            std::fs::write(&probe, b"")?;
+            std::fs::remove_file(&probe)
+        })
+        .map_err(|e| CliError::bad_input(format!("cannot write into {}: {e}", dir.display())))
+}

@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-use super::CliError;
+use super::{check_writable, CliError};
 use crate::experiment::reproduce::{self, Plan, RunOptions, Shard};
 
 fn to_cli(e: crate::Error) -> CliError {
@@ -10,17 +10,6 @@ fn to_cli(e: crate::Error) -> CliError {
         crate::Error::Mujoco(m) => CliError::failure(m.to_string()),
         other => CliError::bad_input(other.to_string()),
     }
-}
-
-/// Checks that `out` can be created and written before any work starts.
-fn check_writable(out: &Path) -> Result<(), CliError> {
-    std::fs::create_dir_all(out)
-        .and_then(|()| {
-            let probe = out.join(format!(".write-test-{}", std::process::id()));
-            std::fs::write(&probe, b"")?;
-            std::fs::remove_file(&probe)
-        })
-        .map_err(|e| CliError::bad_input(format!("cannot write into {}: {e}", out.display())))
 }
 
 /// On Ctrl-C, removes the temporary files of unfinished writes and exits with 130; the

@@ -187,12 +187,8 @@ pub fn run_trial(
     let offset = jitter(&mut rng, p.object_jitter_m);
     let c = nominal + offset;
     let mut out = TrialOutcome::new("crate_async", trial);
-    let params = SessionParams {
-        log_rate_hz: size.log_rate_hz,
-        ..p.session.clone()
-    };
     let p = &AsyncParams {
-        session: params,
+        session: size.session(&p.session),
         ..p.clone()
     };
 

@@ -81,10 +81,7 @@ pub fn run_trial(
     trial: usize,
 ) -> Result<TrialOutcome, TaskError> {
     let mut rng = Rng::for_unit(size.seed, "crate_sync", trial as u64);
-    let session = SessionParams {
-        log_rate_hz: size.log_rate_hz,
-        ..p.session.clone()
-    };
+    let session = size.session(&p.session);
     let low = crate_async::crate_center(scenes.low)?;
     let high = crate_async::crate_center(scenes.high)?;
     let offset = jitter(&mut rng, p.object_jitter_m);

@@ -173,10 +173,7 @@ pub fn run_trial(
     trial: usize,
 ) -> Result<TrialOutcome, TaskError> {
     let mut rng = Rng::for_unit(size.seed, "handover", trial as u64);
-    let session = SessionParams {
-        log_rate_hz: size.log_rate_hz,
-        ..p.session.clone()
-    };
+    let session = size.session(&p.session);
     let spots = spots(model)?;
     let offset = jitter(&mut rng, p.object_jitter_m);
     let start = spots.start + offset;
@@ -287,7 +284,6 @@ pub fn run_trial(
             reach_z: [None; 2],
             object_start: start,
             object_end: *fin,
-            max_lift_m: 0.0,
             max_slip_m: 0.0,
             duration_s: state.windows.get(j).map_or(0.0, |w| w.1 - w.0),
         };

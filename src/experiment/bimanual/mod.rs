@@ -35,6 +35,16 @@ pub struct RunSize {
     pub log_rate_hz: f64,
 }
 
+impl RunSize {
+    /// `base` with this run's log rate.
+    pub fn session(&self, base: &SessionParams) -> SessionParams {
+        SessionParams {
+            log_rate_hz: self.log_rate_hz,
+            ..base.clone()
+        }
+    }
+}
+
 impl Default for RunSize {
     fn default() -> RunSize {
         RunSize {
@@ -247,8 +257,6 @@ pub struct Observed {
     /// Object position at the start and at the end, world frame, m.
     pub object_start: Vector3<f64>,
     pub object_end: Vector3<f64>,
-    /// Highest lift of the object above its start, m.
-    pub max_lift_m: f64,
     /// Largest slip of the object down relative to the end-effectors while lifted, m.
     pub max_slip_m: f64,
     /// Session time at the end, s.
@@ -299,7 +307,6 @@ impl Watch {
                 reach_z: [None; 2],
                 object_start: p,
                 object_end: p,
-                max_lift_m: 0.0,
                 max_slip_m: 0.0,
                 duration_s: 0.0,
             },
@@ -345,7 +352,6 @@ impl Watch {
             }
         }
         let lift = c.z - self.seen.object_start.z;
-        self.seen.max_lift_m = self.seen.max_lift_m.max(lift);
         let ee_z = 0.5 * (session.robot.states()[0].pos.z + session.robot.states()[1].pos.z);
         if lift > 0.02 {
             let offset = c.z - ee_z;
