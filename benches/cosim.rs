@@ -68,10 +68,11 @@ fn cycle(robot: &mut Robot, c: &mut Cosim) {
 
 fn bench(c: &mut Criterion) {
     let model = Model::from_xml_str(&SceneParams::crate_scene().to_mjcf()).unwrap();
+    // The authors' real recording, kept as a test fixture (tests/data/simple-recordings).
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/data/simple-recordings/dual_last.npz");
+        .join("tests/data/simple-recordings/dual_last.npz");
     let rec = Recording::read(&dir, 30.0, Side::Right)
-        .expect("../shared/data/simple-recordings/dual_last.npz");
+        .expect("tests/data/simple-recordings/dual_last.npz");
     let controller = Controller::new(
         2,
         ImpedanceParams::default(),

@@ -35,6 +35,10 @@ fn positive(s: &str) -> Result<f64, String> {
 
 fn main() -> ExitCode {
     let args = Args::parse();
+    if let Err(e) = simple_bimanual::experiment::plot::check_figure_font() {
+        eprintln!("error: {e}");
+        return ExitCode::from(1);
+    }
     let _ = args.seed;
     let params = CheckParams {
         log_rate_hz: args.log_rate,

@@ -31,6 +31,10 @@ struct Args {
 
 fn main() -> ExitCode {
     let args = Args::parse();
+    if let Err(e) = simple_bimanual::experiment::plot::check_figure_font() {
+        eprintln!("error: {e}");
+        return ExitCode::from(1);
+    }
     let (demo, name) = match letters::demo_or_builtin_b(args.demo.as_deref()) {
         Ok(d) => d,
         Err(e) => {

@@ -169,7 +169,7 @@ fn model_fk_prints_base_and_world_frames() {
         }
         node[i].as_f64().unwrap()
     };
-    // The flange at the ready pose (panda.md §2), and the left base at y = −0.625 m.
+    // The flange at the ready pose (modified-DH forward kinematics of the Franka docs' table), and the left base at y = −0.625 m.
     assert!((num(&["base", "flange", "pos"], 0) - 0.3069).abs() < 1e-3);
     assert!((num(&["base", "flange", "pos"], 2) - 0.5903).abs() < 1e-3);
     assert!((num(&["world", "flange", "pos"], 1) + 0.625).abs() < 1e-9);
@@ -232,7 +232,7 @@ fn model_info_reports_masses_limits_and_objects() {
 }
 
 fn recordings() -> std::path::PathBuf {
-    common::repo_path("../shared/data/simple-recordings")
+    common::recordings_dir()
 }
 
 #[test]
@@ -345,5 +345,45 @@ fn bad_demonstration_files_exit_2_and_write_nothing() {
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(!dir.join("out-rate").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A scene that loads but has no arms is bad input: exit 2, naming the missing joint and the
+/// names an arm needs, and nothing written. (Regression: it used to exit 1.)
+#[test]
+fn execute_on_a_scene_without_arms_exits_2_and_names_what_an_arm_needs() {
+    let dir = std::env::temp_dir().join(format!("simple-cli-noarm-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = dir.join("no_arms.xml");
+    std::fs::write(
+        &scene,
+        "<mujoco><worldbody><geom type=\"plane\" size=\"1 1 0.1\"/></worldbody></mujoco>\n",
+    )
+    .unwrap();
+    let out_dir = dir.join("out");
+    let out = simple()
+        .arg("execute")
+        .arg(&scene)
+        .arg(format!(
+            "--demo=right={}",
+            recordings().join("panda_right_last.npz").display()
+        ))
+        .arg("--out")
+        .arg(&out_dir)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    for needle in [
+        "left_joint1",
+        "joint1..7",
+        "motor1..7",
+        "flange",
+        "ee",
+        "left_ and right_",
+    ] {
+        assert!(err.contains(needle), "missing {needle:?} in: {err}");
+    }
+    assert!(!out_dir.exists(), "output was written");
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -1,4 +1,4 @@
-//! The controller checks of issue 4, asserted: each runs the real dual-Panda scene in MuJoCo.
+//! The controller checks (paper §IV-C to §IV-E), asserted: each runs the real dual-Panda scene in MuJoCo.
 
 use simple_bimanual::control::DampingDesign;
 use simple_bimanual::experiment::controller_checks::{self as checks, CheckParams, CheckRun};

@@ -1,4 +1,4 @@
-//! The plate end-effectors can hold the bottle crate by squeezing it (issue 3: "a contact
+//! The plate end-effectors can hold the bottle crate by squeezing it ("a contact
 //! surface with enough friction to hold a crate squeezed between two plates"): two impedance-
 //! controlled arms press the plates on the crate's sides and lift it.
 

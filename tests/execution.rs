@@ -1,5 +1,5 @@
 //! Algorithm 1 in co-simulation: executing the authors' real recordings, and the teacher
-//! holding, dragging and correcting an arm (issue 6).
+//! holding, dragging and correcting an arm (Algorithm 1 of the paper).
 
 mod common;
 
@@ -14,13 +14,7 @@ use simple_bimanual::scene::Side;
 use simple_bimanual::teacher::{Action, ActionKind, HandParams, Teacher};
 
 fn recordings_dir() -> PathBuf {
-    let dir = common::repo_path("../shared/data/simple-recordings");
-    assert!(
-        dir.is_dir(),
-        "{} is missing: these tests read the authors' real recordings from ../shared/data",
-        dir.display()
-    );
-    dir
+    common::recordings_dir()
 }
 
 fn model() -> Model {

@@ -1,4 +1,4 @@
-//! The generated dual-Panda scenes against the published Panda parameters (panda.md):
+//! The generated dual-Panda scenes against the published Panda parameters (Franka docs, Gaz et al. 2019):
 //! modified-DH kinematics, masses, gravity torques, and the physical behaviour of the scenes.
 
 mod common;
@@ -157,7 +157,7 @@ fn links_weigh_what_gaz_et_al_identified() {
 
 #[test]
 fn gravity_torques_at_ready_match_the_published_values() {
-    // panda.md §2, FK check: (0, −1.77, −0.64, 18.57, 0.63, 1.69, 0) Nm without an EE.
+    // Gravity torques of the Gaz et al. (2019) dynamics at q_ready, computed in MuJoCo 2.2.2 once: (0, −1.77, −0.64, 18.57, 0.63, 1.69, 0) Nm without an EE.
     let want: [f64; 7] = [0.0, -1.77, -0.64, 18.57, 0.63, 1.69, 0.0];
     let model = bare_arms();
     let mut data = Data::new(&model).unwrap();

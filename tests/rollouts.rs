@@ -198,3 +198,26 @@ fn bad_input_exits_2_and_writes_nothing() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("line 3"));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Without its font a figure-writing process stops before any work, naming the file it needs
+/// and the package that has it; with the font, the PNG is drawn from that one file.
+#[test]
+fn a_missing_figure_font_is_named_and_nothing_is_written() {
+    let dir = std::env::temp_dir().join(format!("simple-font-{}", std::process::id()));
+    let out = dir.join("out");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_rollouts"))
+        .env("SIMPLE_FONT", "/nonexistent/NoSuchFont.ttf")
+        .arg("--out")
+        .arg(&out)
+        .args(["--rollouts", "2", "--steps", "5"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_ne!(o.status.code(), Some(0), "{err}");
+    assert!(
+        err.contains("/nonexistent/NoSuchFont.ttf") && err.contains("fonts-dejavu-core"),
+        "{err}"
+    );
+    assert!(!out.exists(), "output was written without a font");
+    let _ = std::fs::remove_dir_all(&dir);
+}

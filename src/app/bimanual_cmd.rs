@@ -110,6 +110,7 @@ fn run(e: Experiment, args: Args) -> Result<String, CliError> {
         .out
         .unwrap_or_else(|| PathBuf::from("results").join(e.name()));
     super::check_writable(parent_of(&out))?;
+    crate::experiment::plot::check_figure_font().map_err(CliError::failure)?;
     let size = RunSize {
         trials: args.trials as usize,
         executions: args.executions as usize,

@@ -38,6 +38,17 @@ impl CliError {
     }
 }
 
+impl From<crate::Error> for CliError {
+    /// Bad input (a scene without the arms, a malformed file) exits 2, anything else 1.
+    fn from(e: crate::Error) -> CliError {
+        if e.is_bad_input() {
+            CliError::bad_input(e.to_string())
+        } else {
+            CliError::failure(e.to_string())
+        }
+    }
+}
+
 impl fmt::Display for CliError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(&self.message)

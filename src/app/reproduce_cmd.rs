@@ -32,6 +32,7 @@ pub fn reproduce(
     shard: Option<Shard>,
 ) -> Result<String, CliError> {
     check_writable(out)?;
+    crate::experiment::plot::check_figure_font().map_err(CliError::failure)?;
     clean_up_on_interrupt(out);
     let opts = RunOptions {
         out: out.to_owned(),
@@ -69,6 +70,7 @@ pub fn reproduce(
 
 pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<String, CliError> {
     check_writable(out)?;
+    crate::experiment::plot::check_figure_font().map_err(CliError::failure)?;
     let finished = reproduce::merge(dirs, out).map_err(to_cli)?;
     Ok(format!(
         "merged {} folders; finished: {}\n",

@@ -137,8 +137,8 @@ fn run_session(
     teacher: Teacher,
     params: SessionParams,
 ) -> Result<SessionResult, CliError> {
-    let mut session = Session::new(model, &Side::BOTH, demos, teacher, params)
-        .map_err(|e| CliError::failure(e.to_string()))?;
+    let mut session =
+        Session::new(model, &Side::BOTH, demos, teacher, params).map_err(CliError::from)?;
     session
         .run()
         .map_err(|e| CliError::failure(format!("the simulation failed: {e}")))

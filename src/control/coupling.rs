@@ -10,7 +10,7 @@ use crate::robot::ArmState;
 /// Coupling parameters.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct CouplingParams {
-    /// K_c, N/m: 800 at paper time (authors' controller; simple-reference.md §7).
+    /// K_c, N/m: 800 at paper time (the authors' SIMPLe code at the paper's time, `execute_dual`).
     pub stiffness: f64,
     /// Its safety limits; the default saturates the relative error at 0.05 m (the authors'
     /// delta_lim), i.e. 40 N at √800·0.05/2 ≈ 0.71 m/s.

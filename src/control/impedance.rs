@@ -26,7 +26,7 @@ pub enum DampingDesign {
 /// The joint posture spring–damper acting in the nullspace of the task.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct NullspaceParams {
-    /// Nm/rad. 10 as in the authors' `home()` (simple-reference.md §3).
+    /// Nm/rad. 10 as in the authors' `home()` (the authors' SIMPLe code).
     pub stiffness: f64,
     /// Nm·s/rad. 2√k as in franka_ros' example controller.
     pub damping: f64,

@@ -25,7 +25,7 @@ pub struct JointLimits {
 
 impl Default for JointLimits {
     /// The repulsion constants are those of the authors' bimanual controller (4 Nm gain,
-    /// 0.05 rad length, 5 Nm cap; simple-reference.md §3), acting within 0.1 rad of a limit.
+    /// 0.05 rad length, 5 Nm cap; the authors' franka_bimanual_controllers), acting within 0.1 rad of a limit.
     fn default() -> JointLimits {
         JointLimits {
             torque_max: panda::TORQUE_MAX,

@@ -1,4 +1,4 @@
-//! The controller checks of issue 4, each a short MuJoCo run of the dual-Panda scene:
+//! The controller checks (the bounds of paper §IV-C to §IV-E), each a short MuJoCo run of the dual-Panda scene:
 //! speed and force bounds of the safety saturation (eq. 9, 14), teaching mode, stiffness
 //! regulation (eq. 15), dual-arm coupling (eq. 16–17), and the joint torque and rate limits
 //! counted over every control step of every check.
@@ -143,7 +143,13 @@ impl<'m> Harness<'m> {
     fn new(model: &'m Model, params: &CheckParams) -> Result<Harness<'m>, MjError> {
         let dt = model.timestep();
         let controller = Controller::new(2, params.impedance, params.coupling, dt);
-        let robot = Robot::new(model, &Side::BOTH, controller)?;
+        let robot = Robot::new(model, &Side::BOTH, controller).map_err(|e| match e {
+            crate::robot::RobotError::Engine(e) => e,
+            crate::robot::RobotError::MissingArmPart(p) => MjError::UnknownName {
+                kind: p.kind,
+                name: p.name,
+            },
+        })?;
         let commands = robot
             .states()
             .iter()

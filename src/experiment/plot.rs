@@ -1,5 +1,5 @@
-//! Figures: SVG drawn with plotters, and PNG rasterised from that SVG with resvg (fonts from
-//! the system, e.g. Debian's fonts-dejavu-core). A figure is a grid of panels, each a list of
+//! Figures: SVG drawn with plotters, and PNG rasterised from that SVG with resvg in the one
+//! font [`FIGURE_FONT`] (Debian's fonts-dejavu-core). A figure is a grid of panels, each a list of
 //! layers in data coordinates.
 
 use std::path::Path;
@@ -212,29 +212,57 @@ fn draw_panel<DB: DrawingBackend>(
     Ok(())
 }
 
+/// The one font the figures use: Debian's DejaVu Sans (package `fonts-dejavu-core`, installed
+/// by `scripts/setup`). `SIMPLE_FONT` may name another TrueType file.
+pub const FIGURE_FONT: &str = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";
+
+/// The figure font, read into memory once per process: resvg then never touches the file
+/// system again (a system font database opens every font file at start, and a file-backed
+/// face is reopened for every glyph run, about 3,000 `openat` per figure-writing process).
+fn figure_fonts() -> Result<std::sync::Arc<resvg::usvg::fontdb::Database>, String> {
+    use std::sync::{Arc, OnceLock};
+    static FONTS: OnceLock<Result<Arc<resvg::usvg::fontdb::Database>, String>> = OnceLock::new();
+    FONTS
+        .get_or_init(|| {
+            let path = std::env::var_os("SIMPLE_FONT")
+                .map_or_else(|| std::path::PathBuf::from(FIGURE_FONT), Into::into);
+            let bytes = std::fs::read(&path).map_err(|e| {
+                format!(
+                    "the figure font {} cannot be read ({e}): install Debian's \
+                     fonts-dejavu-core (./scripts/setup does), or set SIMPLE_FONT to a .ttf file",
+                    path.display()
+                )
+            })?;
+            let mut db = resvg::usvg::fontdb::Database::new();
+            db.load_font_data(bytes);
+            let family = db
+                .faces()
+                .next()
+                .and_then(|f| f.families.first().map(|(n, _)| n.clone()))
+                .ok_or_else(|| format!("{} holds no usable font face", path.display()))?;
+            // plotters writes the generic family "sans-serif"; every family resolves to the
+            // one face loaded.
+            db.set_sans_serif_family(family.clone());
+            db.set_serif_family(family.clone());
+            db.set_monospace_family(family);
+            Ok(Arc::new(db))
+        })
+        .clone()
+}
+
+/// Checks that the figure font can be loaded, so that a process that writes figures can stop
+/// before any work when it cannot (the message names the file).
+pub fn check_figure_font() -> Result<(), String> {
+    figure_fonts().map(|_| ())
+}
+
 /// Rasterises an SVG (at its own size) to PNG bytes.
 pub fn svg_to_png(svg: &str) -> Result<Vec<u8>, String> {
     use resvg::{tiny_skia, usvg};
-    let mut options = usvg::Options::default();
-    let db = options.fontdb_mut();
-    db.load_system_fonts();
-    // plotters writes the generic family "sans-serif", which fontdb maps to Arial by default;
-    // map it to a font that is installed (Debian's fonts-dejavu-core, or any other).
-    let family = ["DejaVu Sans", "Liberation Sans", "Noto Sans"]
-        .into_iter()
-        .find(|f| {
-            db.faces()
-                .any(|face| face.families.iter().any(|(n, _)| n == f))
-        })
-        .map(str::to_owned)
-        .or_else(|| {
-            db.faces()
-                .next()
-                .and_then(|f| f.families.first().map(|(n, _)| n.clone()))
-        });
-    if let Some(family) = family {
-        db.set_sans_serif_family(family);
-    }
+    let options = usvg::Options {
+        fontdb: figure_fonts()?,
+        ..usvg::Options::default()
+    };
     let tree = usvg::Tree::from_str(svg, &options).map_err(|e| e.to_string())?;
     let size = tree.size().to_int_size();
     let mut pixmap = tiny_skia::Pixmap::new(size.width(), size.height())

@@ -53,7 +53,7 @@ pub struct GgpParams {
     /// can still win there. Without it (`None`, the plain product kernel) the time term
     /// dominates whenever the demonstration moves slower than λ_x / λ_t (1 m/s by default):
     /// the time belief then keeps running ahead of an arm that is held still. The authors'
-    /// code clips the time term at 1 (simple-reference.md §2); we use 2 (k_t ≥ e⁻²): with 1,
+    /// code clips the time term at 1 (their SIMPLe `ggp.py`); we use 2 (k_t ≥ e⁻²): with 1,
     /// an arm that lags 5 cm behind its goal can already match an earlier pass of the path
     /// and loop (seen in coupled execution of the dual recording); with 3 or more a held arm's
     /// belief runs ahead as without a cap (tests/execution.rs).

@@ -8,7 +8,8 @@
 //! <arm>_qz, <arm>_gripper_m`, with `<arm>` = left or right. A single-arm file may leave the
 //! prefix out.
 //!
-//! The `.npz` formats (../shared/data/README.md): single arm `recorded_traj` (3, N),
+//! The authors' `.npz` formats (their SIMPLe repository, `data/`; described with the fixtures in
+//! `tests/data/simple-recordings/PROVENANCE.md`): single arm `recorded_traj` (3, N),
 //! `recorded_ori` (4, N), `recorded_gripper` (1, N) and optionally the commanded stiffness;
 //! dual `recorded_traj_dual` (6, N) etc. with the right arm first.
 

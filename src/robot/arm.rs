@@ -1,7 +1,7 @@
 //! [`ArmHandles`]: the ids of one arm's joints, actuators and sites, looked up by name once so
 //! that the control loop never searches by name.
 
-use crate::mujoco::{ActuatorId, BodyId, JointId, MjError, Model, SiteId};
+use crate::mujoco::{ActuatorId, BodyId, JointId, Model, ObjKind, SiteId};
 use crate::scene::Side;
 
 /// Joints of one Panda arm.
@@ -27,28 +27,61 @@ pub struct ArmHandles {
     pub gripper: Option<ActuatorId>,
 }
 
+/// A part of an arm that the model lacks: the model is not a scene this crate can drive.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error(
+    "the model has no {kind} named {name:?}, so it has no complete {side} arm: each arm needs \
+     joints {p}joint1..7, motors {p}motor1..7, a body {p}link0 and sites {p}flange and {p}ee \
+     (arm prefixes left_ and right_; `simple model generate` writes such scenes)",
+    side = .side.name(),
+    p = .side.prefix()
+)]
+pub struct MissingArmPart {
+    /// The arm being resolved.
+    pub side: Side,
+    /// What was looked up: joint, actuator, body or site.
+    pub kind: ObjKind,
+    /// The name that was not found.
+    pub name: String,
+}
+
 impl ArmHandles {
     /// Resolves `<side>_joint1..7`, `<side>_motor1..7`, `<side>_link0`, `<side>_flange` and
     /// `<side>_ee` (and `<side>_gripper` if present). A missing name is an error.
-    pub fn resolve(model: &Model, side: Side) -> Result<ArmHandles, MjError> {
+    pub fn resolve(model: &Model, side: Side) -> Result<ArmHandles, MissingArmPart> {
         let p = side.prefix();
+        let missing = |kind: ObjKind, name: String| MissingArmPart { side, kind, name };
+        let joint = |name: String| {
+            model
+                .joint(&name)
+                .map_err(|_| missing(ObjKind::Joint, name))
+        };
+        let actuator = |name: String| {
+            model
+                .actuator(&name)
+                .map_err(|_| missing(ObjKind::Actuator, name))
+        };
+        let site = |name: String| model.site(&name).map_err(|_| missing(ObjKind::Site, name));
         let mut joints = Vec::with_capacity(ARM_DOF);
         let mut actuators = Vec::with_capacity(ARM_DOF);
         for i in 1..=ARM_DOF {
-            joints.push(model.joint(&format!("{p}joint{i}"))?);
-            actuators.push(model.actuator(&format!("{p}motor{i}"))?);
+            joints.push(joint(format!("{p}joint{i}"))?);
+            actuators.push(actuator(format!("{p}motor{i}"))?);
         }
         let joints: [JointId; ARM_DOF] = joints.try_into().expect("seven joints");
         let actuators: [ActuatorId; ARM_DOF] = actuators.try_into().expect("seven actuators");
+        let base_name = format!("{p}link0");
         Ok(ArmHandles {
             side,
             qpos_adr: joints.map(|j| model.joint_qpos_adr(j)),
             dof_adr: joints.map(|j| model.joint_dof_adr(j)),
             joints,
             actuators,
-            base: model.body(&format!("{p}link0"))?,
-            flange: model.site(&format!("{p}flange"))?,
-            ee: model.site(&format!("{p}ee"))?,
+            base: model
+                .body(&base_name)
+                .map_err(|_| missing(ObjKind::Body, base_name))?,
+            flange: site(format!("{p}flange"))?,
+            ee: site(format!("{p}ee"))?,
             gripper: model.actuator(&format!("{p}gripper")).ok(),
         })
     }

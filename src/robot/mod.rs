@@ -5,8 +5,8 @@ mod arm;
 mod sim;
 mod state;
 
-pub use arm::{ArmHandles, Pose, ARM_DOF};
-pub use sim::Robot;
+pub use arm::{ArmHandles, MissingArmPart, Pose, ARM_DOF};
+pub use sim::{Robot, RobotError};
 pub use state::{
     damped_inverse, derive_inertias, ArmState, Matrix6x7, Matrix7, Matrix7x6, StateReader, Vector7,
     LAMBDA_DAMPING,

@@ -4,11 +4,22 @@
 
 use nalgebra::Vector3;
 
-use super::arm::{ArmHandles, ARM_DOF};
+use super::arm::{ArmHandles, MissingArmPart, ARM_DOF};
 use super::state::{ArmState, StateReader};
 use crate::control::{ArmCommand, ArmTorque, Controller, CouplingCommand};
 use crate::mujoco::{Data, MjError, Model};
 use crate::scene::Side;
+
+/// Why a [`Robot`] could not be set up on a model.
+#[derive(Debug, thiserror::Error)]
+pub enum RobotError {
+    /// The model lacks a joint, motor, body or site of an arm (bad input).
+    #[error(transparent)]
+    MissingArmPart(#[from] MissingArmPart),
+    /// MuJoCo failed while making the data or going to the ready keyframe.
+    #[error(transparent)]
+    Engine(#[from] MjError),
+}
 
 pub struct Robot<'m> {
     pub data: Data<'m>,
@@ -23,7 +34,11 @@ pub struct Robot<'m> {
 impl<'m> Robot<'m> {
     /// Resolves the given arms in `model` and starts from keyframe `ready` if the model has
     /// one. The controller is built by the caller with one limiter per arm.
-    pub fn new(model: &'m Model, sides: &[Side], controller: Controller) -> Result<Self, MjError> {
+    pub fn new(
+        model: &'m Model,
+        sides: &[Side],
+        controller: Controller,
+    ) -> Result<Self, RobotError> {
         let arms: Vec<ArmHandles> = sides
             .iter()
             .map(|&s| ArmHandles::resolve(model, s))

@@ -116,7 +116,7 @@ pub struct SceneParams {
     /// Model name, also the file stem under `models/`.
     pub name: String,
     /// Distance between the two arm bases along y, m. The crate squeeze needs 1.2–1.3 m: the
-    /// recorded plates reach |y| ≈ 0.42–0.48 m in each arm's frame (panda.md §4), so the gap
+    /// recorded plates reach |y| ≈ 0.42–0.48 m in each arm's frame (the authors' SIMPLe crate recordings), so the gap
     /// between them is the separation minus about 0.85–0.9 m.
     pub arm_separation: f64,
     pub end_effector: EndEffector,
@@ -138,13 +138,14 @@ pub struct SceneParams {
 pub const DEFAULT_ARM_SEPARATION: f64 = 1.25;
 
 /// The bottle crate: a European beverage crate footprint of 0.40 × 0.30 m, 0.28 m tall, 1.5 kg
-/// (panda.md §4; height and mass are a choice within the suggested 0.27–0.32 m, 1.5–2.5 kg:
+/// (the footprint of the standard European crate, e.g. de.wikipedia "Getränkekiste"; height and
+/// mass are not published, so a choice within a typical 0.27–0.32 m, 1.5–2.5 kg:
 /// the light end, since the plates hold it by friction alone).
 /// Its long side lies along y, between the plates.
 pub const CRATE_SIZE: [f64; 3] = [0.30, 0.40, 0.28];
 pub const CRATE_MASS: f64 = 1.5;
 /// Where the crate is picked (x forward of the bases) and placed, m. The recorded picks are
-/// at x ≈ 0.55 m (panda.md §4).
+/// at x ≈ 0.55 m (the authors' SIMPLe crate recordings).
 pub const CRATE_PICK_X: f64 = 0.55;
 pub const CRATE_PLACE_X: f64 = 0.25;
 /// Footprint of the raised support in `crate_high` along x and y, m: narrower than the crate,

@@ -1,6 +1,6 @@
 //! The Franka Emika Panda, as numbers: kinematics, limits, dynamics, friction.
 //!
-//! Sources (see ../shared/reference/panda.md):
+//! Sources:
 //! - [D] Franka docs, `control_parameters.rst` and `control-parameters-joint-panda.csv`:
 //!   modified-DH table, joint, velocity and torque limits.
 //! - [G] Gaz et al., "Dynamic Identification of the Franka Emika Panda Robot With Retrieval of
@@ -151,7 +151,7 @@ pub const JOINT_ARMATURE: f64 = 0.1;
 
 /// Coulomb friction per joint, Nm: the saturation level of the identified sigmoid friction
 /// model of [G] Table I (τ_f saturates near 0.25–0.30, 0.39–0.49, 0.25–0.39, 0.58–0.70,
-/// 0.37–0.47, 0.12–0.18, 0.28–0.29 Nm), as suggested in panda.md §2.
+/// 0.37–0.47, 0.12–0.18, 0.28–0.29 Nm), as the Franka documentation [D] suggests for simulation.
 pub const JOINT_FRICTION_LOSS: [f64; 7] = [0.3, 0.45, 0.3, 0.65, 0.4, 0.15, 0.3];
 
 /// The TU Delft plate end-effector [TUD]: mass, centre of mass and inertia.

@@ -75,6 +75,12 @@ pub fn repo_path(rel: &str) -> std::path::PathBuf {
     std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
 }
 
+/// The SIMPLe authors' real two-arm recordings kept as test fixtures (MIT; see the folder's
+/// `PROVENANCE.md`).
+pub fn recordings_dir() -> std::path::PathBuf {
+    repo_path("tests/data/simple-recordings")
+}
+
 /// Demonstration files with one problem each, as (file name, contents, a word the error must
 /// contain): a missing column, a NaN, an empty file, and time that does not increase.
 pub fn bad_recording_files() -> Vec<(&'static str, String, &'static str)> {
