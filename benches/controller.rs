@@ -11,8 +11,8 @@ use simple_bimanual::control::{
     ArmCommand, ArmTorque, Controller, CouplingCommand, CouplingParams, ImpedanceParams,
 };
 use simple_bimanual::mujoco::{Data, Model};
-use simple_bimanual::robot::{ArmHandles, ArmState, StateReader, Vector7};
-use simple_bimanual::scene::{panda, SceneParams, Side};
+use simple_bimanual::robot::{panda, ArmHandles, ArmState, Side, StateReader, Vector7};
+use simple_bimanual::scene::SceneParams;
 
 const GROUP: &str = "controller_vs_step";
 

@@ -17,22 +17,33 @@ use std::time::{Duration, Instant};
 use criterion::{criterion_group, Criterion};
 use simple_bimanual::control::{ArmCommand, Controller, CouplingParams, ImpedanceParams};
 use simple_bimanual::execution::ArmPolicy;
+use simple_bimanual::execution::Cycle;
 use simple_bimanual::mujoco::{Data, Model};
 use simple_bimanual::policy::{GgpParams, Recording};
-use simple_bimanual::robot::Robot;
-use simple_bimanual::scene::{SceneParams, Side};
+use simple_bimanual::robot::Side;
+use simple_bimanual::scene::SceneParams;
 
 const GROUP: &str = "cosim_vs_step";
 /// Cycles in the replayed segment (2 s of motion), after this many cycles of warm-up.
 const SEGMENT: usize = 2000;
 const WARM_UP: usize = 3000;
 
-/// The co-simulation's state outside the robot: policies, commands and the cycle counter.
+/// The co-simulation's state outside MuJoCo: policies, commands, the rate limiters and the
+/// cycle counter.
 #[derive(Clone)]
 struct Cosim {
     policies: Vec<ArmPolicy>,
     commands: Vec<ArmCommand>,
+    controller: Controller,
     step: usize,
+}
+
+/// Puts the co-simulation state `c` into `cycle`.
+fn load(cycle: &mut Cycle, c: &Cosim) {
+    for (i, cmd) in c.commands.iter().enumerate() {
+        *cycle.command_mut(i) = *cmd;
+    }
+    *cycle.controller_mut() = c.controller.clone();
 }
 
 /// The physical state before a step and the controls it ran with.
@@ -52,18 +63,28 @@ fn restore(data: &mut Data, s: &Snapshot) {
     data.ctrl_mut().copy_from_slice(&s.ctrl);
 }
 
-fn cycle(robot: &mut Robot, c: &mut Cosim) {
+fn step(cycle: &mut Cycle, c: &mut Cosim) {
     // The policy runs every 33rd cycle (30 Hz at 1 kHz).
     if c.step.is_multiple_of(33) {
         for (i, p) in c.policies.iter_mut().enumerate() {
-            let out = p.update(&robot.states()[i].pos);
-            c.commands[i].goal_pos = out.goal_world;
-            c.commands[i].goal_rot = out.goal_rot_world;
-            c.commands[i].beta = out.beta;
+            let out = p.update(&cycle.states()[i].pos);
+            let cmd = cycle.command_mut(i);
+            cmd.goal_pos = out.goal_world;
+            cmd.goal_rot = out.goal_rot_world;
+            cmd.beta = out.beta;
         }
     }
-    robot.step(&c.commands, None).unwrap();
+    cycle.step().unwrap();
     c.step += 1;
+}
+
+/// The co-simulation state of `cycle` and `c` now.
+fn save(cycle: &Cycle, c: &Cosim) -> Cosim {
+    Cosim {
+        commands: cycle.commands().to_vec(),
+        controller: cycle.controller().clone(),
+        ..c.clone()
+    }
 }
 
 fn bench(c: &mut Criterion) {
@@ -79,28 +100,25 @@ fn bench(c: &mut Criterion) {
         CouplingParams::default(),
         model.timestep(),
     );
-    let mut robot = Robot::new(&model, &Side::BOTH, controller).unwrap();
+    let mut cycle = Cycle::new(&model, &Side::BOTH, controller).unwrap();
     let policies: Vec<ArmPolicy> = Side::BOTH
         .iter()
         .enumerate()
         .map(|(i, s)| {
-            let p = robot.data.body_pos(robot.arms()[i].base);
+            let p = cycle.plant().data.body_pos(cycle.arms()[i].base);
             let base = nalgebra::Isometry3::translation(p[0], p[1], p[2]);
             ArmPolicy::new(rec.arm(*s).unwrap().clone(), base, GgpParams::default()).unwrap()
         })
         .collect();
-    let commands: Vec<ArmCommand> = robot
-        .states()
-        .iter()
-        .map(|s| ArmCommand::hold(s.pos, s.rot, s.q))
-        .collect();
+    let commands: Vec<ArmCommand> = cycle.commands().to_vec();
     let mut sim = Cosim {
         policies,
         commands,
+        controller: cycle.controller().clone(),
         step: 0,
     };
     for _ in 0..WARM_UP {
-        cycle(&mut robot, &mut sim);
+        step(&mut cycle, &mut sim);
     }
     // The segment's start, and every state of it with its controls.
     let snapshot = |data: &Data| Snapshot {
@@ -110,30 +128,33 @@ fn bench(c: &mut Criterion) {
         warmstart: data.qacc_warmstart().to_vec(),
         ctrl: data.ctrl().to_vec(),
     };
-    let start = (snapshot(&robot.data), sim.clone(), robot.controller.clone());
+    let start = (snapshot(&cycle.plant().data), save(&cycle, &sim));
     let mut segment = Vec::with_capacity(SEGMENT);
     for _ in 0..SEGMENT {
-        let mut s = snapshot(&robot.data);
-        cycle(&mut robot, &mut sim);
-        s.ctrl = robot.data.ctrl().to_vec();
+        let mut s = snapshot(&cycle.plant().data);
+        step(&mut cycle, &mut sim);
+        s.ctrl = cycle.plant().data.ctrl().to_vec();
         segment.push(s);
     }
 
     // The replay is the same motion: from the segment's start the co-simulation reaches the
     // same final state, and so does stepping the recorded states.
-    let end = robot.data.qpos().to_vec();
-    restore(&mut robot.data, &start.0);
-    robot.refresh().unwrap();
-    let mut again = start.1.clone();
-    robot.controller = start.2.clone();
+    let end = cycle.plant().data.qpos().to_vec();
+    let rewind = |cycle: &mut Cycle| {
+        restore(&mut cycle.plant_mut().data, &start.0);
+        cycle.plant_mut().refresh().unwrap();
+        load(cycle, &start.1);
+        start.1.clone()
+    };
+    let mut again = rewind(&mut cycle);
     for _ in 0..SEGMENT {
-        cycle(&mut robot, &mut again);
+        step(&mut cycle, &mut again);
     }
     let mut data = Data::new(&model).unwrap();
     restore(&mut data, &segment[SEGMENT - 1]);
     data.step().unwrap();
     for (name, q) in [
-        ("co-simulation", robot.data.qpos()),
+        ("co-simulation", cycle.plant().data.qpos()),
         ("replay", data.qpos()),
     ] {
         let diff = q
@@ -164,14 +185,11 @@ fn bench(c: &mut Criterion) {
             let mut left = iters as usize;
             while left > 0 {
                 // Back to the segment's start (not timed).
-                restore(&mut robot.data, &start.0);
-                robot.refresh().unwrap();
-                let mut s = start.1.clone();
-                robot.controller = start.2.clone();
+                let mut s = rewind(&mut cycle);
                 let n = left.min(SEGMENT);
                 let t0 = Instant::now();
                 for _ in 0..n {
-                    cycle(&mut robot, &mut s);
+                    step(&mut cycle, &mut s);
                 }
                 total += t0.elapsed();
                 left -= n;

@@ -4,8 +4,8 @@
 
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion};
 use simple_bimanual::experiment::rollouts::{rollout, variant_ggp, RolloutParams, Variant};
-use simple_bimanual::experiment::seed::Rng;
 use simple_bimanual::policy::{letters, Ggp, GgpParams, StateKind};
+use simple_bimanual::rng::Rng;
 
 fn ablation(c: &mut Criterion) {
     let demo = letters::letter_b();

@@ -7,7 +7,9 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Parser;
-use simple_bimanual::experiment::controller_checks::{write_all, CheckParams};
+use simple_bimanual::app::{self, validate, CliError};
+use simple_bimanual::experiment::controller_checks::{run_all, write_runs, CheckParams};
+use simple_bimanual::experiment::plot::check_figure_font;
 
 /// Checks of the safe Cartesian impedance controller (paper §IV-C to §IV-E) in the dual-Panda
 /// scene. summary.csv has one row per check (name, measured, bound, unit, pass); the process
@@ -19,55 +21,50 @@ struct Args {
     #[arg(long, default_value = "results/controller_checks")]
     out: PathBuf,
     /// Rate of the time-series CSVs, Hz (the controller itself runs at 1 kHz).
-    #[arg(long, default_value_t = 100.0, value_parser = positive)]
+    #[arg(long, default_value_t = 100.0, value_parser = validate::positive)]
     log_rate: f64,
     /// Accepted for uniformity with the other experiments: the checks use no randomness.
     #[arg(long, default_value_t = 0)]
     seed: u64,
 }
 
-fn positive(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
-        _ => Err(format!("{s:?} is not a positive number")),
-    }
+/// Some checks failed (exit code 1, after the table is printed).
+#[derive(Debug, thiserror::Error)]
+#[error("{failed} of {total} checks failed")]
+struct ChecksFailed {
+    failed: usize,
+    total: usize,
 }
 
-fn main() -> ExitCode {
-    let args = Args::parse();
-    if let Err(e) = simple_bimanual::experiment::plot::check_figure_font() {
-        eprintln!("error: {e}");
-        return ExitCode::from(1);
-    }
-    let _ = args.seed;
+fn run(args: Args) -> Result<String, CliError> {
+    check_figure_font().map_err(CliError::failure)?;
     let params = CheckParams {
         log_rate_hz: args.log_rate,
         ..CheckParams::default()
     };
-    match write_all(&args.out, &params) {
-        Ok(rows) => {
-            for r in &rows {
-                println!(
-                    "{:<6} {:<40} {:>14.6} (bound {:.6} {})",
-                    if r.pass { "pass" } else { "FAIL" },
-                    r.name,
-                    r.measured,
-                    r.bound,
-                    r.unit
-                );
-            }
-            if rows.iter().all(|r| r.pass) {
-                ExitCode::SUCCESS
-            } else {
-                ExitCode::from(1)
-            }
-        }
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::from(match e {
-                simple_bimanual::Error::Io { .. } | simple_bimanual::Error::Input(_) => 2,
-                _ => 1,
-            })
-        }
+    let runs = run_all(&params).map_err(CliError::failure)?;
+    std::fs::create_dir_all(&args.out).map_err(CliError::bad_input)?;
+    let rows = write_runs(&args.out, &params, &runs).map_err(CliError::bad_input)?;
+    for r in &rows {
+        println!(
+            "{:<6} {:<40} {:>14.6} (bound {:.6} {})",
+            if r.pass { "pass" } else { "FAIL" },
+            r.name,
+            r.measured,
+            r.bound,
+            r.unit
+        );
     }
+    let failed = rows.iter().filter(|r| !r.pass).count();
+    if failed > 0 {
+        return Err(CliError::failure(ChecksFailed {
+            failed,
+            total: rows.len(),
+        }));
+    }
+    Ok(String::new())
+}
+
+fn main() -> ExitCode {
+    app::exit(run(Args::parse()))
 }

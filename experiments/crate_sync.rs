@@ -4,8 +4,8 @@
 use std::process::ExitCode;
 
 use simple_bimanual::app::bimanual_cmd;
-use simple_bimanual::experiment::bimanual::Experiment;
+use simple_bimanual::experiment::bimanual::crate_sync::{CrateSync, ABOUT};
 
 fn main() -> ExitCode {
-    bimanual_cmd::main(Experiment::CrateSync)
+    bimanual_cmd::main(&CrateSync, ABOUT)
 }

@@ -6,7 +6,9 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Parser;
+use simple_bimanual::app::{self, validate, CliError};
 use simple_bimanual::experiment::parallel::default_jobs;
+use simple_bimanual::experiment::plot::check_figure_font;
 use simple_bimanual::experiment::rollouts::{write_all, RolloutParams, Variant};
 use simple_bimanual::policy::{letters, Kernel};
 
@@ -33,13 +35,13 @@ struct Args {
     #[arg(long, default_value_t = 200, value_parser = clap::value_parser!(u64).range(1..))]
     steps: u64,
     /// Std of the attractor noise, in the demonstration's unit.
-    #[arg(long, default_value_t = 0.01, value_parser = non_negative)]
+    #[arg(long, default_value_t = 0.01, value_parser = validate::non_negative)]
     noise: f64,
     /// Spatial length scale λ_x of the GGP kernel.
-    #[arg(long, default_value_t = 0.05, value_parser = positive)]
+    #[arg(long, default_value_t = 0.05, value_parser = validate::positive)]
     lambda_pose: f64,
     /// Time length scale λ_t of the GGP kernel, s.
-    #[arg(long, default_value_t = 0.05, value_parser = positive)]
+    #[arg(long, default_value_t = 0.05, value_parser = validate::positive)]
     lambda_time: f64,
     /// Kernel: neg-exp (the paper's) or sq-exp.
     #[arg(long, default_value = "neg-exp")]
@@ -49,33 +51,9 @@ struct Args {
     jobs: u64,
 }
 
-fn positive(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
-        _ => Err(format!("{s:?} is not a positive number")),
-    }
-}
-
-fn non_negative(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
-        _ => Err(format!("{s:?} is not a non-negative number")),
-    }
-}
-
-fn main() -> ExitCode {
-    let args = Args::parse();
-    if let Err(e) = simple_bimanual::experiment::plot::check_figure_font() {
-        eprintln!("error: {e}");
-        return ExitCode::from(1);
-    }
-    let (demo, name) = match letters::demo_or_builtin_b(args.demo.as_deref()) {
-        Ok(d) => d,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(2);
-        }
-    };
+fn run(args: Args) -> Result<String, CliError> {
+    check_figure_font().map_err(CliError::failure)?;
+    let (demo, name) = letters::demo_or_builtin_b(args.demo.as_deref())?;
     let mut params = RolloutParams {
         rollouts: args.rollouts as usize,
         steps: args.steps as usize,
@@ -87,34 +65,30 @@ fn main() -> ExitCode {
     params.ggp.lambda_time = args.lambda_time;
     params.ggp.kernel_pose = args.kernel;
     params.ggp.kernel_time = args.kernel;
-    match write_all(
+    let results = write_all(
         &args.out,
         &demo,
         &name,
         &params,
         &Variant::ALL,
         args.jobs as usize,
-    ) {
-        Ok(results) => {
-            for r in &results {
-                let s = r.summary();
-                println!(
-                    "{:<10} converged {:>6.1} %  final error mean {:.4} max {:.4}  path rmse {:.4}",
-                    r.variant.name(),
-                    100.0 * s.converged_fraction,
-                    s.final_err_mean,
-                    s.final_err_max,
-                    s.path_rmse
-                );
-            }
-            ExitCode::SUCCESS
-        }
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::from(match e {
-                simple_bimanual::Error::Mujoco(_) => 1,
-                _ => 2,
-            })
-        }
+    )
+    .map_err(CliError::failure)?;
+    let mut text = String::new();
+    for r in &results {
+        let s = r.summary();
+        text.push_str(&format!(
+            "{:<10} converged {:>6.1} %  final error mean {:.4} max {:.4}  path rmse {:.4}\n",
+            r.variant.name(),
+            100.0 * s.converged_fraction,
+            s.final_err_mean,
+            s.final_err_max,
+            s.path_rmse
+        ));
     }
+    Ok(text)
+}
+
+fn main() -> ExitCode {
+    app::exit(run(Args::parse()))
 }

@@ -6,6 +6,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Parser;
+use simple_bimanual::app::{self, CliError};
+use simple_bimanual::experiment::plot::check_figure_font;
 use simple_bimanual::experiment::vector_fields::{write_all, FieldParams};
 use simple_bimanual::policy::letters;
 
@@ -29,32 +31,22 @@ struct Args {
     grid: u64,
 }
 
-fn main() -> ExitCode {
-    let args = Args::parse();
-    if let Err(e) = simple_bimanual::experiment::plot::check_figure_font() {
-        eprintln!("error: {e}");
-        return ExitCode::from(1);
-    }
-    let (demo, name) = match letters::demo_or_builtin_b(args.demo.as_deref()) {
-        Ok(d) => d,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(2);
-        }
-    };
+fn run(args: Args) -> Result<String, CliError> {
+    check_figure_font().map_err(CliError::failure)?;
+    let (demo, name) = letters::demo_or_builtin_b(args.demo.as_deref())?;
     let params = FieldParams {
         grid: args.grid as usize,
         seed: args.seed,
         ..FieldParams::default()
     };
-    match write_all(&args.out, &demo, &name, &params) {
-        Ok(fields) => {
-            println!("wrote {} fields to {}", fields.len(), args.out.display());
-            ExitCode::SUCCESS
-        }
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::from(2)
-        }
-    }
+    let fields = write_all(&args.out, &demo, &name, &params).map_err(CliError::failure)?;
+    Ok(format!(
+        "wrote {} fields to {}\n",
+        fields.len(),
+        args.out.display()
+    ))
+}
+
+fn main() -> ExitCode {
+    app::exit(run(Args::parse()))
 }

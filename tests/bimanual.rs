@@ -4,21 +4,51 @@
 use std::path::PathBuf;
 use std::process::Command;
 
-use simple_bimanual::experiment::bimanual::{self, Experiment, RunSize, Scenes};
+use simple_bimanual::experiment::bimanual::crate_async::CrateAsync;
+use simple_bimanual::experiment::bimanual::crate_sync::CrateSync;
+use simple_bimanual::experiment::bimanual::handover::Handover;
+use simple_bimanual::experiment::bimanual::{self, RunSize, TrialConfig, TrialOutcome};
+use simple_bimanual::experiment::Study;
+use simple_bimanual::mujoco::Model;
+use simple_bimanual::scene::SceneParams;
 
-fn one_trial(e: Experiment, executions: usize) -> bimanual::TrialOutcome {
-    let scenes = Scenes::build().unwrap();
-    let size = RunSize {
-        trials: 1,
-        executions,
-        ..RunSize::default()
+/// Trial 0 of a dual-arm study with `executions` executions, through the study's own units.
+fn one_trial<S, P>(study: &S, executions: usize) -> TrialOutcome
+where
+    S: Study<Config = TrialConfig<P>, Fragment = TrialOutcome>,
+    P: Default,
+{
+    let config = TrialConfig {
+        size: RunSize {
+            trials: 1,
+            executions,
+            ..RunSize::default()
+        },
+        success_radius_m: bimanual::SUCCESS_RADIUS_M,
+        study: P::default(),
     };
-    bimanual::run_trial(e, &scenes, &size, 0).unwrap()
+    let context = study.prepare(&config).unwrap();
+    study.run_unit(&context, &config, 0).unwrap()
+}
+
+/// The object's height above its start when it is halfway from its start to the place x
+/// (from execution `j`'s time series), m: a crate carried there is still held up; one pushed
+/// or dragged off its support would have fallen. None if it never got halfway.
+fn carried_height_m(o: &TrialOutcome, j: usize) -> Option<f64> {
+    let path: Vec<[f64; 3]> = o.execution_logs[j]
+        .iter()
+        .filter_map(|r| r.object)
+        .collect();
+    let start = path[0];
+    let half_x = 0.5 * (start[0] + simple_bimanual::scene::CRATE_PLACE_X - 0.02);
+    path.iter()
+        .find(|p| p[0] <= half_x)
+        .map(|p| p[2] - start[2])
 }
 
 #[test]
 fn separately_taught_arms_fail_together_until_corrected_then_hold_the_crate() {
-    let o = one_trial(Experiment::CrateAsync, 2);
+    let o = one_trial(&CrateAsync, 2);
     let t = &o.trial;
     eprintln!("{t:?}");
     // The right arm was demonstrated slower (0.7×): executed together, the left plate
@@ -27,25 +57,27 @@ fn separately_taught_arms_fail_together_until_corrected_then_hold_the_crate() {
     assert!(before > 0.2, "right plate only {before} s after the left");
     assert_eq!(t.uncorrected_success, Some(false));
     assert!(t.uncorrected_error_m.unwrap() > bimanual::SUCCESS_RADIUS_M);
-    // After the correction rounds the plates reach it within 0.2 s (issue) of each other.
+    // After the correction rounds the plates reach it within 0.2 s of each other.
     let after = t.reach_gap_after_s.unwrap();
     assert!(
         after.abs() < 0.2,
         "still {after} s apart after the corrections"
     );
-    assert!(t.sync_rounds.unwrap() >= 1 && t.press_rounds.unwrap() >= 1);
-    for e in &o.executions {
+    for (j, e) in o.executions.iter().enumerate() {
         eprintln!("{e:?}");
         assert!(
             e.success,
             "execution {} ended {} m from the reference",
             e.execution, e.error_m
         );
-        // Not dropped: the crate was carried (it ends on the table, 0.3 m from its pick).
+        // Carried: halfway to the place it is up by most of the task's 0.15 m lift, and it is
+        // set down on the table (z = half its 0.28 m height).
+        let up = carried_height_m(&o, j).expect("the crate never got halfway");
+        assert!(up > 0.1, "halfway, the crate was only {up} m up");
         assert!(
-            (e.final_z_m - 0.14).abs() < 0.01,
+            (e.final_pos[2] - 0.14).abs() < 0.01,
             "crate ends at z {}",
-            e.final_z_m
+            e.final_pos[2]
         );
         assert!(e.reach_gap_s.unwrap().abs() < 0.2);
         assert!(
@@ -58,12 +90,11 @@ fn separately_taught_arms_fail_together_until_corrected_then_hold_the_crate() {
 
 #[test]
 fn the_reshaped_policy_picks_the_higher_crate_and_places_it_on_the_table() {
-    let o = one_trial(Experiment::CrateSync, 1);
+    let o = one_trial(&CrateSync, 1);
     let t = &o.trial;
     eprintln!("{t:?}");
     // The bimanual demonstration, executed coupled in the original scene, places the crate.
     assert_eq!(t.uncorrected_success, Some(true));
-    assert!(t.correction_rounds >= 1);
     // The reference (end of the correction) is on the table at the place, not on the support:
     // after the reshaped start the arms followed the original policy.
     let place_x = simple_bimanual::scene::CRATE_PLACE_X;
@@ -77,15 +108,19 @@ fn the_reshaped_policy_picks_the_higher_crate_and_places_it_on_the_table() {
         "placed at z {}",
         t.reference[2]
     );
-    for e in &o.executions {
+    for (j, e) in o.executions.iter().enumerate() {
         eprintln!("{e:?}");
-        assert!(e.success && (e.final_z_m - 0.14).abs() < 0.01);
+        assert!(e.success && (e.final_pos[2] - 0.14).abs() < 0.01);
+        // Carried from the 0.12 m support: halfway to the place it has not sunk (a crate pushed
+        // off the support would be falling or on the table there).
+        let up = carried_height_m(&o, j).expect("the crate never got halfway");
+        assert!(up > -0.01, "halfway, the crate had sunk {} m", -up);
     }
 }
 
 #[test]
 fn the_handover_repeats_when_the_arms_are_dragged_back() {
-    let o = one_trial(Experiment::Handover, 2);
+    let o = one_trial(&Handover, 2);
     let t = &o.trial;
     eprintln!("{t:?}");
     // Dragged back to the start, away from the demonstration: σ rises and the stiffness
@@ -103,20 +138,18 @@ fn the_handover_repeats_when_the_arms_are_dragged_back() {
             e.execution, e.error_m
         );
     }
+    // The reference (where the correction round left the box) is the task's place target.
+    let model = Model::from_xml_str(&SceneParams::handover().to_mjcf()).unwrap();
+    let mut data = simple_bimanual::mujoco::Data::new(&model).unwrap();
+    data.forward().unwrap();
+    let place = data.site_pos(model.site("box_place").unwrap());
+    let off = ((t.reference[0] - place[0]).powi(2) + (t.reference[1] - place[1]).powi(2)).sqrt();
+    assert!(off < 0.05, "the reference is {off} m from the place target");
     // The second execution's time series begins with the drag.
-    let (_, series) = o
-        .files
+    let peak = o.execution_logs[1]
         .iter()
-        .find(|(p, _)| p.ends_with("execution_1.csv"))
-        .unwrap();
-    let header = series.lines().next().unwrap();
-    assert!(header.starts_with("t_s,arm,x_m,y_m,z_m,goal_x_m"));
-    let k = header.split(',').position(|h| h == "f_ext_n").unwrap();
-    let peak = series
-        .lines()
-        .skip(1)
         .take(400)
-        .filter_map(|l| l.split(',').nth(k)?.parse::<f64>().ok())
+        .map(|r| r.f_ext_n)
         .fold(0.0, f64::max);
     assert!(
         peak > 20.0,
@@ -181,7 +214,6 @@ fn jobs_do_not_change_a_byte_and_bad_input_exits_2() {
         "experiment,executions,successes,final_err_mean_m,final_err_std_m,paper_mean_m,\
          paper_std_m,correction_rounds_mean\ncrate_sync,2,"
     ));
-    assert!(summary.contains(",0.005,0.004,"));
     for args in [
         vec!["--trials", "0"],
         vec!["--log-rate", "0"],

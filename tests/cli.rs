@@ -259,7 +259,7 @@ fn teach_execute_and_correct_from_the_command_line() {
     );
     // The taught .npz ends near the last waypoint (the hand pulled the arm there).
     let rec =
-        simple_bimanual::policy::Recording::read(&demo, 30.0, simple_bimanual::scene::Side::Right)
+        simple_bimanual::policy::Recording::read(&demo, 30.0, simple_bimanual::robot::Side::Right)
             .unwrap();
     let end = rec.arms[0].1.positions.last().copied().unwrap();
     let d =
@@ -286,7 +286,7 @@ fn teach_execute_and_correct_from_the_command_line() {
     assert_eq!(
         header,
         "t_s,arm,x_m,y_m,z_m,qw,qx,qy,qz,goal_x_m,goal_y_m,goal_z_m,k_lin_n_per_m,sigma,beta,\
-         time_belief_s,f_ext_n,gripper_m,phase"
+         time_belief_s,f_ext_n,gripper_m,phase,object_x_m,object_y_m,object_z_m"
     );
     assert!(text.lines().count() > 100);
     assert!(run.join("manifest.json").is_file() && run.join("executed.csv").is_file());
@@ -306,7 +306,32 @@ fn teach_execute_and_correct_from_the_command_line() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    assert!(corrected.is_file());
+    // The corrected demonstration is the executed one pushed +y between 0.5 s and 2 s: the
+    // hand (3000 N/m towards 4 cm beyond the attractor) against the arm's 600 N/m holds it
+    // about 3000/3600 × 4 cm = 3.3 cm aside once the 0.5 s ramp is in; before the push the
+    // two runs are the same motion.
+    let read = |p: &std::path::Path| {
+        let side = simple_bimanual::robot::Side::Right;
+        simple_bimanual::policy::Recording::read(p, 30.0, side)
+            .unwrap()
+            .arm(side)
+            .unwrap()
+            .clone()
+    };
+    let (plain, pushed) = (read(&run.join("executed.csv")), read(&corrected));
+    let aside = |from: f64, to: f64| {
+        plain
+            .times
+            .iter()
+            .zip(plain.positions.iter().zip(&pushed.positions))
+            .filter(|(t, _)| **t >= from && **t <= to)
+            .map(|(_, (a, b))| b[1] - a[1])
+            .fold(0.0f64, |m, d| if d.abs() > m.abs() { d } else { m })
+    };
+    let during = aside(1.0, 2.0);
+    assert!(during > 0.02, "pushed only {during} m aside");
+    let before = aside(0.0, 0.45);
+    assert!(before.abs() < 0.002, "{before} m apart before the push");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

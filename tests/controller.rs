@@ -1,7 +1,7 @@
 //! The controller checks (paper §IV-C to §IV-E), asserted: each runs the real dual-Panda scene in MuJoCo.
 
 use simple_bimanual::control::DampingDesign;
-use simple_bimanual::experiment::controller_checks::{self as checks, CheckParams, CheckRun};
+use simple_bimanual::experiment::controller_checks::{self, checks, CheckParams, CheckRun};
 
 fn assert_passes(runs: &[CheckRun]) {
     for run in runs {
@@ -95,7 +95,10 @@ fn two_runs_write_identical_bytes() {
     let base = std::env::temp_dir().join(format!("simple-checks-{}", std::process::id()));
     let dirs = [base.join("a"), base.join("b")];
     for d in &dirs {
-        checks::write_all(d, &CheckParams::default()).unwrap();
+        let params = CheckParams::default();
+        std::fs::create_dir_all(d).unwrap();
+        let runs = controller_checks::run_all(&params).unwrap();
+        controller_checks::write_runs(d, &params, &runs).unwrap();
     }
     let mut names: Vec<_> = std::fs::read_dir(&dirs[0])
         .unwrap()

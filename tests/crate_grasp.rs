@@ -6,9 +6,10 @@ mod common;
 
 use nalgebra::{UnitQuaternion, Vector3};
 use simple_bimanual::control::{ArmCommand, Controller, CouplingParams, ImpedanceParams};
+use simple_bimanual::execution::Cycle;
 use simple_bimanual::mujoco::Model;
-use simple_bimanual::robot::{Robot, Vector7};
-use simple_bimanual::scene::{panda, Side, CRATE_SIZE};
+use simple_bimanual::robot::{panda, Side, Vector7};
+use simple_bimanual::scene::CRATE_SIZE;
 
 /// Runs approach, squeeze (goals `squeeze` m inside the crate's faces), lift 0.2 m and hold;
 /// returns (crate height gained after the lift, crate drop during the 2 s hold), m.
@@ -20,29 +21,29 @@ fn lift(squeeze: f64) -> (f64, f64) {
         CouplingParams::with_stiffness(0.0),
         model.timestep(),
     );
-    let mut robot = Robot::new(&model, &Side::BOTH, controller).unwrap();
+    let mut cycle = Cycle::new(&model, &Side::BOTH, controller).unwrap();
     let crate_body = model.body("crate").unwrap();
-    let c0 = Vector3::from(robot.data.body_pos(crate_body));
+    let c0 = Vector3::from(cycle.plant().data.body_pos(crate_body));
     let half = CRATE_SIZE[1] / 2.0;
     // Plate normals: the left plate faces +y, the right one −y.
     let rot = [
         UnitQuaternion::from_euler_angles(-std::f64::consts::FRAC_PI_2, 0.0, 0.0),
         UnitQuaternion::from_euler_angles(std::f64::consts::FRAC_PI_2, 0.0, 0.0),
     ];
-    let mut cmds: Vec<ArmCommand> = robot
-        .states()
-        .iter()
-        .map(|s| ArmCommand::hold(s.pos, s.rot, Vector7::from(panda::Q_READY)))
-        .collect();
+    for i in 0..2 {
+        let s = cycle.states()[i].clone();
+        *cycle.command_mut(i) = ArmCommand::hold(s.pos, s.rot, Vector7::from(panda::Q_READY));
+    }
     let mut phase = |dy: f64, dz: f64, secs: f64| {
         for (i, sign) in [(0usize, -1.0), (1, 1.0)] {
-            cmds[i].goal_pos = Vector3::new(c0.x, sign * (half + dy), c0.z + dz);
-            cmds[i].goal_rot = rot[i];
+            let c = cycle.command_mut(i);
+            c.goal_pos = Vector3::new(c0.x, sign * (half + dy), c0.z + dz);
+            c.goal_rot = rot[i];
         }
         for _ in 0..(secs / model.timestep()) as usize {
-            robot.step(&cmds, None).unwrap();
+            cycle.step().unwrap();
         }
-        robot.data.body_pos(crate_body)[2]
+        cycle.plant().data.body_pos(crate_body)[2]
     };
     phase(0.10, 0.10, 5.0);
     phase(0.08, 0.0, 3.0);

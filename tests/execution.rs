@@ -7,10 +7,10 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use simple_bimanual::execution::{Session, SessionParams, SessionResult};
-use simple_bimanual::experiment::seed::Rng;
 use simple_bimanual::mujoco::Model;
 use simple_bimanual::policy::{ArmDemo, Recording};
-use simple_bimanual::scene::Side;
+use simple_bimanual::rng::Rng;
+use simple_bimanual::robot::Side;
 use simple_bimanual::teacher::{Action, ActionKind, HandParams, Teacher};
 
 fn recordings_dir() -> PathBuf {
@@ -152,7 +152,7 @@ fn dragging_away_lowers_the_stiffness_and_the_arm_rejoins_after_release() {
         SessionParams::default(),
     )
     .unwrap();
-    let base = s.robot.data.body_pos(s.robot.arms()[RIGHT].base);
+    let base = s.plant().data.body_pos(s.plant().arms()[RIGHT].base);
     drop(s);
     let mid = demo.positions[demo.len() / 3];
     let to = Vector3::new(base[0] + mid[0], base[1] + mid[1] - 0.2, base[2] + mid[2]);
@@ -322,7 +322,7 @@ fn teach_save_load_execute_is_bit_identical() {
         SessionParams::default(),
     )
     .unwrap();
-    let start = s.robot.states()[RIGHT].pos;
+    let start = s.plant().states()[RIGHT].pos;
     drop(s);
     let waypoints = [
         Vector3::new(0.1, 0.0, -0.1),
@@ -364,7 +364,7 @@ fn teach_save_load_execute_is_bit_identical() {
     let a = run(&model, vec![None, Some(demo)], Teacher::idle());
     let b = run(&model, vec![None, Some(loaded)], Teacher::idle());
     assert!(
-        a.log.to_bytes() == b.log.to_bytes(),
+        a.log == b.log,
         "executions of the saved and loaded demonstration differ"
     );
     std::fs::remove_dir_all(&dir).unwrap();

@@ -6,8 +6,8 @@ mod common;
 use common::{repo_path, SplitMix};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use simple_bimanual::mujoco::{Data, Model};
-use simple_bimanual::robot::{ArmHandles, ARM_DOF};
-use simple_bimanual::scene::{EndEffector, SceneParams, Side};
+use simple_bimanual::robot::{ArmHandles, Side, ARM_DOF};
+use simple_bimanual::scene::{EndEffector, SceneParams};
 
 /// The modified (Craig) DH table of the Panda, from Franka's documentation
 /// (control_parameters.rst), written here independently of src/scene/panda.rs:

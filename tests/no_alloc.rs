@@ -6,9 +6,10 @@
 use simple_bimanual::control::{
     ArmCommand, Controller, CouplingCommand, CouplingParams, ImpedanceParams,
 };
+use simple_bimanual::execution::Cycle;
 use simple_bimanual::mujoco::Model;
-use simple_bimanual::robot::{Robot, Vector7};
-use simple_bimanual::scene::{panda, SceneParams, Side};
+use simple_bimanual::robot::{panda, Side, Vector7};
+use simple_bimanual::scene::SceneParams;
 
 #[test]
 fn control_cycle_does_not_allocate() {
@@ -19,25 +20,24 @@ fn control_cycle_does_not_allocate() {
         CouplingParams::default(),
         model.timestep(),
     );
-    let mut robot = Robot::new(&model, &Side::BOTH, controller).unwrap();
-    let mut commands: Vec<ArmCommand> = robot
-        .states()
-        .iter()
-        .map(|s| ArmCommand::hold(s.pos, s.rot, Vector7::from(panda::Q_READY)))
-        .collect();
-    commands[1].goal_pos.x += 0.2;
-    let coupling = CouplingCommand {
-        desired_rel: commands[1].goal_pos - commands[0].goal_pos,
+    let mut cycle = Cycle::new(&model, &Side::BOTH, controller).unwrap();
+    for i in 0..2 {
+        let s = cycle.states()[i].clone();
+        *cycle.command_mut(i) = ArmCommand::hold(s.pos, s.rot, Vector7::from(panda::Q_READY));
+    }
+    cycle.command_mut(1).goal_pos.x += 0.2;
+    cycle.set_coupling(Some(CouplingCommand {
+        desired_rel: cycle.command(1).goal_pos - cycle.command(0).goal_pos,
         beta: 1.0,
-    };
+    }));
     // Warm up, then count over 1000 cycles.
     for _ in 0..10 {
-        robot.step(&commands, Some(&coupling)).unwrap();
+        cycle.step().unwrap();
     }
-    let start = robot.states()[1].pos;
+    let start = cycle.states()[1].pos;
     let info = allocation_counter::measure(|| {
         for _ in 0..1000 {
-            robot.step(&commands, Some(&coupling)).unwrap();
+            cycle.step().unwrap();
         }
     });
     assert_eq!(
@@ -46,5 +46,5 @@ fn control_cycle_does_not_allocate() {
         info.count_total
     );
     // The loop was real: the right arm moved towards its goal.
-    assert!((robot.states()[1].pos - start).norm() > 0.05);
+    assert!((cycle.states()[1].pos - start).norm() > 0.05);
 }

@@ -1,64 +1,123 @@
-//! What the `simple` command-line tool does, one function per subcommand. The binary in
-//! `src/bin/simple.rs` only parses flags and dispatches here, so each command can be tested.
+//! The command line, top floor: what the `simple` tool and the study binaries do. Each
+//! command is two levels, as in ripgrep: clap parses flags into plain values ([`cli`]), one
+//! validation step turns them into the typed inputs the library takes (with the shared
+//! validators of [`validate`]), then the command runs. The binaries only call in here.
 
 pub mod bimanual_cmd;
-pub mod json;
+pub mod cli;
 pub mod model_cmd;
 pub mod reproduce_cmd;
 pub mod session_cmd;
+pub mod validate;
 
 use std::fmt;
+use std::path::PathBuf;
 
-/// A failed command: the message to print and the process exit code.
-#[derive(Debug)]
-pub struct CliError {
-    /// 2 for bad input (arguments, files, models), 1 for a failure of the tool itself.
-    pub code: u8,
-    pub message: String,
-}
+pub use validate::ArgError;
 
 /// Exit code for bad input: a malformed file, an unknown name, an invalid argument.
 pub const EXIT_BAD_INPUT: u8 = 2;
 /// Exit code for an internal failure (a bug or an unexpected engine error).
 pub const EXIT_FAILURE: u8 = 1;
 
+/// A failed command: the error to print (with its chain of causes) and the exit code.
+#[derive(Debug)]
+pub struct CliError {
+    /// 2 for bad input (arguments, files, models), 1 for a failure of the tool itself.
+    pub code: u8,
+    /// What went wrong.
+    pub error: Box<dyn std::error::Error + Send + Sync>,
+}
+
 impl CliError {
-    pub fn bad_input(message: impl Into<String>) -> CliError {
+    /// Bad input: exit code 2.
+    pub fn bad_input(error: impl Into<Box<dyn std::error::Error + Send + Sync>>) -> CliError {
         CliError {
             code: EXIT_BAD_INPUT,
-            message: message.into(),
+            error: error.into(),
         }
     }
 
-    pub fn failure(message: impl Into<String>) -> CliError {
+    /// A failure of the tool: exit code 1.
+    pub fn failure(error: impl Into<Box<dyn std::error::Error + Send + Sync>>) -> CliError {
         CliError {
             code: EXIT_FAILURE,
-            message: message.into(),
+            error: error.into(),
         }
     }
 }
 
-impl From<crate::Error> for CliError {
-    /// Bad input (a scene without the arms, a malformed file) exits 2, anything else 1.
-    fn from(e: crate::Error) -> CliError {
-        if e.is_bad_input() {
-            CliError::bad_input(e.to_string())
-        } else {
-            CliError::failure(e.to_string())
+impl From<ArgError> for CliError {
+    fn from(e: ArgError) -> CliError {
+        CliError::bad_input(e)
+    }
+}
+
+impl From<crate::mujoco::MjError> for CliError {
+    /// A model that does not load is bad input; a library of the wrong version or an engine
+    /// failure while running is the tool's.
+    fn from(e: crate::mujoco::MjError) -> CliError {
+        use crate::mujoco::MjError;
+        match e {
+            MjError::Load { .. } | MjError::UnknownName { .. } => CliError::bad_input(e),
+            other => CliError::failure(other),
+        }
+    }
+}
+
+impl From<crate::execution::SessionError> for CliError {
+    /// A scene without the arms, a demonstration that cannot make a policy or a missing
+    /// object is bad input; an engine failure is the tool's.
+    fn from(e: crate::execution::SessionError) -> CliError {
+        use crate::execution::SessionError;
+        use crate::robot::RobotError;
+        match e {
+            SessionError::Robot(RobotError::Engine(_)) => CliError::failure(e),
+            other => CliError::bad_input(other),
+        }
+    }
+}
+
+impl From<crate::policy::DemoError> for CliError {
+    fn from(e: crate::policy::DemoError) -> CliError {
+        CliError::bad_input(e)
+    }
+}
+
+impl From<crate::experiment::engine::EngineError> for CliError {
+    /// A folder of another plan, missing shards or an unwritable folder are the user's; a
+    /// study that fails to finish is the tool's.
+    fn from(e: crate::experiment::engine::EngineError) -> CliError {
+        use crate::experiment::engine::EngineError;
+        match e {
+            EngineError::Finish { .. } => CliError::failure(e),
+            other => CliError::bad_input(other),
         }
     }
 }
 
 impl fmt::Display for CliError {
+    /// The error, then each cause that adds to it, separated by ": ".
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.message)
+        write!(f, "{}", self.error)?;
+        let mut shown = self.error.to_string();
+        let mut source = self.error.source();
+        while let Some(s) = source {
+            let text = s.to_string();
+            if !shown.contains(&text) {
+                write!(f, ": {text}")?;
+                shown.push_str(&text);
+            }
+            source = s.source();
+        }
+        Ok(())
     }
 }
 
 impl std::error::Error for CliError {}
 
-/// Checks that the folder `dir` can be created and written before any work starts (exit code 2
-/// otherwise).
+/// Checks that the folder `dir` can be created and written before any work starts (exit code
+/// 2 otherwise).
 pub(crate) fn check_writable(dir: &std::path::Path) -> Result<(), CliError> {
     std::fs::create_dir_all(dir)
         .and_then(|()| {
@@ -66,5 +125,31 @@ pub(crate) fn check_writable(dir: &std::path::Path) -> Result<(), CliError> {
             std::fs::write(&probe, b"")?;
             std::fs::remove_file(&probe)
         })
-        .map_err(|e| CliError::bad_input(format!("cannot write into {}: {e}", dir.display())))
+        .map_err(|source| {
+            CliError::bad_input(ArgError::NotWritable {
+                dir: dir.to_owned(),
+                source,
+            })
+        })
+}
+
+/// Prints a command's result and turns it into the process's exit code.
+pub fn exit(result: Result<String, CliError>) -> std::process::ExitCode {
+    match result {
+        Ok(output) => {
+            print!("{output}");
+            std::process::ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            std::process::ExitCode::from(e.code)
+        }
+    }
+}
+
+/// The folder that holds `out`.
+pub(crate) fn parent_of(out: &std::path::Path) -> PathBuf {
+    out.parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .map_or_else(|| PathBuf::from("."), std::path::Path::to_owned)
 }

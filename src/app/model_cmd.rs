@@ -3,20 +3,17 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use super::CliError;
-use crate::mujoco::{Data, JointType, MjError, Model, ObjKind};
-use crate::robot::{ArmHandles, Pose, ARM_DOF};
-use crate::scene::{SceneParams, Side};
+use super::{ArgError, CliError};
+use crate::mujoco::{Data, JointType, Model, ObjKind};
+use crate::robot::{ArmHandles, Pose, Side, ARM_DOF};
+use crate::scene::SceneParams;
 
 /// The name prefixes that mark the two arms of a dual-arm scene.
 pub const ARM_PREFIXES: [&str; 2] = ["left_", "right_"];
 
 /// Loads a model, turning every load problem into bad input (exit code 2).
 pub fn load(path: &Path) -> Result<Model, CliError> {
-    Model::from_xml_file(path).map_err(|e| match e {
-        MjError::VersionMismatch { .. } => CliError::failure(e.to_string()),
-        other => CliError::bad_input(other.to_string()),
-    })
+    super::session_cmd::load_model(path)
 }
 
 /// Names of one kind that start with `prefix`, in id order.
@@ -83,37 +80,8 @@ pub fn check(path: &Path) -> Result<String, CliError> {
     Ok(out)
 }
 
-/// Parses a comma-separated list of exactly seven finite joint angles, rad.
-pub fn parse_q(text: &str) -> Result<[f64; ARM_DOF], CliError> {
-    let values: Result<Vec<f64>, _> = text.split(',').map(|s| s.trim().parse::<f64>()).collect();
-    let values = values.map_err(|e| {
-        CliError::bad_input(format!("--q {text:?}: {e}; expected seven numbers in rad"))
-    })?;
-    let q: [f64; ARM_DOF] = values.as_slice().try_into().map_err(|_| {
-        CliError::bad_input(format!(
-            "--q has {} values; a Panda arm has {ARM_DOF} joints",
-            values.len()
-        ))
-    })?;
-    if let Some(bad) = q.iter().find(|v| !v.is_finite()) {
-        return Err(CliError::bad_input(format!(
-            "--q holds a non-finite angle {bad}"
-        )));
-    }
-    Ok(q)
-}
-
-fn engine(e: MjError) -> CliError {
-    CliError::failure(e.to_string())
-}
-
 fn arm_handles(model: &Model, side: Side) -> Result<ArmHandles, CliError> {
-    ArmHandles::resolve(model, side).map_err(|e| {
-        CliError::bad_input(format!(
-            "the model has no complete {} arm: {e}",
-            side.name()
-        ))
-    })
+    ArmHandles::resolve(model, side).map_err(CliError::bad_input)
 }
 
 /// Frames of one arm reported by `model fk`.
@@ -140,10 +108,13 @@ pub fn forward_kinematics(
     for (i, (&qi, &j)) in q.iter().zip(&arm.joints).enumerate() {
         if let Some([lo, hi]) = model.joint_range(j) {
             if qi < lo || qi > hi {
-                return Err(CliError::bad_input(format!(
-                    "q{} = {qi} rad is outside the joint range [{lo}, {hi}]",
-                    i + 1
-                )));
+                return Err(ArgError::JointRange {
+                    joint: i + 1,
+                    value: qi,
+                    lo,
+                    hi,
+                }
+                .into());
             }
         }
     }
@@ -168,15 +139,18 @@ pub fn forward_kinematics(
 }
 
 /// `simple model fk SCENE --arm SIDE --q ...`: JSON of the flange and TCP poses.
-pub fn fk(path: &Path, side: Side, q: &str) -> Result<String, CliError> {
-    let q = parse_q(q)?;
+pub fn fk(path: &Path, side: Side, q: &[f64; ARM_DOF]) -> Result<String, CliError> {
     let model = load(path)?;
-    let report = forward_kinematics(&model, side, &q)?;
+    let report = forward_kinematics(&model, side, q)?;
     Ok(to_json(&report))
 }
 
 fn to_json(value: &impl serde::Serialize) -> String {
-    super::json::to_pretty(value)
+    crate::io::json::to_pretty(value)
+}
+
+fn engine(e: crate::mujoco::MjError) -> CliError {
+    CliError::failure(e)
 }
 
 /// One arm in `model info`.
@@ -301,18 +275,15 @@ pub fn info(path: &Path) -> Result<String, CliError> {
 
 /// `simple model generate --out DIR`: writes every scene's MJCF into DIR, atomically.
 pub fn generate(out: &Path) -> Result<String, CliError> {
-    std::fs::create_dir_all(out)
-        .map_err(|e| CliError::bad_input(format!("cannot create {}: {e}", out.display())))?;
+    super::check_writable(out)?;
     let mut report = String::new();
     for scene in SceneParams::all() {
         let xml = scene.to_mjcf();
-        // Check that MuJoCo compiles it before it replaces a working file.
-        Model::from_xml_str(&xml).map_err(|e| {
-            CliError::failure(format!("generated scene {} does not load: {e}", scene.name))
-        })?;
+        // Check that MuJoCo compiles it before it replaces a working file: a scene that does
+        // not is a bug of the generator.
+        Model::from_xml_str(&xml).map_err(CliError::failure)?;
         let path = out.join(format!("{}.xml", scene.name));
-        crate::io::write_atomic(&path, xml.as_bytes())
-            .map_err(|e| CliError::bad_input(format!("cannot write {}: {e}", path.display())))?;
+        crate::io::write_atomic(&path, xml.as_bytes()).map_err(CliError::bad_input)?;
         let _ = writeln!(report, "wrote {}", path.display());
     }
     Ok(report)

@@ -1,33 +1,37 @@
 //! `simple teach`, `simple execute` and `simple correct`: Algorithm 1 from the command line.
+//! Each takes its flags as plain values (`*Args`), validates them into typed inputs (files
+//! loaded, rates checked), then runs.
 
 use std::path::{Path, PathBuf};
 
 use nalgebra::{UnitQuaternion, Vector3};
 
-use super::CliError;
+use super::{validate, ArgError, CliError};
+use crate::execution::log::trajectory_csv;
 use crate::execution::{Session, SessionParams, SessionResult};
-use crate::experiment::output::write_manifest;
-use crate::experiment::seed::Rng;
 use crate::mujoco::Model;
-use crate::policy::{ArmDemo, Recording};
-use crate::scene::Side;
+use crate::policy::{ArmDemo, DemoError, Recording};
+use crate::rng::Rng;
+use crate::robot::Side;
 use crate::teacher::{Action, ActionKind, HandParams, Teacher, Waypoint};
 
 /// A `--demo side=FILE` argument.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DemoArg {
+    /// The arm.
     pub side: Side,
+    /// The file (our CSV or an authors' .npz).
     pub path: PathBuf,
 }
 
 impl std::str::FromStr for DemoArg {
-    type Err = String;
-    fn from_str(s: &str) -> Result<DemoArg, String> {
+    type Err = ArgError;
+    fn from_str(s: &str) -> Result<DemoArg, ArgError> {
         let (side, path) = s
             .split_once('=')
-            .ok_or_else(|| format!("{s:?}: expected ARM=FILE, e.g. right=demo.csv"))?;
+            .ok_or_else(|| ArgError::DemoSpec(s.to_owned()))?;
         Ok(DemoArg {
-            side: side.parse()?,
+            side: validate::side(side)?,
             path: PathBuf::from(path),
         })
     }
@@ -37,98 +41,108 @@ impl std::str::FromStr for DemoArg {
 /// execution, offsets in m in the world frame).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ActionArg {
+    /// The arm.
     pub side: Side,
+    /// Start, s.
     pub start_s: f64,
+    /// End, s.
     pub end_s: f64,
+    /// The push's offset, m.
     pub offset: Option<Vector3<f64>>,
+    text: String,
 }
 
 impl std::str::FromStr for ActionArg {
-    type Err = String;
-    fn from_str(s: &str) -> Result<ActionArg, String> {
+    type Err = ArgError;
+    fn from_str(s: &str) -> Result<ActionArg, ArgError> {
+        let bad = || ArgError::ActionSpec(s.to_owned());
         let parts: Vec<&str> = s.split(':').collect();
         if parts.len() < 3 || parts.len() > 4 {
-            return Err(format!("{s:?}: expected ARM:START:END[:DX,DY,DZ]"));
+            return Err(bad());
         }
-        let num = |t: &str| -> Result<f64, String> {
-            t.trim()
-                .parse::<f64>()
-                .ok()
-                .filter(|v| v.is_finite())
-                .ok_or_else(|| format!("{t:?} is not a finite number"))
-        };
+        let num = |t: &str| validate::finite(t).map_err(|_| bad());
         let (start_s, end_s) = (num(parts[1])?, num(parts[2])?);
         if !(start_s >= 0.0 && end_s > start_s) {
-            return Err(format!("{s:?}: need 0 ≤ START < END"));
+            return Err(bad());
         }
         let offset = match parts.get(3) {
             None => None,
             Some(o) => {
                 let v: Vec<f64> = o.split(',').map(num).collect::<Result<_, _>>()?;
-                if v.len() != 3 {
-                    return Err(format!("{o:?}: expected DX,DY,DZ"));
-                }
-                Some(Vector3::new(v[0], v[1], v[2]))
+                let v: [f64; 3] = v.as_slice().try_into().map_err(|_| bad())?;
+                Some(Vector3::from(v))
             }
         };
         Ok(ActionArg {
-            side: parts[0].parse()?,
+            side: validate::side(parts[0])?,
             start_s,
             end_s,
             offset,
+            text: s.to_owned(),
         })
     }
 }
 
-fn load_model(scene: &Path) -> Result<Model, CliError> {
-    super::model_cmd::load(scene)
-}
-
-fn bad(e: impl std::fmt::Display) -> CliError {
-    CliError::bad_input(e.to_string())
+/// Loads a model, turning every load problem into bad input (exit code 2).
+pub fn load_model(scene: &Path) -> Result<Model, CliError> {
+    Ok(Model::from_xml_file(scene)?)
 }
 
 /// Reads every `--demo` into one demonstration per arm of the scene (None: not given).
 fn load_demos(demos: &[DemoArg], rate: f64) -> Result<Vec<Option<ArmDemo>>, CliError> {
     if demos.is_empty() {
-        return Err(CliError::bad_input("give at least one --demo ARM=FILE"));
+        return Err(ArgError::NoDemo.into());
     }
     let mut out = vec![None, None];
     for d in demos {
-        let rec = Recording::read(&d.path, rate, d.side).map_err(bad)?;
-        let demo = rec.arm(d.side).cloned().ok_or_else(|| {
-            CliError::bad_input(format!(
-                "{}: no {} arm in it",
-                d.path.display(),
-                d.side.name()
-            ))
+        let rec = Recording::read(&d.path, rate, d.side)?;
+        let demo = rec.arm(d.side).cloned().ok_or_else(|| ArgError::DemoArm {
+            path: d.path.clone(),
+            side: d.side,
         })?;
-        let slot = &mut out[Side::BOTH
-            .iter()
-            .position(|s| *s == d.side)
-            .expect("two sides")];
+        let slot = &mut out[d.side.index()];
         if slot.is_some() {
-            return Err(CliError::bad_input(format!(
-                "--demo {} given twice",
-                d.side.name()
-            )));
+            return Err(ArgError::DemoTwice { side: d.side }.into());
         }
         *slot = Some(demo);
     }
     Ok(out)
 }
 
-fn session_params(rate: f64, coupled: bool) -> Result<SessionParams, CliError> {
-    if !(rate.is_finite() && rate > 0.0 && rate <= 1000.0) {
-        return Err(CliError::bad_input(format!(
-            "--rate {rate}: expected 0 < rate ≤ 1000 Hz"
-        )));
+/// The flags every session command shares, as parsed.
+#[derive(Debug, Clone)]
+pub struct SessionArgs {
+    /// The scene file.
+    pub scene: PathBuf,
+    /// Sample rate of .npz files and policy rate, Hz.
+    pub rate: f64,
+    /// Couple the two arms (eq. 16–17).
+    pub coupled: bool,
+}
+
+/// A scene and session parameters, validated.
+pub struct SessionInputs {
+    /// The scene file, for the manifest.
+    pub scene: PathBuf,
+    /// The compiled scene.
+    pub model: Model,
+    /// The session's parameters.
+    pub params: SessionParams,
+}
+
+impl SessionArgs {
+    /// Loads the scene (the rate was checked by its parser, [`validate::rate_hz`]).
+    pub fn validate(&self) -> Result<SessionInputs, CliError> {
+        Ok(SessionInputs {
+            scene: self.scene.clone(),
+            model: load_model(&self.scene)?,
+            params: SessionParams {
+                rate_hz: self.rate,
+                coupling: self.coupled.then(crate::control::CouplingParams::default),
+                ..SessionParams::default()
+            },
+        })
     }
-    Ok(SessionParams {
-        rate_hz: rate,
-        coupling: coupled.then(crate::control::CouplingParams::default),
-        ..SessionParams::default()
-    })
 }
 
 fn run_session(
@@ -137,11 +151,8 @@ fn run_session(
     teacher: Teacher,
     params: SessionParams,
 ) -> Result<SessionResult, CliError> {
-    let mut session =
-        Session::new(model, &Side::BOTH, demos, teacher, params).map_err(CliError::from)?;
-    session
-        .run()
-        .map_err(|e| CliError::failure(format!("the simulation failed: {e}")))
+    let mut session = Session::new(model, &Side::BOTH, demos, teacher, params)?;
+    Ok(session.run()?)
 }
 
 /// Writes a recording as our CSV, or the authors' .npz if the path ends in .npz.
@@ -150,49 +161,71 @@ fn write_recording(rec: &Recording, path: &Path) -> Result<(), CliError> {
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("npz"))
     {
-        rec.write_npz(path).map_err(bad)
+        Ok(rec.write_npz(path)?)
     } else {
-        rec.write_csv(path)
-            .map_err(|e| CliError::bad_input(format!("cannot write {}: {e}", path.display())))
+        rec.write_csv(path).map_err(CliError::bad_input)
+    }
+}
+
+/// `simple execute`, validated: the scene, the demonstrations, the parameters, the folder.
+pub struct ExecuteInputs {
+    /// Scene and parameters.
+    pub session: SessionInputs,
+    /// The demonstration files given, for the manifest.
+    pub demo_files: Vec<DemoArg>,
+    /// Per arm, its demonstration.
+    pub demos: Vec<Option<ArmDemo>>,
+    /// The output folder.
+    pub out: PathBuf,
+}
+
+impl ExecuteInputs {
+    /// Validates `simple execute`'s flags.
+    pub fn new(
+        session: &SessionArgs,
+        demos: &[DemoArg],
+        log_rate: f64,
+        out: &Path,
+    ) -> Result<ExecuteInputs, CliError> {
+        let mut s = session.validate()?;
+        s.params.log_rate_hz = log_rate;
+        let arm_demos = load_demos(demos, s.params.rate_hz)?;
+        Ok(ExecuteInputs {
+            session: s,
+            demo_files: demos.to_vec(),
+            demos: arm_demos,
+            out: out.to_owned(),
+        })
     }
 }
 
 /// `simple execute`: runs the demonstrations from their start poses and writes
 /// DIR/trajectory.csv, DIR/executed.csv and DIR/manifest.json.
-pub fn execute(
-    scene: &Path,
-    demos: &[DemoArg],
-    rate: f64,
-    coupled: bool,
-    log_rate: f64,
-    out: &Path,
-) -> Result<String, CliError> {
-    let model = load_model(scene)?;
-    if !(log_rate.is_finite() && log_rate > 0.0 && log_rate <= 1000.0) {
-        return Err(CliError::bad_input(format!(
-            "--log-rate {log_rate}: expected 0 < rate ≤ 1000 Hz"
-        )));
-    }
-    let params = SessionParams {
-        log_rate_hz: log_rate,
-        ..session_params(rate, coupled)?
-    };
-    let arm_demos = load_demos(demos, rate)?;
-    let result = run_session(&model, arm_demos, Teacher::idle(), params.clone())?;
-    std::fs::create_dir_all(out)
-        .map_err(|e| CliError::bad_input(format!("cannot create {}: {e}", out.display())))?;
-    let io = |e: std::io::Error| {
-        CliError::bad_input(format!("cannot write into {}: {e}", out.display()))
-    };
-    result.log.write(&out.join("trajectory.csv")).map_err(io)?;
+pub fn execute(inputs: ExecuteInputs) -> Result<String, CliError> {
+    let ExecuteInputs {
+        session,
+        demo_files,
+        demos,
+        out,
+    } = inputs;
+    let result = run_session(
+        &session.model,
+        demos,
+        Teacher::idle(),
+        session.params.clone(),
+    )?;
+    super::check_writable(&out)?;
+    let io = CliError::bad_input;
+    crate::io::write_atomic(&out.join("trajectory.csv"), &trajectory_csv(&result.log))
+        .map_err(io)?;
     write_recording(&result.recording, &out.join("executed.csv"))?;
     let manifest = serde_json::json!({
-        "scene": scene.display().to_string(),
-        "demos": demos.iter().map(|d| serde_json::json!({"arm": d.side.name(), "file": d.path.display().to_string()})).collect::<Vec<_>>(),
+        "scene": session.scene.display().to_string(),
+        "demos": demo_files.iter().map(|d| serde_json::json!({"arm": d.side.name(), "file": d.path.display().to_string()})).collect::<Vec<_>>(),
         "finished": result.finished,
-        "parameters": params,
+        "parameters": session.params,
     });
-    write_manifest(out, "execute", &manifest).map_err(io)?;
+    crate::io::write_manifest(&out, "execute", &manifest).map_err(io)?;
     Ok(format!(
         "executed {:.2} s; finished per arm (left, right): {:?}; wrote {}\n",
         result.duration,
@@ -201,83 +234,99 @@ pub fn execute(
     ))
 }
 
-/// Reads waypoints (x_m, y_m, z_m in the arm's base frame, optionally qw, qx, qy, qz).
 /// A waypoint as read: position (m, base frame) and optional orientation (w, x, y, z).
 type WaypointRow = ([f64; 3], Option<[f64; 4]>);
 
-fn read_waypoints(path: &Path) -> Result<Vec<WaypointRow>, CliError> {
+/// Reads waypoints (x_m, y_m, z_m in the arm's base frame, optionally qw, qx, qy, qz).
+fn read_waypoints(path: &Path) -> Result<Vec<WaypointRow>, DemoError> {
+    let format = |line: Option<usize>, message: String| DemoError::Format {
+        path: path.display().to_string(),
+        message: match line {
+            Some(l) => format!("line {l}: {message}"),
+            None => message,
+        },
+    };
     let mut r = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)
         .from_path(path)
-        .map_err(|e| CliError::bad_input(format!("{}: {e}", path.display())))?;
-    let h = r.headers().map_err(bad)?.clone();
+        .map_err(|e| format(None, e.to_string()))?;
+    let h = r
+        .headers()
+        .map_err(|e| format(Some(1), e.to_string()))?
+        .clone();
     let col = |names: &[&str]| h.iter().position(|c| names.contains(&c));
-    let xyz = [col(&["x_m", "x"]), col(&["y_m", "y"]), col(&["z_m", "z"])];
-    if xyz.iter().any(Option::is_none) {
-        return Err(CliError::bad_input(format!(
-            "{}: needs columns x_m, y_m, z_m",
-            path.display()
-        )));
-    }
+    let (Some(x), Some(y), Some(z)) = (col(&["x_m", "x"]), col(&["y_m", "y"]), col(&["z_m", "z"]))
+    else {
+        return Err(format(None, "needs columns x_m, y_m, z_m".into()));
+    };
     let q = [col(&["qw"]), col(&["qx"]), col(&["qy"]), col(&["qz"])];
     let mut out = Vec::new();
     for (row, rec) in r.records().enumerate() {
-        let rec = rec.map_err(bad)?;
-        let num = |c: usize| -> Result<f64, CliError> {
+        let line = row + 2;
+        let rec = rec.map_err(|e| format(Some(line), e.to_string()))?;
+        let num = |c: usize| -> Result<f64, DemoError> {
             rec.get(c)
                 .and_then(|s| s.parse::<f64>().ok())
                 .filter(|v| v.is_finite())
-                .ok_or_else(|| {
-                    CliError::bad_input(format!(
-                        "{}: line {}: not a finite number",
-                        path.display(),
-                        row + 2
-                    ))
-                })
+                .ok_or_else(|| format(Some(line), "not a finite number".into()))
         };
-        let p = [
-            num(xyz[0].unwrap_or(0))?,
-            num(xyz[1].unwrap_or(0))?,
-            num(xyz[2].unwrap_or(0))?,
-        ];
-        let rot = if q.iter().all(Option::is_some) {
-            Some([
-                num(q[0].unwrap_or(0))?,
-                num(q[1].unwrap_or(0))?,
-                num(q[2].unwrap_or(0))?,
-                num(q[3].unwrap_or(0))?,
-            ])
-        } else {
-            None
+        let p = [num(x)?, num(y)?, num(z)?];
+        let rot = match q {
+            [Some(a), Some(b), Some(c), Some(d)] => Some([num(a)?, num(b)?, num(c)?, num(d)?]),
+            _ => None,
         };
         out.push((p, rot));
     }
     if out.is_empty() {
-        return Err(CliError::bad_input(format!(
-            "{}: no waypoints",
-            path.display()
-        )));
+        return Err(format(None, "no waypoints".into()));
     }
     Ok(out)
 }
 
+/// `simple teach`, validated.
+pub struct TeachInputs {
+    /// Scene and parameters.
+    pub session: SessionInputs,
+    /// The arm taught.
+    pub side: Side,
+    /// Where the hand drags it (base frame).
+    pub waypoints: Vec<WaypointRow>,
+    /// The teacher's seed.
+    pub seed: u64,
+    /// The demonstration file to write.
+    pub out: PathBuf,
+}
+
+impl TeachInputs {
+    /// Validates `simple teach`'s flags.
+    pub fn new(
+        session: &SessionArgs,
+        side: Side,
+        waypoints: &Path,
+        seed: u64,
+        out: &Path,
+    ) -> Result<TeachInputs, CliError> {
+        Ok(TeachInputs {
+            session: session.validate()?,
+            side,
+            waypoints: read_waypoints(waypoints)?,
+            seed,
+            out: out.to_owned(),
+        })
+    }
+}
+
 /// `simple teach`: the teacher drags `side` along the waypoints in teaching mode; the
 /// recording of that drag is the demonstration.
-pub fn teach(
-    scene: &Path,
-    side: Side,
-    waypoints: &Path,
-    seed: u64,
-    rate: f64,
-    out: &Path,
-) -> Result<String, CliError> {
-    let model = load_model(scene)?;
-    let params = session_params(rate, false)?;
-    let points = read_waypoints(waypoints)?;
-    let arm = Side::BOTH
-        .iter()
-        .position(|s| *s == side)
-        .expect("two sides");
+pub fn teach(inputs: TeachInputs) -> Result<String, CliError> {
+    let TeachInputs {
+        session: SessionInputs { model, params, .. },
+        side,
+        waypoints,
+        seed,
+        out,
+    } = inputs;
+    let arm = side.index();
     // The base frame of the arm, and where its end-effector starts.
     let probe = Session::new(
         &model,
@@ -285,13 +334,11 @@ pub fn teach(
         vec![None, None],
         Teacher::idle(),
         params.clone(),
-    )
-    .map_err(|e| CliError::bad_input(e.to_string()))?;
-    let base = probe.robot.data.body_pos(probe.robot.arms()[arm].base);
-    let start = probe.robot.states()[arm].pos;
+    )?;
+    let base = Vector3::from(probe.plant().data.body_pos(probe.plant().arms()[arm].base));
+    let start = probe.plant().states()[arm].pos;
     drop(probe);
-    let base = Vector3::from(base);
-    let wps: Vec<Waypoint> = points
+    let wps: Vec<Waypoint> = waypoints
         .iter()
         .map(|(p, q)| Waypoint {
             pos: base + Vector3::from(*p),
@@ -320,88 +367,102 @@ pub fn teach(
         .cloned()
         .expect("every arm is recorded");
     // Keep the samples of the drag itself, with time from 0.
-    let keep: Vec<usize> = (0..full.len())
-        .filter(|&i| full.times[i] >= begin && full.times[i] <= end)
-        .collect();
-    let pick = |v: &[f64]| keep.iter().map(|&i| v[i]).collect::<Vec<_>>();
-    let mut demo = ArmDemo::new(
-        keep.iter()
-            .map(|&i| full.times[i] - full.times[keep[0]])
-            .collect(),
-        keep.iter().map(|&i| full.positions[i]).collect(),
-    );
-    demo.orientations = full
-        .orientations
-        .as_ref()
-        .map(|o| keep.iter().map(|&i| o[i]).collect());
-    demo.gripper = full.gripper.as_ref().map(|g| pick(g));
+    let demo = full.window(begin, end);
+    let samples = demo.len();
     let rec = Recording {
         arms: vec![(side, demo)],
     };
-    write_recording(&rec, out)?;
+    write_recording(&rec, &out)?;
     Ok(format!(
-        "taught {} samples over {:.2} s; wrote {}\n",
-        keep.len(),
+        "taught {samples} samples over {:.2} s; wrote {}\n",
         end - begin,
         out.display()
     ))
 }
 
-// The subcommand's flags, one by one, as the CLI parsed them.
-#[allow(clippy::too_many_arguments)]
+/// `simple correct`, validated.
+pub struct CorrectInputs {
+    /// Scene and parameters.
+    pub session: SessionInputs,
+    /// Per arm, its demonstration.
+    pub demos: Vec<Option<ArmDemo>>,
+    /// The arms given, whose recordings are written.
+    pub sides: Vec<Side>,
+    /// The teacher's actions.
+    pub teacher: Teacher,
+    /// The new demonstration file.
+    pub out: PathBuf,
+}
+
+impl CorrectInputs {
+    /// Validates `simple correct`'s flags into the teacher's script.
+    pub fn new(
+        session: &SessionArgs,
+        demos: &[DemoArg],
+        pushes: &[ActionArg],
+        holds: &[ActionArg],
+        seed: u64,
+        out: &Path,
+    ) -> Result<CorrectInputs, CliError> {
+        let session = session.validate()?;
+        let arm_demos = load_demos(demos, session.params.rate_hz)?;
+        let mut teacher = Teacher::new(
+            HandParams::default(),
+            Vec::new(),
+            &mut Rng::for_unit(seed, "correct", 0),
+        );
+        for p in pushes {
+            let offset = p
+                .offset
+                .ok_or_else(|| ArgError::PushOffset(p.text.clone()))?;
+            teacher.push(Action {
+                arm: p.side.index(),
+                start_s: p.start_s,
+                end_s: p.end_s,
+                kind: ActionKind::Push {
+                    offset,
+                    ramp_s: 0.5_f64.min(0.5 * (p.end_s - p.start_s)),
+                },
+            });
+        }
+        for h in holds {
+            teacher.push(Action {
+                arm: h.side.index(),
+                start_s: h.start_s,
+                end_s: h.end_s,
+                kind: ActionKind::Hold,
+            });
+        }
+        Ok(CorrectInputs {
+            session,
+            demos: arm_demos,
+            sides: demos.iter().map(|d| d.side).collect(),
+            teacher,
+            out: out.to_owned(),
+        })
+    }
+}
+
 /// `simple correct`: executes while the teacher pushes or holds, and writes what the arms did
 /// as the new demonstration.
-pub fn correct(
-    scene: &Path,
-    demos: &[DemoArg],
-    pushes: &[ActionArg],
-    holds: &[ActionArg],
-    seed: u64,
-    rate: f64,
-    coupled: bool,
-    out: &Path,
-) -> Result<String, CliError> {
-    let model = load_model(scene)?;
-    let params = session_params(rate, coupled)?;
-    let arm_demos = load_demos(demos, rate)?;
-    let mut teacher = Teacher::new(
-        HandParams::default(),
-        Vec::new(),
-        &mut Rng::for_unit(seed, "correct", 0),
-    );
-    for p in pushes {
-        let offset = p
-            .offset
-            .ok_or_else(|| CliError::bad_input("--push needs an offset DX,DY,DZ"))?;
-        teacher.push(Action {
-            arm: p.side.index(),
-            start_s: p.start_s,
-            end_s: p.end_s,
-            kind: ActionKind::Push {
-                offset,
-                ramp_s: 0.5_f64.min(0.5 * (p.end_s - p.start_s)),
-            },
-        });
-    }
-    for h in holds {
-        teacher.push(Action {
-            arm: h.side.index(),
-            start_s: h.start_s,
-            end_s: h.end_s,
-            kind: ActionKind::Hold,
-        });
-    }
-    let given: Vec<Side> = demos.iter().map(|d| d.side).collect();
-    let result = run_session(&model, arm_demos, teacher, params)?;
+pub fn correct(inputs: CorrectInputs) -> Result<String, CliError> {
+    let CorrectInputs {
+        session,
+        demos,
+        sides,
+        teacher,
+        out,
+    } = inputs;
+    let result = run_session(&session.model, demos, teacher, session.params)?;
     let rec = Recording {
         arms: result
             .recording
             .arms
             .into_iter()
-            .filter(|(s, _)| given.contains(s))
+            .filter(|(s, _)| sides.contains(s))
             .collect(),
     };
-    write_recording(&rec, out)?;
+    write_recording(&rec, &out)?;
     Ok(format!(
         "corrected over {:.2} s; wrote {}\n",
         result.duration,

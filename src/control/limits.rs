@@ -1,8 +1,8 @@
 //! Joint-space limits as on the real robot: torque limits, the torque-rate limit, and a
 //! repulsion that keeps the joints away from their position limits.
 
+use crate::robot::panda;
 use crate::robot::{Vector7, ARM_DOF};
-use crate::scene::panda;
 
 /// Joint-space limits of one arm.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]

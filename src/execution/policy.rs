@@ -97,8 +97,7 @@ impl ArmPolicy {
     /// label as the goal and the goal's time as the new time belief, and regulate β by σ.
     pub fn update(&mut self, ee_world: &Vector3<f64>) -> PolicyOut {
         let x = self.base.inverse() * Point3::from(*ee_world);
-        let sel = self.ggp.query(&[x.x, x.y, x.z], self.t_b);
-        self.t_b = self.ggp.label_time(&sel);
+        let sel = self.ggp.step(&[x.x, x.y, x.z], &mut self.t_b);
         let (goal, rot) = self.pose_world(sel.label);
         self.last = PolicyOut {
             goal_world: goal,

@@ -1,13 +1,20 @@
-//! Experiments: the checks and paper reproductions, and their tidy CSV and manifest output.
+//! Experiments, sixth floor: one module per study, each behind the one [`Study`] trait, and
+//! the batch engine that runs their units of work in parallel, deterministically, resumably
+//! and in shards ([`engine`], [`fragments`], [`progress`]), with the results README composed
+//! from the studies' typed summaries ([`results_readme`]) and figures drawn by [`plot`].
 
 pub mod bimanual;
 pub mod controller_checks;
-pub mod output;
+pub mod engine;
+pub mod fragments;
 pub mod parallel;
 pub mod plot;
-pub mod reproduce;
+pub mod progress;
+pub mod registry;
+pub mod results_readme;
 pub mod rollouts;
-pub mod seed;
+pub mod stats;
+pub mod study;
 pub mod vector_fields;
 
-pub use output::{write_manifest, CsvTable};
+pub use study::{BoundStudy, DynStudy, Plan, Study, StudyError, StudySummary};

@@ -6,6 +6,49 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
+/// The figure font is missing or unusable (found once per process, so it is shared).
+#[derive(Debug, Clone, thiserror::Error)]
+pub enum FontError {
+    /// The font file cannot be read.
+    #[error("the figure font {path} cannot be read ({source}): install Debian's fonts-dejavu-core (./scripts/setup does), or set SIMPLE_FONT to a .ttf file")]
+    Missing {
+        /// The font file looked for.
+        path: std::path::PathBuf,
+        /// Why it could not be read.
+        #[source]
+        source: std::sync::Arc<std::io::Error>,
+    },
+    /// The font file holds no face.
+    #[error("{path} holds no usable font face")]
+    NoFace {
+        /// The font file.
+        path: std::path::PathBuf,
+    },
+}
+
+/// Why a figure could not be drawn or written.
+#[derive(Debug, thiserror::Error)]
+pub enum FigureError {
+    /// plotters failed to draw into the SVG string.
+    #[error("cannot draw the figure: {0}")]
+    Draw(#[from] DrawingAreaErrorKind<std::io::Error>),
+    /// The figure font is missing or unusable.
+    #[error(transparent)]
+    Font(#[from] FontError),
+    /// resvg could not read the SVG it was given.
+    #[error("cannot rasterise the figure: {0}")]
+    Svg(#[from] resvg::usvg::Error),
+    /// A figure of zero size.
+    #[error("the figure is empty")]
+    Empty,
+    /// PNG encoding failed.
+    #[error("cannot encode the PNG: {0}")]
+    Png(#[from] png::EncodingError),
+    /// Writing a file failed.
+    #[error(transparent)]
+    Io(#[from] crate::io::IoError),
+}
+
 /// An RGB colour.
 pub type Rgb = (u8, u8, u8);
 
@@ -72,7 +115,7 @@ fn rgb(c: Rgb) -> RGBColor {
 
 impl Figure {
     /// The SVG text of the figure.
-    pub fn to_svg(&self) -> Result<String, String> {
+    pub fn to_svg(&self) -> Result<String, FigureError> {
         let rows = self.panels.len().div_ceil(self.columns.max(1));
         let (w, h) = (
             self.panel_size.0 * self.columns as u32,
@@ -81,24 +124,23 @@ impl Figure {
         let mut svg = String::new();
         {
             let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
-            root.fill(&WHITE).map_err(|e| e.to_string())?;
+            root.fill(&WHITE)?;
             let areas = root.split_evenly((rows, self.columns.max(1)));
             for (panel, area) in self.panels.iter().zip(areas.iter()) {
-                draw_panel(panel, area).map_err(|e| e.to_string())?;
+                draw_panel(panel, area)?;
             }
-            root.present().map_err(|e| e.to_string())?;
+            root.present()?;
         }
         Ok(svg)
     }
 
     /// Writes `<stem>.svg` and `<stem>.png` into `dir`, atomically.
-    pub fn write(&self, dir: &Path, stem: &str) -> Result<(), String> {
+    pub fn write(&self, dir: &Path, stem: &str) -> Result<(), FigureError> {
         let svg = self.to_svg()?;
         let png = svg_to_png(&svg)?;
-        crate::io::write_atomic(&dir.join(format!("{stem}.svg")), svg.as_bytes())
-            .map_err(|e| format!("{stem}.svg: {e}"))?;
-        crate::io::write_atomic(&dir.join(format!("{stem}.png")), &png)
-            .map_err(|e| format!("{stem}.png: {e}"))
+        crate::io::write_atomic(&dir.join(format!("{stem}.svg")), svg.as_bytes())?;
+        crate::io::write_atomic(&dir.join(format!("{stem}.png")), &png)?;
+        Ok(())
     }
 }
 
@@ -219,19 +261,17 @@ pub const FIGURE_FONT: &str = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";
 /// The figure font, read into memory once per process: resvg then never touches the file
 /// system again (a system font database opens every font file at start, and a file-backed
 /// face is reopened for every glyph run, about 3,000 `openat` per figure-writing process).
-fn figure_fonts() -> Result<std::sync::Arc<resvg::usvg::fontdb::Database>, String> {
+fn figure_fonts() -> Result<std::sync::Arc<resvg::usvg::fontdb::Database>, FontError> {
     use std::sync::{Arc, OnceLock};
-    static FONTS: OnceLock<Result<Arc<resvg::usvg::fontdb::Database>, String>> = OnceLock::new();
+    type Fonts = Result<Arc<resvg::usvg::fontdb::Database>, FontError>;
+    static FONTS: OnceLock<Fonts> = OnceLock::new();
     FONTS
         .get_or_init(|| {
             let path = std::env::var_os("SIMPLE_FONT")
                 .map_or_else(|| std::path::PathBuf::from(FIGURE_FONT), Into::into);
-            let bytes = std::fs::read(&path).map_err(|e| {
-                format!(
-                    "the figure font {} cannot be read ({e}): install Debian's \
-                     fonts-dejavu-core (./scripts/setup does), or set SIMPLE_FONT to a .ttf file",
-                    path.display()
-                )
+            let bytes = std::fs::read(&path).map_err(|e| FontError::Missing {
+                path: path.clone(),
+                source: Arc::new(e),
             })?;
             let mut db = resvg::usvg::fontdb::Database::new();
             db.load_font_data(bytes);
@@ -239,7 +279,7 @@ fn figure_fonts() -> Result<std::sync::Arc<resvg::usvg::fontdb::Database>, Strin
                 .faces()
                 .next()
                 .and_then(|f| f.families.first().map(|(n, _)| n.clone()))
-                .ok_or_else(|| format!("{} holds no usable font face", path.display()))?;
+                .ok_or_else(|| FontError::NoFace { path: path.clone() })?;
             // plotters writes the generic family "sans-serif"; every family resolves to the
             // one face loaded.
             db.set_sans_serif_family(family.clone());
@@ -252,25 +292,25 @@ fn figure_fonts() -> Result<std::sync::Arc<resvg::usvg::fontdb::Database>, Strin
 
 /// Checks that the figure font can be loaded, so that a process that writes figures can stop
 /// before any work when it cannot (the message names the file).
-pub fn check_figure_font() -> Result<(), String> {
+pub fn check_figure_font() -> Result<(), FontError> {
     figure_fonts().map(|_| ())
 }
 
 /// Rasterises an SVG (at its own size) to PNG bytes.
-pub fn svg_to_png(svg: &str) -> Result<Vec<u8>, String> {
+pub fn svg_to_png(svg: &str) -> Result<Vec<u8>, FigureError> {
     use resvg::{tiny_skia, usvg};
     let options = usvg::Options {
         fontdb: figure_fonts()?,
         ..usvg::Options::default()
     };
-    let tree = usvg::Tree::from_str(svg, &options).map_err(|e| e.to_string())?;
+    let tree = usvg::Tree::from_str(svg, &options)?;
     let size = tree.size().to_int_size();
-    let mut pixmap = tiny_skia::Pixmap::new(size.width(), size.height())
-        .ok_or_else(|| "empty figure".to_owned())?;
+    let mut pixmap =
+        tiny_skia::Pixmap::new(size.width(), size.height()).ok_or(FigureError::Empty)?;
     resvg::render(
         &tree,
         tiny_skia::Transform::identity(),
         &mut pixmap.as_mut(),
     );
-    pixmap.encode_png().map_err(|e| e.to_string())
+    Ok(pixmap.encode_png()?)
 }

@@ -5,10 +5,13 @@
 //! One step: query the GGP at (x, t_b); the goal is the selected node's label; t_b ← the
 //! goal's time; the attractor is x + sat(goal − x, max_step); x ← attractor + N(0, noise²I).
 
-use super::output::{exact, CsvTable};
+use std::path::Path;
+
 use super::parallel::map_indexed;
-use super::seed::Rng;
-use crate::policy::{Demonstration, Ggp, GgpError, GgpParams, StateKind};
+use super::study::{FigureLink, Plan, ResultRow, Study, StudyError, StudySummary};
+use crate::io::csv;
+use crate::policy::{letters, Demonstration, Ggp, GgpError, GgpParams, StateKind};
+use crate::rng::Rng;
 
 /// The policies compared.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -96,9 +99,8 @@ pub fn rollout(
     let mut path = Vec::with_capacity(params.steps + 1);
     path.push(x);
     for _ in 0..params.steps {
-        let sel = ggp.query(&x, t_b);
+        let sel = ggp.step(&x, &mut t_b);
         let goal = ggp.label_point(&sel);
-        t_b = ggp.label_time(&sel);
         let d = [goal[0] - x[0], goal[1] - x[1]];
         let n = (d[0] * d[0] + d[1] * d[1]).sqrt();
         let s = if n > params.max_step {
@@ -261,66 +263,116 @@ impl VariantResult {
     }
 }
 
-/// summary.csv: variant, rollouts, steps, final_err_mean, final_err_max, path_rmse,
-/// converged_fraction (errors in the demonstration's units).
-pub fn summary_table(results: &[VariantResult], params: &RolloutParams) -> CsvTable {
-    let mut t = CsvTable::new(&[
-        "variant",
-        "rollouts",
-        "steps",
-        "final_err_mean",
-        "final_err_max",
-        "path_rmse",
-        "converged_fraction",
-    ]);
-    for r in results {
-        let s = r.summary();
-        t.push(vec![
-            r.variant.name().to_owned(),
-            params.rollouts.to_string(),
-            params.steps.to_string(),
-            exact(s.final_err_mean),
-            exact(s.final_err_max),
-            exact(s.path_rmse),
-            exact(s.converged_fraction),
-        ]);
-    }
-    t
+/// One row of summary.csv (errors in the demonstration's units).
+pub struct SummaryRow<'a> {
+    /// The variant's results.
+    pub result: &'a VariantResult,
+    /// Its summary.
+    pub summary: VariantSummary,
+    /// The sizes it ran with.
+    pub params: &'a RolloutParams,
 }
 
-/// steps.csv: variant, step, mean_x, mean_y, std_x, std_y.
-pub fn steps_table(results: &[VariantResult]) -> CsvTable {
-    let mut t = CsvTable::new(&["variant", "step", "mean_x", "mean_y", "std_x", "std_y"]);
-    for r in results {
-        for (k, (m, s)) in r.step_stats().iter().enumerate() {
-            t.push(vec![
-                r.variant.name().to_owned(),
-                k.to_string(),
-                exact(m[0]),
-                exact(m[1]),
-                exact(s[0]),
-                exact(s[1]),
-            ]);
-        }
-    }
-    t
+crate::csv_record!(SummaryRow<'_> as r {
+    "variant" => r.result.variant.name(),
+    "rollouts" => r.params.rollouts,
+    "steps" => r.params.steps,
+    "final_err_mean" => r.summary.final_err_mean,
+    "final_err_max" => r.summary.final_err_max,
+    "path_rmse" => r.summary.path_rmse,
+    "converged_fraction" => r.summary.converged_fraction,
+});
+
+/// One row of steps.csv: a variant's mean and standard deviation of x and y at one step.
+pub struct StepRow {
+    /// The variant.
+    pub variant: Variant,
+    /// The step.
+    pub step: usize,
+    /// Mean x and y.
+    pub mean: [f64; 2],
+    /// Standard deviation of x and y.
+    pub std: [f64; 2],
 }
 
-/// rollouts.csv: variant, rollout, final_err, path_err, converged.
-pub fn rollouts_table(results: &[VariantResult]) -> CsvTable {
-    let mut t = CsvTable::new(&["variant", "rollout", "final_err", "path_err", "converged"]);
-    for r in results {
-        for i in 0..r.final_err.len() {
-            t.push(vec![
-                r.variant.name().to_owned(),
-                i.to_string(),
-                exact(r.final_err[i]),
-                exact(r.path_err[i]),
-                r.converged[i].to_string(),
-            ]);
-        }
-    }
-    t
+crate::csv_record!(StepRow as r {
+    "variant" => r.variant.name(),
+    "step" => r.step,
+    "mean_x" => r.mean[0],
+    "mean_y" => r.mean[1],
+    "std_x" => r.std[0],
+    "std_y" => r.std[1],
+});
+
+/// One row of rollouts.csv.
+pub struct RolloutRow {
+    /// The variant.
+    pub variant: Variant,
+    /// The rollout's index.
+    pub rollout: usize,
+    /// Distance of its end from the demonstration's end.
+    pub final_err: f64,
+    /// RMS distance of its path from the demonstration.
+    pub path_err: f64,
+    /// Whether it converged.
+    pub converged: bool,
+}
+
+crate::csv_record!(RolloutRow as r {
+    "variant" => r.variant.name(),
+    "rollout" => r.rollout,
+    "final_err" => r.final_err,
+    "path_err" => r.path_err,
+    "converged" => r.converged,
+});
+
+/// The rows of summary.csv.
+pub fn summary_rows<'a>(
+    results: &'a [VariantResult],
+    params: &'a RolloutParams,
+) -> Vec<SummaryRow<'a>> {
+    results
+        .iter()
+        .map(|result| SummaryRow {
+            result,
+            summary: result.summary(),
+            params,
+        })
+        .collect()
+}
+
+/// The rows of steps.csv.
+pub fn step_rows(results: &[VariantResult]) -> Vec<StepRow> {
+    results
+        .iter()
+        .flat_map(|r| {
+            r.step_stats()
+                .into_iter()
+                .enumerate()
+                .map(|(step, (mean, std))| StepRow {
+                    variant: r.variant,
+                    step,
+                    mean,
+                    std,
+                })
+        })
+        .collect()
+}
+
+/// The rows of rollouts.csv.
+pub fn rollout_rows(results: &[VariantResult]) -> Vec<RolloutRow> {
+    results
+        .iter()
+        .flat_map(|r| {
+            (0..r.final_err.len()).map(|i| RolloutRow {
+                variant: r.variant,
+                rollout: i,
+                final_err: r.final_err[i],
+                path_err: r.path_err[i],
+                converged: r.converged[i],
+            })
+        })
+        .collect()
 }
 
 /// Everything written beside the rollout results.
@@ -336,46 +388,34 @@ pub struct RolloutManifest<'a> {
 /// Runs every variant and writes summary.csv, steps.csv, rollouts.csv, demo.csv,
 /// manifest.json and rollouts.svg/png into `out`.
 pub fn write_all(
-    out: &std::path::Path,
+    out: &Path,
     demo: &Demonstration<2>,
     demo_name: &str,
     params: &RolloutParams,
     variants: &[Variant],
     jobs: usize,
-) -> Result<Vec<VariantResult>, crate::Error> {
+) -> Result<Vec<VariantResult>, StudyError> {
     let results: Vec<VariantResult> = variants
         .iter()
         .map(|&v| run_variant(demo, v, params, jobs))
-        .collect::<Result<_, _>>()
-        .map_err(|e| crate::Error::Input(e.to_string()))?;
+        .collect::<Result<_, _>>()?;
+    std::fs::create_dir_all(out).map_err(|e| crate::io::IoError::new(out, e))?;
     write_results(out, demo, demo_name, params, &results)?;
     Ok(results)
 }
 
 /// Writes the files of finished variants (see [`write_all`]).
 pub fn write_results(
-    out: &std::path::Path,
+    out: &Path,
     demo: &Demonstration<2>,
     demo_name: &str,
     params: &RolloutParams,
     results: &[VariantResult],
-) -> Result<(), crate::Error> {
-    std::fs::create_dir_all(out).map_err(|e| crate::Error::io(out, e))?;
-    let io =
-        |name: &str, r: std::io::Result<()>| r.map_err(|e| crate::Error::io(&out.join(name), e));
-    io(
-        "summary.csv",
-        summary_table(results, params).write(&out.join("summary.csv")),
-    )?;
-    io(
-        "steps.csv",
-        steps_table(results).write(&out.join("steps.csv")),
-    )?;
-    io(
-        "rollouts.csv",
-        rollouts_table(results).write(&out.join("rollouts.csv")),
-    )?;
-    io("demo.csv", demo.write_csv(&out.join("demo.csv")))?;
+) -> Result<(), StudyError> {
+    csv::write(&out.join("summary.csv"), &summary_rows(results, params))?;
+    csv::write(&out.join("steps.csv"), &step_rows(results))?;
+    csv::write(&out.join("rollouts.csv"), &rollout_rows(results))?;
+    demo.write_csv(&out.join("demo.csv"))?;
     let manifest = RolloutManifest {
         demonstration: demo_name,
         demonstration_samples: demo.len(),
@@ -383,13 +423,111 @@ pub fn write_results(
         variants: results.iter().map(|r| r.variant.name()).collect(),
         parameters: params,
     };
-    io(
-        "manifest.json",
-        super::write_manifest(out, "rollouts", &manifest),
-    )?;
-    figure(demo, results)
-        .write(out, "rollouts")
-        .map_err(crate::Error::Input)
+    crate::io::write_manifest(out, "rollouts", &manifest)?;
+    figure(demo, results).write(out, "rollouts")?;
+    Ok(())
+}
+
+/// What the paper says of each variant (Fig. 6).
+fn paper_says(variant: Variant) -> &'static str {
+    match variant {
+        Variant::PoseTime => "always converges, bounded fluctuations",
+        Variant::PoseOnly => "degrades after the junction (divergent rollouts)",
+        Variant::TimeOnly => "(not in the paper)",
+    }
+}
+
+/// The study: every rollout of every variant on the built-in letter B, one unit each.
+pub struct Rollouts;
+
+impl Study for Rollouts {
+    type Config = RolloutParams;
+    /// Per variant: its GGP and the demonstration's k-d tree.
+    type Context = Vec<VariantSetup>;
+    type Fragment = RolloutUnit;
+
+    fn name(&self) -> &'static str {
+        "rollouts"
+    }
+
+    fn config(&self, plan: &Plan) -> RolloutParams {
+        RolloutParams {
+            rollouts: if plan.quick { 40 } else { 200 },
+            seed: plan.seed,
+            ..RolloutParams::default()
+        }
+    }
+
+    fn units(&self, config: &RolloutParams) -> Vec<String> {
+        Variant::ALL
+            .iter()
+            .flat_map(|v| (0..config.rollouts).map(move |r| format!("{}-{r:04}", v.name())))
+            .collect()
+    }
+
+    fn unit_cost(&self) -> u32 {
+        1
+    }
+
+    fn prepare(&self, config: &RolloutParams) -> Result<Vec<VariantSetup>, StudyError> {
+        let demo = letters::letter_b();
+        Ok(Variant::ALL
+            .iter()
+            .map(|&v| VariantSetup::new(&demo, v, config))
+            .collect::<Result<_, _>>()?)
+    }
+
+    fn run_unit(
+        &self,
+        context: &Vec<VariantSetup>,
+        config: &RolloutParams,
+        index: usize,
+    ) -> Result<RolloutUnit, StudyError> {
+        let (v, r) = (index / config.rollouts, index % config.rollouts);
+        Ok(context[v].run(&letters::letter_b(), Variant::ALL[v], config, r))
+    }
+
+    fn finish(
+        &self,
+        config: &RolloutParams,
+        fragments: Vec<RolloutUnit>,
+        dir: &Path,
+    ) -> Result<StudySummary, StudyError> {
+        let demo = letters::letter_b();
+        let mut fragments = fragments.into_iter();
+        let results: Vec<VariantResult> = Variant::ALL
+            .iter()
+            .map(|&v| {
+                let units: Vec<RolloutUnit> = fragments.by_ref().take(config.rollouts).collect();
+                assemble(&demo, v, config, units)
+            })
+            .collect();
+        write_results(dir, &demo, "builtin:B", config, &results)?;
+        let rows = results
+            .iter()
+            .map(|r| {
+                let s = r.summary();
+                ResultRow {
+                    what: format!("rollouts `{}`", r.variant.name()),
+                    ours: format!(
+                        "converged {:.1} %, final error mean {:.4} / max {:.4}",
+                        100.0 * s.converged_fraction,
+                        s.final_err_mean,
+                        s.final_err_max
+                    ),
+                    paper: paper_says(r.variant).to_owned(),
+                }
+            })
+            .collect();
+        Ok(StudySummary {
+            rows,
+            figures: vec![FigureLink {
+                heading: "Rollouts (paper Fig. 6)".to_owned(),
+                alt: "rollouts".to_owned(),
+                path: "rollouts/rollouts.png".to_owned(),
+            }],
+        })
+    }
 }
 
 /// Paper Fig. 6: per variant, x and y against the step, the demonstration dashed red and the

@@ -5,10 +5,13 @@
 //! predicted step μ(x) (regressed from x_i to x_{i+1} − x_i), which fades to 0 away from the
 //! data.
 
-use super::output::{exact, CsvTable};
+use std::path::Path;
+
 use super::plot::{Figure, Layer, Panel, BLUE, GREEN, RED};
+use super::study::{FigureLink, Plan, Study, StudyError, StudySummary};
+use crate::io::csv;
 use crate::policy::gp::{FullGp, GpParams};
-use crate::policy::{Demonstration, Ggp, GgpParams, StateKind};
+use crate::policy::{letters, Demonstration, Ggp, GgpParams, StateKind};
 
 /// Parameters of the fields.
 #[derive(Debug, Clone, serde::Serialize)]
@@ -38,11 +41,12 @@ impl Default for FieldParams {
 }
 
 /// One sampled field.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Field {
+    /// gp, ggp, or ggp_tb_<fraction>.
     pub name: String,
-    /// Time belief, s (NaN for fields without one).
-    pub t_b: f64,
+    /// Time belief, s (None for fields without one).
+    pub t_b: Option<f64>,
     /// (x, y, u, v, uncertainty): σ for the GGP, the predictive variance for the GP.
     pub samples: Vec<[f64; 5]>,
     /// The node the time belief points at, for Fig. 5.
@@ -79,12 +83,12 @@ fn grid(demo: &Demonstration<2>, params: &FieldParams) -> Vec<[f64; 2]> {
 }
 
 /// All fields: GP, GGP (pose only), and the pose + time GGP at each time belief.
-pub fn fields(demo: &Demonstration<2>, params: &FieldParams) -> Result<Vec<Field>, String> {
+pub fn fields(demo: &Demonstration<2>, params: &FieldParams) -> Result<Vec<Field>, StudyError> {
     let pts = grid(demo, params);
-    let gp = FullGp::fit_steps(&demo.positions, params.gp).map_err(|e| e.to_string())?;
+    let gp = FullGp::fit_steps(&demo.positions, params.gp)?;
     let mut out = vec![Field {
         name: "gp".into(),
-        t_b: f64::NAN,
+        t_b: None,
         samples: pts
             .iter()
             .map(|p| {
@@ -103,7 +107,6 @@ pub fn fields(demo: &Demonstration<2>, params: &FieldParams) -> Result<Vec<Field
                 ..params.ggp
             },
         )
-        .map_err(|e| e.to_string())
     };
     let attractor_field = |ggp: &Ggp<2>, t_b: f64| -> Vec<[f64; 5]> {
         pts.iter()
@@ -117,7 +120,7 @@ pub fn fields(demo: &Demonstration<2>, params: &FieldParams) -> Result<Vec<Field
     let pose = make(StateKind::Pose)?;
     out.push(Field {
         name: "ggp".into(),
-        t_b: f64::NAN,
+        t_b: None,
         samples: attractor_field(&pose, 0.0),
         highlight: None,
     });
@@ -129,7 +132,7 @@ pub fn fields(demo: &Demonstration<2>, params: &FieldParams) -> Result<Vec<Field
         let idx = demo.times.partition_point(|&t| t < t_b).min(demo.len() - 1);
         out.push(Field {
             name: format!("ggp_tb_{f:.1}"),
-            t_b,
+            t_b: Some(t_b),
             samples: attractor_field(&pose_time, t_b),
             highlight: Some(demo.positions[idx]),
         });
@@ -137,27 +140,35 @@ pub fn fields(demo: &Demonstration<2>, params: &FieldParams) -> Result<Vec<Field
     Ok(out)
 }
 
-/// field.csv: field, t_b_s, x, y, u, v, uncertainty.
-pub fn fields_table(fields: &[Field]) -> CsvTable {
-    let mut t = CsvTable::new(&["field", "t_b_s", "x", "y", "u", "v", "uncertainty"]);
-    for f in fields {
-        for s in &f.samples {
-            t.push(vec![
-                f.name.clone(),
-                if f.t_b.is_nan() {
-                    String::new()
-                } else {
-                    exact(f.t_b)
-                },
-                exact(s[0]),
-                exact(s[1]),
-                exact(s[2]),
-                exact(s[3]),
-                exact(s[4]),
-            ]);
-        }
-    }
-    t
+/// One row of field.csv: a grid point of one field.
+pub struct FieldSample<'a> {
+    /// The field.
+    pub field: &'a Field,
+    /// (x, y, u, v, uncertainty).
+    pub sample: &'a [f64; 5],
+}
+
+crate::csv_record!(FieldSample<'_> as r {
+    "field" => &r.field.name,
+    "t_b_s" => r.field.t_b,
+    "x" => r.sample[0],
+    "y" => r.sample[1],
+    "u" => r.sample[2],
+    "v" => r.sample[3],
+    "uncertainty" => r.sample[4],
+});
+
+/// The rows of field.csv: every sample of every field.
+pub fn field_samples(fields: &[Field]) -> Vec<FieldSample<'_>> {
+    fields
+        .iter()
+        .flat_map(|field| {
+            field
+                .samples
+                .iter()
+                .map(move |sample| FieldSample { field, sample })
+        })
+        .collect()
 }
 
 /// A figure of some fields over the demonstration. GGP arrows have a fixed length (the field's
@@ -217,12 +228,12 @@ pub fn figure(
                     label: None,
                 });
             }
-            let title = match f.name.as_str() {
-                "gp" => "GP (position)".to_owned(),
-                "ggp" => "GGP (position)".to_owned(),
-                _ => format!(
+            let title = match (f.name.as_str(), f.t_b) {
+                ("gp", _) => "GP (position)".to_owned(),
+                (_, None) => "GGP (position)".to_owned(),
+                (_, Some(t_b)) => format!(
                     "GGP, t_b = {:.1}",
-                    (f.t_b - demo.times[0]) / demo.duration().max(1e-12)
+                    (t_b - demo.times[0]) / demo.duration().max(1e-12)
                 ),
             };
             Panel {
@@ -242,40 +253,107 @@ pub fn figure(
     }
 }
 
-/// Writes field.csv, demo.csv, manifest.json, and the figures gp_vs_ggp (Fig. 3) and
-/// time_belief (Fig. 5) as SVG and PNG into `out`.
+/// Computes the fields and writes them (see [`write_fields`]).
 pub fn write_all(
-    out: &std::path::Path,
+    out: &Path,
     demo: &Demonstration<2>,
     demo_name: &str,
     params: &FieldParams,
-) -> Result<Vec<Field>, crate::Error> {
-    std::fs::create_dir_all(out).map_err(|e| crate::Error::io(out, e))?;
-    let fields = fields(demo, params).map_err(crate::Error::Input)?;
-    let io =
-        |name: &str, r: std::io::Result<()>| r.map_err(|e| crate::Error::io(&out.join(name), e));
-    io(
-        "field.csv",
-        fields_table(&fields).write(&out.join("field.csv")),
-    )?;
-    io("demo.csv", demo.write_csv(&out.join("demo.csv")))?;
+) -> Result<Vec<Field>, StudyError> {
+    let f = fields(demo, params)?;
+    std::fs::create_dir_all(out).map_err(|e| crate::io::IoError::new(out, e))?;
+    write_fields(out, demo, demo_name, params, &f)?;
+    Ok(f)
+}
+
+/// Writes field.csv, demo.csv, manifest.json, and the figures gp_vs_ggp (Fig. 3) and
+/// time_belief (Fig. 5) as SVG and PNG into `out`.
+pub fn write_fields(
+    out: &Path,
+    demo: &Demonstration<2>,
+    demo_name: &str,
+    params: &FieldParams,
+    fields: &[Field],
+) -> Result<(), StudyError> {
+    csv::write(&out.join("field.csv"), &field_samples(fields))?;
+    demo.write_csv(&out.join("demo.csv"))?;
     let manifest = serde_json::json!({
         "demonstration": demo_name,
         "demonstration_samples": demo.len(),
         "units": "lengths in the demonstration's unit; t_b in s; uncertainty is σ for GGP fields and the predictive variance for the GP",
         "parameters": params,
     });
-    io(
-        "manifest.json",
-        super::write_manifest(out, "vector_fields", &manifest),
-    )?;
+    crate::io::write_manifest(out, "vector_fields", &manifest)?;
     let fig3: Vec<&Field> = fields.iter().take(2).collect();
-    figure(demo, &fig3, params, 2)
-        .write(out, "gp_vs_ggp")
-        .map_err(crate::Error::Input)?;
+    figure(demo, &fig3, params, 2).write(out, "gp_vs_ggp")?;
     let fig5: Vec<&Field> = fields.iter().skip(2).collect();
-    figure(demo, &fig5, params, 3)
-        .write(out, "time_belief")
-        .map_err(crate::Error::Input)?;
-    Ok(fields)
+    figure(demo, &fig5, params, 3).write(out, "time_belief")?;
+    Ok(())
+}
+
+/// The study: the fields on the built-in letter B, in one unit.
+pub struct VectorFields;
+
+impl Study for VectorFields {
+    type Config = FieldParams;
+    type Context = ();
+    type Fragment = Vec<Field>;
+
+    fn name(&self) -> &'static str {
+        "vector_fields"
+    }
+
+    fn config(&self, plan: &Plan) -> FieldParams {
+        FieldParams {
+            grid: if plan.quick { 15 } else { 25 },
+            seed: plan.seed,
+            ..FieldParams::default()
+        }
+    }
+
+    fn units(&self, _config: &FieldParams) -> Vec<String> {
+        vec!["fields".to_owned()]
+    }
+
+    fn unit_cost(&self) -> u32 {
+        100
+    }
+
+    fn prepare(&self, _config: &FieldParams) -> Result<(), StudyError> {
+        Ok(())
+    }
+
+    fn run_unit(
+        &self,
+        _context: &(),
+        config: &FieldParams,
+        _index: usize,
+    ) -> Result<Vec<Field>, StudyError> {
+        fields(&letters::letter_b(), config)
+    }
+
+    fn finish(
+        &self,
+        config: &FieldParams,
+        fragments: Vec<Vec<Field>>,
+        dir: &Path,
+    ) -> Result<StudySummary, StudyError> {
+        let fields: Vec<Field> = fragments.into_iter().flatten().collect();
+        write_fields(dir, &letters::letter_b(), "builtin:B", config, &fields)?;
+        Ok(StudySummary {
+            rows: Vec::new(),
+            figures: vec![
+                FigureLink {
+                    heading: "GP vs GGP (paper Fig. 3)".to_owned(),
+                    alt: "GP vs GGP".to_owned(),
+                    path: "vector_fields/gp_vs_ggp.png".to_owned(),
+                },
+                FigureLink {
+                    heading: "Time-belief fields (paper Fig. 5)".to_owned(),
+                    alt: "time belief".to_owned(),
+                    path: "vector_fields/time_belief.png".to_owned(),
+                },
+            ],
+        })
+    }
 }

@@ -4,7 +4,8 @@
 use std::path::Path;
 
 /// A recorded or synthetic demonstration.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(into = "DemoWire", try_from = "DemoWire")]
 pub struct Demonstration<const D: usize> {
     /// s, non-decreasing.
     pub times: Vec<f64>,
@@ -26,6 +27,63 @@ pub enum DemoError {
     },
     #[error("{path}: {message}")]
     Format { path: String, message: String },
+}
+
+/// A demonstration as serde sees it: positions as rows of any length (serde has no
+/// impls for arrays of a generic length), checked against `D` when read back.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+struct DemoWire {
+    times: Vec<f64>,
+    positions: Vec<Vec<f64>>,
+    orientations: Option<Vec<[f64; 4]>>,
+    gripper: Option<Vec<f64>>,
+}
+
+impl<const D: usize> From<Demonstration<D>> for DemoWire {
+    fn from(d: Demonstration<D>) -> DemoWire {
+        DemoWire {
+            times: d.times,
+            positions: d.positions.iter().map(|p| p.to_vec()).collect(),
+            orientations: d.orientations,
+            gripper: d.gripper,
+        }
+    }
+}
+
+/// A serialised demonstration whose positions do not have `D` coordinates.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("position {index} has {len} coordinates, expected {expected}")]
+pub struct WrongDimension {
+    /// The sample.
+    pub index: usize,
+    /// How many it has.
+    pub len: usize,
+    /// How many it needs.
+    pub expected: usize,
+}
+
+impl<const D: usize> TryFrom<DemoWire> for Demonstration<D> {
+    type Error = WrongDimension;
+    fn try_from(w: DemoWire) -> Result<Demonstration<D>, WrongDimension> {
+        let positions = w
+            .positions
+            .iter()
+            .enumerate()
+            .map(|(index, p)| {
+                <[f64; D]>::try_from(p.as_slice()).map_err(|_| WrongDimension {
+                    index,
+                    len: p.len(),
+                    expected: D,
+                })
+            })
+            .collect::<Result<_, _>>()?;
+        Ok(Demonstration {
+            times: w.times,
+            positions,
+            orientations: w.orientations,
+            gripper: w.gripper,
+        })
+    }
 }
 
 impl<const D: usize> Demonstration<D> {
@@ -182,7 +240,7 @@ impl<const D: usize> Demonstration<D> {
     }
 
     /// Writes `to_csv` atomically.
-    pub fn write_csv(&self, path: &Path) -> std::io::Result<()> {
+    pub fn write_csv(&self, path: &Path) -> Result<(), crate::io::IoError> {
         crate::io::write_atomic(path, &self.to_csv())
     }
 }

@@ -348,6 +348,16 @@ impl<const D: usize> Ggp<D> {
         self.selection(best.0, best.1)
     }
 
+    /// One policy step (paper §III-D, Algorithm 1): select the node most correlated with the
+    /// state (x, t_b), take its label as the goal, and move the time belief to the goal's
+    /// time (t_b ← t of the selected label). The one place the time belief advances, for the
+    /// robot's arm policies and the 2-D rollouts alike.
+    pub fn step(&self, x: &[f64; D], time_belief: &mut f64) -> Selection {
+        let sel = self.query(x, *time_belief);
+        *time_belief = self.label_time(&sel);
+        sel
+    }
+
     /// The time of a selection's label: the new time belief (t_b ← time of the selected goal).
     pub fn label_time(&self, sel: &Selection) -> f64 {
         self.times[sel.label]

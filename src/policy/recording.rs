@@ -16,13 +16,13 @@
 use std::path::Path;
 
 use super::demo::{DemoError, Demonstration};
-use crate::scene::Side;
+use crate::robot::Side;
 
 /// One arm's demonstration with orientation and gripper (all three always present).
 pub type ArmDemo = Demonstration<3>;
 
 /// Demonstrations of one or two arms, sampled together.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Recording {
     pub arms: Vec<(Side, ArmDemo)>,
 }
@@ -181,7 +181,7 @@ impl Recording {
     /// Our CSV text with `decimals` fixed decimals (6: µm and 1e-6 of a quaternion), for
     /// result files; times keep their exact form.
     pub fn to_csv_fixed(&self, decimals: usize) -> Vec<u8> {
-        self.csv_with(|v| crate::experiment::output::fixed(v, decimals))
+        self.csv_with(|v| crate::io::number::fixed(v, decimals))
     }
 
     fn csv_with(&self, num: impl Fn(f64) -> String) -> Vec<u8> {
@@ -212,7 +212,7 @@ impl Recording {
         w.into_inner().expect("in-memory CSV")
     }
 
-    pub fn write_csv(&self, path: &Path) -> std::io::Result<()> {
+    pub fn write_csv(&self, path: &Path) -> Result<(), crate::io::IoError> {
         crate::io::write_atomic(path, &self.to_csv())
     }
 

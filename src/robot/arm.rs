@@ -1,8 +1,8 @@
 //! [`ArmHandles`]: the ids of one arm's joints, actuators and sites, looked up by name once so
 //! that the control loop never searches by name.
 
+use super::side::Side;
 use crate::mujoco::{ActuatorId, BodyId, JointId, Model, ObjKind, SiteId};
-use crate::scene::Side;
 
 /// Joints of one Panda arm.
 pub const ARM_DOF: usize = 7;
@@ -84,57 +84,6 @@ impl ArmHandles {
             ee: site(format!("{p}ee"))?,
             gripper: model.actuator(&format!("{p}gripper")).ok(),
         })
-    }
-}
-
-/// A rigid pose: position, m, and unit quaternion w, x, y, z (w ≥ 0).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-pub struct Pose {
-    pub pos: [f64; 3],
-    pub quat: [f64; 4],
-}
-
-impl Pose {
-    /// From a position and a row-major rotation matrix (MuJoCo's `site_xmat` layout).
-    pub fn from_pos_mat(pos: [f64; 3], mat: [f64; 9]) -> Pose {
-        let m = nalgebra::Matrix3::from_row_slice(&mat);
-        let q = nalgebra::UnitQuaternion::from_rotation_matrix(
-            &nalgebra::Rotation3::from_matrix_unchecked(m),
-        );
-        Pose::from_iso(&nalgebra::Isometry3::from_parts(pos.into(), q))
-    }
-
-    /// From a position and a quaternion w, x, y, z (normalised here).
-    pub fn from_pos_quat(pos: [f64; 3], quat: [f64; 4]) -> Pose {
-        let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
-            quat[0], quat[1], quat[2], quat[3],
-        ));
-        Pose::from_iso(&nalgebra::Isometry3::from_parts(pos.into(), q))
-    }
-
-    pub fn from_iso(iso: &nalgebra::Isometry3<f64>) -> Pose {
-        let q = iso.rotation.quaternion();
-        // q and −q are the same rotation: report the one with w ≥ 0.
-        let s = if q.w < 0.0 { -1.0 } else { 1.0 };
-        Pose {
-            pos: iso.translation.vector.into(),
-            quat: [s * q.w, s * q.i, s * q.j, s * q.k],
-        }
-    }
-
-    pub fn to_iso(&self) -> nalgebra::Isometry3<f64> {
-        let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
-            self.quat[0],
-            self.quat[1],
-            self.quat[2],
-            self.quat[3],
-        ));
-        nalgebra::Isometry3::from_parts(self.pos.into(), q)
-    }
-
-    /// This pose expressed in `frame` (both given in the same parent frame).
-    pub fn relative_to(&self, frame: &Pose) -> Pose {
-        Pose::from_iso(&(frame.to_iso().inverse() * self.to_iso()))
     }
 }
 

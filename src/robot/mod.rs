@@ -1,12 +1,19 @@
-//! The robot seen from the controller: named arm handles resolved once, and per-step arm state
-//! (pose, Jacobian, mass matrix, Cartesian inertia) read from MuJoCo without allocation.
+//! The robot, second floor: which arm ([`Side`]), the Panda's published parameters
+//! ([`panda`]), the arm handles resolved by name once, the per-step arm state (pose,
+//! Jacobian, mass matrix, Cartesian inertia) read from MuJoCo without allocation, and the
+//! [`Plant`] that reads states and writes torques and hand forces.
 
 mod arm;
-mod sim;
+pub mod panda;
+mod plant;
+mod pose;
+mod side;
 mod state;
 
-pub use arm::{ArmHandles, MissingArmPart, Pose, ARM_DOF};
-pub use sim::{Robot, RobotError};
+pub use arm::{ArmHandles, MissingArmPart, ARM_DOF};
+pub use plant::{Plant, RobotError};
+pub use pose::{quat_wxyz, Pose};
+pub use side::{Side, UnknownSide};
 pub use state::{
     damped_inverse, derive_inertias, ArmState, Matrix6x7, Matrix7, Matrix7x6, StateReader, Vector7,
     LAMBDA_DAMPING,

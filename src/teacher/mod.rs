@@ -8,7 +8,7 @@
 use nalgebra::{UnitQuaternion, Vector3};
 
 use crate::control::orientation_error;
-use crate::experiment::seed::Rng;
+use crate::rng::Rng;
 
 /// How a person's hand holds an end-effector.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]

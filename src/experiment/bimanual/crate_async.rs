@@ -8,16 +8,23 @@
 
 use nalgebra::Vector3;
 
-use super::report::{TrialOutcome, TrialRecord};
-use super::{
-    both, executed_path, jitter, plate_facing, reach_gap, run_crate, teach, teacher, Observed,
-    RunSize, Stroke, TaskError, CRATE_BODY, CRATE_LIFT_M, SUCCESS_RADIUS_M,
+use std::path::Path;
+
+use super::crate_task::{
+    both, executed_path, plate_facing, reach_gap, run_crate, CrateExecutions, Observed, CRATE_BODY,
+    CRATE_LIFT_M,
 };
+use super::objects::{jitter, place_free_body};
+use super::report::{TrialOutcome, TrialRecord};
+use super::teaching::{teach, teacher, Pose, Stroke};
+use super::{Presentation, TaskError, TrialConfig};
 use crate::execution::{SessionParams, SessionResult};
-use crate::experiment::seed::Rng;
+use crate::experiment::study::{Plan, Study, StudyError, StudySummary};
 use crate::mujoco::Model;
 use crate::policy::ArmDemo;
-use crate::scene::{Side, CRATE_PICK_X, CRATE_PLACE_X, CRATE_SIZE};
+use crate::rng::Rng;
+use crate::robot::Side;
+use crate::scene::{SceneParams, CRATE_PICK_X, CRATE_PLACE_X, CRATE_SIZE};
 use crate::teacher::{path_at, Action, ActionKind, HandParams, Teacher, Waypoint};
 
 /// Parameters of the experiment.
@@ -96,7 +103,7 @@ pub fn crate_strokes(side: Side, c: Vector3<f64>, squeeze: f64, lift: f64) -> Ve
 }
 
 /// The arms' home pose in the crate scenes: beside and above the crate, the plate facing it.
-pub fn crate_home(side: Side, nominal: Vector3<f64>) -> super::Pose {
+pub fn crate_home(side: Side, nominal: Vector3<f64>) -> Pose {
     let sy = side.y_sign();
     (
         Vector3::new(nominal.x - 0.1, sy * 0.45, nominal.z + 0.2),
@@ -169,24 +176,22 @@ pub fn sync_guide(last: &SessionResult, seen: &Observed) -> Option<Action> {
 
 /// The nominal crate centre of a scene, world frame.
 pub fn crate_center(model: &Model) -> Result<Vector3<f64>, TaskError> {
-    let body = model
-        .body(CRATE_BODY.0)
-        .map_err(|e| TaskError::Setup(e.to_string()))?;
+    let body = model.body(CRATE_BODY.0)?;
     Ok(Vector3::from(model.body_pos(body)))
 }
 
 /// One trial: teaching, corrections and `size.executions` executions.
 pub fn run_trial(
     model: &Model,
-    p: &AsyncParams,
-    size: &RunSize,
+    config: &TrialConfig<AsyncParams>,
     trial: usize,
 ) -> Result<TrialOutcome, TaskError> {
+    let (p, size) = (&config.study, &config.size);
     let mut rng = Rng::for_unit(size.seed, "crate_async", trial as u64);
     let nominal = crate_center(model)?;
     let offset = jitter(&mut rng, p.object_jitter_m);
     let c = nominal + offset;
-    let mut out = TrialOutcome::new("crate_async", trial);
+    let mut out = TrialOutcome::new(trial);
     let p = &AsyncParams {
         session: size.session(&p.session),
         ..p.clone()
@@ -206,13 +211,13 @@ pub fn run_trial(
         which[side.index()] = Some(&strokes);
         let home = [Side::Left, Side::Right].map(|s| Some(crate_home(s, nominal)));
         let (rec, res) = teach(model, &p.session, t, home, which, |s| {
-            super::place_free_body(s, CRATE_BODY.1, c)
+            Ok(place_free_body(s, CRATE_BODY.1, c)?)
         })?;
         out.series(&format!("demo_{}", side.name()), &res.log);
         let d = rec
             .arm(side)
             .cloned()
-            .ok_or_else(|| TaskError::Setup("no demonstration".into()))?;
+            .ok_or(TaskError::MissingArm { side })?;
         out.recording(&format!("demo_{}", side.name()), &rec);
         demos.push(d);
     }
@@ -253,7 +258,7 @@ pub fn run_trial(
     while press_rounds < p.max_press_rounds {
         let firm = press_rounds > 0
             && last.seen.max_slip_m < p.firm_slip_m
-            && (last.seen.object_end - reference).norm() < SUCCESS_RADIUS_M;
+            && (last.seen.object_end - reference).norm() < config.success_radius_m;
         if firm {
             break;
         }
@@ -285,16 +290,17 @@ pub fn run_trial(
     let gap_after = reach_gap(&last.seen);
 
     // Executions of the final policy, the crate put back by hand each time.
-    super::crate_executions(
-        &mut out,
+    CrateExecutions {
+        study: "crate_async",
         model,
-        &p.session,
-        &policy,
+        params: &p.session,
+        policy: &policy,
         nominal,
-        p.object_jitter_m,
+        jitter_m: p.object_jitter_m,
         reference,
-        size,
-    )?;
+        radius_m: config.success_radius_m,
+    }
+    .run(&mut out, size)?;
     out.trial = TrialRecord {
         trial,
         object_dx_m: offset.x,
@@ -303,11 +309,91 @@ pub fn run_trial(
         sync_rounds: Some(sync_rounds),
         press_rounds: Some(press_rounds),
         uncorrected_error_m: Some(uncorrected_err),
-        uncorrected_success: Some(uncorrected_err < SUCCESS_RADIUS_M),
+        uncorrected_success: Some(uncorrected_err < config.success_radius_m),
         reach_gap_before_s: gap_before,
         reach_gap_after_s: gap_after,
         reference: reference.into(),
         ..TrialRecord::default()
     };
     Ok(out)
+}
+
+/// The study's one-line description (its binary's `--help`).
+pub const ABOUT: &str = "Asynchronous crate picking (paper §V-A, Fig. 7): right arm alone (slower), left arm alone, the failing uncorrected execution, synchronisation and pressing rounds, then executions.";
+
+/// How the study is presented.
+const PRESENTATION: Presentation = Presentation {
+    name: "crate_async",
+    figure_title: "asynchronous crate picking (Fig. 7)",
+    // Fig. 7: the synchronised execution against the separate demonstrations.
+    figure_solid: "execution_0",
+    paper_ref: "§V-A, Fig. 7",
+    paper_error_m: PAPER_ERROR_M,
+};
+
+/// The study: one unit per trial.
+pub struct CrateAsync;
+
+impl Study for CrateAsync {
+    type Config = TrialConfig<AsyncParams>;
+    /// The crate scene.
+    type Context = Model;
+    type Fragment = TrialOutcome;
+
+    fn name(&self) -> &'static str {
+        PRESENTATION.name
+    }
+
+    fn config(&self, plan: &Plan) -> Self::Config {
+        TrialConfig::of_plan(plan)
+    }
+
+    fn units(&self, config: &Self::Config) -> Vec<String> {
+        super::trial_units(&config.size)
+    }
+
+    fn unit_cost(&self) -> u32 {
+        10_000
+    }
+
+    fn prepare(&self, _config: &Self::Config) -> Result<Model, StudyError> {
+        super::compile(SceneParams::crate_scene())
+    }
+
+    fn run_unit(
+        &self,
+        model: &Model,
+        config: &Self::Config,
+        index: usize,
+    ) -> Result<TrialOutcome, StudyError> {
+        Ok(run_trial(model, config, index)?)
+    }
+
+    fn finish(
+        &self,
+        config: &Self::Config,
+        outcomes: Vec<TrialOutcome>,
+        dir: &Path,
+    ) -> Result<StudySummary, StudyError> {
+        super::finish_trials(&PRESENTATION, config, outcomes, dir, |outcomes| {
+            let failed = outcomes
+                .iter()
+                .filter(|o| o.trial.uncorrected_success == Some(false))
+                .count();
+            let gap = |f: fn(&TrialRecord) -> Option<f64>| {
+                outcomes
+                    .iter()
+                    .filter_map(|o| f(&o.trial))
+                    .map(f64::abs)
+                    .fold(0.0f64, f64::max)
+            };
+            format!(
+                "; uncorrected execution failed in {failed} of {} trials; plates reach the crate \
+                 up to {:.2} s apart before the corrections, {:.3} s after",
+                outcomes.len(),
+                gap(|t| t.reach_gap_before_s),
+                gap(|t| t.reach_gap_after_s)
+            )
+        })
+    }
 }

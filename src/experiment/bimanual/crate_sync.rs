@@ -8,16 +8,22 @@
 
 use nalgebra::Vector3;
 
-use super::report::{TrialOutcome, TrialRecord};
-use super::{
-    both, crate_async, executed_path, jitter, run_crate, teach, teacher, RunSize, Stroke,
-    TaskError, CRATE_BODY, CRATE_LIFT_M, SUCCESS_RADIUS_M,
+use std::path::Path;
+
+use super::crate_task::{
+    both, executed_path, run_crate, CrateExecutions, CRATE_BODY, CRATE_LIFT_M,
 };
+use super::objects::{jitter, place_free_body};
+use super::report::{TrialOutcome, TrialRecord};
+use super::teaching::{teach, teacher, Stroke};
+use super::{crate_async, Presentation, TaskError, TrialConfig};
 use crate::control::CouplingParams;
 use crate::execution::SessionParams;
-use crate::experiment::seed::Rng;
+use crate::experiment::study::{Plan, Study, StudyError, StudySummary};
 use crate::mujoco::Model;
-use crate::scene::{Side, CRATE_PICK_X, CRATE_PLACE_X};
+use crate::rng::Rng;
+use crate::robot::Side;
+use crate::scene::{SceneParams, CRATE_PICK_X, CRATE_PLACE_X};
 use crate::teacher::{Action, ActionKind, HandParams, Teacher};
 
 /// Parameters of the experiment.
@@ -72,21 +78,29 @@ pub struct Scenes<'a> {
     pub high: &'a Model,
 }
 
+/// The compiled scenes, owned (the study's context).
+pub struct OwnedScenes {
+    /// The crate on the table.
+    pub low: Model,
+    /// The crate on its support.
+    pub high: Model,
+}
+
 /// One trial: the bimanual demonstration, its execution, the reshaping rounds for the higher
 /// crate and `size.executions` executions there.
 pub fn run_trial(
     scenes: &Scenes,
-    p: &SyncParams,
-    size: &RunSize,
+    config: &TrialConfig<SyncParams>,
     trial: usize,
 ) -> Result<TrialOutcome, TaskError> {
+    let (p, size) = (&config.study, &config.size);
     let mut rng = Rng::for_unit(size.seed, "crate_sync", trial as u64);
     let session = size.session(&p.session);
     let low = crate_async::crate_center(scenes.low)?;
     let high = crate_async::crate_center(scenes.high)?;
     let offset = jitter(&mut rng, p.object_jitter_m);
     let c = low + offset;
-    let mut out = TrialOutcome::new("crate_sync", trial);
+    let mut out = TrialOutcome::new(trial);
 
     // One bimanual demonstration, squeezing the crate.
     let t = teacher(&mut rng, p.hand, 1.0);
@@ -101,7 +115,7 @@ pub fn run_trial(
         t,
         home,
         [Some(&strokes[0]), Some(&strokes[1])],
-        |s| super::place_free_body(s, CRATE_BODY.1, c),
+        |s| Ok(place_free_body(s, CRATE_BODY.1, c)?),
     )?;
     out.series("demo_both", &res.log);
     out.recording("demo_both", &rec);
@@ -168,25 +182,93 @@ pub fn run_trial(
         };
     }
 
-    super::crate_executions(
-        &mut out,
-        scenes.high,
-        &session,
-        &policy,
-        high,
-        p.object_jitter_m,
+    CrateExecutions {
+        study: "crate_sync",
+        model: scenes.high,
+        params: &session,
+        policy: &policy,
+        nominal: high,
+        jitter_m: p.object_jitter_m,
         reference,
-        size,
-    )?;
+        radius_m: config.success_radius_m,
+    }
+    .run(&mut out, size)?;
     out.trial = TrialRecord {
         trial,
         object_dx_m: offset.x,
         object_dy_m: offset.y,
         correction_rounds: rounds,
         uncorrected_error_m: Some(first_err),
-        uncorrected_success: Some(first_err < SUCCESS_RADIUS_M),
+        uncorrected_success: Some(first_err < config.success_radius_m),
         reference: reference.into(),
         ..TrialRecord::default()
     };
     Ok(out)
+}
+
+/// The study's one-line description (its binary's `--help`).
+pub const ABOUT: &str = "Synchronous crate picking (paper §V-B, Fig. 8): one bimanual demonstration, coupled execution, then reshaping the start of the motion for a higher crate.";
+
+/// How the study is presented.
+const PRESENTATION: Presentation = Presentation {
+    name: "crate_sync",
+    figure_title: "crate reshaped for a higher crate (Fig. 8)",
+    // Fig. 8: the reshaping round, with the teacher's push.
+    figure_solid: "correction_1",
+    paper_ref: "§V-B, Fig. 8",
+    paper_error_m: PAPER_ERROR_M,
+};
+
+/// The study: one unit per trial.
+pub struct CrateSync;
+
+impl Study for CrateSync {
+    type Config = TrialConfig<SyncParams>;
+    type Context = OwnedScenes;
+    type Fragment = TrialOutcome;
+
+    fn name(&self) -> &'static str {
+        PRESENTATION.name
+    }
+
+    fn config(&self, plan: &Plan) -> Self::Config {
+        TrialConfig::of_plan(plan)
+    }
+
+    fn units(&self, config: &Self::Config) -> Vec<String> {
+        super::trial_units(&config.size)
+    }
+
+    fn unit_cost(&self) -> u32 {
+        10_000
+    }
+
+    fn prepare(&self, _config: &Self::Config) -> Result<OwnedScenes, StudyError> {
+        Ok(OwnedScenes {
+            low: super::compile(SceneParams::crate_scene())?,
+            high: super::compile(SceneParams::crate_high())?,
+        })
+    }
+
+    fn run_unit(
+        &self,
+        scenes: &OwnedScenes,
+        config: &Self::Config,
+        index: usize,
+    ) -> Result<TrialOutcome, StudyError> {
+        let scenes = Scenes {
+            low: &scenes.low,
+            high: &scenes.high,
+        };
+        Ok(run_trial(&scenes, config, index)?)
+    }
+
+    fn finish(
+        &self,
+        config: &Self::Config,
+        outcomes: Vec<TrialOutcome>,
+        dir: &Path,
+    ) -> Result<StudySummary, StudyError> {
+        super::finish_trials(&PRESENTATION, config, outcomes, dir, |_| String::new())
+    }
 }

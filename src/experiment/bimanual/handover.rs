@@ -10,13 +10,20 @@
 
 use nalgebra::{UnitQuaternion, Vector3};
 
+use std::path::Path;
+
+use super::crate_task::{both, Observed};
+use super::objects::{jitter, place_free_body};
 use super::report::{ExecutionRecord, TrialOutcome, TrialRecord};
-use super::{both, jitter, place_free_body, teach, teacher, Observed, RunSize, Stroke, TaskError};
+use super::teaching::{teach, teacher, Stroke};
+use super::{Presentation, TaskError, TrialConfig};
 use crate::execution::{Flow, Session, SessionParams};
-use crate::experiment::seed::Rng;
+use crate::experiment::study::{Plan, Study, StudyError, StudySummary};
 use crate::mujoco::Model;
 use crate::policy::ArmDemo;
-use crate::scene::{panda, Side};
+use crate::rng::Rng;
+use crate::robot::{panda, Side};
+use crate::scene::SceneParams;
 use crate::teacher::{Action, ActionKind, HandParams, Teacher, Waypoint};
 
 /// Parameters of the experiment.
@@ -128,13 +135,12 @@ pub struct Spots {
 }
 
 fn spots(model: &Model) -> Result<Spots, TaskError> {
-    let setup = |e: crate::mujoco::MjError| TaskError::Setup(e.to_string());
-    let body = model.body(BOX_BODY.0).map_err(setup)?;
+    let body = model.body(BOX_BODY.0)?;
     let start = Vector3::from(model.body_pos(body));
     let mut data = crate::mujoco::Data::new(model)?;
     data.forward()?;
     let site = |n: &str| -> Result<Vector3<f64>, TaskError> {
-        Ok(Vector3::from(data.site_pos(model.site(n).map_err(setup)?)))
+        Ok(Vector3::from(data.site_pos(model.site(n)?)))
     };
     Ok(Spots {
         start,
@@ -168,16 +174,16 @@ fn reopen_time(demo: &ArmDemo) -> Option<f64> {
 /// One trial: the two demonstrations, the correction round and the executions.
 pub fn run_trial(
     model: &Model,
-    p: &HandoverParams,
-    size: &RunSize,
+    config: &TrialConfig<HandoverParams>,
     trial: usize,
 ) -> Result<TrialOutcome, TaskError> {
+    let (p, size) = (&config.study, &config.size);
     let mut rng = Rng::for_unit(size.seed, "handover", trial as u64);
     let session = size.session(&p.session);
     let spots = spots(model)?;
     let offset = jitter(&mut rng, p.object_jitter_m);
     let start = spots.start + offset;
-    let mut out = TrialOutcome::new("handover", trial);
+    let mut out = TrialOutcome::new(trial);
     let home = Side::BOTH.map(|s| Some((ready(s), grasp_orientation())));
 
     // The right arm: from the start to the centre line.
@@ -189,7 +195,7 @@ pub fn run_trial(
         t,
         home,
         [None, Some(&right_strokes)],
-        |s| place_free_body(s, BOX_BODY.1, start),
+        |s| Ok(place_free_body(s, BOX_BODY.1, start)?),
     )?;
     out.series("demo_right", &res.log);
     out.recording("demo_right", &rec_r);
@@ -197,18 +203,15 @@ pub fn run_trial(
     let left_strokes = pick_place_strokes(spots.handover, spots.place, rest(Side::Left), p.carry_z);
     let t = teacher(&mut rng, p.hand, 1.0);
     let (rec_l, res) = teach(model, &session, t, home, [Some(&left_strokes), None], |s| {
-        place_free_body(s, BOX_BODY.1, spots.handover)
+        Ok(place_free_body(s, BOX_BODY.1, spots.handover)?)
     })?;
     out.series("demo_left", &res.log);
     out.recording("demo_left", &rec_l);
     let get = |rec: &crate::policy::Recording, side| {
-        rec.arm(side)
-            .cloned()
-            .ok_or_else(|| TaskError::Setup("no demonstration".into()))
+        rec.arm(side).cloned().ok_or(TaskError::MissingArm { side })
     };
     let policy = [get(&rec_l, Side::Left)?, get(&rec_r, Side::Right)?];
-    let reopen = reopen_time(&policy[1])
-        .ok_or_else(|| TaskError::Setup("the right demonstration never released the box".into()))?;
+    let reopen = reopen_time(&policy[1]).ok_or(TaskError::NeverReleased { side: Side::Right })?;
 
     // Correction: hold the left arm until the right one has placed the box.
     let mut t = Teacher::new(p.hand, Vec::new(), &mut rng);
@@ -226,11 +229,9 @@ pub fn run_trial(
         session.clone(),
     )?;
     place_free_body(&mut s, BOX_BODY.1, start)?;
-    let box_body = model
-        .body(BOX_BODY.0)
-        .map_err(|e| TaskError::Setup(e.to_string()))?;
+    let box_body = model.body(BOX_BODY.0)?;
     let corr = s.run()?;
-    let reference = Vector3::from(s.robot.data.body_pos(box_body));
+    let reference = Vector3::from(s.plant().data.body_pos(box_body));
     out.recording("correction_1_hold", &corr.recording);
     let policy = both(&corr.recording)?;
     let reopen = reopen_time(&policy[1]).unwrap_or(reopen);
@@ -269,30 +270,28 @@ pub fn run_trial(
         session_exec.run_with(|s, t| state.step(s, t, n, p, &mut rng, start, starts, reopen))?;
     out.series("executions", &result.log);
     let t0 = result.start_time;
-    for (j, (a, b)) in state.windows.iter().enumerate() {
+    for (a, b) in &state.windows {
         let (a, b) = (a + t0, b + t0);
-        let ti = result.log.column("t_s");
-        let part = result.log.filter(|r| {
-            ti.and_then(|k| r[k].parse::<f64>().ok())
-                .is_some_and(|t| t >= a - 1e-9 && t < b - 1e-9)
-        });
-        out.execution_log(j, &part);
+        let part: Vec<_> = result
+            .log
+            .iter()
+            .filter(|r| r.t_s >= a - 1e-9 && r.t_s < b - 1e-9)
+            .copied()
+            .collect();
+        out.execution_log(&part);
     }
     for (j, fin) in state.finals.iter().enumerate() {
         let seen = Observed {
-            events: [[None; 5]; 2],
-            reach_z: [None; 2],
-            object_start: start,
             object_end: *fin,
-            max_slip_m: 0.0,
             duration_s: state.windows.get(j).map_or(0.0, |w| w.1 - w.0),
+            ..Observed::at_rest(start)
         };
         out.executions.push(ExecutionRecord::new(
-            trial,
-            j,
+            (trial, j),
             state.offsets[j],
             &seen,
             reference.into(),
+            config.success_radius_m,
             None,
         ));
     }
@@ -356,10 +355,11 @@ impl Repeat {
         match self.settle_from {
             None if done || timed_out => self.settle_from = Some(t),
             Some(from) if t - from >= 0.5 => {
-                let model = s.robot.data.model();
-                let pos = model
+                let data = &s.plant().data;
+                let pos = data
+                    .model()
                     .body(BOX_BODY.0)
-                    .map(|b| Vector3::from(s.robot.data.body_pos(b)))
+                    .map(|b| Vector3::from(data.body_pos(b)))
                     .unwrap_or_default();
                 self.finals.push(pos);
                 self.windows.push((self.started_s, t));
@@ -369,7 +369,7 @@ impl Repeat {
                     return Flow::Stop;
                 }
                 // Put the box back and drag the arms to the start.
-                let off = super::jitter(rng, p.replace_jitter_m);
+                let off = jitter(rng, p.replace_jitter_m);
                 self.offsets.push(off);
                 if place_free_body(s, BOX_BODY.1, spot + off).is_err() {
                     return Flow::Stop;
@@ -403,5 +403,72 @@ impl Repeat {
             _ => {}
         }
         Flow::Continue
+    }
+}
+
+/// The study's one-line description (its binary's `--help`).
+pub const ABOUT: &str = "Object hand-over (paper §V-C, Fig. 9): each arm demonstrated alone with the gripper, the left arm held until the right has placed the box, and repetitions by dragging the arms back to the start.";
+
+/// How the study is presented.
+const PRESENTATION: Presentation = Presentation {
+    name: "handover",
+    figure_title: "hand-over (Fig. 9)",
+    // Fig. 9: the repeated executions with the drags back to the start.
+    figure_solid: "executions",
+    paper_ref: "§V-C, Fig. 9",
+    paper_error_m: PAPER_ERROR_M,
+};
+
+/// The study: one unit per trial.
+pub struct Handover;
+
+impl Study for Handover {
+    type Config = TrialConfig<HandoverParams>;
+    /// The hand-over scene.
+    type Context = Model;
+    type Fragment = TrialOutcome;
+
+    fn name(&self) -> &'static str {
+        PRESENTATION.name
+    }
+
+    fn config(&self, plan: &Plan) -> Self::Config {
+        TrialConfig::of_plan(plan)
+    }
+
+    fn units(&self, config: &Self::Config) -> Vec<String> {
+        super::trial_units(&config.size)
+    }
+
+    fn unit_cost(&self) -> u32 {
+        10_000
+    }
+
+    fn prepare(&self, _config: &Self::Config) -> Result<Model, StudyError> {
+        super::compile(SceneParams::handover())
+    }
+
+    fn run_unit(
+        &self,
+        model: &Model,
+        config: &Self::Config,
+        index: usize,
+    ) -> Result<TrialOutcome, StudyError> {
+        Ok(run_trial(model, config, index)?)
+    }
+
+    fn finish(
+        &self,
+        config: &Self::Config,
+        outcomes: Vec<TrialOutcome>,
+        dir: &Path,
+    ) -> Result<StudySummary, StudyError> {
+        super::finish_trials(&PRESENTATION, config, outcomes, dir, |outcomes| {
+            let b = outcomes
+                .iter()
+                .filter_map(|o| o.trial.drag_beta_min)
+                .fold(f64::INFINITY, f64::min);
+            format!("; stiffness fell to β = {b:.2} while dragged back")
+        })
     }
 }

@@ -1,54 +1,44 @@
-//! What a dual-arm experiment writes: per trial, the demonstrations and corrections (our
-//! recording CSV, each arm in its base frame, as the policies use them) and one time series per
-//! execution (world frame); `trials.csv`, `executions.csv`, `summary.csv` (ours beside the
-//! paper's), a figure in the style of the paper's Figs. 7–9, and `manifest.json`.
+//! What a dual-arm study writes, typed until written: per trial, the demonstrations and
+//! corrections (our recording CSV, each arm in its base frame, as the policies use them) and
+//! one time series per execution (world frame); `trials.csv`, `executions.csv`, `summary.csv`
+//! (ours beside the paper's), a figure in the style of the paper's Figs. 7–9, and
+//! `manifest.json`.
 
 use std::path::Path;
 
 use nalgebra::Vector3;
 
-use super::{Observed, SUCCESS_RADIUS_M};
-use crate::experiment::output::{exact, write_manifest, CsvTable};
-use crate::experiment::plot::{Figure, Layer, Panel, Rgb, BLUE, RED};
-use crate::io::write_atomic;
+use super::crate_task::Observed;
+use crate::execution::log::series_csv;
+use crate::execution::LogRow;
+use crate::experiment::plot::{Figure, FigureError, Layer, Panel, Rgb, BLUE, RED};
+use crate::experiment::stats::mean_std;
+use crate::io::{csv, write_atomic, IoError};
 use crate::policy::Recording;
+use crate::robot::Side;
 
-/// The columns of an execution's time series (a subset of the session log).
-pub const SERIES_COLUMNS: [&str; 17] = [
-    "t_s",
-    "arm",
-    "x_m",
-    "y_m",
-    "z_m",
-    "goal_x_m",
-    "goal_y_m",
-    "goal_z_m",
-    "k_lin_n_per_m",
-    "beta",
-    "time_belief_s",
-    "f_ext_n",
-    "gripper_m",
-    "phase",
-    "object_x_m",
-    "object_y_m",
-    "object_z_m",
-];
-
-/// One row of trials.csv. Fields an experiment does not have stay empty.
+/// One row of trials.csv. Fields a study does not have stay empty.
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TrialRecord {
+    /// The trial's index.
     pub trial: usize,
     /// Offset of the object's start from its nominal pose during teaching, m.
     pub object_dx_m: f64,
+    /// See `object_dx_m`.
     pub object_dy_m: f64,
+    /// Correction rounds the teacher needed.
     pub correction_rounds: usize,
+    /// Of which synchronisation rounds (crate_async).
     pub sync_rounds: Option<usize>,
+    /// Of which pressing rounds (crate_async).
     pub press_rounds: Option<usize>,
     /// The uncorrected execution: its final object error from the task's target, m.
     pub uncorrected_error_m: Option<f64>,
+    /// Whether the uncorrected execution succeeded.
     pub uncorrected_success: Option<bool>,
-    /// Right minus left time of reaching the object, before and after the corrections, s.
+    /// Right minus left time of reaching the object, before the corrections, s.
     pub reach_gap_before_s: Option<f64>,
+    /// ... and after them, s.
     pub reach_gap_after_s: Option<f64>,
     /// The final correction round's final object position, world frame, m.
     pub reference: [f64; 3],
@@ -61,29 +51,52 @@ pub struct TrialRecord {
 /// One row of executions.csv.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ExecutionRecord {
+    /// The trial.
     pub trial: usize,
+    /// The execution within it.
     pub execution: usize,
     /// Offset of the object's start from its nominal pose, m.
     pub object_dx_m: f64,
+    /// See `object_dx_m`.
     pub object_dy_m: f64,
-    pub final_x_m: f64,
-    pub final_y_m: f64,
-    pub final_z_m: f64,
+    /// Final object position, world frame, m.
+    pub final_pos: [f64; 3],
     /// Distance of the final object position from the trial's reference, m.
     pub error_m: f64,
+    /// Whether it ended within the success radius.
     pub success: bool,
+    /// Right minus left time of reaching the object, s.
     pub reach_gap_s: Option<f64>,
+    /// Largest slip of the object in the grasp, m.
     pub max_slip_m: f64,
+    /// The execution's duration, s.
     pub duration_s: f64,
 }
 
+crate::csv_record!(ExecutionRecord as e {
+    "trial" => e.trial,
+    "execution" => e.execution,
+    "object_dx_m" => e.object_dx_m,
+    "object_dy_m" => e.object_dy_m,
+    "final_x_m" => e.final_pos[0],
+    "final_y_m" => e.final_pos[1],
+    "final_z_m" => e.final_pos[2],
+    "error_m" => e.error_m,
+    "success" => e.success,
+    "reach_gap_s" => e.reach_gap_s,
+    "max_slip_m" => e.max_slip_m,
+    "duration_s" => e.duration_s,
+});
+
 impl ExecutionRecord {
+    /// The record of execution `execution` of trial `trial`, against `reference` with the
+    /// success radius `radius_m`.
     pub fn new(
-        trial: usize,
-        execution: usize,
+        (trial, execution): (usize, usize),
         offset: Vector3<f64>,
         seen: &Observed,
         reference: [f64; 3],
+        radius_m: f64,
         reach_gap_s: Option<f64>,
     ) -> ExecutionRecord {
         let error_m = (seen.object_end - Vector3::from(reference)).norm();
@@ -92,11 +105,9 @@ impl ExecutionRecord {
             execution,
             object_dx_m: offset.x,
             object_dy_m: offset.y,
-            final_x_m: seen.object_end.x,
-            final_y_m: seen.object_end.y,
-            final_z_m: seen.object_end.z,
+            final_pos: seen.object_end.into(),
             error_m,
-            success: error_m < SUCCESS_RADIUS_M,
+            success: error_m < radius_m,
             reach_gap_s,
             max_slip_m: seen.max_slip_m,
             duration_s: seen.duration_s,
@@ -104,235 +115,158 @@ impl ExecutionRecord {
     }
 }
 
-/// Everything one trial produced.
+/// Everything one trial produced: the fragment of a trial unit.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TrialOutcome {
-    pub experiment: String,
+    /// The trial's record.
     pub trial: TrialRecord,
+    /// Its executions' records.
     pub executions: Vec<ExecutionRecord>,
-    /// Files of the trial, relative to the experiment's folder, and their text.
-    pub files: Vec<(String, String)>,
-    /// Time series for the figure (trial 0 only): name, table.
-    pub series: Vec<(String, CsvTable)>,
+    /// The demonstrations and corrections, by name (trial_K/NAME.csv).
+    pub recordings: Vec<(String, Recording)>,
+    /// Each execution's time series (trial_K/execution_J.csv), execution phase only.
+    pub execution_logs: Vec<Vec<LogRow>>,
+    /// Time series for the figure (trial 0 only), by name, execution phase only.
+    pub series: Vec<(String, Vec<LogRow>)>,
+}
+
+/// The execution phase of a session log.
+fn executed(log: &[LogRow]) -> Vec<LogRow> {
+    log.iter()
+        .filter(|r| r.phase != crate::execution::Phase::Approach)
+        .copied()
+        .collect()
 }
 
 impl TrialOutcome {
-    pub fn new(experiment: &str, trial: usize) -> TrialOutcome {
+    /// An empty outcome of trial `trial`.
+    pub fn new(trial: usize) -> TrialOutcome {
         TrialOutcome {
-            experiment: experiment.to_owned(),
             trial: TrialRecord {
                 trial,
                 ..TrialRecord::default()
             },
             executions: Vec::new(),
-            files: Vec::new(),
+            recordings: Vec::new(),
+            execution_logs: Vec::new(),
             series: Vec::new(),
         }
     }
 
-    fn dir(&self) -> String {
-        format!("trial_{}", self.trial.trial)
-    }
-
     /// Keeps a teaching or correction session's log for the figure (trial 0 only).
-    pub fn series(&mut self, name: &str, log: &CsvTable) {
+    pub fn series(&mut self, name: &str, log: &[LogRow]) {
         if self.trial.trial == 0 {
-            self.series.push((name.to_owned(), compact(log)));
+            self.series.push((name.to_owned(), executed(log)));
         }
     }
 
     /// A demonstration or correction recording, as trial_K/NAME.csv.
     pub fn recording(&mut self, name: &str, rec: &Recording) {
-        let text = String::from_utf8_lossy(&rec.to_csv_fixed(6)).into_owned();
-        self.files
-            .push((format!("{}/{name}.csv", self.dir()), text));
+        self.recordings.push((name.to_owned(), rec.clone()));
     }
 
-    /// Execution j's time series, as trial_K/execution_J.csv (and for the figure).
-    pub fn execution_log(&mut self, j: usize, log: &CsvTable) {
-        let table = compact(log);
-        let text = String::from_utf8_lossy(&table.to_bytes()).into_owned();
-        self.files
-            .push((format!("{}/execution_{j}.csv", self.dir()), text));
-        if j == 0 {
+    /// The next execution's time series, as trial_K/execution_J.csv (and for the figure).
+    pub fn execution_log(&mut self, log: &[LogRow]) {
+        if self.execution_logs.is_empty() {
             self.series("execution_0", log);
         }
+        self.execution_logs.push(executed(log));
+    }
+
+    fn dir(&self) -> String {
+        format!("trial_{}", self.trial.trial)
     }
 }
 
-/// The execution phase of a session log, in the [`SERIES_COLUMNS`] it has.
-pub fn compact(log: &CsvTable) -> CsvTable {
-    let phase = log.column("phase");
-    log.filter(|r| phase.is_none_or(|k| r[k] != "approach"))
-        .select(&SERIES_COLUMNS)
+/// One row of trials.csv: a trial's record and how its executions went.
+struct TrialRow<'a>(&'a TrialOutcome);
+
+crate::csv_record!(TrialRow<'_> as o {
+    "trial" => o.0.trial.trial,
+    "object_dx_m" => o.0.trial.object_dx_m,
+    "object_dy_m" => o.0.trial.object_dy_m,
+    "correction_rounds" => o.0.trial.correction_rounds,
+    "sync_rounds" => o.0.trial.sync_rounds,
+    "press_rounds" => o.0.trial.press_rounds,
+    "uncorrected_error_m" => o.0.trial.uncorrected_error_m,
+    "uncorrected_success" => o.0.trial.uncorrected_success,
+    "reach_gap_before_s" => o.0.trial.reach_gap_before_s,
+    "reach_gap_after_s" => o.0.trial.reach_gap_after_s,
+    "reference_x_m" => o.0.trial.reference[0],
+    "reference_y_m" => o.0.trial.reference[1],
+    "reference_z_m" => o.0.trial.reference[2],
+    "drag_beta_min" => o.0.trial.drag_beta_min,
+    "drag_belief_jump_s" => o.0.trial.drag_belief_jump_s,
+    "executions" => o.0.executions.len(),
+    "successes" => o.0.executions.iter().filter(|e| e.success).count(),
+});
+
+/// The headline of a study over its trials.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Headline {
+    /// Executions run.
+    pub executions: usize,
+    /// Executions that succeeded.
+    pub successes: usize,
+    /// Final object error, mean and sample standard deviation, m.
+    pub error_mean_m: f64,
+    /// See `error_mean_m`.
+    pub error_std_m: f64,
+    /// Mean correction rounds per trial.
+    pub rounds_mean: f64,
 }
 
-/// A whole experiment: its trials, the paper's numbers, the parameters.
+/// One row of summary.csv: ours beside the paper's.
+struct SummaryRow<'a> {
+    name: &'a str,
+    headline: Headline,
+    paper: (f64, f64),
+}
+
+crate::csv_record!(SummaryRow<'_> as r {
+    "experiment" => r.name,
+    "executions" => r.headline.executions,
+    "successes" => r.headline.successes,
+    "final_err_mean_m" => r.headline.error_mean_m,
+    "final_err_std_m" => r.headline.error_std_m,
+    "paper_mean_m" => r.paper.0,
+    "paper_std_m" => r.paper.1,
+    "correction_rounds_mean" => r.headline.rounds_mean,
+});
+
+/// A whole study: its trials, the paper's numbers, the parameters.
 #[derive(Debug, Clone)]
-pub struct ExperimentReport {
-    pub name: String,
+pub struct ExperimentReport<'a> {
+    /// The study's name.
+    pub name: &'a str,
+    /// Its trials, in order.
     pub outcomes: Vec<TrialOutcome>,
     /// The paper's final error, mean and std, m.
     pub paper: (f64, f64),
-    pub params: serde_json::Value,
-    pub figure_title: String,
+    /// The figure's title.
+    pub figure_title: &'a str,
     /// The series of trial 0 drawn solid in the figure (the demonstrations are dashed).
-    pub figure_solid: String,
+    pub figure_solid: &'a str,
 }
 
-/// Mean and sample standard deviation.
-pub fn mean_std(v: &[f64]) -> (f64, f64) {
-    let n = v.len() as f64;
-    if v.is_empty() {
-        return (f64::NAN, f64::NAN);
-    }
-    let m = v.iter().sum::<f64>() / n;
-    let var = if v.len() > 1 {
-        v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1.0)
-    } else {
-        0.0
-    };
-    (m, var.sqrt())
-}
-
-fn opt<T: ToString>(v: Option<T>) -> String {
-    v.map_or(String::new(), |v| v.to_string())
-}
-
-fn opt_f(v: Option<f64>) -> String {
-    v.map_or(String::new(), exact)
-}
-
-impl ExperimentReport {
-    pub fn trials_table(&self) -> CsvTable {
-        let mut t = CsvTable::new(&[
-            "trial",
-            "object_dx_m",
-            "object_dy_m",
-            "correction_rounds",
-            "sync_rounds",
-            "press_rounds",
-            "uncorrected_error_m",
-            "uncorrected_success",
-            "reach_gap_before_s",
-            "reach_gap_after_s",
-            "reference_x_m",
-            "reference_y_m",
-            "reference_z_m",
-            "drag_beta_min",
-            "drag_belief_jump_s",
-            "executions",
-            "successes",
-        ]);
-        for o in &self.outcomes {
-            let r = &o.trial;
-            t.push(vec![
-                r.trial.to_string(),
-                exact(r.object_dx_m),
-                exact(r.object_dy_m),
-                r.correction_rounds.to_string(),
-                opt(r.sync_rounds),
-                opt(r.press_rounds),
-                opt_f(r.uncorrected_error_m),
-                opt(r.uncorrected_success),
-                opt_f(r.reach_gap_before_s),
-                opt_f(r.reach_gap_after_s),
-                exact(r.reference[0]),
-                exact(r.reference[1]),
-                exact(r.reference[2]),
-                opt_f(r.drag_beta_min),
-                opt_f(r.drag_belief_jump_s),
-                o.executions.len().to_string(),
-                o.executions
-                    .iter()
-                    .filter(|e| e.success)
-                    .count()
-                    .to_string(),
-            ]);
-        }
-        t
-    }
-
-    pub fn executions_table(&self) -> CsvTable {
-        let mut t = CsvTable::new(&[
-            "trial",
-            "execution",
-            "object_dx_m",
-            "object_dy_m",
-            "final_x_m",
-            "final_y_m",
-            "final_z_m",
-            "error_m",
-            "success",
-            "reach_gap_s",
-            "max_slip_m",
-            "duration_s",
-        ]);
-        for e in self.outcomes.iter().flat_map(|o| &o.executions) {
-            t.push(vec![
-                e.trial.to_string(),
-                e.execution.to_string(),
-                exact(e.object_dx_m),
-                exact(e.object_dy_m),
-                exact(e.final_x_m),
-                exact(e.final_y_m),
-                exact(e.final_z_m),
-                exact(e.error_m),
-                e.success.to_string(),
-                opt_f(e.reach_gap_s),
-                exact(e.max_slip_m),
-                exact(e.duration_s),
-            ]);
-        }
-        t
-    }
-
-    /// (executions, successes, error mean, error std, correction rounds mean).
-    pub fn headline(&self) -> (usize, usize, f64, f64, f64) {
-        let errs: Vec<f64> = self
-            .outcomes
-            .iter()
-            .flat_map(|o| &o.executions)
-            .map(|e| e.error_m)
-            .collect();
-        let ok = self
-            .outcomes
-            .iter()
-            .flat_map(|o| &o.executions)
-            .filter(|e| e.success)
-            .count();
+impl ExperimentReport<'_> {
+    /// Executions, successes, error mean and std, correction rounds per trial.
+    pub fn headline(&self) -> Headline {
+        let all = || self.outcomes.iter().flat_map(|o| &o.executions);
+        let errs: Vec<f64> = all().map(|e| e.error_m).collect();
         let (m, s) = mean_std(&errs);
         let rounds: Vec<f64> = self
             .outcomes
             .iter()
             .map(|o| o.trial.correction_rounds as f64)
             .collect();
-        (errs.len(), ok, m, s, mean_std(&rounds).0)
-    }
-
-    pub fn summary_table(&self) -> CsvTable {
-        let mut t = CsvTable::new(&[
-            "experiment",
-            "executions",
-            "successes",
-            "final_err_mean_m",
-            "final_err_std_m",
-            "paper_mean_m",
-            "paper_std_m",
-            "correction_rounds_mean",
-        ]);
-        let (n, ok, m, s, rounds) = self.headline();
-        t.push(vec![
-            self.name.clone(),
-            n.to_string(),
-            ok.to_string(),
-            exact(m),
-            exact(s),
-            exact(self.paper.0),
-            exact(self.paper.1),
-            exact(rounds),
-        ]);
-        t
+        Headline {
+            executions: errs.len(),
+            successes: all().filter(|e| e.success).count(),
+            error_mean_m: m,
+            error_std_m: s,
+            rounds_mean: mean_std(&rounds).0,
+        }
     }
 
     /// The figure: per arm, x, y and z against time (the demonstrations dashed, the
@@ -347,32 +281,30 @@ impl ExperimentReport {
         };
         let mut panels = Vec::new();
         let colors: [Rgb; 2] = [BLUE, RED];
-        let quantities = [
-            ("x_m", "x (m)"),
-            ("y_m", "y (m)"),
-            ("z_m", "z (m)"),
-            ("k_lin_n_per_m", "stiffness (N/m)"),
-            ("f_ext_n", "|F_ext| (N)"),
+        type Quantity = fn(&LogRow) -> f64;
+        let quantities: [(Quantity, &str, bool); 5] = [
+            (|r| r.pos[0], "x (m)", false),
+            (|r| r.pos[1], "y (m)", false),
+            (|r| r.pos[2], "z (m)", false),
+            (|r| r.k_lin_n_per_m, "stiffness (N/m)", true),
+            (|r| r.f_ext_n, "|F_ext| (N)", true),
         ];
-        for (col, label) in quantities {
+        for (value, label, solid_only) in quantities {
             let mut layers = Vec::new();
             let mut lo = f64::INFINITY;
             let mut hi = f64::NEG_INFINITY;
             let mut t_max: f64 = 1.0;
-            for (name, table) in &first.series {
+            for (name, rows) in &first.series {
                 let solid = *name == self.figure_solid;
-                if !solid && !name.starts_with("demo") {
+                if !solid && (!name.starts_with("demo") || solid_only) {
                     continue;
                 }
-                if !solid && (col == "k_lin_n_per_m" || col == "f_ext_n") {
-                    continue;
-                }
-                for (a, arm) in ["left", "right"].iter().enumerate() {
+                for (a, side) in Side::BOTH.iter().enumerate() {
                     // A one-arm demonstration shows only the demonstrated arm.
-                    if !(solid || name.ends_with(arm) || name.ends_with("both")) {
+                    if !(solid || name.ends_with(side.name()) || name.ends_with("both")) {
                         continue;
                     }
-                    let pts = series_points(table, arm, col);
+                    let pts = series_points(rows, *side, value);
                     for &(t, v) in &pts {
                         lo = lo.min(v);
                         hi = hi.max(v);
@@ -412,52 +344,54 @@ impl ExperimentReport {
             panels,
         }
     }
-}
 
-/// (t, value) of one arm's column, the time counted from that arm's first row.
-fn series_points(table: &CsvTable, arm: &str, col: &str) -> Vec<(f64, f64)> {
-    let (Some(ti), Some(ai), Some(ci)) =
-        (table.column("t_s"), table.column("arm"), table.column(col))
-    else {
-        return Vec::new();
-    };
-    let rows: Vec<&Vec<String>> = table.rows().iter().filter(|r| r[ai] == arm).collect();
-    let t0 = rows
-        .first()
-        .and_then(|r| r[ti].parse::<f64>().ok())
-        .unwrap_or(0.0);
-    rows.iter()
-        .filter_map(|r| Some((r[ti].parse::<f64>().ok()? - t0, r[ci].parse::<f64>().ok()?)))
-        .collect()
-}
-
-/// Writes the experiment into `dir`: trials.csv, executions.csv, summary.csv, the trials'
-/// files, figure.svg/png and manifest.json.
-pub fn write_experiment(dir: &Path, report: &ExperimentReport) -> Result<(), String> {
-    let io = |e: std::io::Error| format!("{}: {e}", dir.display());
-    std::fs::create_dir_all(dir).map_err(io)?;
-    for o in &report.outcomes {
-        for (rel, text) in &o.files {
-            let path = dir.join(rel);
-            if let Some(parent) = path.parent() {
-                std::fs::create_dir_all(parent).map_err(io)?;
+    /// Writes the study into `dir`: trials.csv, executions.csv, summary.csv, the trials'
+    /// files, `<name>.svg/png` and manifest.json with `parameters`.
+    pub fn write(&self, dir: &Path, parameters: &impl serde::Serialize) -> Result<(), ReportError> {
+        for o in &self.outcomes {
+            let trial_dir = dir.join(o.dir());
+            std::fs::create_dir_all(&trial_dir).map_err(|e| IoError::new(&trial_dir, e))?;
+            for (name, rec) in &o.recordings {
+                write_atomic(&trial_dir.join(format!("{name}.csv")), &rec.to_csv_fixed(6))?;
             }
-            write_atomic(&path, text.as_bytes()).map_err(io)?;
+            for (j, log) in o.execution_logs.iter().enumerate() {
+                write_atomic(
+                    &trial_dir.join(format!("execution_{j}.csv")),
+                    &series_csv(log),
+                )?;
+            }
         }
+        let rows: Vec<TrialRow> = self.outcomes.iter().map(TrialRow).collect();
+        csv::write(&dir.join("trials.csv"), &rows)?;
+        let executions: Vec<&ExecutionRecord> =
+            self.outcomes.iter().flat_map(|o| &o.executions).collect();
+        csv::write(&dir.join("executions.csv"), &executions)?;
+        let summary = [SummaryRow {
+            name: self.name,
+            headline: self.headline(),
+            paper: self.paper,
+        }];
+        csv::write(&dir.join("summary.csv"), &summary)?;
+        self.figure().write(dir, self.name)?;
+        crate::io::write_manifest(dir, self.name, parameters)?;
+        Ok(())
     }
-    report
-        .trials_table()
-        .write(&dir.join("trials.csv"))
-        .map_err(io)?;
-    report
-        .executions_table()
-        .write(&dir.join("executions.csv"))
-        .map_err(io)?;
-    report
-        .summary_table()
-        .write(&dir.join("summary.csv"))
-        .map_err(io)?;
-    report.figure().write(dir, &report.name)?;
-    write_manifest(dir, &report.name, &report.params).map_err(io)?;
-    Ok(())
+}
+
+/// Why a study's report could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    /// A file could not be written.
+    #[error(transparent)]
+    Io(#[from] IoError),
+    /// The figure could not be drawn.
+    #[error(transparent)]
+    Figure(#[from] FigureError),
+}
+
+/// (t, value) of one arm's rows, the time counted from that arm's first row.
+fn series_points(rows: &[LogRow], side: Side, value: fn(&LogRow) -> f64) -> Vec<(f64, f64)> {
+    let mine: Vec<&LogRow> = rows.iter().filter(|r| r.arm == side).collect();
+    let t0 = mine.first().map_or(0.0, |r| r.t_s);
+    mine.iter().map(|r| (r.t_s - t0, value(r))).collect()
 }

@@ -1,16 +1,17 @@
-//! [`Robot`]: one simulated scene with its arms under the impedance controller. Each call to
-//! [`Robot::step`] is one 1 kHz control cycle: `mj_step1`, read the arm states, compute the
-//! torques, write them, `mj_step2`. All buffers are allocated once.
+//! [`Plant`]: one simulated scene with its arms, as a controller sees it: each control cycle
+//! is [`Plant::sense`] (`mj_step1`, then the arm states, so that J, M and qfrc_bias describe
+//! the current state) and [`Plant::actuate`] (the joint torques and the hands' wrenches, then
+//! `mj_step2`). What computes the torques in between lives on a higher floor
+//! (`execution::Cycle`). All buffers are allocated once.
 
 use nalgebra::Vector3;
 
 use super::arm::{ArmHandles, MissingArmPart, ARM_DOF};
-use super::state::{ArmState, StateReader};
-use crate::control::{ArmCommand, ArmTorque, Controller, CouplingCommand};
+use super::side::Side;
+use super::state::{ArmState, StateReader, Vector7};
 use crate::mujoco::{Data, MjError, Model};
-use crate::scene::Side;
 
-/// Why a [`Robot`] could not be set up on a model.
+/// Why a [`Plant`] could not be set up on a model.
 #[derive(Debug, thiserror::Error)]
 pub enum RobotError {
     /// The model lacks a joint, motor, body or site of an arm (bad input).
@@ -21,24 +22,20 @@ pub enum RobotError {
     Engine(#[from] MjError),
 }
 
-pub struct Robot<'m> {
+/// A scene's MuJoCo data and its arms.
+pub struct Plant<'m> {
+    /// The simulation state (objects can be moved through it between cycles).
     pub data: Data<'m>,
     reader: StateReader,
     states: Vec<ArmState>,
-    pub controller: Controller,
-    torques: Vec<ArmTorque>,
     /// External force (N) and torque (Nm) to apply at each end-effector (e.g. a hand).
     ee_wrenches: Vec<(Vector3<f64>, Vector3<f64>)>,
 }
 
-impl<'m> Robot<'m> {
+impl<'m> Plant<'m> {
     /// Resolves the given arms in `model` and starts from keyframe `ready` if the model has
-    /// one. The controller is built by the caller with one limiter per arm.
-    pub fn new(
-        model: &'m Model,
-        sides: &[Side],
-        controller: Controller,
-    ) -> Result<Self, RobotError> {
+    /// one.
+    pub fn new(model: &'m Model, sides: &[Side]) -> Result<Self, RobotError> {
         let arms: Vec<ArmHandles> = sides
             .iter()
             .map(|&s| ArmHandles::resolve(model, s))
@@ -48,17 +45,14 @@ impl<'m> Robot<'m> {
         if let Ok(key) = model.key("ready") {
             data.reset_to_key(key)?;
         }
-        let mut robot = Robot {
+        let mut plant = Plant {
             data,
             reader: StateReader::new(arms, model.nv()),
             states: vec![ArmState::default(); n],
-            controller,
-            torques: Vec::new(),
             ee_wrenches: vec![(Vector3::zeros(), Vector3::zeros()); n],
         };
-        robot.refresh()?;
-        robot.torques = vec![ArmTorque::default(); n];
-        Ok(robot)
+        plant.refresh()?;
+        Ok(plant)
     }
 
     /// Recomputes kinematics and re-reads the arm states without stepping.
@@ -67,18 +61,14 @@ impl<'m> Robot<'m> {
         self.reader.read(&self.data, &mut self.states)
     }
 
+    /// The arms' handles, in session order.
     pub fn arms(&self) -> &[ArmHandles] {
         self.reader.arms()
     }
 
-    /// The arm states of the last step (or `refresh`).
+    /// The arm states of the last [`Plant::sense`] (or `refresh`).
     pub fn states(&self) -> &[ArmState] {
         &self.states
-    }
-
-    /// The torques sent at the last step.
-    pub fn torques(&self) -> &[ArmTorque] {
-        &self.torques
     }
 
     /// Sets the external force on arm `i`'s end-effector for the following steps, N.
@@ -113,19 +103,22 @@ impl<'m> Robot<'m> {
         total
     }
 
-    /// One control cycle.
-    pub fn step(
-        &mut self,
-        commands: &[ArmCommand],
-        coupling: Option<&CouplingCommand>,
-    ) -> Result<(), MjError> {
+    /// First half of a control cycle: `mj_step1` (positions, velocities, J, M and bias for
+    /// the current state), then every arm's state.
+    pub fn sense(&mut self) -> Result<(), MjError> {
         self.data.step1()?;
-        self.reader.read(&self.data, &mut self.states)?;
-        self.controller
-            .compute(&self.states, commands, coupling, &mut self.torques);
+        self.reader.read(&self.data, &mut self.states)
+    }
+
+    /// Second half: the joint torques of every arm (in session order, Nm) and the hands'
+    /// wrenches into MuJoCo, then `mj_step2`.
+    pub fn actuate<'a>(
+        &mut self,
+        torques: impl IntoIterator<Item = &'a Vector7>,
+    ) -> Result<(), MjError> {
         self.apply_ee_forces();
-        for (arm, t) in self.reader.arms().iter().zip(&self.torques) {
-            let tau: [f64; ARM_DOF] = t.tau.into();
+        for (arm, t) in self.reader.arms().iter().zip(torques) {
+            let tau: [f64; ARM_DOF] = (*t).into();
             arm.write_torque(&mut self.data, &tau);
         }
         self.data.step2()

@@ -1,0 +1,275 @@
+//! The `simple` command line: the clap tree (plain values), each command's validation into
+//! typed inputs, and the dispatch. `src/bin/simple.rs` only calls [`main`].
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+use super::reproduce_cmd::ReproduceInputs;
+use super::session_cmd::{
+    ActionArg, CorrectInputs, DemoArg, ExecuteInputs, SessionArgs, TeachInputs,
+};
+use super::{validate, CliError};
+use crate::experiment::engine::Shard;
+use crate::experiment::parallel::default_jobs;
+use crate::experiment::Plan;
+use crate::robot::Side;
+
+/// SIMPLe (Safe Interactive Movement Primitives Learning) for dual-arm Panda robots, simulated
+/// in MuJoCo 2.2.2.
+///
+/// Exit codes: 0 on success, 2 for bad input (arguments, files, models), 1 for other failures.
+#[derive(Parser, Debug)]
+#[command(name = "simple", version, propagate_version = true)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Inspect MJCF models: load, summarise, forward kinematics.
+    #[command(subcommand)]
+    Model(ModelCommand),
+    /// Reproduce every experiment into OUT (default: results/): controller_checks,
+    /// vector_fields (paper Figs. 3, 5), rollouts (Fig. 6), and the three dual-arm experiments
+    /// of §V, crate_async (Fig. 7), crate_sync (Fig. 8) and handover (Fig. 9), each with CSV,
+    /// figures and manifest.json, plus OUT/README.md. Units of work run in parallel and write their
+    /// fragments atomically into OUT/.units, so the bytes do not depend on --jobs, a killed run
+    /// can be resumed, and shards can be merged. Timings go to OUT/run.log.
+    Reproduce {
+        /// Reduced sizes that finish in a minute or two (40 rollouts per variant, a coarse
+        /// grid, one trial of two executions per dual-arm experiment).
+        #[arg(long)]
+        quick: bool,
+        /// Rate of the dual-arm experiments' time series, Hz: decimated so that the committed
+        /// results stay small (the experiment binaries log at 50 Hz).
+        #[arg(long, default_value_t = 10.0, value_parser = validate::rate_hz)]
+        log_rate: f64,
+        /// Output folder.
+        #[arg(long, default_value = "results")]
+        out: PathBuf,
+        /// Worker threads (results do not depend on it).
+        #[arg(long, default_value_t = default_jobs() as u64, value_parser = clap::value_parser!(u64).range(1..))]
+        jobs: u64,
+        /// Seed of every random draw (each unit draws from its own stream).
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Run only the units whose fragments are missing (after an interrupted run).
+        #[arg(long)]
+        resume: bool,
+        /// Run only shard K of N (units k with k mod N = K), e.g. 0/4; join with `simple merge`.
+        #[arg(long, value_parser = validate::shard)]
+        shard: Option<Shard>,
+    },
+    /// Join the fragments of shard folders into OUT and write every experiment's files, byte
+    /// for byte those of the full run.
+    Merge {
+        /// Shard output folders.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Kinesthetic teaching: the simulated teacher drags one arm (in teaching mode) along
+    /// waypoints; the recording at --rate is written as the demonstration (our CSV, or the
+    /// authors' .npz if OUT ends in .npz). Positions are in the arm's base frame.
+    Teach {
+        /// The scene, e.g. models/dual_panda.xml.
+        scene: PathBuf,
+        /// The arm to teach: left or right.
+        #[arg(long, value_parser = validate::side)]
+        arm: Side,
+        /// Waypoints CSV: columns x_m, y_m, z_m in the arm's base frame (m), optionally qw,
+        /// qx, qy, qz for the orientation the hand holds there.
+        #[arg(long)]
+        path: PathBuf,
+        /// Seed of the teacher's per-trial variation (speed ±10 %, tremor phase).
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Recording rate, Hz.
+        #[arg(long, default_value_t = 30.0, value_parser = validate::rate_hz)]
+        rate: f64,
+        /// Output demonstration file (.csv or .npz).
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Execute demonstrations with the SIMPLe policy (pose + time-belief GGP at --rate,
+    /// impedance control at 1 kHz), each arm from its demonstration's start pose. Writes
+    /// OUT/trajectory.csv (per arm at --log-rate: pose, attractor, stiffness, σ, β, time belief,
+    /// external force, gripper, phase; world frame, units in the header), OUT/executed.csv and
+    /// OUT/manifest.json.
+    Execute {
+        /// The scene, e.g. models/dual_panda.xml.
+        scene: PathBuf,
+        /// ARM=FILE, once per arm: our CSV or an authors' .npz (dual files give both arms).
+        #[arg(long = "demo", required = true)]
+        demos: Vec<DemoArg>,
+        /// Sample rate of .npz files and policy rate, Hz.
+        #[arg(long, default_value_t = 30.0, value_parser = validate::rate_hz)]
+        rate: f64,
+        /// Couple the two arms with the paper's spring–damper (eq. 16–17).
+        #[arg(long)]
+        coupled: bool,
+        /// Rate of trajectory.csv, Hz; 1000 logs every control step.
+        #[arg(long, default_value_t = 50.0, value_parser = validate::rate_hz)]
+        log_rate: f64,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Active teaching: execute while the teacher pushes or holds an arm, and write what the
+    /// arms did as the new demonstration (our CSV, or .npz).
+    Correct {
+        /// The scene.
+        scene: PathBuf,
+        /// ARM=FILE, once per arm.
+        #[arg(long = "demo", required = true)]
+        demos: Vec<DemoArg>,
+        /// ARM:START:END:DX,DY,DZ — push the arm by this offset (m, world frame) relative to
+        /// its attractor between START and END (s of execution).
+        #[arg(long = "push")]
+        pushes: Vec<ActionArg>,
+        /// ARM:START:END — hold the arm still between START and END (s).
+        #[arg(long = "hold")]
+        holds: Vec<ActionArg>,
+        /// Seed of the teacher's variation.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Sample rate of .npz files and policy rate, Hz.
+        #[arg(long, default_value_t = 30.0, value_parser = validate::rate_hz)]
+        rate: f64,
+        /// Couple the two arms (eq. 16–17).
+        #[arg(long)]
+        coupled: bool,
+        /// Output demonstration file.
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+#[derive(Subcommand, Debug)]
+pub enum ModelCommand {
+    /// Load a model and print a one-screen summary: sizes (nq, nv, nu, nbody), time step,
+    /// integrator, and the arms found by their name prefix (left_, right_).
+    ///
+    /// A file that does not load exits with code 2 and MuJoCo's message, which names the line.
+    Check {
+        /// The MJCF file to load.
+        file: PathBuf,
+    },
+    /// Forward kinematics of one arm: prints JSON {"base": {...}, "world": {...}}, each with
+    /// the `flange` and `ee` (tool centre point) frames as `pos` [x, y, z] in m and `quat`
+    /// [w, x, y, z]. `base` is in the arm's base frame (link 0), `world` in the world frame.
+    Fk {
+        /// The scene file, e.g. models/dual_panda.xml.
+        scene: PathBuf,
+        /// Which arm: left (on -y) or right (on +y).
+        #[arg(long, value_parser = validate::side)]
+        arm: Side,
+        /// Seven joint angles in rad, comma-separated, within the joint limits,
+        /// e.g. 0,-0.785,0,-2.356,0,1.571,0.785.
+        #[arg(long, allow_hyphen_values = true, value_parser = validate::joint_angles)]
+        q: [f64; 7],
+    },
+    /// Print JSON with each arm's total mass (kg), joint ranges (rad) and torque limits (Nm),
+    /// and the scene's free objects and target poses.
+    Info {
+        /// The scene file.
+        scene: PathBuf,
+    },
+    /// Regenerate the committed MJCF scenes (dual_panda, crate, crate_high, handover) from
+    /// the Panda parameters in src/scene/. Each file is checked to load, then written
+    /// atomically.
+    Generate {
+        /// Output folder.
+        #[arg(long, default_value = "models")]
+        out: PathBuf,
+    },
+}
+
+/// Validates a parsed command line and runs it.
+pub fn run(cli: Cli) -> Result<String, CliError> {
+    match cli.command {
+        Command::Model(ModelCommand::Check { file }) => super::model_cmd::check(&file),
+        Command::Model(ModelCommand::Fk { scene, arm, q }) => super::model_cmd::fk(&scene, arm, &q),
+        Command::Model(ModelCommand::Info { scene }) => super::model_cmd::info(&scene),
+        Command::Model(ModelCommand::Generate { out }) => super::model_cmd::generate(&out),
+        Command::Reproduce {
+            quick,
+            log_rate,
+            out,
+            jobs,
+            seed,
+            resume,
+            shard,
+        } => super::reproduce_cmd::reproduce(ReproduceInputs {
+            out,
+            plan: Plan {
+                quick,
+                seed,
+                log_rate_hz: log_rate,
+            },
+            jobs: jobs as usize,
+            resume,
+            shard,
+        }),
+        Command::Merge { dirs, out } => super::reproduce_cmd::merge(&dirs, &out),
+        Command::Teach {
+            scene,
+            arm,
+            path,
+            seed,
+            rate,
+            out,
+        } => {
+            let session = SessionArgs {
+                scene,
+                rate,
+                coupled: false,
+            };
+            super::session_cmd::teach(TeachInputs::new(&session, arm, &path, seed, &out)?)
+        }
+        Command::Execute {
+            scene,
+            demos,
+            rate,
+            coupled,
+            log_rate,
+            out,
+        } => {
+            let session = SessionArgs {
+                scene,
+                rate,
+                coupled,
+            };
+            super::session_cmd::execute(ExecuteInputs::new(&session, &demos, log_rate, &out)?)
+        }
+        Command::Correct {
+            scene,
+            demos,
+            pushes,
+            holds,
+            seed,
+            rate,
+            coupled,
+            out,
+        } => {
+            let session = SessionArgs {
+                scene,
+                rate,
+                coupled,
+            };
+            super::session_cmd::correct(CorrectInputs::new(
+                &session, &demos, &pushes, &holds, seed, &out,
+            )?)
+        }
+    }
+}
+
+/// The `simple` binary's `main`.
+pub fn main() -> ExitCode {
+    super::exit(run(Cli::parse()))
+}

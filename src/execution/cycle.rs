@@ -1,0 +1,142 @@
+//! [`Cycle`]: the 1 kHz control cycle of the paper's impedance controller, the one driver of
+//! the simulation (sessions, controller checks and benchmarks all step through it):
+//! `mj_step1` and the arm states ([`Plant::sense`]), the law for every arm with the optional
+//! coupling ([`Controller::compute`]), then the torques and `mj_step2` ([`Plant::actuate`]).
+//! Nothing is allocated per step.
+
+use nalgebra::Vector3;
+
+use crate::control::{ArmCommand, ArmTorque, Controller, CouplingCommand};
+use crate::mujoco::{MjError, Model};
+use crate::robot::{ArmHandles, ArmState, Plant, RobotError, Side, Vector7};
+
+/// A plant, its controller, and the commands the controller reads each cycle.
+pub struct Cycle<'m> {
+    plant: Plant<'m>,
+    controller: Controller,
+    commands: Vec<ArmCommand>,
+    coupling: Option<CouplingCommand>,
+    torques: Vec<ArmTorque>,
+}
+
+impl<'m> Cycle<'m> {
+    /// The arms `sides` of `model` (from keyframe "ready" if it has one) under `controller`
+    /// (built with one rate limiter per arm), each commanded to hold where it starts with the
+    /// paper's stiffness.
+    pub fn new(
+        model: &'m Model,
+        sides: &[Side],
+        controller: Controller,
+    ) -> Result<Self, RobotError> {
+        let plant = Plant::new(model, sides)?;
+        let commands = plant
+            .states()
+            .iter()
+            .map(|s| ArmCommand::hold(s.pos, s.rot, s.q))
+            .collect();
+        Ok(Cycle {
+            torques: vec![ArmTorque::default(); sides.len()],
+            plant,
+            controller,
+            commands,
+            coupling: None,
+        })
+    }
+
+    /// One control cycle with the current commands and coupling.
+    pub fn step(&mut self) -> Result<(), MjError> {
+        self.plant.sense()?;
+        self.controller.compute(
+            self.plant.states(),
+            &self.commands,
+            self.coupling.as_ref(),
+            &mut self.torques,
+        );
+        self.plant.actuate(self.torques.iter().map(|t| &t.tau))
+    }
+
+    /// Runs `duration` seconds of cycles (rounded to whole steps).
+    pub fn run_for(&mut self, duration: f64) -> Result<(), MjError> {
+        let n = (duration / self.dt()).round() as usize;
+        for _ in 0..n {
+            self.step()?;
+        }
+        Ok(())
+    }
+
+    /// The control period (the model's time step), s.
+    pub fn dt(&self) -> f64 {
+        self.plant.data.model().timestep()
+    }
+
+    /// Simulation time, s.
+    pub fn time(&self) -> f64 {
+        self.plant.data.time()
+    }
+
+    /// The plant (its data, states and arms).
+    pub fn plant(&self) -> &Plant<'m> {
+        &self.plant
+    }
+
+    /// The plant, to move objects or recompute kinematics between cycles.
+    pub fn plant_mut(&mut self) -> &mut Plant<'m> {
+        &mut self.plant
+    }
+
+    /// The arms' handles, in session order.
+    pub fn arms(&self) -> &[ArmHandles] {
+        self.plant.arms()
+    }
+
+    /// The arm states of the last cycle.
+    pub fn states(&self) -> &[ArmState] {
+        self.plant.states()
+    }
+
+    /// What arm `i` is commanded.
+    pub fn command(&self, i: usize) -> &ArmCommand {
+        &self.commands[i]
+    }
+
+    /// Every arm's command.
+    pub fn commands(&self) -> &[ArmCommand] {
+        &self.commands
+    }
+
+    /// Arm `i`'s command, to change for the next cycles.
+    pub fn command_mut(&mut self, i: usize) -> &mut ArmCommand {
+        &mut self.commands[i]
+    }
+
+    /// The dual-arm coupling command (eq. 16–17), or None for uncoupled arms.
+    pub fn set_coupling(&mut self, coupling: Option<CouplingCommand>) {
+        self.coupling = coupling;
+    }
+
+    /// The torques sent at the last cycle.
+    pub fn torques(&self) -> &[ArmTorque] {
+        &self.torques
+    }
+
+    /// The controller's gains, limits and rate limiters' memory.
+    pub fn controller(&self) -> &Controller {
+        &self.controller
+    }
+
+    /// The controller, e.g. to restore its rate limiters after rewinding the simulation.
+    pub fn controller_mut(&mut self) -> &mut Controller {
+        &mut self.controller
+    }
+
+    /// Sets the hand's force (N) and torque (Nm) on arm `i`'s end-effector for the next
+    /// cycles, world frame.
+    pub fn set_ee_wrench(&mut self, i: usize, force: Vector3<f64>, torque: Vector3<f64>) {
+        self.plant.set_ee_wrench(i, force, torque);
+    }
+
+    /// The posture of arm `i` now, rad.
+    pub fn q(&self, i: usize) -> Vector7 {
+        self.plant.states()[i].q
+    }
+}

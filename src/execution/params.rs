@@ -1,0 +1,134 @@
+//! What a [`Session`](super::Session) is given and gives back: its parameters (rates, gains,
+//! tolerances, the grasp threshold), what a hook may ask of it, its setup errors, and its
+//! result (the recording, the typed log, the per-arm traces).
+
+use nalgebra::Vector3;
+
+use super::log::LogRow;
+use crate::control::{CouplingParams, ImpedanceParams, PAPER_STIFFNESS};
+use crate::policy::{GgpError, GgpParams, Recording};
+use crate::robot::{RobotError, Side};
+
+/// The authors' grasp threshold, m (their gripper interface grasps below 0.07 m).
+pub const GRASP_BELOW_M: f64 = 0.07;
+
+/// What a [`Session::run_with`] hook asks for after a control step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Flow {
+    /// End as usual: when every policy has finished and the teacher's script is over, or at
+    /// the time limit.
+    Default,
+    /// Keep running even if the usual end is reached (the hook ends the session itself; at
+    /// most ten times the usual time limit).
+    Continue,
+    /// End now.
+    Stop,
+}
+
+/// Parameters of a session.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct SessionParams {
+    /// Policy and recording rate, Hz (the authors' bimanual rate).
+    pub rate_hz: f64,
+    /// Rate of the logged time series, Hz.
+    pub log_rate_hz: f64,
+    /// The GGP's kernel, length scales and time-cost cap.
+    pub ggp: GgpParams,
+    /// The impedance controller's gains and safety limits.
+    pub impedance: ImpedanceParams,
+    /// Nominal translational stiffness, N/m (paper §V: 600).
+    pub stiffness_linear: f64,
+    /// Nominal rotational stiffness, Nm/rad (paper §V: 30).
+    pub stiffness_angular: f64,
+    /// Couple the two arms (eq. 16–17).
+    pub coupling: Option<CouplingParams>,
+    /// Before executing, the arms move to their demonstrations' start poses: within this
+    /// distance, m, or for at most `approach_timeout_s`.
+    pub approach_tolerance_m: f64,
+    /// The longest approach, s.
+    pub approach_timeout_s: f64,
+    /// An execution ends when every arm's policy has reached its last node and its
+    /// end-effector is within `finish_tolerance_m` of the end, or after
+    /// `max_duration_factor` × the demonstration's duration + `extra_time_s`.
+    pub finish_tolerance_m: f64,
+    /// ... and within this angle of the end orientation, rad.
+    pub finish_tolerance_rad: f64,
+    /// See `finish_tolerance_m`.
+    pub max_duration_factor: f64,
+    /// See `finish_tolerance_m`, s.
+    pub extra_time_s: f64,
+    /// Binary grasp, as the authors' gripper interface: a recorded width below this, m, closes
+    /// the gripper (it squeezes with its force limit), any other width opens it fully. None:
+    /// the recorded width is the servo's set point.
+    pub grasp_below_m: Option<f64>,
+    /// A free body whose world position is logged beside the arms (e.g. "crate").
+    pub object: Option<String>,
+}
+
+impl Default for SessionParams {
+    fn default() -> SessionParams {
+        SessionParams {
+            rate_hz: 30.0,
+            log_rate_hz: 50.0,
+            ggp: GgpParams::default(),
+            impedance: ImpedanceParams::default(),
+            stiffness_linear: PAPER_STIFFNESS.0,
+            stiffness_angular: PAPER_STIFFNESS.1,
+            coupling: None,
+            approach_tolerance_m: 0.005,
+            approach_timeout_s: 8.0,
+            finish_tolerance_m: 0.01,
+            finish_tolerance_rad: 0.05,
+            max_duration_factor: 2.0,
+            extra_time_s: 5.0,
+            grasp_below_m: Some(GRASP_BELOW_M),
+            object: None,
+        }
+    }
+}
+
+/// Why a session could not be set up.
+#[derive(Debug, thiserror::Error)]
+pub enum SessionError {
+    /// The scene lacks part of an arm, or MuJoCo failed to make its data.
+    #[error(transparent)]
+    Robot(#[from] RobotError),
+    /// A demonstration cannot make a policy.
+    #[error("the {side} arm's demonstration cannot make a policy: {source}")]
+    Policy {
+        /// Which arm.
+        side: Side,
+        /// What is wrong with it.
+        #[source]
+        source: GgpError,
+    },
+    /// The object to follow is not in the scene.
+    #[error("the scene has no body {name:?} to follow")]
+    NoObject {
+        /// The body name asked for.
+        name: String,
+    },
+}
+
+/// What happened in a session.
+#[derive(Debug, Clone)]
+pub struct SessionResult {
+    /// What the arms did during the execution phase, at the recording rate, base frames.
+    pub recording: Recording,
+    /// The time series (trajectory.csv), approach included.
+    pub log: Vec<LogRow>,
+    /// Per arm: did its policy finish (last node reached, within tolerance of the end)?
+    pub finished: Vec<bool>,
+    /// Per arm: the time belief at each policy update, with its session time (s, s).
+    pub time_beliefs: Vec<Vec<(f64, f64)>>,
+    /// Per arm: β (stiffness fraction, eq. 15) at each policy update, with its session time.
+    pub betas: Vec<Vec<(f64, f64)>>,
+    /// Duration of the execution phase, s.
+    pub duration: f64,
+    /// Per arm: the end-effector's world position at each policy update, with its session
+    /// time (s, m): the executed path, at the policy rate whatever the log rate.
+    pub paths: Vec<Vec<(f64, Vector3<f64>)>>,
+    /// Simulation time when the execution phase started (after the approach), s: the log's
+    /// `t_s` minus this is session time.
+    pub start_time: f64,
+}

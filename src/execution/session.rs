@@ -1,0 +1,440 @@
+//! [`Session`]: Algorithm 1 of the paper in co-simulation, for one or two arms with the
+//! simulated teacher: passive teaching (the arm in teaching mode while the hand drags it),
+//! active teaching (a correction: the hand pushes or holds an executing arm) and execution.
+//!
+//! Per arm ([`SessionArm`]), a pose + time-belief GGP runs at the recording rate (30 Hz) and
+//! sets the attractor, its orientation and the gripper; the impedance controller runs at
+//! 1 kHz in the [`Cycle`] with the attractor saturated and the stiffness regulated by σ
+//! (eq. 15). Two arms can be coupled (eq. 16–17) with Δx_rel^des from their goals. Whatever
+//! the arms do is recorded at the recording rate in each arm's base frame; in a correction
+//! that recording is the new demonstration, as in the authors' system.
+
+use nalgebra::{Isometry3, Matrix3, UnitQuaternion, Vector3};
+
+use super::arm::SessionArm;
+use super::cycle::Cycle;
+use super::log::{LogRow, Logger, Phase};
+use super::params::{Flow, SessionError, SessionParams, SessionResult};
+use super::policy::ArmPolicy;
+use crate::control::{ArmCommand, Controller, CouplingCommand, CouplingParams, Mode};
+use crate::mujoco::{BodyId, MjError, Model};
+use crate::policy::{ArmDemo, Demonstration, Recording};
+use crate::robot::{panda, quat_wxyz, Plant, Side};
+use crate::teacher::{Grasped, Teacher};
+
+/// One simulated scene with its arms, their policies and the teacher.
+pub struct Session<'m> {
+    cycle: Cycle<'m>,
+    arms: Vec<SessionArm>,
+    /// The simulated person.
+    pub teacher: Teacher,
+    params: SessionParams,
+    object: Option<BodyId>,
+    log: Logger,
+}
+
+impl<'m> Session<'m> {
+    /// A session on `model` with the given arms; `demos[i]` is arm i's policy (None: the arm is
+    /// only held or taught).
+    pub fn new(
+        model: &'m Model,
+        sides: &[Side],
+        demos: Vec<Option<ArmDemo>>,
+        teacher: Teacher,
+        params: SessionParams,
+    ) -> Result<Session<'m>, SessionError> {
+        let controller = Controller::new(
+            sides.len(),
+            params.impedance,
+            params
+                .coupling
+                .unwrap_or(CouplingParams::with_stiffness(0.0)),
+            model.timestep(),
+        );
+        let cycle = Cycle::new(model, sides, controller)?;
+        let mut arms = Vec::with_capacity(sides.len());
+        for (k, (&side, demo)) in sides.iter().zip(demos).enumerate() {
+            let plant = cycle.plant();
+            let base = plant.arms()[k].base;
+            let p = plant.data.body_pos(base);
+            let q = plant.data.body_quat(base);
+            let base = Isometry3::from_parts(
+                Vector3::from(p).into(),
+                UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[0], q[1], q[2], q[3])),
+            );
+            let policy = demo
+                .map(|d| ArmPolicy::new(d, base, params.ggp))
+                .transpose()
+                .map_err(|source| SessionError::Policy { side, source })?;
+            arms.push(SessionArm::new(side, base, policy));
+        }
+        let object = params
+            .object
+            .as_deref()
+            .map(|name| {
+                model.body(name).map_err(|_| SessionError::NoObject {
+                    name: name.to_owned(),
+                })
+            })
+            .transpose()?;
+        let log = Logger::new(params.log_rate_hz, model.timestep());
+        Ok(Session {
+            cycle,
+            arms,
+            teacher,
+            params,
+            object,
+            log,
+        })
+    }
+
+    /// Holding `pos`, `rot` with the session's nominal stiffness, nullspace at the arm's
+    /// current posture.
+    fn hold_command(&self, i: usize, pos: Vector3<f64>, rot: UnitQuaternion<f64>) -> ArmCommand {
+        ArmCommand {
+            stiffness_linear: Matrix3::identity() * self.params.stiffness_linear,
+            stiffness_angular: Matrix3::identity() * self.params.stiffness_angular,
+            ..ArmCommand::hold(pos, rot, self.cycle.q(i))
+        }
+    }
+
+    /// Moves the arms to the given world poses (None: hold where it is) with the nominal
+    /// stiffness, until every arm is within the approach tolerance and at rest, or at the
+    /// approach timeout. Nothing is logged: use it to set a scene up before [`Session::run`].
+    pub fn move_to(
+        &mut self,
+        targets: &[Option<(Vector3<f64>, UnitQuaternion<f64>)>],
+    ) -> Result<(), MjError> {
+        let saved = std::mem::replace(
+            &mut self.log,
+            Logger::new(self.params.log_rate_hz, self.cycle.dt()),
+        );
+        let result = self.approach_to(targets);
+        self.log = saved;
+        result
+    }
+
+    /// Moves the arms to `targets` (phase "approach"), uncoupled.
+    fn approach_to(
+        &mut self,
+        targets: &[Option<(Vector3<f64>, UnitQuaternion<f64>)>],
+    ) -> Result<(), MjError> {
+        let n = self.arms.len();
+        for i in 0..n {
+            let s = &self.cycle.states()[i];
+            let mut command = self.hold_command(i, s.pos, s.rot);
+            if let Some(Some((pos, rot))) = targets.get(i) {
+                command.goal_pos = *pos;
+                command.goal_rot = *rot;
+            }
+            *self.cycle.command_mut(i) = command;
+        }
+        self.cycle.set_coupling(None);
+        let dt = self.cycle.dt();
+        let steps = (self.params.approach_timeout_s / dt) as usize;
+        let settle_steps = (0.2 / dt) as usize;
+        let mut settled = 0usize;
+        for _ in 0..steps {
+            self.cycle.step()?;
+            self.log_step(Phase::Approach);
+            settled = if self.arms_at_their_goals() {
+                settled + 1
+            } else {
+                0
+            };
+            if settled > settle_steps {
+                break;
+            }
+        }
+        Ok(())
+    }
+
+    /// Whether every arm is within the approach tolerance of its goal and at rest.
+    fn arms_at_their_goals(&self) -> bool {
+        (0..self.arms.len()).all(|i| {
+            let s = &self.cycle.states()[i];
+            let c = self.cycle.command(i);
+            (s.pos - c.goal_pos).norm() < self.params.approach_tolerance_m
+                && s.rot.angle_to(&c.goal_rot) < self.params.finish_tolerance_rad
+                && s.twist.norm() < 0.02
+        })
+    }
+
+    /// Runs the session: the approach (if any arm has a policy), then the execution with the
+    /// teacher's script, until every policy has finished and the script is over.
+    pub fn run(&mut self) -> Result<SessionResult, MjError> {
+        self.run_with(|_, _| Flow::Default)
+    }
+
+    /// [`Session::run`] with a hook called after every control step with the session time:
+    /// it may watch the scene, move objects, add to the teacher's script, and decide when the
+    /// session ends.
+    pub fn run_with(
+        &mut self,
+        mut hook: impl FnMut(&mut Session<'m>, f64) -> Flow,
+    ) -> Result<SessionResult, MjError> {
+        self.log = Logger::new(self.params.log_rate_hz, self.cycle.dt());
+        for arm in &mut self.arms {
+            arm.hand_force = Vector3::zeros();
+        }
+        let targets: Vec<_> = self
+            .arms
+            .iter()
+            .map(|a| a.policy.as_ref().map(ArmPolicy::start_pose_world))
+            .collect();
+        if targets.iter().any(Option::is_some) {
+            self.approach_to(&targets)?;
+        }
+        let dt = self.cycle.dt();
+        let limit = self.time_limit();
+        let period = 1.0 / self.params.rate_hz;
+        // Arms without a policy hold where they are now.
+        for i in 0..self.arms.len() {
+            let s = &self.cycle.states()[i];
+            *self.cycle.command_mut(i) = self.hold_command(i, s.pos, s.rot);
+        }
+        self.cycle.set_coupling(None);
+        for arm in &mut self.arms {
+            arm.restart();
+        }
+        let start_time = self.cycle.time();
+        let mut t = 0.0;
+        let mut next_update = 0.0;
+        let mut step = 0usize;
+        loop {
+            // Policy and recording at the policy rate (sample k at t = k / rate).
+            if t + 0.5 * dt >= next_update {
+                self.policy_tick(t);
+                next_update += period;
+            }
+            self.apply_hands(t);
+            self.cycle.step()?;
+            step += 1;
+            t = step as f64 * dt;
+            self.log_step(Phase::Execute);
+            match hook(self, t) {
+                Flow::Stop => break,
+                Flow::Continue if t < 10.0 * limit => {}
+                _ => {
+                    let script_over = t >= self.teacher.end();
+                    if (script_over && self.all_finished()) || t >= limit {
+                        break;
+                    }
+                }
+            }
+        }
+        Ok(self.result(t, start_time))
+    }
+
+    /// The longest execution: the demonstrations' duration times `max_duration_factor` plus
+    /// `extra_time_s`, or the teacher's script if that is longer.
+    fn time_limit(&self) -> f64 {
+        let demo_duration = self
+            .arms
+            .iter()
+            .filter_map(|a| a.policy.as_ref())
+            .map(|p| p.demo().duration())
+            .fold(0.0, f64::max);
+        (demo_duration * self.params.max_duration_factor + self.params.extra_time_s)
+            .max(self.teacher.end())
+    }
+
+    /// One policy step of every arm at session time `t`: taught arms go into teaching mode,
+    /// arms with a policy follow it (attractor, β, gripper), the others hold; then the
+    /// teacher's gripper button, the recording, and the coupling command from the goals.
+    fn policy_tick(&mut self, t: f64) {
+        for i in 0..self.arms.len() {
+            let s = self.cycle.states()[i].clone();
+            if self.teacher.demonstrating(i, t) {
+                *self.cycle.command_mut(i) = ArmCommand::teaching(&s);
+            } else if let Some(p) = self.arms[i].policy.as_mut() {
+                let out = p.update(&s.pos);
+                let hold = self.hold_command(i, s.pos, s.rot);
+                *self.cycle.command_mut(i) = ArmCommand {
+                    goal_pos: out.goal_world,
+                    goal_rot: out.goal_rot_world,
+                    beta: out.beta,
+                    ..hold
+                };
+                let arm = &mut self.arms[i];
+                arm.time_beliefs.push((t, out.time_belief));
+                arm.betas.push((t, out.beta));
+                self.set_gripper(i, self.gripper_width(out.gripper));
+            } else if self.cycle.command(i).mode == Mode::Teaching {
+                // After a demonstration the arm stiffens where it was left.
+                *self.cycle.command_mut(i) = self.hold_command(i, s.pos, s.rot);
+            }
+            // The teacher's button overrides the policy's gripper.
+            if let Some(w) = self.teacher.gripper(i, t) {
+                self.set_gripper(i, w);
+            }
+            self.record(i, t);
+        }
+        let coupling = match (self.params.coupling, self.arms.len()) {
+            (Some(_), 2) => {
+                let (l, r) = (self.cycle.command(0), self.cycle.command(1));
+                Some(CouplingCommand {
+                    desired_rel: r.goal_pos - l.goal_pos,
+                    beta: l.beta.min(r.beta),
+                })
+            }
+            _ => None,
+        };
+        self.cycle.set_coupling(coupling);
+    }
+
+    /// The gripper opening commanded for a recorded width (binary as the authors' interface,
+    /// or the width itself).
+    fn gripper_width(&self, recorded: f64) -> f64 {
+        match self.params.grasp_below_m {
+            Some(th) if recorded < th => 0.0,
+            Some(_) => panda::GRIPPER_MAX_OPENING,
+            None => recorded,
+        }
+    }
+
+    /// Sets arm `i`'s gripper opening, m, if it has a gripper.
+    fn set_gripper(&mut self, i: usize, width: f64) {
+        if let Some(g) = self.cycle.arms()[i].gripper {
+            self.cycle.plant_mut().data.ctrl_mut()[g.index()] = width;
+        }
+    }
+
+    /// The teacher's hand on every arm for the next step.
+    fn apply_hands(&mut self, t: f64) {
+        for i in 0..self.arms.len() {
+            let s = &self.cycle.states()[i];
+            let grasped = Grasped {
+                pos: s.pos,
+                rot: s.rot,
+                vel: s.twist.fixed_rows::<3>(0).into_owned(),
+                omega: s.twist.fixed_rows::<3>(3).into_owned(),
+                goal: self.cycle.command(i).goal_pos,
+            };
+            let (f, tau) = self.teacher.wrench(i, t, &grasped);
+            self.cycle.set_ee_wrench(i, f, tau);
+            self.arms[i].hand_force = f;
+        }
+    }
+
+    /// Whether every arm has finished.
+    fn all_finished(&self) -> bool {
+        (0..self.arms.len()).all(|i| self.finished(i))
+    }
+
+    /// Gathers what the run recorded.
+    fn result(&mut self, duration: f64, start_time: f64) -> SessionResult {
+        let finished = (0..self.arms.len()).map(|i| self.finished(i)).collect();
+        let mut recording = Recording { arms: Vec::new() };
+        let (mut time_beliefs, mut betas, mut paths) = (Vec::new(), Vec::new(), Vec::new());
+        for arm in &mut self.arms {
+            let recorded = std::mem::replace(&mut arm.recorded, Demonstration::new(vec![], vec![]));
+            recording.arms.push((arm.side, recorded));
+            time_beliefs.push(std::mem::take(&mut arm.time_beliefs));
+            betas.push(std::mem::take(&mut arm.betas));
+            paths.push(std::mem::take(&mut arm.path));
+        }
+        SessionResult {
+            recording,
+            log: std::mem::take(&mut self.log.rows),
+            finished,
+            time_beliefs,
+            betas,
+            duration,
+            paths,
+            start_time,
+        }
+    }
+
+    /// An arm without a policy is always finished; one with a policy when it has reached its
+    /// last node and is close to the end.
+    pub fn finished(&self, i: usize) -> bool {
+        match &self.arms[i].policy {
+            None => true,
+            Some(p) => {
+                let (end, end_rot) = p.end_pose_world();
+                let s = &self.cycle.states()[i];
+                p.at_end()
+                    && (s.pos - end).norm() < self.params.finish_tolerance_m
+                    && s.rot.angle_to(&end_rot) < self.params.finish_tolerance_rad
+            }
+        }
+    }
+
+    /// Appends arm i's pose (base frame), gripper width and world path at time t.
+    fn record(&mut self, i: usize, t: f64) {
+        let width = self.cycle.arms()[i].gripper.map_or(0.0, |g| {
+            self.cycle.plant().data.actuator_length()[g.index()]
+        });
+        self.arms[i].record(t, &self.cycle.states()[i], width);
+    }
+
+    /// Logs one row per arm every log period.
+    fn log_step(&mut self, phase: Phase) {
+        if !self.log.due() {
+            return;
+        }
+        let t = self.cycle.time();
+        let plant = self.cycle.plant();
+        let object = self.object.map(|b| plant.data.body_pos(b));
+        for (i, arm) in self.arms.iter().enumerate() {
+            let s = &plant.states()[i];
+            let command = self.cycle.command(i);
+            let policy = arm
+                .policy
+                .as_ref()
+                .filter(|_| command.mode != Mode::Teaching)
+                .map(ArmPolicy::last);
+            let gripper = plant.arms()[i]
+                .gripper
+                .map(|g| plant.data.actuator_length()[g.index()]);
+            let row = LogRow {
+                t_s: t,
+                arm: arm.side,
+                pos: s.pos.into(),
+                quat: quat_wxyz(&s.rot),
+                goal: command.goal_pos.into(),
+                k_lin_n_per_m: self.cycle.torques()[i].law.stiffness_linear.trace() / 3.0,
+                sigma: policy.map(|p| p.sigma),
+                beta: policy.map(|p| p.beta),
+                time_belief_s: policy.map(|p| p.time_belief),
+                f_ext_n: (plant.ee_contact_force(i) + arm.hand_force).norm(),
+                gripper_m: gripper,
+                phase,
+                object,
+            };
+            self.log.rows.push(row.quantized());
+        }
+    }
+
+    /// The policy of arm i, if it has one.
+    pub fn policy(&self, i: usize) -> Option<&ArmPolicy> {
+        self.arms[i].policy.as_ref()
+    }
+
+    /// The world pose of arm i's base.
+    pub fn base(&self, i: usize) -> Isometry3<f64> {
+        self.arms[i].base
+    }
+
+    /// The pose of arm i in its base frame.
+    pub fn base_pose(&self, i: usize) -> Isometry3<f64> {
+        let s = &self.cycle.states()[i];
+        self.arms[i].base.inverse() * Isometry3::from_parts(s.pos.into(), s.rot)
+    }
+
+    /// The scene: its data (objects), arm states and handles.
+    pub fn plant(&self) -> &Plant<'m> {
+        self.cycle.plant()
+    }
+
+    /// The scene, to move objects between steps (then call `Plant::refresh`).
+    pub fn plant_mut(&mut self) -> &mut Plant<'m> {
+        self.cycle.plant_mut()
+    }
+
+    /// The control cycle (commands and torques of the last step).
+    pub fn cycle(&self) -> &Cycle<'m> {
+        &self.cycle
+    }
+}

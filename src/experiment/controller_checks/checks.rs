@@ -1,0 +1,281 @@
+//! The controller checks themselves, each a short MuJoCo run of the dual-Panda scene: speed
+//! and force bounds of the safety saturation (eq. 9, 14), teaching mode, stiffness regulation
+//! (eq. 15) and dual-arm coupling (eq. 16–17).
+
+use nalgebra::{Matrix3, UnitQuaternion, Vector3};
+
+use super::harness::Harness;
+use super::{CheckParams, CheckRow, CheckRun};
+use crate::control::stiffness::PAPER_DISPLACEMENT_LINEAR;
+use crate::control::{regulation_factor, ArmCommand, CouplingCommand, CouplingParams};
+use crate::mujoco::{MjError, Model};
+use crate::robot::Side;
+use crate::scene::{Fixture, SceneParams};
+
+fn dual_panda() -> Result<Model, MjError> {
+    Model::from_xml_str(&SceneParams::dual_panda().to_mjcf())
+}
+
+const RIGHT: usize = 1;
+
+/// speed: a step of the goal 0.4 m away in free space; the peak TCP speed must stay within
+/// [0.5, 1.1]·v_max. Then the same for a 1 rad rotation with the angular bounds.
+pub fn speed(params: &CheckParams) -> Result<Vec<CheckRun>, MjError> {
+    let model = dual_panda()?;
+    let v_max = params.impedance.limits.linear.v_max;
+    let w_max = params.impedance.limits.angular.v_max;
+
+    let mut h = Harness::new(&model, params)?;
+    h.run(0.1)?;
+    let start = h.cycle.states()[RIGHT].pos;
+    // Forward and down, inside the workspace: |d| = step_distance.
+    let dir = Vector3::new(0.5, 0.0, -(0.75f64).sqrt());
+    let goal = start + dir * params.step_distance_m;
+    h.cycle.command_mut(RIGHT).goal_pos = goal;
+    let (mut peak, mut overshoot) = (0.0f64, 0.0f64);
+    let n = (3.0 / model.timestep()) as usize;
+    for _ in 0..n {
+        h.run(model.timestep())?;
+        let s = &h.cycle.states()[RIGHT];
+        peak = peak.max(s.twist.fixed_rows::<3>(0).norm());
+        overshoot = overshoot.max((s.pos - goal).dot(&dir));
+    }
+    let err = (h.cycle.states()[RIGHT].pos - h.cycle.command(RIGHT).goal_pos).norm();
+    let lin = CheckRun::new(
+        "speed_linear",
+        h.finish(),
+        vec![
+            CheckRow::at_most("speed_linear_peak_max", peak, 1.1 * v_max, "m/s"),
+            CheckRow::at_least("speed_linear_peak_min", peak, 0.5 * v_max, "m/s"),
+            CheckRow::at_most("speed_linear_final_error", err, 0.005, "m"),
+            // How far it runs past the goal: the damping design's signature. The paper's D = 2√K
+            // is critical for 1 kg only, so the 3–4 kg arm overshoots; it must stay below Δx_max.
+            CheckRow::at_most(
+                "speed_linear_overshoot",
+                overshoot,
+                PAPER_DISPLACEMENT_LINEAR,
+                "m",
+            ),
+        ],
+    );
+
+    let mut h = Harness::new(&model, params)?;
+    h.run(0.1)?;
+    let rot = h.cycle.states()[RIGHT].rot;
+    let turn = UnitQuaternion::from_scaled_axis(Vector3::z() * params.step_rotation_rad);
+    h.cycle.command_mut(RIGHT).goal_rot = turn * rot;
+    let mut peak = 0.0f64;
+    let n = (6.0 / model.timestep()) as usize;
+    for _ in 0..n {
+        h.run(model.timestep())?;
+        peak = peak.max(h.cycle.states()[RIGHT].twist.fixed_rows::<3>(3).norm());
+    }
+    let err = h.cycle.states()[RIGHT]
+        .rot
+        .angle_to(&h.cycle.command(RIGHT).goal_rot);
+    let ang = CheckRun::new(
+        "speed_angular",
+        h.finish(),
+        vec![
+            CheckRow::at_most("speed_angular_peak_max", peak, 1.1 * w_max, "rad/s"),
+            CheckRow::at_least("speed_angular_peak_min", peak, 0.5 * w_max, "rad/s"),
+            CheckRow::at_most("speed_angular_final_error", err, 0.02, "rad"),
+        ],
+    );
+    Ok(vec![lin, ang])
+}
+
+/// force: the right plate is pressed onto a rigid block with the goal 0.3 m behind its
+/// surface; the steady contact force must stay ≤ 1.1·F_max.
+pub fn force(params: &CheckParams) -> Result<CheckRun, MjError> {
+    let mut scene = SceneParams::dual_panda();
+    let base = scene.base_pos(Side::Right);
+    // The TCP at the ready pose is at (0.307, 0, 0.540) in the arm frame, pointing down.
+    let top = 0.40;
+    scene.fixtures.push(Fixture {
+        name: "wall".to_owned(),
+        size: [0.25, 0.25, top],
+        pos: [base[0] + 0.307, base[1], top / 2.0],
+    });
+    let model = Model::from_xml_str(&scene.to_mjcf())?;
+    let mut h = Harness::new(&model, params)?;
+    h.run(0.1)?;
+    let start = h.cycle.states()[RIGHT].pos;
+    h.cycle.command_mut(RIGHT).goal_pos =
+        Vector3::new(start.x, start.y, top - params.wall_goal_depth_m);
+    h.run(2.5)?;
+    // Average over the last 0.5 s: the steady state.
+    let n = (0.5 / model.timestep()) as usize;
+    let mut sum = 0.0;
+    for _ in 0..n {
+        h.run(model.timestep())?;
+        sum += h.ee_contact_force(RIGHT).norm();
+    }
+    let steady = sum / n as f64;
+    let f_max = params.impedance.limits.linear.f_max;
+    Ok(CheckRun::new(
+        "force_wall",
+        h.finish(),
+        vec![
+            CheckRow::at_most("force_wall_steady", steady, 1.1 * f_max, "N"),
+            // The plate must actually be pressing (the contact is real).
+            CheckRow::at_least("force_wall_contact", steady, 0.5 * f_max, "N"),
+        ],
+    ))
+}
+
+/// teach: in teaching mode a 10 N push moves the end-effector; with no force it holds still.
+pub fn teach(params: &CheckParams) -> Result<CheckRun, MjError> {
+    let model = dual_panda()?;
+    let mut h = Harness::new(&model, params)?;
+    h.run(0.1)?;
+    // Still phase: 2 s without force; drift rate over the last second.
+    *h.cycle.command_mut(RIGHT) = ArmCommand::teaching(&h.cycle.states()[RIGHT]);
+    h.run(1.0)?;
+    let p1 = h.cycle.states()[RIGHT].pos;
+    h.run(1.0)?;
+    let drift = (h.cycle.states()[RIGHT].pos - p1).norm() / 1.0;
+    // Push phase.
+    let before = h.cycle.states()[RIGHT].pos;
+    h.set_ee_force(RIGHT, Vector3::new(params.teach_force_n, 0.0, 0.0));
+    h.run(params.teach_push_s)?;
+    h.set_ee_force(RIGHT, Vector3::zeros());
+    let moved = (h.cycle.states()[RIGHT].pos - before).x;
+    h.run(0.3)?;
+    Ok(CheckRun::new(
+        "teach",
+        h.finish(),
+        vec![
+            CheckRow::at_most("teach_still_drift", drift, 0.001, "m/s"),
+            CheckRow::at_least("teach_push_moves", moved, 0.01, "m"),
+        ],
+    ))
+}
+
+/// regulation: eq. 15 at σ = σ_th leaves the saturated K, as σ → 1 it goes to 0; and in the
+/// simulation a static force F displaces the regulated arm by F / K̂.
+pub fn regulation(params: &CheckParams) -> Result<CheckRun, MjError> {
+    let model = dual_panda()?;
+    let mut h = Harness::new(&model, params)?;
+    h.run(0.1)?;
+    let th = params.sigma_threshold;
+    let k_sat = params.impedance.limits.linear.max_stiffness().min(
+        h.cycle
+            .command(RIGHT)
+            .stiffness_linear
+            .symmetric_eigenvalues()
+            .max(),
+    );
+    let applied = |h: &Harness, sigma: f64| {
+        let cmd = ArmCommand {
+            beta: regulation_factor(sigma, th),
+            ..*h.cycle.command(RIGHT)
+        };
+        crate::control::arm_torque(&h.cycle.states()[RIGHT], &cmd, &params.impedance)
+            .stiffness_linear
+            .symmetric_eigenvalues()
+            .max()
+    };
+    let at_th = applied(&h, th);
+    let near_one = applied(&h, 1.0 - 1e-6);
+    let at_one = applied(&h, 1.0);
+
+    // Compliance: hold with β, push with a static force, compare the displacement to F/K̂.
+    h.cycle.command_mut(RIGHT).beta = params.compliance_beta;
+    h.run(0.5)?;
+    let start = h.cycle.states()[RIGHT].pos;
+    h.set_ee_force(RIGHT, Vector3::new(0.0, 0.0, params.compliance_force_n));
+    h.run(3.0)?;
+    let moved = (h.cycle.states()[RIGHT].pos - start).norm();
+    let expected = params.compliance_force_n / (params.compliance_beta * k_sat);
+    let rel = (moved - expected).abs() / expected;
+    Ok(CheckRun::new(
+        "regulation",
+        h.finish(),
+        vec![
+            CheckRow {
+                pass: (at_th - k_sat).abs() <= 1e-9 * k_sat,
+                ..CheckRow::at_most("regulation_at_threshold_stiffness", at_th, k_sat, "N/m")
+            },
+            CheckRow::at_most(
+                "regulation_near_sigma_one_stiffness",
+                near_one,
+                1e-5 * k_sat,
+                "N/m",
+            ),
+            CheckRow::at_most("regulation_at_sigma_one_stiffness", at_one, 0.0, "N/m"),
+            // Joint friction (0.15–0.65 Nm) resists part of the push: allow 15 %.
+            CheckRow::at_most("regulation_compliance_relative_error", rel, 0.15, "1"),
+        ],
+    ))
+}
+
+/// coupling: both arms hold a relative offset; the left one is dragged 5 cm by a hand. With
+/// K_c the right one follows (relative error ≤ 1 cm in steady state); with K_c = 0 it stays.
+pub fn coupling(params: &CheckParams) -> Result<Vec<CheckRun>, MjError> {
+    let model = dual_panda()?;
+    let mut runs = Vec::new();
+    for (name, k_c) in [
+        ("coupling_on", params.coupling.stiffness),
+        ("coupling_off", 0.0),
+    ] {
+        let p = CheckParams {
+            coupling: CouplingParams::with_stiffness(k_c),
+            ..params.clone()
+        };
+        let mut h = Harness::new(&model, &p)?;
+        for i in 0..2 {
+            h.cycle.command_mut(i).stiffness_linear =
+                Matrix3::identity() * p.coupling_arm_stiffness_n_per_m;
+        }
+        let desired = h.cycle.command(1).goal_pos - h.cycle.command(0).goal_pos;
+        h.cycle.set_coupling(Some(CouplingCommand {
+            desired_rel: desired,
+            beta: 1.0,
+        }));
+        h.run(0.2)?;
+        let start = [h.cycle.states()[0].pos, h.cycle.states()[1].pos];
+        let target = start[0] + Vector3::new(p.coupling_push_m, 0.0, 0.0);
+        // The hand: a stiff spring–damper to a point 5 cm ahead, bounded at 50 N as a person.
+        let n = (4.0 / model.timestep()) as usize;
+        for _ in 0..n {
+            let s = &h.cycle.states()[0];
+            let pull = (target - s.pos) * 3000.0 - s.twist.fixed_rows::<3>(0) * 80.0;
+            let pull = if pull.norm() > 50.0 {
+                pull * (50.0 / pull.norm())
+            } else {
+                pull
+            };
+            h.set_ee_force(0, pull);
+            h.run(model.timestep())?;
+        }
+        let l = h.cycle.states()[0].pos;
+        let r = h.cycle.states()[1].pos;
+        let pushed = (l - start[0]).norm();
+        let rel_err = ((r - l) - desired).norm();
+        let follower = (r - start[1]).norm();
+        let rows = if k_c > 0.0 {
+            vec![
+                CheckRow::at_least(
+                    "coupling_on_leader_pushed",
+                    pushed,
+                    0.9 * p.coupling_push_m,
+                    "m",
+                ),
+                CheckRow::at_most("coupling_on_relative_error", rel_err, 0.01, "m"),
+            ]
+        } else {
+            vec![
+                CheckRow::at_least(
+                    "coupling_off_leader_pushed",
+                    pushed,
+                    0.9 * p.coupling_push_m,
+                    "m",
+                ),
+                CheckRow::at_most("coupling_off_follower_moved", follower, 0.005, "m"),
+            ]
+        };
+        runs.push(CheckRun::new(name, h.finish(), rows));
+    }
+    Ok(runs)
+}

@@ -1,0 +1,246 @@
+//! The controller checks (the bounds of paper §IV-C to §IV-E): short MuJoCo runs of the
+//! dual-Panda scene that measure the speed and force bounds of the safety saturation (eq. 9,
+//! 14), teaching mode, stiffness regulation (eq. 15), dual-arm coupling (eq. 16–17), and the
+//! joint torque and rate limits counted over every control step of every check.
+
+pub mod checks;
+mod harness;
+
+use std::path::Path;
+
+pub use harness::CheckSample;
+
+use super::study::{Plan, ResultRow, Study, StudyError, StudySummary};
+use crate::control::{CouplingParams, ImpedanceParams};
+use crate::io::csv;
+use crate::mujoco::MjError;
+
+/// Parameters of the checks.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct CheckParams {
+    pub impedance: ImpedanceParams,
+    pub coupling: CouplingParams,
+    /// Rate of the time-series CSVs, Hz (the controller runs at 1 kHz).
+    pub log_rate_hz: f64,
+    /// Distance of the step goal in the speed check, m.
+    pub step_distance_m: f64,
+    /// Rotation of the goal in the angular speed check, rad.
+    pub step_rotation_rad: f64,
+    /// How far behind the wall surface the goal is in the force check, m.
+    pub wall_goal_depth_m: f64,
+    /// External force in the teaching check, N, and how long it pushes, s.
+    pub teach_force_n: f64,
+    pub teach_push_s: f64,
+    /// σ_th of eq. 15: σ at distance λ for the negative exponential kernel, 1 − e⁻¹.
+    pub sigma_threshold: f64,
+    /// Static force and regulation factor of the compliance check.
+    pub compliance_force_n: f64,
+    pub compliance_beta: f64,
+    /// Per-arm stiffness while the coupling check holds the arms, N/m. The follower moves by
+    /// K_c / (K_arm + K_c) of the push; with the paper's K_arm = 600 N/m it would cover 57 % of a
+    /// 5 cm push (2.1 cm relative error), so the check holds the arms softly, as SIMPLe does when
+    /// a perturbation drives σ up.
+    pub coupling_arm_stiffness_n_per_m: f64,
+    /// How far the coupling check drags the left arm, m.
+    pub coupling_push_m: f64,
+}
+
+impl Default for CheckParams {
+    fn default() -> CheckParams {
+        CheckParams {
+            impedance: ImpedanceParams::default(),
+            coupling: CouplingParams::default(),
+            log_rate_hz: 100.0,
+            step_distance_m: 0.4,
+            step_rotation_rad: 1.0,
+            wall_goal_depth_m: 0.3,
+            teach_force_n: 10.0,
+            teach_push_s: 0.3,
+            sigma_threshold: 1.0 - (-1f64).exp(),
+            compliance_force_n: 12.0,
+            compliance_beta: 0.5,
+            coupling_arm_stiffness_n_per_m: 100.0,
+            coupling_push_m: 0.05,
+        }
+    }
+}
+
+/// One line of summary.csv.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct CheckRow {
+    pub name: String,
+    pub measured: f64,
+    pub bound: f64,
+    pub unit: String,
+    pub pass: bool,
+}
+
+impl CheckRow {
+    fn at_most(name: &str, measured: f64, bound: f64, unit: &str) -> CheckRow {
+        CheckRow {
+            name: name.to_owned(),
+            measured,
+            bound,
+            unit: unit.to_owned(),
+            pass: measured <= bound,
+        }
+    }
+
+    fn at_least(name: &str, measured: f64, bound: f64, unit: &str) -> CheckRow {
+        CheckRow {
+            pass: measured >= bound,
+            ..CheckRow::at_most(name, measured, bound, unit)
+        }
+    }
+}
+
+crate::csv_record!(CheckRow as r {
+    "name" => &r.name,
+    "measured" => r.measured,
+    "bound" => r.bound,
+    "unit" => &r.unit,
+    "pass" => r.pass,
+});
+
+/// One check: its time series and its summary rows.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct CheckRun {
+    /// The check's name (its CSV file's stem).
+    pub name: String,
+    /// Both arms at the log rate.
+    pub series: Vec<CheckSample>,
+    /// Its rows of summary.csv.
+    pub rows: Vec<CheckRow>,
+    /// Control steps (per arm) at which a torque or torque-rate limit was exceeded.
+    pub torque_violations: usize,
+    /// See `torque_violations`.
+    pub rate_violations: usize,
+    /// Control steps run.
+    pub steps: usize,
+}
+
+impl CheckRun {
+    fn new(name: &str, counted: harness::Counted, rows: Vec<CheckRow>) -> CheckRun {
+        CheckRun {
+            name: name.to_owned(),
+            series: counted.series,
+            rows,
+            torque_violations: counted.torque_violations,
+            rate_violations: counted.rate_violations,
+            steps: counted.steps,
+        }
+    }
+}
+
+/// A check run by one unit of work.
+type CheckFn = fn(&CheckParams) -> Result<Vec<CheckRun>, MjError>;
+
+/// The checks as independent units of work, in summary order.
+pub const CHECKS: [(&str, CheckFn); 5] = [
+    ("speed", checks::speed),
+    ("force", |p| checks::force(p).map(|r| vec![r])),
+    ("teach", |p| checks::teach(p).map(|r| vec![r])),
+    ("regulation", |p| checks::regulation(p).map(|r| vec![r])),
+    ("coupling", checks::coupling),
+];
+
+/// The summary rows of some runs, with the limit rows counted over all of them.
+pub fn rows_of(runs: &[CheckRun]) -> Vec<CheckRow> {
+    let mut rows: Vec<CheckRow> = runs.iter().flat_map(|r| r.rows.clone()).collect();
+    let torque: usize = runs.iter().map(|r| r.torque_violations).sum();
+    let rate: usize = runs.iter().map(|r| r.rate_violations).sum();
+    rows.push(CheckRow::at_most(
+        "limit_torque_violations",
+        torque as f64,
+        0.0,
+        "steps",
+    ));
+    rows.push(CheckRow::at_most(
+        "limit_torque_rate_violations",
+        rate as f64,
+        0.0,
+        "steps",
+    ));
+    rows
+}
+
+/// Every check, in summary order.
+pub fn run_all(params: &CheckParams) -> Result<Vec<CheckRun>, MjError> {
+    let mut runs = Vec::new();
+    for (_, check) in CHECKS {
+        runs.extend(check(params)?);
+    }
+    Ok(runs)
+}
+
+/// Writes `<name>.csv` per check, `summary.csv` and `manifest.json`; returns the summary rows.
+pub fn write_runs(
+    out: &Path,
+    params: &CheckParams,
+    runs: &[CheckRun],
+) -> Result<Vec<CheckRow>, StudyError> {
+    let rows = rows_of(runs);
+    for run in runs {
+        csv::write(&out.join(format!("{}.csv", run.name)), &run.series)?;
+    }
+    csv::write(&out.join("summary.csv"), &rows)?;
+    crate::io::write_manifest(out, "controller_checks", params)?;
+    Ok(rows)
+}
+
+/// The study: one unit per entry of [`CHECKS`].
+pub struct ControllerChecks;
+
+impl Study for ControllerChecks {
+    type Config = CheckParams;
+    type Context = ();
+    type Fragment = Vec<CheckRun>;
+
+    fn name(&self) -> &'static str {
+        "controller_checks"
+    }
+
+    fn config(&self, _plan: &Plan) -> CheckParams {
+        CheckParams::default()
+    }
+
+    fn units(&self, _config: &CheckParams) -> Vec<String> {
+        CHECKS.iter().map(|(name, _)| (*name).to_owned()).collect()
+    }
+
+    fn unit_cost(&self) -> u32 {
+        100
+    }
+
+    fn prepare(&self, _config: &CheckParams) -> Result<(), StudyError> {
+        Ok(())
+    }
+
+    fn run_unit(
+        &self,
+        _context: &(),
+        config: &CheckParams,
+        index: usize,
+    ) -> Result<Vec<CheckRun>, StudyError> {
+        Ok((CHECKS[index].1)(config)?)
+    }
+
+    fn finish(
+        &self,
+        config: &CheckParams,
+        fragments: Vec<Vec<CheckRun>>,
+        dir: &Path,
+    ) -> Result<StudySummary, StudyError> {
+        let runs: Vec<CheckRun> = fragments.into_iter().flatten().collect();
+        let rows = write_runs(dir, config, &runs)?;
+        let passed = rows.iter().filter(|r| r.pass).count();
+        Ok(StudySummary {
+            rows: vec![ResultRow {
+                what: "controller checks".to_owned(),
+                ours: format!("{passed} of {} checks pass", rows.len()),
+                paper: "(bounds of §IV-C to §IV-E)".to_owned(),
+            }],
+            figures: Vec::new(),
+        })
+    }
+}

@@ -1,0 +1,25 @@
+//! Every study, in output order: the one list a new study is added to.
+
+use super::study::DynStudy;
+
+/// The studies `simple reproduce` runs, in the order of `results/README.md`.
+pub fn all() -> [&'static dyn DynStudy; 6] {
+    [
+        &super::controller_checks::ControllerChecks,
+        &super::vector_fields::VectorFields,
+        &super::rollouts::Rollouts,
+        &super::bimanual::crate_async::CrateAsync,
+        &super::bimanual::crate_sync::CrateSync,
+        &super::bimanual::handover::Handover,
+    ]
+}
+
+/// The study named `name`, if there is one.
+pub fn find(name: &str) -> Option<&'static dyn DynStudy> {
+    all().into_iter().find(|s| s.name() == name)
+}
+
+/// The names of every study, for messages.
+pub fn names() -> Vec<&'static str> {
+    all().iter().map(|s| s.name()).collect()
+}

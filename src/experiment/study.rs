@@ -1,0 +1,219 @@
+//! [`Study`]: the one trait every experiment implements (its name, its configuration, its
+//! units of work, running one unit into a typed fragment, and finishing: files plus a typed
+//! summary), and its type-erased form [`DynStudy`] that the batch engine drives. The engine
+//! knows nothing else about a study; adding one is a module and a line in
+//! [`super::registry`].
+
+use std::path::Path;
+use std::sync::{Arc, OnceLock};
+
+use serde::de::DeserializeOwned;
+use serde::Serialize;
+
+use super::plot::FigureError;
+use crate::execution::SessionError;
+use crate::io::IoError;
+use crate::mujoco::MjError;
+
+/// What a run reproduces, with which sizes; each study turns it into its configuration.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Plan {
+    /// Reduced sizes that finish in a minute or two.
+    pub quick: bool,
+    /// Seed of every random draw (each unit draws from its own stream).
+    pub seed: u64,
+    /// Rate of the dual-arm studies' time series, Hz.
+    pub log_rate_hz: f64,
+}
+
+/// Why a study's unit or its finishing failed.
+#[derive(Debug, thiserror::Error)]
+pub enum StudyError {
+    /// MuJoCo failed (an engine error or an unstable simulation).
+    #[error(transparent)]
+    Engine(#[from] MjError),
+    /// A session could not be set up.
+    #[error(transparent)]
+    Session(#[from] SessionError),
+    /// A task could not be done as planned.
+    #[error(transparent)]
+    Task(#[from] super::bimanual::TaskError),
+    /// A GGP could not be built.
+    #[error(transparent)]
+    Ggp(#[from] crate::policy::GgpError),
+    /// The full GP baseline could not be fitted.
+    #[error(transparent)]
+    Gp(#[from] crate::policy::gp::GpError),
+    /// A file could not be written.
+    #[error(transparent)]
+    Io(#[from] IoError),
+    /// A figure could not be drawn.
+    #[error(transparent)]
+    Figure(#[from] FigureError),
+    /// A unit's fragment could not be read back.
+    #[error("fragment {unit} of {study}: {source}")]
+    Fragment {
+        /// The study.
+        study: &'static str,
+        /// The unit's id.
+        unit: String,
+        /// What serde said.
+        #[source]
+        source: serde_json::Error,
+    },
+    /// What all units share could not be prepared (the first error, shared by every unit).
+    #[error("{0}")]
+    Prepare(Arc<StudyError>),
+}
+
+/// A line of `results/README.md`: what, ours, the paper's.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ResultRow {
+    /// What is measured.
+    pub what: String,
+    /// Our result.
+    pub ours: String,
+    /// The paper's result, or what it shows.
+    pub paper: String,
+}
+
+/// A figure linked from `results/README.md`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FigureLink {
+    /// The section heading.
+    pub heading: String,
+    /// The image's alternative text.
+    pub alt: String,
+    /// The PNG, relative to the results folder.
+    pub path: String,
+}
+
+/// What a finished study tells the results README.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct StudySummary {
+    /// Its rows of the results table.
+    pub rows: Vec<ResultRow>,
+    /// Its figures.
+    pub figures: Vec<FigureLink>,
+}
+
+/// One experiment of the paper (or a check of ours), as units of work.
+pub trait Study: Sync {
+    /// Its complete, exact parameters (written into the manifest).
+    type Config: Serialize + Clone + Send + Sync;
+    /// What every unit shares, built once per process (compiled scenes, GGPs).
+    type Context: Send + Sync;
+    /// What one unit produces, kept as a JSON fragment until the study is finished.
+    type Fragment: Serialize + DeserializeOwned + Send;
+
+    /// The output folder's and the command line's name.
+    fn name(&self) -> &'static str;
+    /// The configuration a plan asks for (sizes and seed).
+    fn config(&self, plan: &Plan) -> Self::Config;
+    /// The units' ids, in output order (each names its fragment file).
+    fn units(&self, config: &Self::Config) -> Vec<String>;
+    /// The relative cost of one unit, so that the long ones start first.
+    fn unit_cost(&self) -> u32;
+    /// Builds what every unit shares.
+    fn prepare(&self, config: &Self::Config) -> Result<Self::Context, StudyError>;
+    /// Runs unit `index` of [`Study::units`].
+    fn run_unit(
+        &self,
+        context: &Self::Context,
+        config: &Self::Config,
+        index: usize,
+    ) -> Result<Self::Fragment, StudyError>;
+    /// Writes the study's files into `dir` from every unit's fragment, in unit order.
+    fn finish(
+        &self,
+        config: &Self::Config,
+        fragments: Vec<Self::Fragment>,
+        dir: &Path,
+    ) -> Result<StudySummary, StudyError>;
+}
+
+/// A study bound to a plan, without its types: what the batch engine drives.
+pub trait BoundStudy: Sync {
+    /// The study's name.
+    fn name(&self) -> &'static str;
+    /// The units' ids, in output order.
+    fn units(&self) -> &[String];
+    /// The relative cost of one unit.
+    fn unit_cost(&self) -> u32;
+    /// Runs unit `index` and returns its fragment as JSON.
+    fn run_unit(&self, index: usize) -> Result<Vec<u8>, StudyError>;
+    /// Writes the study's files from the fragments (JSON, in unit order).
+    fn finish(&self, fragments: Vec<Vec<u8>>, dir: &Path) -> Result<StudySummary, StudyError>;
+}
+
+/// A study as the registry lists it.
+pub trait DynStudy: Sync {
+    /// The study's name.
+    fn name(&self) -> &'static str;
+    /// The study bound to `plan`.
+    fn bind(&self, plan: &Plan) -> Box<dyn BoundStudy + '_>;
+}
+
+impl<S: Study> DynStudy for S {
+    fn name(&self) -> &'static str {
+        Study::name(self)
+    }
+
+    fn bind(&self, plan: &Plan) -> Box<dyn BoundStudy + '_> {
+        let config = self.config(plan);
+        Box::new(Bound {
+            units: self.units(&config),
+            study: self,
+            config,
+            context: OnceLock::new(),
+        })
+    }
+}
+
+/// A study, its configuration and its lazily prepared context.
+struct Bound<'a, S: Study> {
+    study: &'a S,
+    config: S::Config,
+    units: Vec<String>,
+    context: OnceLock<Result<S::Context, Arc<StudyError>>>,
+}
+
+impl<S: Study> BoundStudy for Bound<'_, S> {
+    fn name(&self) -> &'static str {
+        self.study.name()
+    }
+
+    fn units(&self) -> &[String] {
+        &self.units
+    }
+
+    fn unit_cost(&self) -> u32 {
+        self.study.unit_cost()
+    }
+
+    fn run_unit(&self, index: usize) -> Result<Vec<u8>, StudyError> {
+        let context = self
+            .context
+            .get_or_init(|| self.study.prepare(&self.config).map_err(Arc::new))
+            .as_ref()
+            .map_err(|e| StudyError::Prepare(e.clone()))?;
+        let fragment = self.study.run_unit(context, &self.config, index)?;
+        Ok(serde_json::to_vec(&fragment).expect("fragments are plain data"))
+    }
+
+    fn finish(&self, fragments: Vec<Vec<u8>>, dir: &Path) -> Result<StudySummary, StudyError> {
+        let typed = fragments
+            .iter()
+            .zip(&self.units)
+            .map(|(bytes, unit)| {
+                serde_json::from_slice(bytes).map_err(|source| StudyError::Fragment {
+                    study: self.study.name(),
+                    unit: unit.clone(),
+                    source,
+                })
+            })
+            .collect::<Result<Vec<S::Fragment>, _>>()?;
+        std::fs::create_dir_all(dir).map_err(|e| IoError::new(dir, e))?;
+        self.study.finish(&self.config, typed, dir)
+    }
+}

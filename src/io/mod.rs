@@ -1,0 +1,20 @@
+//! Files, lowest floor: atomic writes that never leave a half-written file, CSV records whose
+//! header (with units) and cells come from one schema, number formatting, JSON and manifests.
+
+mod atomic;
+pub mod csv;
+pub mod json;
+mod manifest;
+pub mod number;
+
+pub use atomic::{remove_stale_temporaries, replace_dir, write_atomic, IoError};
+pub use manifest::{write_manifest, Manifest};
+
+/// The process's peak resident memory so far (VmHWM of /proc/self/status), bytes; None where
+/// that file does not exist.
+pub fn peak_resident_bytes() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}

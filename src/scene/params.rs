@@ -1,0 +1,223 @@
+//! What a scene is generated from: [`SceneParams`] (arm separation, table, end-effector,
+//! objects, fixtures, targets, time step), the committed scenes' presets, and the task
+//! objects' published or chosen dimensions.
+
+use crate::robot::Side;
+
+/// What is mounted on the flange.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EndEffector {
+    /// Nothing: the bare flange (for checks against the published link dynamics).
+    None,
+    /// The flat plate of the crate experiments [TUD], with a high-friction pad.
+    Plate,
+    /// A parallel gripper like the Franka Hand, one actuator for the opening width.
+    Gripper,
+}
+
+/// A free box in the scene (the crate or the hand-over box).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FreeBox {
+    pub name: String,
+    /// Full size along x, y, z, m.
+    pub size: [f64; 3],
+    /// kg.
+    pub mass: f64,
+    /// Initial position of its centre, world frame, m.
+    pub pos: [f64; 3],
+    /// Sliding friction coefficient.
+    pub friction: f64,
+    pub rgba: [f64; 4],
+}
+
+/// A fixed box in the scene (a raised support, a wall).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Fixture {
+    pub name: String,
+    /// Full size, m.
+    pub size: [f64; 3],
+    /// Centre, world frame, m.
+    pub pos: [f64; 3],
+}
+
+/// A named target pose, drawn as a translucent marker that collides with nothing.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Target {
+    pub name: String,
+    /// World frame, m.
+    pub pos: [f64; 3],
+    /// Half-sizes of the marker box, m.
+    pub half_size: [f64; 3],
+}
+
+/// Everything a scene is generated from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneParams {
+    /// Model name, also the file stem under `models/`.
+    pub name: String,
+    /// Distance between the two arm bases along y, m. The crate squeeze needs 1.2–1.3 m: the
+    /// recorded plates reach |y| ≈ 0.42–0.48 m in each arm's frame (the authors' SIMPLe crate recordings), so the gap
+    /// between them is the separation minus about 0.85–0.9 m.
+    pub arm_separation: f64,
+    pub end_effector: EndEffector,
+    /// Height of the table top above the floor, m. The world origin is on the table top,
+    /// midway between the arm bases.
+    pub table_height: f64,
+    /// Table top extent along x (from its back edge to its front edge), m.
+    pub table_x: [f64; 2],
+    /// Table width along y, m.
+    pub table_width: f64,
+    pub objects: Vec<FreeBox>,
+    pub fixtures: Vec<Fixture>,
+    pub targets: Vec<Target>,
+    /// Simulation step, s: the 1 kHz rate of the Panda's torque interface [LF kDeltaT].
+    pub timestep: f64,
+}
+
+/// The default arm separation, m: the middle of the 1.2–1.3 m range the crate squeeze needs.
+pub const DEFAULT_ARM_SEPARATION: f64 = 1.25;
+
+/// The bottle crate: a European beverage crate footprint of 0.40 × 0.30 m, 0.28 m tall, 1.5 kg
+/// (the footprint of the standard European crate, e.g. de.wikipedia "Getränkekiste"; height and
+/// mass are not published, so a choice within a typical 0.27–0.32 m, 1.5–2.5 kg:
+/// the light end, since the plates hold it by friction alone).
+/// Its long side lies along y, between the plates.
+pub const CRATE_SIZE: [f64; 3] = [0.30, 0.40, 0.28];
+pub const CRATE_MASS: f64 = 1.5;
+/// Where the crate is picked (x forward of the bases) and placed, m. The recorded picks are
+/// at x ≈ 0.55 m (the authors' SIMPLe crate recordings).
+pub const CRATE_PICK_X: f64 = 0.55;
+pub const CRATE_PLACE_X: f64 = 0.25;
+/// Footprint of the raised support in `crate_high` along x and y, m: narrower than the crate,
+/// so that the plates reach its sides and the crate placed at `CRATE_PLACE_X` lands clear of
+/// the support even when it tilts in the grasp (its near edge is 9 cm beyond the placed crate).
+pub const CRATE_SUPPORT_SIZE: [f64; 2] = [0.12, 0.28];
+/// Height of the raised support in `crate_high`, m.
+pub const CRATE_SUPPORT_HEIGHT: f64 = 0.12;
+
+/// The hand-over scene uses a narrower base separation than the crate scenes, so that both
+/// grippers reach the centre line comfortably: 1.0 m, as franka_ros' dual-arm example.
+pub const HANDOVER_ARM_SEPARATION: f64 = 1.0;
+/// The hand-over box: a 3 cm cube, 0.1 kg, leaving 2.5 cm on either side within the
+/// gripper's 8 cm opening: room for the placing error of one arm plus the static error of the
+/// other (each about 1 cm at 600 N/m against the joints' friction).
+pub const HANDOVER_BOX_SIZE: f64 = 0.03;
+
+impl SceneParams {
+    /// Arms and table only.
+    pub fn dual_panda() -> SceneParams {
+        SceneParams {
+            name: "dual_panda".to_owned(),
+            arm_separation: DEFAULT_ARM_SEPARATION,
+            end_effector: EndEffector::Plate,
+            table_height: 0.8,
+            table_x: [-0.3, 1.0],
+            table_width: 2.4,
+            objects: Vec::new(),
+            fixtures: Vec::new(),
+            targets: Vec::new(),
+            timestep: 0.001,
+        }
+    }
+
+    /// Crate picking (paper §V-A and §V-B): the crate on the table between the plates.
+    pub fn crate_scene() -> SceneParams {
+        let h = CRATE_SIZE[2];
+        SceneParams {
+            name: "crate".to_owned(),
+            objects: vec![crate_box([CRATE_PICK_X, 0.0, h / 2.0])],
+            targets: vec![crate_place_target()],
+            ..SceneParams::dual_panda()
+        }
+    }
+
+    /// Crate picking with the crate on a raised support (paper §V-B, Fig. 8).
+    pub fn crate_high() -> SceneParams {
+        let h = CRATE_SIZE[2];
+        let s = CRATE_SUPPORT_HEIGHT;
+        SceneParams {
+            name: "crate_high".to_owned(),
+            objects: vec![crate_box([CRATE_PICK_X, 0.0, s + h / 2.0])],
+            fixtures: vec![Fixture {
+                name: "crate_support".to_owned(),
+                size: [CRATE_SUPPORT_SIZE[0], CRATE_SUPPORT_SIZE[1], s],
+                pos: [CRATE_PICK_X, 0.0, s / 2.0],
+            }],
+            targets: vec![crate_place_target()],
+            ..SceneParams::dual_panda()
+        }
+    }
+
+    /// Object hand-over (paper §V-C): a box in front of the right arm, a place pose on the
+    /// centre line, and a final place pose in front of the left arm.
+    pub fn handover() -> SceneParams {
+        let b = HANDOVER_BOX_SIZE;
+        let y = HANDOVER_ARM_SEPARATION / 2.0 - 0.15;
+        let marker = [b / 2.0 + 0.005, b / 2.0 + 0.005, 0.002];
+        SceneParams {
+            name: "handover".to_owned(),
+            arm_separation: HANDOVER_ARM_SEPARATION,
+            end_effector: EndEffector::Gripper,
+            objects: vec![FreeBox {
+                name: "box".to_owned(),
+                size: [b, b, b],
+                mass: 0.1,
+                pos: [0.45, y, b / 2.0],
+                friction: 1.0,
+                rgba: [0.85, 0.35, 0.2, 1.0],
+            }],
+            targets: vec![
+                Target {
+                    name: "box_handover".to_owned(),
+                    pos: [0.45, 0.0, b / 2.0],
+                    half_size: marker,
+                },
+                Target {
+                    name: "box_place".to_owned(),
+                    pos: [0.45, -y, b / 2.0],
+                    half_size: marker,
+                },
+            ],
+            ..SceneParams::dual_panda()
+        }
+    }
+
+    /// The scenes committed under `models/`.
+    pub fn all() -> Vec<SceneParams> {
+        vec![
+            SceneParams::dual_panda(),
+            SceneParams::crate_scene(),
+            SceneParams::crate_high(),
+            SceneParams::handover(),
+        ]
+    }
+
+    /// Base position of an arm in the world frame, m.
+    pub fn base_pos(&self, side: Side) -> [f64; 3] {
+        [0.0, side.y_sign() * self.arm_separation / 2.0, 0.0]
+    }
+
+    /// The MJCF text of this scene.
+    pub fn to_mjcf(&self) -> String {
+        super::world::scene_xml(self)
+    }
+}
+
+fn crate_box(pos: [f64; 3]) -> FreeBox {
+    FreeBox {
+        name: "crate".to_owned(),
+        size: CRATE_SIZE,
+        mass: CRATE_MASS,
+        pos,
+        friction: 1.0,
+        rgba: [0.15, 0.45, 0.25, 1.0],
+    }
+}
+
+fn crate_place_target() -> Target {
+    Target {
+        name: "crate_place".to_owned(),
+        pos: [CRATE_PLACE_X, 0.0, CRATE_SIZE[2] / 2.0],
+        half_size: [CRATE_SIZE[0] / 2.0, CRATE_SIZE[1] / 2.0, 0.002],
+    }
+}
