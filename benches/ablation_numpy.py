@@ -1,4 +1,4 @@
-"""A plain numpy version of the 200 x 200 rollout ablation (rollouts.rs), for the speed ratio.
+"""A plain numpy version of the 200 x 200 rollout ablation (`experiment::rollouts`), for the speed ratio.
 
 Same algorithm: per step, cost_i = |x - p_i|/lambda_x (+ min(|t_i - t_b|/lambda_t, cap) with the
 time belief), the least-cost node's label is the goal, t_b <- the goal's time, the attractor is

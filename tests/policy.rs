@@ -36,7 +36,6 @@ fn random_demo<const D: usize>(rng: &mut SplitMix, n: usize) -> (Vec<[f64; D]>, 
 
 fn check<const D: usize>(seed: u64, cases: usize) {
     let mut rng = SplitMix(seed);
-    let mut compared = 0;
     for case in 0..cases {
         let n = 1 + (rng.next_u64() % 400) as usize;
         let (points, times) = random_demo::<D>(&mut rng, n);
@@ -88,10 +87,8 @@ fn check<const D: usize>(seed: u64, cases: usize) {
                 fast, slow,
                 "case {case} query {q}: {state:?} {kernel:?} n = {n}, x = {x:?}, t_b = {t_b}"
             );
-            compared += 1;
         }
     }
-    assert_eq!(compared, cases * 50);
 }
 
 #[test]

@@ -136,6 +136,10 @@ fn a_killed_run_resumes_to_the_same_bytes() {
         !killed.join("rollouts/summary.csv").exists(),
         "the run finished before it was killed"
     );
+    // A file that an earlier run left in a study's folder does not survive the rerun: each
+    // study's folder is replaced as a whole.
+    std::fs::create_dir_all(killed.join("controller_checks")).unwrap();
+    std::fs::write(killed.join("controller_checks/stale_check.csv"), "old").unwrap();
     reproduce(&killed, &["--jobs", "1", "--resume"]);
     assert_same(&full, &killed);
     // No temporary file is left anywhere.

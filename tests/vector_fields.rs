@@ -35,8 +35,15 @@ fn gp_fades_away_from_the_data_while_the_ggp_keeps_pointing_back() {
             "GGP at {:?}",
             &ggp.samples[i][..2]
         );
-        // and its uncertainty is large there
-        assert!(ggp.samples[i][4] > 0.9);
+        // and its uncertainty is the kernel's distance to the nearest node: for the pose-only
+        // GGP with the negative-exponential kernel, σ = 1 − exp(−d / λ_x) (eq. 6).
+        let expected = 1.0 - (-dist(&ggp.samples[i]) / params.ggp.lambda_pose).exp();
+        assert!(
+            (ggp.samples[i][4] - expected).abs() < 1e-9,
+            "σ {} at distance {} (expected {expected})",
+            ggp.samples[i][4],
+            dist(&ggp.samples[i])
+        );
     }
 }
 

@@ -27,6 +27,7 @@ pub struct Cli {
     command: Command,
 }
 
+/// The top-level subcommands of `simple`.
 #[derive(Subcommand, Debug)]
 pub enum Command {
     /// Inspect MJCF models: load, summarise, forward kinematics.
@@ -150,6 +151,7 @@ pub enum Command {
     },
 }
 
+/// The subcommands of `simple model`.
 #[derive(Subcommand, Debug)]
 pub enum ModelCommand {
     /// Load a model and print a one-screen summary: sizes (nq, nv, nu, nbody), time step,

@@ -87,14 +87,18 @@ fn arm_handles(model: &Model, side: Side) -> Result<ArmHandles, CliError> {
 /// Frames of one arm reported by `model fk`.
 #[derive(Debug, serde::Serialize)]
 pub struct ArmFrames {
+    /// The flange frame (Franka's, 0.107 m past joint 7).
     pub flange: Pose,
+    /// The tool centre point of the mounted end-effector.
     pub ee: Pose,
 }
 
 /// Output of `model fk`: the frames in the arm's base frame and in the world frame.
 #[derive(Debug, serde::Serialize)]
 pub struct FkReport {
+    /// Relative to the arm's link 0, comparable with Franka's published kinematics.
     pub base: ArmFrames,
+    /// In the world frame of the scene.
     pub world: ArmFrames,
 }
 
@@ -156,20 +160,26 @@ fn engine(e: crate::mujoco::MjError) -> CliError {
 /// One arm in `model info`.
 #[derive(Debug, serde::Serialize)]
 pub struct ArmInfo {
+    /// `left` or `right`.
     pub side: &'static str,
     /// Mass of everything carried by the arm (links 0–7 and end-effector), kg.
     pub total_mass_kg: f64,
     /// Mass of links 0–7 only, kg.
     pub links_mass_kg: f64,
+    /// [min, max] of joints 1–7, rad; ±∞ for an unlimited joint.
     pub joint_range_rad: Vec<[f64; 2]>,
+    /// Upper control bound of motors 1–7 (torque motors with unit gear, so Nm); ∞ if unbounded.
     pub torque_limit_nm: Vec<f64>,
+    /// Whether the arm has a gripper actuator.
     pub has_gripper: bool,
 }
 
 /// A free object in `model info`.
 #[derive(Debug, serde::Serialize)]
 pub struct ObjectInfo {
+    /// Name of the object's body.
     pub name: String,
+    /// Mass of that body alone, kg.
     pub mass_kg: f64,
     /// Initial position in the world frame, m.
     pub pos_m: [f64; 3],
@@ -178,14 +188,20 @@ pub struct ObjectInfo {
 /// A target site (a place pose) in `model info`.
 #[derive(Debug, serde::Serialize)]
 pub struct TargetInfo {
+    /// Site name.
     pub name: String,
+    /// Position in the world frame, m.
     pub pos_m: [f64; 3],
 }
 
+/// Output of `model info`.
 #[derive(Debug, serde::Serialize)]
 pub struct ModelInfo {
+    /// The arms found, left first.
     pub arms: Vec<ArmInfo>,
+    /// Bodies on a free joint.
     pub objects: Vec<ObjectInfo>,
+    /// Sites fixed to the world body.
     pub targets: Vec<TargetInfo>,
 }
 

@@ -32,7 +32,9 @@ pub struct ArmTorque {
 /// Controller for `n` arms (1 or 2) sharing one set of parameters.
 #[derive(Debug, Clone)]
 pub struct Controller {
+    /// The per-arm law's parameters, the same for every arm.
     pub params: ImpedanceParams,
+    /// The dual-arm coupling (eq. 16–17); a zero stiffness turns it off.
     pub coupling: CouplingParams,
     /// Control period, s.
     pub dt: f64,
@@ -40,6 +42,7 @@ pub struct Controller {
 }
 
 impl Controller {
+    /// A controller for `arms` arms with control period `dt`, s.
     pub fn new(arms: usize, params: ImpedanceParams, coupling: CouplingParams, dt: f64) -> Self {
         Controller {
             params,

@@ -1,4 +1,4 @@
-//! The per-arm 6-D Cartesian impedance law (paper eq. 8):
+//! The per-arm 6-D Cartesian impedance law (paper eq. 7):
 //! τ = Jᵀ (K Δx − D ẋ) + τ_null + τ_joint-limits + qfrc_bias,
 //! with K saturated (eq. 14) and regulated (eq. 15), Δx saturated (eq. 9), and the posture
 //! spring projected into the dynamically consistent nullspace.
@@ -20,7 +20,10 @@ pub enum DampingDesign {
     Paper,
     /// Critical damping with respect to the Cartesian inertia Λ, by the factorization design,
     /// with damping ratio `zeta`. Translation and rotation use the diagonal blocks of Λ.
-    InertiaAware { zeta: f64 },
+    InertiaAware {
+        /// Damping ratio, dimensionless (1: critical).
+        zeta: f64,
+    },
 }
 
 /// The joint posture spring–damper acting in the nullspace of the task.
@@ -44,9 +47,14 @@ impl Default for NullspaceParams {
 /// Everything the per-arm law needs besides the state and the command.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct ImpedanceParams {
+    /// Speed and force bounds that saturate Δx (eq. 9) and K (eq. 14).
     pub limits: SafetyLimits,
+    /// How D follows from K: the paper's design by default.
     pub damping: DampingDesign,
+    /// The posture spring in the nullspace.
     pub nullspace: NullspaceParams,
+    /// Torque and torque-rate limits (applied by the controller) and the repulsion from the
+    /// position limits (added here).
     pub joints: JointLimits,
 }
 
@@ -64,13 +72,16 @@ impl Default for ImpedanceParams {
 /// Impedance control, or kinesthetic teaching (K = D = 0, gravity compensation only).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 pub enum Mode {
+    /// The full law: the arm is pulled to the attractor.
     Impedance,
+    /// Gravity compensation only, so that the teacher can move the arm freely.
     Teaching,
 }
 
 /// What the policy asks of one arm at this step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ArmCommand {
+    /// Impedance or teaching.
     pub mode: Mode,
     /// Attractor position, world frame, m.
     pub goal_pos: Vector3<f64>,
@@ -118,8 +129,9 @@ pub struct ArmOutput {
     pub wrench: Vector6<f64>,
     /// The displacement after saturation, [m; rad].
     pub displacement: Vector6<f64>,
-    /// The stiffness in effect (after saturation and regulation).
+    /// The translational stiffness in effect (after saturation and regulation), N/m.
     pub stiffness_linear: Matrix3<f64>,
+    /// The rotational stiffness in effect, Nm/rad.
     pub stiffness_angular: Matrix3<f64>,
 }
 

@@ -70,6 +70,7 @@ pub struct TorqueRateLimiter {
 }
 
 impl TorqueRateLimiter {
+    /// A limiter with no previous torque: the first request passes unchanged.
     pub fn new() -> TorqueRateLimiter {
         TorqueRateLimiter { last: None }
     }

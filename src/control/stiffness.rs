@@ -41,7 +41,9 @@ impl BlockLimits {
 /// Safety limits of one arm, or of the coupling between two arms.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct SafetyLimits {
+    /// Translation: m/s and N.
     pub linear: BlockLimits,
+    /// Rotation: rad/s and Nm.
     pub angular: BlockLimits,
 }
 
@@ -49,8 +51,11 @@ pub struct SafetyLimits {
 /// the displacement saturated at 0.05 m, 30 Nm/rad with 0.15 rad. This is 30 N at
 /// √600·0.05/2 ≈ 0.61 m/s and 4.5 Nm at √30·0.15/2 ≈ 0.41 rad/s.
 pub const PAPER_STIFFNESS_LINEAR: f64 = 600.0;
+/// Rotational stiffness, Nm/rad (paper §V): see [`PAPER_STIFFNESS_LINEAR`].
 pub const PAPER_STIFFNESS_ANGULAR: f64 = 30.0;
+/// Saturation of the attractor distance, m (paper §V).
 pub const PAPER_DISPLACEMENT_LINEAR: f64 = 0.05;
+/// Saturation of the rotation delta, rad (paper §V).
 pub const PAPER_DISPLACEMENT_ANGULAR: f64 = 0.15;
 /// (linear N/m, angular Nm/rad).
 pub const PAPER_STIFFNESS: (f64, f64) = (PAPER_STIFFNESS_LINEAR, PAPER_STIFFNESS_ANGULAR);

@@ -12,7 +12,7 @@ use crate::robot::{RobotError, Side};
 /// The authors' grasp threshold, m (their gripper interface grasps below 0.07 m).
 pub const GRASP_BELOW_M: f64 = 0.07;
 
-/// What a [`Session::run_with`] hook asks for after a control step.
+/// What a [`Session::run_with`](super::Session::run_with) hook asks for after a control step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Flow {
     /// End as usual: when every policy has finished and the teacher's script is over, or at

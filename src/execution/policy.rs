@@ -11,17 +11,21 @@ use crate::policy::{ArmDemo, Ggp, GgpError, GgpParams};
 pub struct PolicyOut {
     /// The attractor, world frame, m.
     pub goal_world: Vector3<f64>,
+    /// The attractor's orientation (w, x, y, z), world frame: the label's recorded one.
     pub goal_rot_world: UnitQuaternion<f64>,
-    /// Gripper width, m.
+    /// Gripper width, m: the label's recorded width, 0 if the demonstration has none.
     pub gripper: f64,
+    /// The GGP's uncertainty σ ∈ [0, 1] at the end-effector.
     pub sigma: f64,
     /// Eq. 15's stiffness factor.
     pub beta: f64,
     /// The time belief after this update, s.
     pub time_belief: f64,
+    /// The selected (most correlated) node.
     pub node: usize,
 }
 
+/// One arm's policy and its time belief, which persists between updates.
 #[derive(Debug, Clone)]
 pub struct ArmPolicy {
     demo: ArmDemo,
@@ -64,6 +68,7 @@ impl ArmPolicy {
         Ok(p)
     }
 
+    /// The demonstration, in the arm's base frame.
     pub fn demo(&self) -> &ArmDemo {
         &self.demo
     }
@@ -78,10 +83,12 @@ impl ArmPolicy {
         (p.coords, self.base.rotation * q)
     }
 
+    /// The demonstration's first pose, world frame: where execution starts.
     pub fn start_pose_world(&self) -> (Vector3<f64>, UnitQuaternion<f64>) {
         self.pose_world(0)
     }
 
+    /// The demonstration's last pose, world frame: the goal.
     pub fn end_pose_world(&self) -> (Vector3<f64>, UnitQuaternion<f64>) {
         self.pose_world(self.demo.len() - 1)
     }
@@ -111,6 +118,7 @@ impl ArmPolicy {
         self.last
     }
 
+    /// The output of the last update (before any, the start pose with β = 1).
     pub fn last(&self) -> &PolicyOut {
         &self.last
     }

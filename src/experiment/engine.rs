@@ -292,12 +292,18 @@ fn finish(
         let Some(fragments) = fragments else {
             continue;
         };
-        let summary =
-            b.finish(fragments, &out.join(b.name()))
+        // The study's folder is replaced as a whole: no file of an earlier run stays beside
+        // the new ones, and a failure leaves the earlier folder as it was.
+        let mut summary = StudySummary::default();
+        crate::io::replace_dir(&out.join(b.name()), |dir| -> Result<(), EngineError> {
+            summary = b
+                .finish(fragments, dir)
                 .map_err(|source| EngineError::Finish {
                     study: b.name(),
                     source,
                 })?;
+            Ok(())
+        })?;
         finished.push(b.name());
         summaries.push((b.name(), summary));
     }

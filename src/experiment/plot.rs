@@ -52,10 +52,15 @@ pub enum FigureError {
 /// An RGB colour.
 pub type Rgb = (u8, u8, u8);
 
+/// Red, darkened so that thin lines stay legible on white.
 pub const RED: Rgb = (200, 30, 30);
+/// Near-black rather than pure black, so that it stays distinct from the axes.
 pub const BLACK: Rgb = (20, 20, 20);
+/// Blue, the second colour beside [`RED`].
 pub const BLUE: Rgb = (30, 90, 200);
+/// Green, the third colour.
 pub const GREEN: Rgb = (20, 150, 60);
+/// Grey, for uncertainty bands and de-emphasised layers.
 pub const GREY: Rgb = (150, 150, 150);
 
 /// One thing drawn in a panel.
@@ -63,29 +68,44 @@ pub const GREY: Rgb = (150, 150, 150);
 pub enum Layer {
     /// A polyline; `dashed` draws it as short segments.
     Line {
+        /// Vertices in data coordinates, in drawing order.
         points: Vec<(f64, f64)>,
+        /// Stroke colour.
         color: Rgb,
+        /// Stroke width, px.
         width: u32,
+        /// Draw every other segment between consecutive points only.
         dashed: bool,
+        /// Legend entry; `None` keeps the layer out of the legend.
         label: Option<String>,
     },
     /// Dots of radius `size` px.
     Points {
+        /// Centres in data coordinates.
         points: Vec<(f64, f64)>,
+        /// Fill colour.
         color: Rgb,
+        /// Radius, px.
         size: u32,
+        /// Legend entry; `None` keeps the layer out of the legend.
         label: Option<String>,
     },
     /// A filled band between `lower` and `upper` over the same abscissae.
     Band {
+        /// Abscissae, shared by both edges.
         x: Vec<f64>,
+        /// Lower edge, one value per abscissa.
         lower: Vec<f64>,
+        /// Upper edge, one value per abscissa.
         upper: Vec<f64>,
+        /// Fill colour, drawn at 25 % opacity.
         color: Rgb,
     },
     /// Arrows from (x, y) along (u, v), already scaled to data units.
     Arrows {
+        /// (x, y, u, v): tail and displacement, data units.
         arrows: Vec<(f64, f64, f64, f64)>,
+        /// Stroke colour.
         color: Rgb,
     },
 }
@@ -93,19 +113,28 @@ pub enum Layer {
 /// A panel: title, axis labels, ranges, layers.
 #[derive(Debug, Clone)]
 pub struct Panel {
+    /// Caption above the panel.
     pub title: String,
+    /// Abscissa label, with its unit.
     pub x_label: String,
+    /// Ordinate label, with its unit.
     pub y_label: String,
+    /// (min, max) of the abscissa, data units.
     pub x_range: (f64, f64),
+    /// (min, max) of the ordinate, data units.
     pub y_range: (f64, f64),
+    /// What is drawn, bottom layer first.
     pub layers: Vec<Layer>,
 }
 
 /// A grid of panels.
 #[derive(Debug, Clone)]
 pub struct Figure {
+    /// Panels per row; rows are added as needed.
     pub columns: usize,
+    /// (width, height) of one panel, px.
     pub panel_size: (u32, u32),
+    /// The panels, row by row.
     pub panels: Vec<Panel>,
 }
 

@@ -16,7 +16,9 @@ use crate::policy::{letters, Demonstration, Ggp, GgpParams, StateKind};
 /// Parameters of the fields.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct FieldParams {
+    /// Kernel and length scales of the GGP fields; the state is set per field.
     pub ggp: GgpParams,
+    /// The GP baseline of Fig. 3.
     pub gp: GpParams,
     /// Grid points per axis.
     pub grid: usize,
@@ -24,6 +26,7 @@ pub struct FieldParams {
     pub margin: f64,
     /// Time beliefs for Fig. 5, as fractions of the demonstration's duration.
     pub time_beliefs: Vec<f64>,
+    /// The run's seed, recorded in the manifest; the fields draw no random numbers.
     pub seed: u64,
 }
 
@@ -43,7 +46,7 @@ impl Default for FieldParams {
 /// One sampled field.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Field {
-    /// gp, ggp, or ggp_tb_<fraction>.
+    /// `gp`, `ggp`, or `ggp_tb_<fraction>`.
     pub name: String,
     /// Time belief, s (None for fields without one).
     pub t_b: Option<f64>,

@@ -250,6 +250,7 @@ impl<'m> Data<'m> {
     pub fn qpos(&self) -> &[f64] {
         self.array(self.raw().qpos, self.model.nq())
     }
+    /// Joint positions (nq), writable; call `forward` before reading derived quantities.
     pub fn qpos_mut(&mut self) -> &mut [f64] {
         let (p, n) = (self.raw().qpos, self.model.nq());
         self.array_mut(p, n)
@@ -258,6 +259,7 @@ impl<'m> Data<'m> {
     pub fn qvel(&self) -> &[f64] {
         self.array(self.raw().qvel, self.model.nv())
     }
+    /// Joint velocities (nv), writable.
     pub fn qvel_mut(&mut self) -> &mut [f64] {
         let (p, n) = (self.raw().qvel, self.model.nv());
         self.array_mut(p, n)
@@ -267,6 +269,7 @@ impl<'m> Data<'m> {
     pub fn qacc_warmstart(&self) -> &[f64] {
         self.array(self.raw().qacc_warmstart, self.model.nv())
     }
+    /// The solver's warm start (nv), writable, to restore a saved state exactly.
     pub fn qacc_warmstart_mut(&mut self) -> &mut [f64] {
         let (p, n) = (self.raw().qacc_warmstart, self.model.nv());
         self.array_mut(p, n)
@@ -279,6 +282,7 @@ impl<'m> Data<'m> {
     pub fn ctrl(&self) -> &[f64] {
         self.array(self.raw().ctrl, self.model.nu())
     }
+    /// Actuator controls (nu), writable; read by the next step.
     pub fn ctrl_mut(&mut self) -> &mut [f64] {
         let (p, n) = (self.raw().ctrl, self.model.nu());
         self.array_mut(p, n)
@@ -303,6 +307,7 @@ impl<'m> Data<'m> {
     pub fn qfrc_applied(&self) -> &[f64] {
         self.array(self.raw().qfrc_applied, self.model.nv())
     }
+    /// Applied generalised forces (nv), writable; they persist until overwritten.
     pub fn qfrc_applied_mut(&mut self) -> &mut [f64] {
         let (p, n) = (self.raw().qfrc_applied, self.model.nv());
         self.array_mut(p, n)
@@ -312,6 +317,8 @@ impl<'m> Data<'m> {
     pub fn xfrc_applied(&self) -> &[f64] {
         self.array(self.raw().xfrc_applied, 6 * self.model.nbody())
     }
+    /// Applied Cartesian wrenches (nbody × 6, as [`Self::xfrc_applied`]), writable; they
+    /// persist until overwritten.
     pub fn xfrc_applied_mut(&mut self) -> &mut [f64] {
         let (p, n) = (self.raw().xfrc_applied, 6 * self.model.nbody());
         self.array_mut(p, n)

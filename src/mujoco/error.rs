@@ -27,26 +27,44 @@ pub enum MjError {
         "MuJoCo library version {library} does not match the header version {header} this \
          program was built against; install Debian's libmujoco-dev 2.2.2 and rebuild"
     )]
-    VersionMismatch { library: i32, header: i32 },
+    VersionMismatch {
+        /// `mj_version()` of the loaded library (222 for 2.2.2).
+        library: i32,
+        /// `mjVERSION_HEADER` of the headers the bindings were generated from.
+        header: i32,
+    },
     /// The XML could not be parsed or compiled; `message` is MuJoCo's, with the line number.
     #[error("cannot load model {source_name}: {message}")]
     Load {
+        /// The file path, or a label for XML given as a string.
         source_name: String,
+        /// MuJoCo's compiler message.
         message: String,
     },
     /// A name look-up found nothing; MuJoCo would have returned -1.
     #[error("the model has no {kind} named {name:?}")]
-    UnknownName { kind: ObjKind, name: String },
+    UnknownName {
+        /// What kind of object was looked up.
+        kind: ObjKind,
+        /// The name that was not found.
+        name: String,
+    },
     /// An id that does not index into this model (for example one taken from another model).
     #[error("{kind} id {id} is out of range: the model has {count}")]
     BadId {
+        /// What kind of object the id was meant for.
         kind: ObjKind,
+        /// The id given.
         id: usize,
+        /// How many objects of that kind the model has.
         count: usize,
     },
     /// `mju_error` was raised inside MuJoCo (for example a stack overflow during a step).
     #[error("MuJoCo error: {message}")]
-    Engine { message: String },
+    Engine {
+        /// The text MuJoCo passed to `mju_error`.
+        message: String,
+    },
     /// MuJoCo found NaN, Inf or a huge value in the state or the controls. In 2.2.2 it then
     /// resets the data (or zeroes the controls) and carries on silently; we stop the run instead.
     #[error(
@@ -54,18 +72,28 @@ pub enum MjError {
          data, so this run is abandoned"
     )]
     Unstable {
+        /// Simulation time when the warning was raised, s.
         time: f64,
+        /// Which of the [`Warning::RESETTING`] warnings fired.
         warning: Warning,
+        /// MuJoCo's `lastinfo` for it: the index of the offending `qpos`/`qvel`/`qacc`/`ctrl`
+        /// entry.
         index: i32,
     },
     /// An earlier call on this `Data` failed; its contents cannot be trusted until `reset`.
     #[error("this simulation state failed earlier ({reason}) and must be reset before use")]
-    Poisoned { reason: String },
+    Poisoned {
+        /// The earlier error, as text.
+        reason: String,
+    },
     /// A caller-provided buffer has the wrong length.
     #[error("{what}: buffer has length {got}, expected {expected}")]
     SizeMismatch {
+        /// Which buffer (the name of the call or field).
         what: &'static str,
+        /// The length the model requires.
         expected: usize,
+        /// The length given.
         got: usize,
     },
     /// Input that MuJoCo cannot take (an interior NUL in a name, a non-UTF-8 path, ...).
@@ -76,11 +104,17 @@ pub enum MjError {
 /// Kinds of named model objects that the wrapper looks up.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum ObjKind {
+    /// `mjOBJ_BODY`.
     Body,
+    /// `mjOBJ_JOINT`.
     Joint,
+    /// `mjOBJ_GEOM`.
     Geom,
+    /// `mjOBJ_SITE`.
     Site,
+    /// `mjOBJ_ACTUATOR`.
     Actuator,
+    /// `mjOBJ_KEY`: a keyframe.
     Key,
 }
 
@@ -114,17 +148,26 @@ impl fmt::Display for ObjKind {
 /// MuJoCo's warning kinds (`mjtWarning`), counted per `Data` in `d->warning`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Warning {
+    /// `mjWARN_INERTIA`: a (near) singular inertia matrix.
     Inertia,
+    /// `mjWARN_CONTACTFULL`: more contacts than `nconmax`.
     ContactFull,
+    /// `mjWARN_CNSTRFULL`: more constraints than `njmax`.
     ConstraintFull,
+    /// `mjWARN_VGEOMFULL`: more visual geoms than the scene holds.
     VisualGeomFull,
+    /// `mjWARN_BADQPOS`: NaN, Inf or a huge value in `qpos`; MuJoCo resets the data.
     BadQpos,
+    /// `mjWARN_BADQVEL`: the same in `qvel`; MuJoCo resets the data.
     BadQvel,
+    /// `mjWARN_BADQACC`: the same in `qacc`; MuJoCo resets the data.
     BadQacc,
+    /// `mjWARN_BADCTRL`: the same in `ctrl`; MuJoCo zeroes the controls.
     BadCtrl,
 }
 
 impl Warning {
+    /// Every kind, in `mjtWarning` order.
     pub const ALL: [Warning; 8] = [
         Warning::Inertia,
         Warning::ContactFull,

@@ -71,8 +71,11 @@ typed_id!(
 /// Numerical integrator (`mjtIntegrator`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Integrator {
+    /// `mjINT_EULER`: semi-implicit Euler, MuJoCo's default.
     Euler,
+    /// `mjINT_RK4`: fourth-order Runge-Kutta.
     Rk4,
+    /// `mjINT_IMPLICIT`: implicit in velocity.
     Implicit,
 }
 
@@ -89,9 +92,13 @@ impl std::fmt::Display for Integrator {
 /// Joint type (`mjtJoint`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum JointType {
+    /// `mjJNT_FREE`: six degrees of freedom, qpos is position then quaternion (w, x, y, z).
     Free,
+    /// `mjJNT_BALL`: three rotational degrees of freedom, qpos is a quaternion (w, x, y, z).
     Ball,
+    /// `mjJNT_SLIDE`: one translational degree of freedom, m.
     Slide,
+    /// `mjJNT_HINGE`: one rotational degree of freedom, rad.
     Hinge,
 }
 
@@ -108,7 +115,7 @@ pub struct Model {
 unsafe impl Send for Model {}
 // SAFETY: see `Send` above: `&Model` gives read-only access, and MuJoCo never mutates a model
 // through the const pointers it receives (checked: parallel stepping of two Data from one Model
-// is bit-identical to serial stepping, tests/threads.rs).
+// is bit-identical to serial stepping, tests/mujoco_threads.rs).
 unsafe impl Sync for Model {}
 
 impl Drop for Model {
@@ -345,21 +352,27 @@ impl Model {
             .collect()
     }
 
+    /// The body named `name`.
     pub fn body(&self, name: &str) -> Result<BodyId, MjError> {
         self.id(ObjKind::Body, name).map(BodyId)
     }
+    /// The joint named `name`.
     pub fn joint(&self, name: &str) -> Result<JointId, MjError> {
         self.id(ObjKind::Joint, name).map(JointId)
     }
+    /// The geom named `name`.
     pub fn geom(&self, name: &str) -> Result<GeomId, MjError> {
         self.id(ObjKind::Geom, name).map(GeomId)
     }
+    /// The site named `name`.
     pub fn site(&self, name: &str) -> Result<SiteId, MjError> {
         self.id(ObjKind::Site, name).map(SiteId)
     }
+    /// The actuator named `name`.
     pub fn actuator(&self, name: &str) -> Result<ActuatorId, MjError> {
         self.id(ObjKind::Actuator, name).map(ActuatorId)
     }
+    /// The keyframe named `name`.
     pub fn key(&self, name: &str) -> Result<KeyId, MjError> {
         self.id(ObjKind::Key, name).map(KeyId)
     }

@@ -1,7 +1,7 @@
 //! Demonstrations: timestamps, positions (2-D or 3-D), and optionally orientations and gripper
 //! widths. The label of sample i is sample i + 1 (the next sample); the last is its own label.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// A recorded or synthetic demonstration.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -20,13 +20,36 @@ pub struct Demonstration<const D: usize> {
 /// Problems reading or using a demonstration.
 #[derive(Debug, thiserror::Error)]
 pub enum DemoError {
+    /// The file cannot be read or written.
     #[error("{path}: {source}")]
     Io {
-        path: String,
+        /// The file.
+        path: PathBuf,
+        /// What the operating system said.
+        #[source]
         source: std::io::Error,
     },
-    #[error("{path}: {message}")]
-    Format { path: String, message: String },
+    /// The file is not a demonstration of the expected form.
+    #[error("{path}: {}{problem}", line.map_or(String::new(), |l| format!("line {l}: ")))]
+    Format {
+        /// The file.
+        path: PathBuf,
+        /// The line of a text file, 1-based, if the problem is on one.
+        line: Option<usize>,
+        /// What is wrong.
+        problem: String,
+    },
+}
+
+impl DemoError {
+    /// A format problem of `path`, on `line` if given.
+    pub fn format(path: &Path, line: Option<usize>, problem: impl Into<String>) -> DemoError {
+        DemoError::Format {
+            path: path.to_owned(),
+            line,
+            problem: problem.into(),
+        }
+    }
 }
 
 /// A demonstration as serde sees it: positions as rows of any length (serde has no
@@ -97,10 +120,12 @@ impl<const D: usize> Demonstration<D> {
         }
     }
 
+    /// Number of samples.
     pub fn len(&self) -> usize {
         self.positions.len()
     }
 
+    /// Whether there are no samples.
     pub fn is_empty(&self) -> bool {
         self.positions.is_empty()
     }
@@ -162,22 +187,21 @@ impl<const D: usize> Demonstration<D> {
     /// optionally with unit suffixes (`x_m`). Other columns are ignored. Timestamps must be
     /// finite and non-decreasing.
     pub fn read_csv(path: &Path) -> Result<Demonstration<D>, DemoError> {
-        let name = path.display().to_string();
-        let format = |message: String| DemoError::Format {
-            path: name.clone(),
-            message,
-        };
+        let format = |line: Option<usize>, problem: String| DemoError::format(path, line, problem);
         let mut reader = csv::ReaderBuilder::new()
             .trim(csv::Trim::All)
             .from_path(path)
             .map_err(|e| match e.into_kind() {
                 csv::ErrorKind::Io(source) => DemoError::Io {
-                    path: name.clone(),
+                    path: path.to_owned(),
                     source,
                 },
-                other => format(format!("{other:?}")),
+                other => format(None, format!("{other:?}")),
             })?;
-        let headers = reader.headers().map_err(|e| format(e.to_string()))?.clone();
+        let headers = reader
+            .headers()
+            .map_err(|e| format(Some(1), e.to_string()))?
+            .clone();
         let column = |want: &str| {
             headers.iter().position(|h| {
                 let h = h.to_ascii_lowercase();
@@ -186,29 +210,30 @@ impl<const D: usize> Demonstration<D> {
                         .is_some_and(|rest| rest.starts_with('_'))
             })
         };
-        let t_col = column("t").ok_or_else(|| format("no column `t`".to_owned()))?;
+        let t_col = column("t").ok_or_else(|| format(Some(1), "no column `t`".to_owned()))?;
         let mut axis_cols = [0usize; D];
         for (k, col) in axis_cols.iter_mut().enumerate() {
-            *col = column(AXES[k]).ok_or_else(|| format(format!("no column `{}`", AXES[k])))?;
+            *col = column(AXES[k])
+                .ok_or_else(|| format(Some(1), format!("no column `{}`", AXES[k])))?;
         }
         let mut demo = Demonstration::new(Vec::new(), Vec::new());
         for (row, record) in reader.records().enumerate() {
             let line = row + 2;
-            let record = record.map_err(|e| format(format!("line {line}: {e}")))?;
+            let record = record.map_err(|e| format(Some(line), e.to_string()))?;
             let field = |c: usize| -> Result<f64, DemoError> {
                 let text = record.get(c).unwrap_or("");
                 let v: f64 = text
                     .parse()
-                    .map_err(|_| format(format!("line {line}: {text:?} is not a number")))?;
+                    .map_err(|_| format(Some(line), format!("{text:?} is not a number")))?;
                 if v.is_finite() {
                     Ok(v)
                 } else {
-                    Err(format(format!("line {line}: {text:?} is not finite")))
+                    Err(format(Some(line), format!("{text:?} is not finite")))
                 }
             };
             let t = field(t_col)?;
             if demo.times.last().is_some_and(|&last| t < last) {
-                return Err(format(format!("line {line}: time goes backwards ({t} s)")));
+                return Err(format(Some(line), format!("time goes backwards ({t} s)")));
             }
             let mut p = [0.0; D];
             for k in 0..D {
@@ -219,6 +244,7 @@ impl<const D: usize> Demonstration<D> {
         }
         if demo.len() < 2 {
             return Err(format(
+                None,
                 "a demonstration needs at least two samples".to_owned(),
             ));
         }

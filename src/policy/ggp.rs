@@ -1,9 +1,9 @@
-//! The Graph Gaussian Process movement primitive (paper §III, eq. 5–7).
+//! The Graph Gaussian Process movement primitive (paper §III, eq. 3–6).
 //!
 //! The nodes are the demonstration's samples; the label of node i is sample i + 1 (the last
 //! node is its own label, the goal). The saturated kernel correlates a query only with its
 //! most correlated node, so the posterior mean is that node's label and σ = 1 − k_max
-//! (eq. 7 with a normalised kernel). Three states are supported: pose only, time only, and
+//! (eq. 6 with a normalised kernel). Three states are supported: pose only, time only, and
 //! pose + time belief, the last with the product kernel k_x · k_t.
 //!
 //! Queries are exact and fast: pose-only uses a k-d tree; time and pose + time exploit the
@@ -25,15 +25,17 @@ pub enum StateKind {
 }
 
 impl std::str::FromStr for StateKind {
-    type Err = String;
-    fn from_str(s: &str) -> Result<StateKind, String> {
+    type Err = super::kernel::UnknownChoice;
+    fn from_str(s: &str) -> Result<StateKind, Self::Err> {
         match s {
             "pose" | "pose_only" => Ok(StateKind::Pose),
             "time" | "time_only" => Ok(StateKind::Time),
             "pose_time" | "pose+time" => Ok(StateKind::PoseTime),
-            other => Err(format!(
-                "unknown state {other:?}: pose_only, time_only or pose_time"
-            )),
+            other => Err(super::kernel::UnknownChoice {
+                what: "state",
+                name: other.to_owned(),
+                expected: "pose_only, time_only or pose_time",
+            }),
         }
     }
 }
@@ -41,8 +43,11 @@ impl std::str::FromStr for StateKind {
 /// GGP hyper-parameters.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct GgpParams {
+    /// What the state is made of: pose + time for SIMPLe (paper §V).
     pub state: StateKind,
+    /// Kernel on position: the negative exponential (paper §V).
     pub kernel_pose: Kernel,
+    /// Kernel on time: the negative exponential (paper §V).
     pub kernel_time: Kernel,
     /// λ_x, in the demonstration's length unit (m on the robot): 0.05 (paper; authors' code).
     pub lambda_pose: f64,
@@ -76,18 +81,39 @@ impl Default for GgpParams {
 /// Why a GGP could not be built.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum GgpError {
+    /// No positions were given.
     #[error("a GGP needs at least one node")]
     Empty,
+    /// Positions and timestamps differ in number.
     #[error("{points} positions but {times} timestamps")]
-    SizeMismatch { points: usize, times: usize },
+    SizeMismatch {
+        /// Number of positions.
+        points: usize,
+        /// Number of timestamps.
+        times: usize,
+    },
+    /// A timestamp is NaN or infinite, or earlier than the one before it.
     #[error("timestamps must be finite and non-decreasing (sample {index})")]
-    BadTime { index: usize },
+    BadTime {
+        /// The offending sample.
+        index: usize,
+    },
+    /// A position has a NaN or infinite coordinate.
     #[error("position {index} is not finite")]
-    BadPosition { index: usize },
+    BadPosition {
+        /// The offending sample.
+        index: usize,
+    },
+    /// A length scale is zero, negative or not finite.
     #[error(
         "length scales must be positive and finite (λ_x = {lambda_pose}, λ_t = {lambda_time})"
     )]
-    BadLengthScale { lambda_pose: f64, lambda_time: f64 },
+    BadLengthScale {
+        /// λ_x as given.
+        lambda_pose: f64,
+        /// λ_t as given, s.
+        lambda_time: f64,
+    },
 }
 
 /// The result of one query.
@@ -113,6 +139,8 @@ pub struct Ggp<const D: usize> {
 }
 
 impl<const D: usize> Ggp<D> {
+    /// A GGP whose nodes are `points` at `times` (s), checked: finite, as many times as points,
+    /// times non-decreasing, positive length scales.
     pub fn new(
         points: Vec<[f64; D]>,
         times: Vec<f64>,
@@ -155,22 +183,27 @@ impl<const D: usize> Ggp<D> {
         })
     }
 
+    /// The hyper-parameters it was built with.
     pub fn params(&self) -> &GgpParams {
         &self.params
     }
 
+    /// Number of nodes.
     pub fn len(&self) -> usize {
         self.points.len()
     }
 
+    /// Always false: [`Ggp::new`] refuses an empty demonstration.
     pub fn is_empty(&self) -> bool {
         self.points.is_empty()
     }
 
+    /// The node positions, in the demonstration's length unit.
     pub fn points(&self) -> &[[f64; D]] {
         &self.points
     }
 
+    /// The node timestamps, s.
     pub fn times(&self) -> &[f64] {
         &self.times
     }

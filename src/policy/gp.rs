@@ -1,4 +1,4 @@
-//! The full Gaussian-process baseline (paper eq. 3–4) for the GP-vs-GGP comparison: a dense
+//! The full Gaussian-process baseline (paper eq. 1–2) for the GP-vs-GGP comparison: a dense
 //! GP with a Cholesky factorisation (faer), regressing the demonstration's step x_{i+1} − x_i
 //! from the position x_i. Far from the data its mean returns to the prior mean 0, and where
 //! strokes overlap it averages them: the two behaviours the paper contrasts with the GGP.
@@ -12,6 +12,8 @@ use super::kernel::Kernel;
 /// Hyper-parameters of the baseline.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct GpParams {
+    /// The kernel: the squared exponential (RBF), the paper's example of a distance-based
+    /// kernel whose mean decays to the prior far from the data (§III-A).
     pub kernel: Kernel,
     /// Length scale, in the demonstration's unit.
     pub lambda: f64,
@@ -29,10 +31,13 @@ impl Default for GpParams {
     }
 }
 
+/// Why the baseline could not be fitted.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum GpError {
+    /// Fewer than two samples: there is no step to regress.
     #[error("a GP needs at least two samples")]
     TooFew,
+    /// The Cholesky factorisation of K + σ_n² I failed.
     #[error("the kernel matrix is not positive definite; raise the noise variance")]
     NotPositiveDefinite,
 }

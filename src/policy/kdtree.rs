@@ -41,6 +41,7 @@ pub fn dist2<const D: usize>(a: &[f64; D], b: &[f64; D]) -> f64 {
 }
 
 impl<const D: usize> KdTree<D> {
+    /// A tree over a copy of `points`; queries answer with indices into `points`.
     pub fn new(points: &[[f64; D]]) -> KdTree<D> {
         let mut index: Vec<u32> = (0..points.len() as u32).collect();
         let mut tree = KdTree {

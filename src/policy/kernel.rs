@@ -45,15 +45,29 @@ impl Kernel {
     }
 }
 
+/// A name that is not one of the accepted choices.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown {what} {name:?}: expected {expected}")]
+pub struct UnknownChoice {
+    /// What was being named (kernel, state).
+    pub what: &'static str,
+    /// The name given.
+    pub name: String,
+    /// The accepted names.
+    pub expected: &'static str,
+}
+
 impl std::str::FromStr for Kernel {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Kernel, String> {
+    type Err = UnknownChoice;
+    fn from_str(s: &str) -> Result<Kernel, UnknownChoice> {
         match s {
             "neg-exp" | "negexp" | "exponential" => Ok(Kernel::NegExp),
             "sq-exp" | "sqexp" | "rbf" => Ok(Kernel::SqExp),
-            other => Err(format!(
-                "unknown kernel {other:?}: expected neg-exp or sq-exp"
-            )),
+            other => Err(UnknownChoice {
+                what: "kernel",
+                name: other.to_owned(),
+                expected: "neg-exp or sq-exp",
+            }),
         }
     }
 }

@@ -100,27 +100,44 @@ pub fn demo_or_builtin_b(
 /// Folder of Debian's `hershey-fonts-data`.
 pub const HERSHEY_DIR: &str = "/usr/share/hershey-fonts";
 
+/// Why a Hershey glyph could not be read.
+#[derive(Debug, thiserror::Error)]
+pub enum GlyphError {
+    /// The font file cannot be read.
+    #[error("{path}: {source} (install Debian's hershey-fonts-data)")]
+    Font {
+        /// The font file.
+        path: std::path::PathBuf,
+        /// Why.
+        #[source]
+        source: std::io::Error,
+    },
+    /// No such glyph, or a truncated one, in the font.
+    #[error("{path}: no usable glyph for {c:?}")]
+    NoGlyph {
+        /// The font file.
+        path: std::path::PathBuf,
+        /// The character.
+        c: char,
+    },
+}
+
 /// The strokes of one glyph of a Hershey `.jhf` font (y up), for ASCII character `c`.
 /// The `.jhf` format: one glyph per line in ASCII order from the space, each a 5-character id,
 /// a 3-character vertex count, two margin characters, then coordinate pairs as characters
 /// offset from 'R', with " R" lifting the pen.
-pub fn hershey_strokes(font: &Path, c: char) -> Result<Vec<Vec<[f64; 2]>>, String> {
-    let text = std::fs::read_to_string(font).map_err(|e| {
-        format!(
-            "{}: {e} (install Debian's hershey-fonts-data)",
-            font.display()
-        )
+pub fn hershey_strokes(font: &Path, c: char) -> Result<Vec<Vec<[f64; 2]>>, GlyphError> {
+    let text = std::fs::read_to_string(font).map_err(|source| GlyphError::Font {
+        path: font.to_owned(),
+        source,
     })?;
-    let index = (c as usize)
-        .checked_sub(32)
-        .ok_or_else(|| format!("{c:?} is not a printable ASCII character"))?;
-    let line = text
-        .lines()
-        .nth(index)
-        .ok_or_else(|| format!("{}: no glyph for {c:?}", font.display()))?;
-    let body = line
-        .get(10..)
-        .ok_or_else(|| format!("glyph {c:?} is truncated"))?;
+    let no_glyph = || GlyphError::NoGlyph {
+        path: font.to_owned(),
+        c,
+    };
+    let index = (c as usize).checked_sub(32).ok_or_else(no_glyph)?;
+    let line = text.lines().nth(index).ok_or_else(no_glyph)?;
+    let body = line.get(10..).ok_or_else(no_glyph)?;
     let bytes = body.as_bytes();
     let mut strokes = vec![Vec::new()];
     for pair in bytes.chunks(2) {
@@ -137,12 +154,19 @@ pub fn hershey_strokes(font: &Path, c: char) -> Result<Vec<Vec<[f64; 2]>>, Strin
 }
 
 /// The longest stroke of a Hershey glyph as a demonstration of `samples` samples.
-pub fn hershey_letter(font: &Path, c: char, samples: usize) -> Result<Demonstration<2>, String> {
+pub fn hershey_letter(
+    font: &Path,
+    c: char,
+    samples: usize,
+) -> Result<Demonstration<2>, GlyphError> {
     let strokes = hershey_strokes(font, c)?;
     let longest = strokes
         .iter()
         .max_by(|a, b| a.len().cmp(&b.len()))
-        .ok_or_else(|| format!("glyph {c:?} has no stroke"))?;
+        .ok_or_else(|| GlyphError::NoGlyph {
+            path: font.to_owned(),
+            c,
+        })?;
     Ok(normalise(&resample(longest, samples), 1.5))
 }
 

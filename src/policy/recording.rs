@@ -24,24 +24,27 @@ pub type ArmDemo = Demonstration<3>;
 /// Demonstrations of one or two arms, sampled together.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Recording {
+    /// Each arm's demonstration in its own base frame, in column order.
     pub arms: Vec<(Side, ArmDemo)>,
 }
 
 fn format_err(path: &Path, message: impl Into<String>) -> DemoError {
-    DemoError::Format {
-        path: path.display().to_string(),
-        message: message.into(),
-    }
+    DemoError::format(path, None, message)
+}
+
+fn line_err(path: &Path, line: usize, message: impl Into<String>) -> DemoError {
+    DemoError::format(path, Some(line), message)
 }
 
 fn io_err(path: &Path, source: std::io::Error) -> DemoError {
     DemoError::Io {
-        path: path.display().to_string(),
+        path: path.to_owned(),
         source,
     }
 }
 
 impl Recording {
+    /// The demonstration of the arm on `side`, if recorded.
     pub fn arm(&self, side: Side) -> Option<&ArmDemo> {
         self.arms.iter().find(|(s, _)| *s == side).map(|(_, d)| d)
     }
@@ -132,14 +135,15 @@ impl Recording {
         let mut data: Vec<Vec<[f64; 8]>> = vec![Vec::new(); cols.len()];
         for (row, record) in reader.records().enumerate() {
             let line = row + 2;
-            let record = record.map_err(|e| format_err(path, format!("line {line}: {e}")))?;
+            let record = record.map_err(|e| line_err(path, line, e.to_string()))?;
             let num = |c: usize| -> Result<f64, DemoError> {
                 let s = record.get(c).unwrap_or("");
                 match s.parse::<f64>() {
                     Ok(v) if v.is_finite() => Ok(v),
-                    _ => Err(format_err(
+                    _ => Err(line_err(
                         path,
-                        format!("line {line}: {s:?} is not a finite number"),
+                        line,
+                        format!("{s:?} is not a finite number"),
                     )),
                 }
             };
@@ -212,6 +216,7 @@ impl Recording {
         w.into_inner().expect("in-memory CSV")
     }
 
+    /// Writes [`Self::to_csv`] to `path`, atomically.
     pub fn write_csv(&self, path: &Path) -> Result<(), crate::io::IoError> {
         crate::io::write_atomic(path, &self.to_csv())
     }

@@ -10,12 +10,15 @@ pub const ARM_DOF: usize = 7;
 /// Everything the controller needs to address one arm in a [`Model`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct ArmHandles {
+    /// Which arm; its name prefix selects the model's objects.
     pub side: Side,
+    /// Joints 1–7, base to flange.
     pub joints: [JointId; ARM_DOF],
     /// qpos address of each joint (hinges: one coordinate each).
     pub qpos_adr: [usize; ARM_DOF],
     /// qvel / dof address of each joint.
     pub dof_adr: [usize; ARM_DOF],
+    /// Torque motors 1–7, one per joint, in joint order.
     pub actuators: [ActuatorId; ARM_DOF],
     /// Link 0: the arm's base frame.
     pub base: BodyId,

@@ -1,17 +1,17 @@
 //! The Franka Emika Panda, as numbers: kinematics, limits, dynamics, friction.
 //!
 //! Sources:
-//! - [D] Franka docs, `control_parameters.rst` and `control-parameters-joint-panda.csv`:
+//! - \[D\] Franka docs, `control_parameters.rst` and `control-parameters-joint-panda.csv`:
 //!   modified-DH table, joint, velocity and torque limits.
-//! - [G] Gaz et al., "Dynamic Identification of the Franka Emika Panda Robot With Retrieval of
+//! - \[G\] Gaz et al., "Dynamic Identification of the Franka Emika Panda Robot With Retrieval of
 //!   Feasible Parameters Using Penalty-Based Optimization", RA-L 2019, Tables I, VIII, IX:
 //!   link masses, centres of mass, inertias, friction.
-//! - [FR] franka_ros 0.10.2, `inertial.yaml` and `franka_hand.xacro`: link 0, hand and fingers.
-//! - [M] MuJoCo Menagerie `franka_emika_panda`: joint damping and armature.
-//! - [TUD] TU Delft bimanual setup, `end_effector_*.json`: the plate end-effector.
+//! - \[FR\] franka_ros 0.10.2, `inertial.yaml` and `franka_hand.xacro`: link 0, hand and fingers.
+//! - \[M\] MuJoCo Menagerie `franka_emika_panda`: joint damping and armature.
+//! - \[TUD\] TU Delft bimanual setup, `end_effector_*.json`: the plate end-effector.
 
 /// One row of the modified (Craig) Denavit–Hartenberg table: the frame of joint i is reached
-/// from frame i−1 by Rx(α) · Tx(a) · Tz(d) · Rz(q). All θ offsets are 0. Source: [D].
+/// from frame i−1 by Rx(α) · Tx(a) · Tz(d) · Rz(q). All θ offsets are 0. Source: \[D\].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MdhRow {
     /// a, m.
@@ -24,7 +24,7 @@ pub struct MdhRow {
 
 const HALF_PI: f64 = std::f64::consts::FRAC_PI_2;
 
-/// Rows for joints 1–7 [D].
+/// Rows for joints 1–7 \[D\].
 pub const MDH: [MdhRow; 7] = [
     MdhRow {
         a: 0.0,
@@ -63,10 +63,10 @@ pub const MDH: [MdhRow; 7] = [
     },
 ];
 
-/// The flange frame: a pure translation along z of link 7 [D].
+/// The flange frame: a pure translation along z of link 7 \[D\].
 pub const FLANGE_D: f64 = 0.107;
 
-/// Joint position limits [min, max], rad [D].
+/// Joint position limits [min, max], rad \[D\].
 pub const JOINT_RANGE: [[f64; 2]; 7] = [
     [-2.8973, 2.8973],
     [-1.7628, 1.7628],
@@ -77,13 +77,13 @@ pub const JOINT_RANGE: [[f64; 2]; 7] = [
     [-2.8973, 2.8973],
 ];
 
-/// Joint velocity limits, rad/s [D].
+/// Joint velocity limits, rad/s \[D\].
 pub const JOINT_VELOCITY_MAX: [f64; 7] = [2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61];
 
-/// Joint torque limits, Nm [D].
+/// Joint torque limits, Nm \[D\].
 pub const TORQUE_MAX: [f64; 7] = [87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0];
 
-/// Joint torque-rate limit, Nm/s [D] (libfranka subtracts a 1e-3 margin).
+/// Joint torque-rate limit, Nm/s \[D\] (libfranka subtracts a 1e-3 margin).
 pub const TORQUE_RATE_MAX: f64 = 1000.0;
 
 /// Rigid-body parameters of one link, in its MDH frame.
@@ -98,7 +98,7 @@ pub struct LinkInertial {
     pub inertia: [f64; 6],
 }
 
-/// Links 0 (the base, [FR]) to 7 ([G] Tables VIII/IX). Total 16.69 kg.
+/// Links 0 (the base, \[FR\]) to 7 (\[G\] Tables VIII/IX). Total 16.69 kg.
 pub const LINKS: [LinkInertial; 8] = [
     LinkInertial {
         mass: 0.629769,
@@ -143,35 +143,35 @@ pub const LINKS: [LinkInertial; 8] = [
     },
 ];
 
-/// Viscous joint damping, Nm·s/rad [M].
+/// Viscous joint damping, Nm·s/rad \[M\].
 pub const JOINT_DAMPING: f64 = 1.0;
 
-/// Reflected rotor inertia added to each joint, kg·m² [M].
+/// Reflected rotor inertia added to each joint, kg·m² \[M\].
 pub const JOINT_ARMATURE: f64 = 0.1;
 
 /// Coulomb friction per joint, Nm: the saturation level of the identified sigmoid friction
-/// model of [G] Table I (τ_f saturates near 0.25–0.30, 0.39–0.49, 0.25–0.39, 0.58–0.70,
-/// 0.37–0.47, 0.12–0.18, 0.28–0.29 Nm), as the Franka documentation [D] suggests for simulation.
+/// model of \[G\] Table I (τ_f saturates near 0.25–0.30, 0.39–0.49, 0.25–0.39, 0.58–0.70,
+/// 0.37–0.47, 0.12–0.18, 0.28–0.29 Nm), as the Franka documentation \[D\] suggests for simulation.
 pub const JOINT_FRICTION_LOSS: [f64; 7] = [0.3, 0.45, 0.3, 0.65, 0.4, 0.15, 0.3];
 
-/// The TU Delft plate end-effector [TUD]: mass, centre of mass and inertia.
+/// The TU Delft plate end-effector \[TUD\]: mass, centre of mass and inertia.
 pub const PLATE: LinkInertial = LinkInertial {
     mass: 0.382,
     com: [0.0, 0.0, 0.018],
     inertia: [0.001, 0.001, 0.001, 0.0, 0.0, 0.0],
 };
 
-/// Flange to plate surface: a pure translation along the flange z axis, m [TUD].
+/// Flange to plate surface: a pure translation along the flange z axis, m \[TUD\].
 pub const PLATE_OFFSET: f64 = 0.05;
 
-/// The Franka Hand body [FR]: mass, centre of mass, inertia (in the hand frame).
+/// The Franka Hand body \[FR\]: mass, centre of mass, inertia (in the hand frame).
 pub const HAND: LinkInertial = LinkInertial {
     mass: 0.73,
     com: [-0.01, 0.0, 0.03],
     inertia: [0.001, 0.0025, 0.0017, 0.0, 0.0, 0.0],
 };
 
-/// One finger of the Franka Hand [FR].
+/// One finger of the Franka Hand \[FR\].
 pub const FINGER: LinkInertial = LinkInertial {
     mass: 0.015,
     com: [0.0, 0.0, 0.0],
@@ -184,10 +184,10 @@ pub const HAND_YAW: f64 = -std::f64::consts::FRAC_PI_4;
 /// Hand frame to tool centre point along z, m [FR `franka_hand.xacro`].
 pub const HAND_TCP_OFFSET: f64 = 0.1034;
 
-/// Hand frame to the finger joints along z, m [M].
+/// Hand frame to the finger joints along z, m \[M\].
 pub const FINGER_BASE_OFFSET: f64 = 0.0584;
 
-/// Largest opening between the fingers, m (0.04 m per finger) [M].
+/// Largest opening between the fingers, m (0.04 m per finger) \[M\].
 pub const GRIPPER_MAX_OPENING: f64 = 0.08;
 
 /// The "ready" configuration of libfranka's examples and franka_ros, rad.

@@ -6,9 +6,13 @@ use nalgebra::{Matrix6, SMatrix, SVector, UnitQuaternion, Vector3, Vector6};
 use super::arm::{ArmHandles, ARM_DOF};
 use crate::mujoco::{Data, MjError};
 
+/// A joint-space vector of one arm (q, q̇, τ).
 pub type Vector7 = SVector<f64, ARM_DOF>;
+/// A joint-space matrix of one arm (the mass matrix, projectors).
 pub type Matrix7 = SMatrix<f64, ARM_DOF, ARM_DOF>;
+/// A Jacobian: twist [linear; angular] from joint velocities.
 pub type Matrix6x7 = SMatrix<f64, 6, ARM_DOF>;
+/// A transposed Jacobian shape: joint torques from a wrench.
 pub type Matrix7x6 = SMatrix<f64, ARM_DOF, 6>;
 
 /// Damping of the Cartesian-inertia inverse: Λ = V diag(a / (a² + ρ²)) Vᵀ for the eigenvalues
@@ -73,6 +77,7 @@ pub struct StateReader {
 }
 
 impl StateReader {
+    /// A reader for `arms` in a model with `nv` degrees of freedom.
     pub fn new(arms: Vec<ArmHandles>, nv: usize) -> StateReader {
         StateReader {
             arms,
@@ -83,6 +88,7 @@ impl StateReader {
         }
     }
 
+    /// The arms read, in the order of the states.
     pub fn arms(&self) -> &[ArmHandles] {
         &self.arms
     }

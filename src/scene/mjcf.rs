@@ -18,6 +18,7 @@ enum Node {
 }
 
 impl Element {
+    /// An element with tag `name`, no attributes and no children.
     pub fn new(name: &str) -> Element {
         Element {
             name: name.to_owned(),
@@ -41,17 +42,20 @@ impl Element {
         self.attr(key, fmt_nums(values))
     }
 
+    /// Appends a child element.
     pub fn child(mut self, child: Element) -> Element {
         self.children.push(Node::Element(child));
         self
     }
 
+    /// Appends child elements, in order.
     pub fn children(mut self, children: impl IntoIterator<Item = Element>) -> Element {
         self.children
             .extend(children.into_iter().map(Node::Element));
         self
     }
 
+    /// Appends an XML comment (a `--` in it is broken up, as XML forbids it there).
     pub fn comment(mut self, text: &str) -> Element {
         self.children.push(Node::Comment(text.to_owned()));
         self
@@ -96,6 +100,7 @@ pub fn fmt_num(v: f64) -> String {
     format!("{v}")
 }
 
+/// Formats numbers as [`fmt_num`] does, separated by single spaces (MJCF's list syntax).
 pub fn fmt_nums(values: &[f64]) -> String {
     values
         .iter()

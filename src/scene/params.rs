@@ -9,7 +9,8 @@ use crate::robot::Side;
 pub enum EndEffector {
     /// Nothing: the bare flange (for checks against the published link dynamics).
     None,
-    /// The flat plate of the crate experiments [TUD], with a high-friction pad.
+    /// The flat plate of the crate experiments (the TU Delft setup's, see
+    /// [`crate::robot::panda`]), with a high-friction pad.
     Plate,
     /// A parallel gripper like the Franka Hand, one actuator for the opening width.
     Gripper,
@@ -18,21 +19,24 @@ pub enum EndEffector {
 /// A free box in the scene (the crate or the hand-over box).
 #[derive(Debug, Clone, PartialEq)]
 pub struct FreeBox {
+    /// Body name; its free joint, geom and centre site are `<name>_free`, `_geom`, `_center`.
     pub name: String,
     /// Full size along x, y, z, m.
     pub size: [f64; 3],
-    /// kg.
+    /// Mass, kg.
     pub mass: f64,
     /// Initial position of its centre, world frame, m.
     pub pos: [f64; 3],
     /// Sliding friction coefficient.
     pub friction: f64,
+    /// Colour, red, green, blue, alpha in [0, 1].
     pub rgba: [f64; 4],
 }
 
 /// A fixed box in the scene (a raised support, a wall).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Fixture {
+    /// Geom name.
     pub name: String,
     /// Full size, m.
     pub size: [f64; 3],
@@ -43,6 +47,7 @@ pub struct Fixture {
 /// A named target pose, drawn as a translucent marker that collides with nothing.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Target {
+    /// Site name.
     pub name: String,
     /// World frame, m.
     pub pos: [f64; 3],
@@ -59,6 +64,7 @@ pub struct SceneParams {
     /// recorded plates reach |y| ≈ 0.42–0.48 m in each arm's frame (the authors' SIMPLe crate recordings), so the gap
     /// between them is the separation minus about 0.85–0.9 m.
     pub arm_separation: f64,
+    /// What both arms carry on the flange.
     pub end_effector: EndEffector,
     /// Height of the table top above the floor, m. The world origin is on the table top,
     /// midway between the arm bases.
@@ -67,10 +73,14 @@ pub struct SceneParams {
     pub table_x: [f64; 2],
     /// Table width along y, m.
     pub table_width: f64,
+    /// Free bodies: what the arms manipulate.
     pub objects: Vec<FreeBox>,
+    /// Fixed boxes besides the table.
     pub fixtures: Vec<Fixture>,
+    /// Place poses, markers only.
     pub targets: Vec<Target>,
-    /// Simulation step, s: the 1 kHz rate of the Panda's torque interface [LF kDeltaT].
+    /// Simulation step, s: the 1 kHz rate of the Panda's torque interface (libfranka's
+    /// `kDeltaT`, 1 ms).
     pub timestep: f64,
 }
 
@@ -83,10 +93,13 @@ pub const DEFAULT_ARM_SEPARATION: f64 = 1.25;
 /// the light end, since the plates hold it by friction alone).
 /// Its long side lies along y, between the plates.
 pub const CRATE_SIZE: [f64; 3] = [0.30, 0.40, 0.28];
+/// Mass of the bottle crate, kg: see [`CRATE_SIZE`].
 pub const CRATE_MASS: f64 = 1.5;
 /// Where the crate is picked (x forward of the bases) and placed, m. The recorded picks are
 /// at x ≈ 0.55 m (the authors' SIMPLe crate recordings).
 pub const CRATE_PICK_X: f64 = 0.55;
+/// Where the crate is placed, x forward of the bases, m: our choice, 30 cm nearer the bases
+/// than the pick.
 pub const CRATE_PLACE_X: f64 = 0.25;
 /// Footprint of the raised support in `crate_high` along x and y, m: narrower than the crate,
 /// so that the plates reach its sides and the crate placed at `CRATE_PLACE_X` lands clear of

@@ -15,17 +15,20 @@ use crate::rng::Rng;
 pub struct HandParams {
     /// Grip stiffness, N/m: a firm grasp.
     pub stiffness: f64,
-    /// N·s/m.
+    /// Grip damping, N·s/m.
     pub damping: f64,
     /// The largest force a person applies comfortably when guiding a robot, N (about 50 N).
     pub force_max: f64,
-    /// Rotational grip, Nm/rad and Nm·s/rad, and its bound, Nm.
+    /// Rotational grip stiffness, Nm/rad.
     pub rot_stiffness: f64,
+    /// Rotational grip damping, Nm·s/rad.
     pub rot_damping: f64,
+    /// Bound on the torque the hand applies, Nm.
     pub torque_max: f64,
-    /// Tremor amplitude, m, and frequency, Hz (physiological tremor is 8–12 Hz, well under a
-    /// millimetre at the hand).
+    /// Tremor amplitude per axis, m (physiological tremor is well under a millimetre at the
+    /// hand).
     pub tremor_m: f64,
+    /// Tremor frequency, Hz (physiological tremor is 8–12 Hz).
     pub tremor_hz: f64,
     /// Speed along a demonstrated path, m/s.
     pub speed: f64,
@@ -50,6 +53,7 @@ impl Default for HandParams {
 /// A point of an intended path, in the world frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Waypoint {
+    /// Position, m.
     pub pos: Vector3<f64>,
     /// The orientation the hand holds there (None: keep the current one).
     pub rot: Option<UnitQuaternion<f64>>,
@@ -59,32 +63,59 @@ pub struct Waypoint {
 #[derive(Debug, Clone, PartialEq)]
 pub enum ActionKind {
     /// Drag the end-effector along waypoints (the arm is in teaching mode meanwhile).
-    Demonstrate { waypoints: Vec<Waypoint> },
+    Demonstrate {
+        /// Where the hand goes, in order, from wherever it grasped.
+        waypoints: Vec<Waypoint>,
+    },
     /// Hold the end-effector where it is when the action starts.
     Hold,
     /// Push it by `offset` (world frame) relative to where the policy wants it, ramping in and
     /// out over `ramp_s` (forward or aside).
-    Push { offset: Vector3<f64>, ramp_s: f64 },
+    Push {
+        /// Displacement from the attractor at full strength, m.
+        offset: Vector3<f64>,
+        /// Duration of the ramp in and of the ramp out, s.
+        ramp_s: f64,
+    },
     /// Press with an extra constant force, N (world frame).
-    Press { force: Vector3<f64> },
+    Press {
+        /// The force, N, world frame.
+        force: Vector3<f64>,
+    },
     /// Drag it to `to` along a minimum-jerk path over the action's first `travel_s`, then hold.
-    DragTo { to: Vector3<f64>, travel_s: f64 },
+    DragTo {
+        /// Destination, m.
+        to: Vector3<f64>,
+        /// Travel time at the nominal speed, s (divided by the trial's speed factor).
+        travel_s: f64,
+    },
     /// Press the gripper button: command this opening width, m (no force on the arm).
-    Gripper { width: f64 },
+    Gripper {
+        /// Commanded opening between the fingers, m.
+        width: f64,
+    },
     /// Reshape the motion relative to where the policy pulls it: keep the end-effector at
     /// least at height `floor_z` (world, m) until `floor_until_s` (session time), and press
     /// it by `press` (world, m, relative to the attractor) from `press_from_s` on; both ramp
     /// in and out over `ramp_s`.
     Reshape {
+        /// Lowest height the hand allows, m.
         floor_z: f64,
+        /// Session time at which the floor is released, s.
         floor_until_s: f64,
+        /// Displacement from the attractor at full strength, m.
         press: Vector3<f64>,
+        /// Session time at which the press starts, s.
         press_from_s: f64,
+        /// Duration of each ramp in and out, s.
         ramp_s: f64,
     },
     /// Guide the end-effector along a timed path: (session time, s; world position, m),
     /// linearly interpolated and held at its ends, keeping the orientation it was grasped in.
-    Guide { path: Vec<(f64, Vector3<f64>)> },
+    Guide {
+        /// (session time, s; position, m), in increasing time.
+        path: Vec<(f64, Vector3<f64>)>,
+    },
 }
 
 /// The position on a timed path at time `t` (linear, clamped to the ends).
@@ -112,9 +143,11 @@ pub fn path_at(path: &[(f64, Vector3<f64>)], t: f64) -> Option<Vector3<f64>> {
 pub struct Action {
     /// Index of the arm in the session.
     pub arm: usize,
-    /// Start and end, s of session time.
+    /// Start, s of session time.
     pub start_s: f64,
+    /// End (exclusive), s of session time.
     pub end_s: f64,
+    /// What the hand does meanwhile.
     pub kind: ActionKind,
 }
 
@@ -145,6 +178,7 @@ impl TimedPath {
         TimedPath { points, arrival }
     }
 
+    /// Arrival time at the last waypoint, s.
     pub fn duration(&self) -> f64 {
         self.arrival.last().copied().unwrap_or(0.0)
     }
@@ -183,9 +217,13 @@ impl TimedPath {
 /// The state of an arm that the hand reacts to.
 #[derive(Debug, Clone, Copy)]
 pub struct Grasped {
+    /// End-effector position, m.
     pub pos: Vector3<f64>,
+    /// End-effector orientation (w, x, y, z).
     pub rot: UnitQuaternion<f64>,
+    /// Linear velocity, m/s.
     pub vel: Vector3<f64>,
+    /// Angular velocity, rad/s.
     pub omega: Vector3<f64>,
     /// Where the policy currently pulls it (for pushes relative to the path).
     pub goal: Vector3<f64>,
@@ -197,7 +235,10 @@ type Grasp = (Vector3<f64>, UnitQuaternion<f64>, Option<TimedPath>);
 /// The teacher: a hand, a script, and the per-trial variation drawn from a seed.
 #[derive(Debug, Clone)]
 pub struct Teacher {
+    /// How the hand holds.
     pub hand: HandParams,
+    /// What the hand does; overlapping actions on one arm add. Extend it with
+    /// [`Teacher::push`], which keeps the per-action grasp state the same length.
     pub script: Vec<Action>,
     /// Speed factor of this trial (people are never equally fast twice).
     pub speed_factor: f64,

@@ -1,10 +1,12 @@
 //! Asynchronous crate picking (paper §V-A, Fig. 7): the teacher demonstrates the pick and
 //! place with the right arm alone (slower), then with the left arm alone; executed together
 //! the arms do not reach the crate at the same time and cannot hold it. Correction rounds:
-//! first synchronisation (the teacher holds the faster arm back before the crate, as long as
-//! it was early), repeated until the plates reach the crate within 0.2 s of each other; then
-//! pressing the plates inwards for a firm grasp, repeated until the crate no longer slips.
-//! Each correction's recording of both arms replaces the policy (as the authors' system).
+//! first synchronisation ([`sync_guide`]: the teacher guides the arm that was early along the
+//! path it executed, time-warped so that it completes each phase, reach, lifted, carried,
+//! lowered, when the other arm did), repeated until every phase is completed within
+//! [`AsyncParams::sync_tolerance_s`] by both arms; then pressing the plates inwards for a
+//! firm grasp, repeated until the crate no longer slips. Each correction's recording of both
+//! arms replaces the policy (as the authors' system).
 
 use nalgebra::Vector3;
 
@@ -30,20 +32,25 @@ use crate::teacher::{path_at, Action, ActionKind, HandParams, Teacher, Waypoint}
 /// Parameters of the experiment.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct AsyncParams {
+    /// Uncoupled execution, the crate as the tracked object.
     pub session: SessionParams,
+    /// How the simulated teacher holds the plates.
     pub hand: HandParams,
     /// The right arm's demonstration speed relative to the left arm's (paper: it is slower).
     pub right_speed_scale: f64,
     /// The crate is put down within ± this of its nominal pose on x and y, m.
     pub object_jitter_m: f64,
-    /// Synchronised: the plates reach the crate within this time of each other, s (issue).
+    /// Synchronised: both arms complete every phase within this time of each other, s (our
+    /// choice).
     pub sync_tolerance_s: f64,
+    /// Most synchronisation rounds per trial.
     pub max_sync_rounds: usize,
     /// Pressing: the hand aims this far inwards of the attractor, m (its force saturates at
     /// the hand's limit).
     pub press_offset_m: f64,
     /// A firm grasp: the crate slips less than this relative to the plates while carried, m.
     pub firm_slip_m: f64,
+    /// Most pressing rounds per trial (at least one is always given).
     pub max_press_rounds: usize,
     /// Where the plates stop in the single-arm demonstrations: this far outside the faces, m
     /// (a person touches the crate lightly with one plate; one plate cannot squeeze it).

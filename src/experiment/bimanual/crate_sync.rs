@@ -31,19 +31,24 @@ use crate::teacher::{Action, ActionKind, HandParams, Teacher};
 pub struct SyncParams {
     /// Coupled: the paper's 800 N/m spring between the end-effectors.
     pub session: SessionParams,
+    /// How the simulated teacher holds the plates.
     pub hand: HandParams,
+    /// Half-width of the uniform jitter of the crate's x and y per trial, m: our choice.
     pub object_jitter_m: f64,
     /// In the bimanual demonstration the hands aim this far inside the crate's faces, m: each
     /// squeezes with the hand's force limit, which the foam records as a squeeze.
     pub demo_squeeze_m: f64,
-    /// The reshaping starts after this fraction of the time to reach the crate, and ramps in
-    /// and out over `push_ramp_s`; while the plates hold the crate the teacher also presses
-    /// them inwards, aiming this far inside the attractor, m.
+    /// While the plates hold the crate the teacher also presses them inwards, aiming this far
+    /// inside the attractor, m.
     pub press_offset_m: f64,
+    /// The reshaping starts after this fraction of the time the plates took to reach the crate
+    /// in the last execution.
     pub push_start_fraction: f64,
+    /// Duration of each ramp in and out of the teacher's push and press, s.
     pub push_ramp_s: f64,
     /// Another round when the plates reach the crate more than this below its centre, m.
     pub height_tolerance_m: f64,
+    /// Most reshaping rounds per trial.
     pub max_rounds: usize,
 }
 

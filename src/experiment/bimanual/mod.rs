@@ -3,10 +3,11 @@
 //! bimanual demonstration, reshaped for a higher crate) and [`handover`] (gripper hand-over
 //! with drag-to-restart). Each is a [`Study`](super::study::Study) whose unit is one trial.
 //!
-//! Protocol (paper §V): per trial, its own teaching and corrections from a seed (teacher speed
-//! and tremor, object start pose ± 1 cm), then several executions of the final policy, each
-//! with the object put back by hand (± 1 cm). The metric is the final object position against
-//! the final correction round's; an execution succeeds when the object ends within 5 cm of it.
+//! Protocol (paper §V: 5 trials, the final policy executed 5 times in each): per trial, its own
+//! teaching and corrections from a seed (teacher speed and tremor, object start pose ± 1 cm,
+//! our choice), then the executions of the final policy, each with the object put back by hand
+//! (± 1 cm). The metric is the final object position against the final correction round's
+//! (paper §V-A); an execution succeeds when the object ends within [`SUCCESS_RADIUS_M`] of it.
 
 pub mod crate_async;
 pub mod crate_sync;
@@ -92,7 +93,8 @@ pub enum TaskError {
     },
 }
 
-/// The success radius around the reference object position, m (5 cm).
+/// The success radius around the reference object position, m: 5 cm, our choice (the paper
+/// states no radius, only that every placement was correct, §V-A).
 pub const SUCCESS_RADIUS_M: f64 = 0.05;
 
 /// The complete configuration of a dual-arm study: its sizes, the success radius and the

@@ -152,62 +152,69 @@ pub fn teach(params: &CheckParams) -> Result<CheckRun, MjError> {
     ))
 }
 
-/// regulation: eq. 15 at σ = σ_th leaves the saturated K, as σ → 1 it goes to 0; and in the
-/// simulation a static force F displaces the regulated arm by F / K̂.
-pub fn regulation(params: &CheckParams) -> Result<CheckRun, MjError> {
+/// regulation: eq. 15 measured on the arm. The policy's σ sets β (eq. 15) and the arm is
+/// held with it under a static force F: at σ = σ_th (β = 1) it yields F / K̂, at the σ that
+/// gives β = ½ twice as much, and at σ = 1 (β = 0) it is as free as in teaching mode.
+pub fn regulation(params: &CheckParams) -> Result<Vec<CheckRun>, MjError> {
     let model = dual_panda()?;
+    let th = params.sigma_threshold;
+    let f = params.compliance_force_n;
+    let mut runs = Vec::new();
+    // σ for β = ½ by eq. 15: 1 − σ = ½ (1 − σ_th).
+    for (name, sigma) in [
+        ("regulation_threshold", th),
+        ("regulation_half", 1.0 - 0.5 * (1.0 - th)),
+    ] {
+        let beta = regulation_factor(sigma, th);
+        let mut h = Harness::new(&model, params)?;
+        h.run(0.1)?;
+        let k_sat = params.impedance.limits.linear.max_stiffness().min(
+            h.cycle
+                .command(RIGHT)
+                .stiffness_linear
+                .symmetric_eigenvalues()
+                .max(),
+        );
+        h.cycle.command_mut(RIGHT).beta = beta;
+        h.run(0.5)?;
+        let start = h.cycle.states()[RIGHT].pos;
+        h.set_ee_force(RIGHT, Vector3::new(0.0, 0.0, f));
+        h.run(3.0)?;
+        let moved = (h.cycle.states()[RIGHT].pos - start).norm();
+        // The displacement a spring of stiffness β K̂ gives under F (eq. 15 then Hooke).
+        let expected = f / (beta * k_sat);
+        let rel = (moved - expected).abs() / expected;
+        runs.push(CheckRun::new(
+            name,
+            h.finish(),
+            vec![
+                // Joint friction (0.15–0.65 Nm) resists part of the push: allow 15 %.
+                CheckRow::at_most(&format!("{name}_compliance_relative_error"), rel, 0.15, "1"),
+            ],
+        ));
+    }
+    // σ = 1: β = 0, no stiffness: the teaching check's push moves the arm as freely.
     let mut h = Harness::new(&model, params)?;
     h.run(0.1)?;
-    let th = params.sigma_threshold;
-    let k_sat = params.impedance.limits.linear.max_stiffness().min(
-        h.cycle
-            .command(RIGHT)
-            .stiffness_linear
-            .symmetric_eigenvalues()
-            .max(),
-    );
-    let applied = |h: &Harness, sigma: f64| {
-        let cmd = ArmCommand {
-            beta: regulation_factor(sigma, th),
-            ..*h.cycle.command(RIGHT)
-        };
-        crate::control::arm_torque(&h.cycle.states()[RIGHT], &cmd, &params.impedance)
-            .stiffness_linear
-            .symmetric_eigenvalues()
-            .max()
-    };
-    let at_th = applied(&h, th);
-    let near_one = applied(&h, 1.0 - 1e-6);
-    let at_one = applied(&h, 1.0);
-
-    // Compliance: hold with β, push with a static force, compare the displacement to F/K̂.
-    h.cycle.command_mut(RIGHT).beta = params.compliance_beta;
+    h.cycle.command_mut(RIGHT).beta = regulation_factor(1.0, th);
     h.run(0.5)?;
-    let start = h.cycle.states()[RIGHT].pos;
-    h.set_ee_force(RIGHT, Vector3::new(0.0, 0.0, params.compliance_force_n));
-    h.run(3.0)?;
-    let moved = (h.cycle.states()[RIGHT].pos - start).norm();
-    let expected = params.compliance_force_n / (params.compliance_beta * k_sat);
-    let rel = (moved - expected).abs() / expected;
-    Ok(CheckRun::new(
-        "regulation",
+    let before = h.cycle.states()[RIGHT].pos;
+    h.set_ee_force(RIGHT, Vector3::new(params.teach_force_n, 0.0, 0.0));
+    h.run(params.teach_push_s)?;
+    h.set_ee_force(RIGHT, Vector3::zeros());
+    let moved = (h.cycle.states()[RIGHT].pos - before).x;
+    h.run(0.3)?;
+    runs.push(CheckRun::new(
+        "regulation_sigma_one",
         h.finish(),
-        vec![
-            CheckRow {
-                pass: (at_th - k_sat).abs() <= 1e-9 * k_sat,
-                ..CheckRow::at_most("regulation_at_threshold_stiffness", at_th, k_sat, "N/m")
-            },
-            CheckRow::at_most(
-                "regulation_near_sigma_one_stiffness",
-                near_one,
-                1e-5 * k_sat,
-                "N/m",
-            ),
-            CheckRow::at_most("regulation_at_sigma_one_stiffness", at_one, 0.0, "N/m"),
-            // Joint friction (0.15–0.65 Nm) resists part of the push: allow 15 %.
-            CheckRow::at_most("regulation_compliance_relative_error", rel, 0.15, "1"),
-        ],
-    ))
+        vec![CheckRow::at_least(
+            "regulation_sigma_one_push_moves",
+            moved,
+            0.01,
+            "m",
+        )],
+    ));
+    Ok(runs)
 }
 
 /// coupling: both arms hold a relative offset; the left one is dragged 5 cm by a hand. With

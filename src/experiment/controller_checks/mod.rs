@@ -18,7 +18,9 @@ use crate::mujoco::MjError;
 /// Parameters of the checks.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct CheckParams {
+    /// The controller under test (the paper's defaults).
     pub impedance: ImpedanceParams,
+    /// The coupling of the coupling check (eq. 16–17, K_c = 800 N/m).
     pub coupling: CouplingParams,
     /// Rate of the time-series CSVs, Hz (the controller runs at 1 kHz).
     pub log_rate_hz: f64,
@@ -28,14 +30,14 @@ pub struct CheckParams {
     pub step_rotation_rad: f64,
     /// How far behind the wall surface the goal is in the force check, m.
     pub wall_goal_depth_m: f64,
-    /// External force in the teaching check, N, and how long it pushes, s.
+    /// External force of the teaching and σ = 1 checks, N.
     pub teach_force_n: f64,
+    /// How long that force pushes, s.
     pub teach_push_s: f64,
     /// σ_th of eq. 15: σ at distance λ for the negative exponential kernel, 1 − e⁻¹.
     pub sigma_threshold: f64,
-    /// Static force and regulation factor of the compliance check.
+    /// Static force of the compliance checks, N.
     pub compliance_force_n: f64,
-    pub compliance_beta: f64,
     /// Per-arm stiffness while the coupling check holds the arms, N/m. The follower moves by
     /// K_c / (K_arm + K_c) of the push; with the paper's K_arm = 600 N/m it would cover 57 % of a
     /// 5 cm push (2.1 cm relative error), so the check holds the arms softly, as SIMPLe does when
@@ -58,45 +60,84 @@ impl Default for CheckParams {
             teach_push_s: 0.3,
             sigma_threshold: 1.0 - (-1f64).exp(),
             compliance_force_n: 12.0,
-            compliance_beta: 0.5,
             coupling_arm_stiffness_n_per_m: 100.0,
             coupling_push_m: 0.05,
         }
     }
 }
 
-/// One line of summary.csv.
+/// Which side of its bound a check's measurement must be on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BoundKind {
+    /// measured ≤ bound (an upper bound).
+    AtMost,
+    /// measured ≥ bound (a lower bound).
+    AtLeast,
+}
+
+impl BoundKind {
+    /// The CSV cell.
+    pub fn name(self) -> &'static str {
+        match self {
+            BoundKind::AtMost => "at_most",
+            BoundKind::AtLeast => "at_least",
+        }
+    }
+
+    /// Whether `measured` is on the right side of `bound`.
+    pub fn holds(self, measured: f64, bound: f64) -> bool {
+        match self {
+            BoundKind::AtMost => measured <= bound,
+            BoundKind::AtLeast => measured >= bound,
+        }
+    }
+}
+
+/// One line of summary.csv: a measured quantity, its bound and which side of it passes.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct CheckRow {
+    /// The check's name.
     pub name: String,
+    /// What was measured, in `unit`.
     pub measured: f64,
+    /// The bound, in `unit`.
     pub bound: f64,
+    /// Upper or lower bound.
+    pub kind: BoundKind,
+    /// The unit of `measured` and `bound`.
     pub unit: String,
+    /// Whether the measurement is within the bound.
     pub pass: bool,
 }
 
 impl CheckRow {
-    fn at_most(name: &str, measured: f64, bound: f64, unit: &str) -> CheckRow {
+    fn new(name: &str, measured: f64, kind: BoundKind, bound: f64, unit: &str) -> CheckRow {
         CheckRow {
             name: name.to_owned(),
             measured,
             bound,
+            kind,
             unit: unit.to_owned(),
-            pass: measured <= bound,
+            pass: kind.holds(measured, bound),
         }
     }
 
+    /// measured ≤ bound.
+    fn at_most(name: &str, measured: f64, bound: f64, unit: &str) -> CheckRow {
+        CheckRow::new(name, measured, BoundKind::AtMost, bound, unit)
+    }
+
+    /// measured ≥ bound.
     fn at_least(name: &str, measured: f64, bound: f64, unit: &str) -> CheckRow {
-        CheckRow {
-            pass: measured >= bound,
-            ..CheckRow::at_most(name, measured, bound, unit)
-        }
+        CheckRow::new(name, measured, BoundKind::AtLeast, bound, unit)
     }
 }
 
 crate::csv_record!(CheckRow as r {
     "name" => &r.name,
     "measured" => r.measured,
+    "bound_kind" => r.kind.name(),
     "bound" => r.bound,
     "unit" => &r.unit,
     "pass" => r.pass,
@@ -140,7 +181,7 @@ pub const CHECKS: [(&str, CheckFn); 5] = [
     ("speed", checks::speed),
     ("force", |p| checks::force(p).map(|r| vec![r])),
     ("teach", |p| checks::teach(p).map(|r| vec![r])),
-    ("regulation", |p| checks::regulation(p).map(|r| vec![r])),
+    ("regulation", checks::regulation),
     ("coupling", checks::coupling),
 ];
 

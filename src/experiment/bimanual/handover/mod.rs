@@ -12,12 +12,16 @@ use nalgebra::{UnitQuaternion, Vector3};
 
 use std::path::Path;
 
+mod repeat;
+
+use repeat::Repeat;
+
 use super::crate_task::{both, Observed};
 use super::objects::{jitter, place_free_body};
 use super::report::{ExecutionRecord, TrialOutcome, TrialRecord};
 use super::teaching::{teach, teacher, Stroke};
 use super::{Presentation, TaskError, TrialConfig};
-use crate::execution::{Flow, Session, SessionParams};
+use crate::execution::{Session, SessionParams};
 use crate::experiment::study::{Plan, Study, StudyError, StudySummary};
 use crate::mujoco::Model;
 use crate::policy::ArmDemo;
@@ -29,16 +33,20 @@ use crate::teacher::{Action, ActionKind, HandParams, Teacher, Waypoint};
 /// Parameters of the experiment.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct HandoverParams {
+    /// Uncoupled execution, the box as the tracked object.
     pub session: SessionParams,
+    /// How the simulated teacher holds the grippers.
     pub hand: HandParams,
+    /// Half-width of the uniform jitter of the box's start x and y per trial, m: our choice.
     pub object_jitter_m: f64,
     /// Between executions the experimenter puts the box back on its marked spot, within ± this
     /// on x and y, m.
     pub replace_jitter_m: f64,
     /// Height of the hand above the table when carrying, m.
     pub carry_z: f64,
-    /// The teacher drags an arm back over this time, s, and keeps holding it this long after.
+    /// The teacher drags an arm back to the start over this time, s.
     pub drag_s: f64,
+    /// How long the teacher keeps holding an arm at the start after dragging it there, s.
     pub drag_hold_s: f64,
     /// After the right arm opens its gripper at the centre line, the left arm is released
     /// this much later, s.
@@ -86,8 +94,8 @@ pub fn grasp_orientation() -> UnitQuaternion<f64> {
 /// hold the box by its lower part.
 const GRASP_Z: f64 = 0.007;
 
-/// The pick-and-place strokes: open, above `from`, wait, down, wait, close, up, above `to`, down, open,
-/// up, and a rest pose `rest` (`to` down, wait, open).
+/// The pick-and-place strokes: open, above `from`, wait, down, wait, close, up, above `to`,
+/// wait, down, wait, open, up, and the rest pose `rest`.
 pub fn pick_place_strokes(
     from: Vector3<f64>,
     to: Vector3<f64>,
@@ -104,7 +112,7 @@ pub fn pick_place_strokes(
             dwell_s: 0.3,
         },
         at(above(from)),
-        // ... and lines the hand up above the box before lowering it.
+        // A person lines the hand up above the box before lowering it.
         Stroke::Dwell(0.6),
         at(Vector3::new(from.x, from.y, GRASP_Z)),
         // A person settles the hand around the box before pressing the button.
@@ -129,8 +137,11 @@ pub fn pick_place_strokes(
 
 /// The poses of the scene: box start, centre-line hand-over, final place (world, m).
 pub struct Spots {
+    /// The box's centre at the start, m.
     pub start: Vector3<f64>,
+    /// The `box_handover` marker on the centre line, m.
     pub handover: Vector3<f64>,
+    /// The `box_place` marker in front of the left arm, m.
     pub place: Vector3<f64>,
 }
 
@@ -306,104 +317,6 @@ pub fn run_trial(
         ..TrialRecord::default()
     };
     Ok(out)
-}
-
-/// The hook's state while the task is repeated.
-struct Repeat {
-    execution: usize,
-    started_s: f64,
-    /// Both arms finished at this time; the box is recorded a moment later.
-    settle_from: Option<f64>,
-    offsets: Vec<Vector3<f64>>,
-    finals: Vec<Vector3<f64>>,
-    /// Session time windows of the executions, s.
-    windows: Vec<(f64, f64)>,
-    beta_min: f64,
-    dragging_until: Option<f64>,
-    belief_before: Option<f64>,
-    belief_jump: Option<f64>,
-}
-
-impl Repeat {
-    #[allow(clippy::too_many_arguments)]
-    fn step(
-        &mut self,
-        s: &mut Session,
-        t: f64,
-        n: usize,
-        p: &HandoverParams,
-        rng: &mut Rng,
-        spot: Vector3<f64>,
-        starts: [Vector3<f64>; 2],
-        reopen: f64,
-    ) -> Flow {
-        if let Some(until) = self.dragging_until {
-            for i in 0..2 {
-                if let Some(pl) = s.policy(i) {
-                    self.beta_min = self.beta_min.min(pl.last().beta);
-                }
-            }
-            if t >= until {
-                self.dragging_until = None;
-                if let (Some(b), Some(pl)) = (self.belief_before, s.policy(1)) {
-                    self.belief_jump.get_or_insert(b - pl.last().time_belief);
-                }
-            }
-        }
-        let done = s.finished(0) && s.finished(1) && s.teacher.end() <= t;
-        let timed_out = t - self.started_s > p.execution_timeout_s;
-        match self.settle_from {
-            None if done || timed_out => self.settle_from = Some(t),
-            Some(from) if t - from >= 0.5 => {
-                let data = &s.plant().data;
-                let pos = data
-                    .model()
-                    .body(BOX_BODY.0)
-                    .map(|b| Vector3::from(data.body_pos(b)))
-                    .unwrap_or_default();
-                self.finals.push(pos);
-                self.windows.push((self.started_s, t));
-                self.execution += 1;
-                self.settle_from = None;
-                if self.execution >= n {
-                    return Flow::Stop;
-                }
-                // Put the box back and drag the arms to the start.
-                let off = jitter(rng, p.replace_jitter_m);
-                self.offsets.push(off);
-                if place_free_body(s, BOX_BODY.1, spot + off).is_err() {
-                    return Flow::Stop;
-                }
-                let drag_end = t + p.drag_s + p.drag_hold_s;
-                self.belief_before = s.policy(1).map(|pl| pl.last().time_belief);
-                s.teacher.push(Action {
-                    arm: 1,
-                    start_s: t,
-                    end_s: drag_end,
-                    kind: ActionKind::DragTo {
-                        to: starts[1],
-                        travel_s: p.drag_s,
-                    },
-                });
-                // The left arm: dragged to its start and held there until the right one has
-                // placed the box (the right needs `reopen` from its start, less the part
-                // before it is above the box).
-                s.teacher.push(Action {
-                    arm: 0,
-                    start_s: t,
-                    end_s: drag_end + reopen + p.release_after_s,
-                    kind: ActionKind::DragTo {
-                        to: starts[0],
-                        travel_s: p.drag_s,
-                    },
-                });
-                self.dragging_until = Some(drag_end);
-                self.started_s = t;
-            }
-            _ => {}
-        }
-        Flow::Continue
-    }
 }
 
 /// The study's one-line description (its binary's `--help`).
