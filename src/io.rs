@@ -2,6 +2,20 @@
 
 use std::io::Write;
 use std::path::Path;
+use std::sync::{RwLock, RwLockWriteGuard};
+
+/// Held shared by every [`write_atomic`] from the creation of its temporary file to the rename,
+/// and exclusively by [`stop_writes`]: a signal handler that holds it knows that no temporary
+/// file is being written and that none will be created until the process exits.
+static WRITES: RwLock<()> = RwLock::new(());
+
+/// Waits for the atomic writes in flight to finish (each is renamed into place) and blocks any
+/// new one for as long as the guard lives. For a signal handler that removes the temporary
+/// files and exits: without it, a worker could create a temporary file just after the sweep.
+pub fn stop_writes() -> RwLockWriteGuard<'static, ()> {
+    // The guarded value is `()`: a writer that panicked cannot have left it inconsistent.
+    WRITES.write().unwrap_or_else(|e| e.into_inner())
+}
 
 /// Writes `bytes` to `path` atomically: into a temporary file in the same folder, flushed to
 /// disk, then renamed over `path`. A crash leaves either the old file or the new one.
@@ -18,6 +32,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
         name.to_string_lossy(),
         std::process::id()
     ));
+    let _writing = WRITES.read().unwrap_or_else(|e| e.into_inner());
     let result = (|| {
         let mut file = std::fs::File::create(&tmp)?;
         file.write_all(bytes)?;

@@ -12,15 +12,24 @@ fn to_cli(e: crate::Error) -> CliError {
     }
 }
 
-/// On Ctrl-C, removes the temporary files of unfinished writes and exits with 130; the
-/// fragments already written stay, for `--resume`. (A SIGKILL cannot be caught: the next run
-/// removes what it left.)
+/// Exit code after SIGINT, SIGTERM or SIGHUP: 128 + SIGINT's number, as a shell reports Ctrl-C.
+/// The three share it because the `ctrlc` crate runs one handler for all of them and does not
+/// say which one arrived.
+pub const EXIT_INTERRUPTED: i32 = 130;
+
+/// On Ctrl-C, SIGTERM (Slurm's `scancel`, `scontrol requeue`, preemption) or SIGHUP: waits for
+/// the fragment writes in flight to land, removes the temporary files of unfinished writes and
+/// exits with [`EXIT_INTERRUPTED`] at once, abandoning the units in progress; the fragments
+/// already written stay, for `--resume`. (A SIGKILL cannot be caught: the next run removes
+/// what it left.)
 fn clean_up_on_interrupt(out: &Path) {
     let out = out.to_owned();
     let _ = ctrlc::set_handler(move || {
+        // Held until exit: no worker starts a new temporary file after the sweep below.
+        let _no_more_writes = crate::io::stop_writes();
         reproduce::remove_stale_temporaries(&out);
         eprintln!("\ninterrupted: finished units are kept; rerun with --resume");
-        std::process::exit(130);
+        std::process::exit(EXIT_INTERRUPTED);
     });
 }
 

@@ -33,7 +33,8 @@ enum Command {
     /// vector_fields (paper Figs. 3, 5) and rollouts (Fig. 6), each with CSV, figures and
     /// manifest.json, plus OUT/README.md. Units of work run in parallel and write their
     /// fragments atomically into OUT/.units, so the bytes do not depend on --jobs, a killed run
-    /// can be resumed, and shards can be merged. Timings go to OUT/run.log.
+    /// can be resumed, and shards can be merged. Timings go to OUT/run.log. On SIGINT, SIGTERM
+    /// or SIGHUP it stops at once, keeps the finished units for --resume and exits with 130.
     Reproduce {
         /// Reduced sizes that finish in a few minutes (40 rollouts per variant, a coarse grid,
         /// one trial of two executions per dual-arm experiment).
