@@ -93,8 +93,16 @@ fn git_revision() {
             .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_owned())
     };
     let rev = run(&["rev-parse", "HEAD"]).unwrap_or_else(|| "unknown".to_owned());
-    let dirty =
-        run(&["status", "--porcelain", "--untracked-files=no"]).is_some_and(|s| !s.is_empty());
+    // --no-optional-locks: a plain `git status` rewrites .git/index when it refreshes stale
+    // stat data (always, once, after a fresh clone), and the rerun-if-changed below would
+    // then rebuild the crate at the next cargo command for nothing.
+    let dirty = run(&[
+        "--no-optional-locks",
+        "status",
+        "--porcelain",
+        "--untracked-files=no",
+    ])
+    .is_some_and(|s| !s.is_empty());
     let rev = if dirty { format!("{rev}-dirty") } else { rev };
     println!("cargo:rustc-env=SIMPLE_GIT_REVISION={rev}");
     for path in [".git/HEAD", ".git/index"] {
