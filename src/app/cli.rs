@@ -38,7 +38,8 @@ pub enum Command {
     /// of §V, crate_async (Fig. 7), crate_sync (Fig. 8) and handover (Fig. 9), each with CSV,
     /// figures and manifest.json, plus OUT/README.md. Units of work run in parallel and write their
     /// fragments atomically into OUT/.units, so the bytes do not depend on --jobs, a killed run
-    /// can be resumed, and shards can be merged. Timings go to OUT/run.log.
+    /// can be resumed, and shards can be merged. Timings go to OUT/run.log. On SIGINT, SIGTERM
+    /// or SIGHUP it stops at once, keeps the finished units for --resume and exits with 130.
     Reproduce {
         /// Reduced sizes that finish in a minute or two (40 rollouts per variant, a coarse
         /// grid, one trial of two executions per dual-arm experiment).

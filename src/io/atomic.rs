@@ -3,6 +3,20 @@
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::{RwLock, RwLockWriteGuard};
+
+/// Held shared by every [`write_atomic`] from the creation of its temporary file to the rename,
+/// and exclusively by [`stop_writes`]: a signal handler that holds it knows that no temporary
+/// file is being written and that none will be created until the process exits.
+static WRITES: RwLock<()> = RwLock::new(());
+
+/// Waits for the atomic writes in flight to finish (each is renamed into place) and blocks any
+/// new one for as long as the guard lives. For a signal handler that removes the temporary
+/// files and exits: without it, a worker could create a temporary file just after the sweep.
+pub fn stop_writes() -> RwLockWriteGuard<'static, ()> {
+    // The guarded value is `()`: a writer that panicked cannot have left it inconsistent.
+    WRITES.write().unwrap_or_else(|e| e.into_inner())
+}
 
 /// A failed file operation, with the path it was on.
 #[derive(Debug, thiserror::Error)]
@@ -43,6 +57,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), IoError> {
         name.to_string_lossy(),
         std::process::id()
     ));
+    let _writing = WRITES.read().unwrap_or_else(|e| e.into_inner());
     let result = (|| {
         let mut file = std::fs::File::create(&tmp)?;
         file.write_all(bytes)?;
@@ -55,8 +70,9 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), IoError> {
     result.map_err(|e| IoError::new(path, e))
 }
 
-/// Removes, under `dir` and its sub-folders, the temporary files that a killed writer left
-/// (`.<name>.tmp-<pid>`), so that no partial file remains.
+/// Removes, under `dir` and its sub-folders, what a killed writer left: temporary files
+/// (`.<name>.tmp-<pid>`) and the staging or old folders of [`replace_dir`], so that no
+/// partial file remains.
 pub fn remove_stale_temporaries(dir: &Path) {
     let Ok(entries) = std::fs::read_dir(dir) else {
         return;
@@ -65,7 +81,11 @@ pub fn remove_stale_temporaries(dir: &Path) {
         let path = e.path();
         let name = e.file_name().to_string_lossy().into_owned();
         if path.is_dir() {
-            remove_stale_temporaries(&path);
+            if name.starts_with('.') && (name.contains(TMP_MARK) || name.contains(".old-")) {
+                let _ = std::fs::remove_dir_all(&path);
+            } else {
+                remove_stale_temporaries(&path);
+            }
         } else if (name.starts_with('.') && name.contains(TMP_MARK)) || name.contains(".npz.tmp-") {
             let _ = std::fs::remove_file(&path);
         }

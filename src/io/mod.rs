@@ -7,7 +7,7 @@ pub mod json;
 mod manifest;
 pub mod number;
 
-pub use atomic::{remove_stale_temporaries, replace_dir, write_atomic, IoError};
+pub use atomic::{remove_stale_temporaries, replace_dir, stop_writes, write_atomic, IoError};
 pub use manifest::{write_manifest, Manifest};
 
 /// The process's peak resident memory so far (VmHWM of /proc/self/status), bytes; None where
