@@ -1,6 +1,7 @@
-//! Generates the Rust bindings to Debian's MuJoCo 2.2.2 (`libmujoco-dev`) with bindgen and
-//! links `libmujoco`. The bindings land in `$OUT_DIR/mujoco_bindings.rs` and are included by
-//! `src/mujoco/sys.rs`, the only place they are visible from.
+//! Generates the Rust bindings to Debian's MuJoCo 2.2.2 (`libmujoco-dev`) and to the few EGL
+//! functions the headless renderer needs (`libegl-dev`) with bindgen, and links `libmujoco` and
+//! `libEGL`. The bindings land in `$OUT_DIR/mujoco_bindings.rs` and `$OUT_DIR/egl_bindings.rs`,
+//! included by `src/mujoco/sys.rs` and `src/mujoco/egl.rs`, the only places they are visible from.
 
 use std::env;
 use std::path::{Path, PathBuf};
@@ -8,6 +9,9 @@ use std::path::{Path, PathBuf};
 /// Debian packages that provide everything this build needs (the headers, libclang for
 /// bindgen, and the shared library itself).
 const DEBIAN_PACKAGES: &str = "libmujoco-dev libclang-dev clang";
+
+/// Debian packages with the EGL header and library (glvnd's libEGL, which dispatches to Mesa).
+const EGL_PACKAGES: &str = "libegl-dev libegl1 libegl-mesa0 libgl1-mesa-dri";
 
 /// Where Debian's `libmujoco-dev` puts the headers. Overridable for other layouts.
 const DEFAULT_INCLUDE_DIR: &str = "/usr/include";
@@ -45,16 +49,18 @@ fn main() {
         .header_contents("wrapper.h", "#include <mujoco/mujoco.h>\n")
         .clang_arg(format!("-I{include_dir}"))
         // Without an allowlist bindgen also emits libc's math macros, which collide
-        // (`FP_NAN defined multiple times`). Render and UI types are not used here.
-        .allowlist_function("mj_.*|mju_.*")
+        // (`FP_NAN defined multiple times`). The abstract visualizer (mjv_) and the OpenGL
+        // renderer (mjr_) are bound for src/mujoco/render.rs; the UI toolkit (mjui_) is not used.
+        .allowlist_function("mj_.*|mju_.*|mjv_.*|mjr_.*")
         .allowlist_type("mj.*")
         .allowlist_var("mj.*")
-        .blocklist_type("mj[rv][A-Z].*|mjui.*|mjUI.*")
+        .blocklist_type("mjui.*|mjUI.*")
         // The error and warning hooks are declared by hand in `sys.rs` with the "C-unwind" ABI,
         // because our error handler unwinds out of MuJoCo (see src/mujoco/error.rs).
         .blocklist_item("mju_user_error|mju_user_warning")
-        // mjModel, mjData and mjVFS own heap memory or are huge (mjVFS is 2 MB): never copy them.
-        .no_copy("mjModel_|mjData_|mjVFS_")
+        // mjModel, mjData, mjvScene and mjrContext own heap memory (or GPU objects), and mjVFS
+        // is huge (2 MB): never copy them.
+        .no_copy("mjModel_|mjData_|mjVFS_|mjvScene_|mjrContext_")
         .layout_tests(true)
         .derive_default(true)
         .derive_debug(true)
@@ -79,6 +85,55 @@ fn main() {
     // Debian ships no pkg-config file for MuJoCo and its CMake config is broken (it points at a
     // missing qhull folder), so link the system library by name.
     println!("cargo:rustc-link-lib=dylib=mujoco");
+
+    egl_bindings(&out);
+}
+
+/// Binds the EGL 1.5 entry points that create a headless (surfaceless) OpenGL context, and links
+/// libEGL. MuJoCo's GL loader looks for `eglGetProcAddress` in the process first, so linking
+/// libEGL is also what lets `mjr_makeContext` find OpenGL without a window system.
+fn egl_bindings(out: &Path) {
+    println!("cargo:rerun-if-env-changed=EGL_INCLUDE_DIR");
+    let include_dir =
+        env::var("EGL_INCLUDE_DIR").unwrap_or_else(|_| DEFAULT_INCLUDE_DIR.to_owned());
+    let header = Path::new(&include_dir).join("EGL").join("egl.h");
+    if !header.is_file() {
+        fail(&format!(
+            "the EGL header {} was not found (the headless renderer needs it).\n\
+             Install it with:\n    sudo apt-get install -y {EGL_PACKAGES}\n\
+             (or run ./scripts/setup), or point EGL_INCLUDE_DIR at a folder holding EGL/egl.h.",
+            header.display()
+        ));
+    }
+    println!("cargo:rerun-if-changed={}", header.display());
+    let bindings = bindgen::Builder::default()
+        .header_contents(
+            "egl_wrapper.h",
+            "#include <EGL/egl.h>\n#include <EGL/eglext.h>\n",
+        )
+        .clang_arg(format!("-I{include_dir}"))
+        // Only the functions src/mujoco/egl.rs calls. bindgen keeps the integer constants; the
+        // pointer-valued ones (EGL_NO_CONTEXT, ...) are casts it skips, written by hand there.
+        .allowlist_function(
+            "eglGetPlatformDisplay|eglInitialize|eglQueryString|eglChooseConfig|eglBindAPI|\
+             eglCreateContext|eglDestroyContext|eglMakeCurrent|eglGetCurrentContext|eglGetError|\
+             eglGetProcAddress|eglReleaseThread",
+        )
+        .allowlist_var("EGL_.*")
+        .layout_tests(true)
+        .generate_comments(false)
+        .generate()
+        .unwrap_or_else(|e| {
+            fail(&format!(
+                "bindgen failed on {}: {e}\nIs {EGL_PACKAGES} installed and complete?",
+                header.display()
+            ))
+        });
+    bindings
+        .write_to_file(out.join("egl_bindings.rs"))
+        .unwrap_or_else(|e| fail(&format!("cannot write the EGL bindings: {e}")));
+    // glvnd's libEGL.so (from libegl-dev; libegl1 at run time), which dispatches to Mesa.
+    println!("cargo:rustc-link-lib=dylib=EGL");
 }
 
 /// Exposes the git revision being built as `SIMPLE_GIT_REVISION` (for the manifests), with
