@@ -8,7 +8,7 @@
 use std::ptr::NonNull;
 
 use super::error::{guarded, init, take_thread_warnings, MjError, ObjKind, Warning};
-use super::model::{BodyId, GeomId, KeyId, Model, SiteId};
+use super::model::{BodyId, CameraId, GeomId, KeyId, Model, SiteId};
 use super::sys;
 
 /// The simulation state (`mjData`) of one run of a [`Model`].
@@ -358,6 +358,27 @@ impl<'m> Data<'m> {
         let b = self.checked(ObjKind::Body, body.index());
         let v = self.array(self.raw().cvel, 6 * self.model.nbody());
         v[6 * b..6 * b + 6].try_into().expect("6 entries")
+    }
+
+    /// Position of a camera in the world frame, m (`cam_xpos`, computed by `forward`).
+    pub fn camera_pos(&self, camera: CameraId) -> [f64; 3] {
+        let c = self.checked(ObjKind::Camera, camera.index());
+        let p = self.array(self.raw().cam_xpos, 3 * self.model.ncam());
+        [p[3 * c], p[3 * c + 1], p[3 * c + 2]]
+    }
+
+    /// Orientation of a camera in the world frame, row-major 3×3 (`cam_xmat`): its columns are
+    /// the camera's x (image right), y (image up) and z axes; the camera looks along −z.
+    pub fn camera_mat(&self, camera: CameraId) -> [f64; 9] {
+        let c = self.checked(ObjKind::Camera, camera.index());
+        let m = self.array(self.raw().cam_xmat, 9 * self.model.ncam());
+        m[9 * c..9 * c + 9].try_into().expect("9 entries")
+    }
+
+    /// The raw pointer, for MuJoCo routines that take `mjData*` but only read it (see the
+    /// renderer). Callers must not let MuJoCo write through it while Rust views are alive.
+    pub(crate) fn as_mut_ptr_for_read(&self) -> *mut sys::mjData {
+        self.raw.as_ptr()
     }
 
     /// Contacts found by the last collision detection.

@@ -82,6 +82,7 @@ pub enum ObjKind {
     Site,
     Actuator,
     Key,
+    Camera,
 }
 
 impl ObjKind {
@@ -94,6 +95,7 @@ impl ObjKind {
             ObjKind::Site => sys::mjOBJ_SITE,
             ObjKind::Actuator => sys::mjOBJ_ACTUATOR,
             ObjKind::Key => sys::mjOBJ_KEY,
+            ObjKind::Camera => sys::mjOBJ_CAMERA,
         }) as i32
     }
 }
@@ -107,6 +109,7 @@ impl fmt::Display for ObjKind {
             ObjKind::Site => "site",
             ObjKind::Actuator => "actuator",
             ObjKind::Key => "keyframe",
+            ObjKind::Camera => "camera",
         })
     }
 }

@@ -2,16 +2,21 @@
 //!
 //! [`Model`] owns a compiled `mjModel`; [`Data`] owns an `mjData` and borrows its model, so it
 //! cannot outlive it. MuJoCo errors, warnings and silent resets come back as [`MjError`].
+//! [`render`] draws a `Data` into RGB frames with MuJoCo's OpenGL renderer.
 
 mod data;
+mod egl;
 mod error;
 mod model;
+pub mod render;
 #[allow(unsafe_code)]
 pub(crate) mod sys;
 
 pub use data::{Contact, Data};
 pub use error::{take_thread_warnings, MjError, ObjKind, Warning};
-pub use model::{ActuatorId, BodyId, GeomId, Integrator, JointId, JointType, KeyId, Model, SiteId};
+pub use model::{
+    ActuatorId, BodyId, CameraId, GeomId, Integrator, JointId, JointType, KeyId, Model, SiteId,
+};
 
 /// The MuJoCo version the bindings were generated for, as `mj_version` reports it (2.2.2).
 pub const HEADER_VERSION: i32 = sys::mjVERSION_HEADER as i32;

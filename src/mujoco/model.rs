@@ -67,6 +67,11 @@ typed_id!(
     KeyId,
     ObjKind::Key
 );
+typed_id!(
+    /// A camera of a [`Model`] (`<camera name=...>`).
+    CameraId,
+    ObjKind::Camera
+);
 
 /// Numerical integrator (`mjtIntegrator`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -255,6 +260,10 @@ impl Model {
     pub fn nkey(&self) -> usize {
         self.raw().nkey as usize
     }
+    /// Number of cameras defined in the model.
+    pub fn ncam(&self) -> usize {
+        self.raw().ncam as usize
+    }
     /// Size of the data stack, in mjtNum.
     pub fn nstack(&self) -> usize {
         self.raw().nstack as usize
@@ -299,6 +308,7 @@ impl Model {
             ObjKind::Site => self.nsite(),
             ObjKind::Actuator => self.nu(),
             ObjKind::Key => self.nkey(),
+            ObjKind::Camera => self.ncam(),
         }
     }
 
@@ -362,6 +372,9 @@ impl Model {
     }
     pub fn key(&self, name: &str) -> Result<KeyId, MjError> {
         self.id(ObjKind::Key, name).map(KeyId)
+    }
+    pub fn camera(&self, name: &str) -> Result<CameraId, MjError> {
+        self.id(ObjKind::Camera, name).map(CameraId)
     }
 
     /// The keyframe with index `index`, checked.
@@ -491,6 +504,38 @@ impl Model {
     /// A geom of this model by index, checked.
     pub fn geom_at(&self, index: usize) -> Result<GeomId, MjError> {
         self.check_id(ObjKind::Geom, index).map(|()| GeomId(index))
+    }
+
+    /// Vertical field of view of a camera, degrees (`cam_fovy`): the full angle between the
+    /// top and bottom edges of the image.
+    pub fn camera_fovy(&self, camera: CameraId) -> f64 {
+        let c = self.id_in(ObjKind::Camera, camera.0);
+        self.array(self.raw().cam_fovy, self.ncam(), c, 1)[0]
+    }
+
+    /// A separate copy of this model (`mj_copyModel`), e.g. to change visual settings for one
+    /// renderer without touching the model that simulations share.
+    pub(crate) fn try_clone(&self) -> Result<Model, MjError> {
+        // SAFETY: the source is a valid model; with a NULL destination MuJoCo allocates a new
+        // model (raising mju_error, caught, if it cannot).
+        let raw = guarded(|| unsafe { sys::mj_copyModel(std::ptr::null_mut(), self.as_ptr()) })?;
+        let raw = NonNull::new(raw).ok_or_else(|| MjError::Engine {
+            message: "mj_copyModel returned no model (out of memory?)".to_owned(),
+        })?;
+        Ok(Model {
+            raw,
+            load_warnings: self.load_warnings.clone(),
+        })
+    }
+
+    /// The visual settings (`<visual>`): read by the renderer when it builds its GPU resources.
+    pub(crate) fn visual(&self) -> &sys::mjVisual {
+        &self.raw().vis
+    }
+
+    /// Mutable visual settings; `&mut self`, so only a model nobody else uses can be changed.
+    pub(crate) fn visual_mut(&mut self) -> &mut sys::mjVisual {
+        &mut self.raw_mut().vis
     }
 }
 
