@@ -4,7 +4,7 @@
   <option timestep="0.001" integrator="implicit" cone="elliptic" impratio="10"/>
   <size njmax="500" nconmax="200"/>
   <visual>
-    <global azimuth="180" elevation="-25"/>
+    <global azimuth="180" elevation="-25" offwidth="1280" offheight="720"/>
   </visual>
   <asset>
     <texture name="grid" type="2d" builtin="checker" rgb1="0.3 0.32 0.35" rgb2="0.22 0.24 0.27" width="256" height="256"/>
@@ -132,6 +132,11 @@
         </body>
       </body>
     </body>
+    <camera name="front" pos="2.5 0 1.906" xyaxes="0 1 0 -0.573576 0 0.819152" fovy="45"/>
+    <camera name="top" pos="0.35 0 2.665" xyaxes="0 1 0 -1 0 0" fovy="45"/>
+    <camera name="side" pos="2.25 1.9 2.281" xyaxes="-0.707107 0.707107 0 -0.40558 -0.40558 0.819152" fovy="45"/>
+    <camera name="left" pos="0.35 -2.434 1.286" xyaxes="1 0 0 0 0.34202 0.939693" fovy="45"/>
+    <camera name="right" pos="0.35 2.434 1.286" xyaxes="-1 0 0 0 -0.34202 0.939693" fovy="45"/>
   </worldbody>
   <actuator>
     <motor name="left_motor1" joint="left_joint1" gear="1" ctrllimited="true" ctrlrange="-87 87"/>

@@ -4,7 +4,7 @@
   <option timestep="0.001" integrator="implicit" cone="elliptic" impratio="10"/>
   <size njmax="500" nconmax="200"/>
   <visual>
-    <global azimuth="180" elevation="-25"/>
+    <global azimuth="180" elevation="-25" offwidth="1280" offheight="720"/>
   </visual>
   <asset>
     <texture name="grid" type="2d" builtin="checker" rgb1="0.3 0.32 0.35" rgb2="0.22 0.24 0.27" width="256" height="256"/>
@@ -157,6 +157,11 @@
       <geom name="box_geom" type="box" size="0.015 0.015 0.015" mass="0.1" friction="1 0.005 0.0001" rgba="0.85 0.35 0.2 1"/>
       <site name="box_center" class="marker"/>
     </body>
+    <camera name="front" pos="2.295 0 1.762" xyaxes="0 1 0 -0.573576 0 0.819152" fovy="45"/>
+    <camera name="top" pos="0.35 0 2.545" xyaxes="0 1 0 -1 0 0" fovy="45"/>
+    <camera name="side" pos="2.128 1.778 2.161" xyaxes="-0.707107 0.707107 0 -0.40558 -0.40558 0.819152" fovy="45"/>
+    <camera name="left" pos="0.35 -2.218 1.207" xyaxes="1 0 0 0 0.34202 0.939693" fovy="45"/>
+    <camera name="right" pos="0.35 2.218 1.207" xyaxes="-1 0 0 0 -0.34202 0.939693" fovy="45"/>
   </worldbody>
   <tendon>
     <fixed name="left_gripper_opening">

@@ -5,6 +5,7 @@
 //! `mujoco-simulate models/<scene>.xml` opens them), and a test fails when they drift from
 //! this generator. `simple model generate` rewrites them.
 
+pub mod cameras;
 pub mod mjcf;
 pub mod panda;
 
@@ -281,6 +282,9 @@ fn crate_place_target() -> Target {
         half_size: [CRATE_SIZE[0] / 2.0, CRATE_SIZE[1] / 2.0, 0.002],
     }
 }
+
+/// The offscreen buffer size written into `<visual><global>`, pixels: 720p video.
+pub const OFFSCREEN_SIZE: [u32; 2] = [1280, 720];
 
 /// Collision filtering: the environment (table, floor, objects) collides with everything; arm
 /// geoms collide with the environment only, never with each other. The real robot guards
@@ -736,6 +740,8 @@ fn scene_xml(params: &SceneParams) -> String {
         worldbody = worldbody.child(arm(params, side));
     }
     worldbody = worldbody.children(objects(params));
+    // Last, so that adding them moves no id of the simulated elements.
+    worldbody = worldbody.children(cameras::elements(params));
     let mut root = Element::new("mujoco")
         .attr("model", params.name.clone())
         .comment(
@@ -763,7 +769,11 @@ fn scene_xml(params: &SceneParams) -> String {
             Element::new("visual").child(
                 Element::new("global")
                     .num("azimuth", 180.0)
-                    .num("elevation", -25.0),
+                    .num("elevation", -25.0)
+                    // An offscreen buffer for 1280×720 frames, for tools that size it from
+                    // the model (src/mujoco/render.rs sizes its own).
+                    .num("offwidth", f64::from(OFFSCREEN_SIZE[0]))
+                    .num("offheight", f64::from(OFFSCREEN_SIZE[1])),
             ),
         )
         .child(
