@@ -17,5 +17,6 @@ pub mod policy;
 pub mod robot;
 pub mod scene;
 pub mod teacher;
+pub mod video;
 
 pub use error::Error;
