@@ -1,11 +1,13 @@
 //! Files, lowest floor: atomic writes that never leave a half-written file, CSV records whose
-//! header (with units) and cells come from one schema, number formatting, JSON and manifests.
+//! header (with units) and cells come from one schema, number formatting, JSON, manifests,
+//! and video through ffmpeg.
 
 mod atomic;
 pub mod csv;
 pub mod json;
 mod manifest;
 pub mod number;
+pub mod video;
 
 pub use atomic::{remove_stale_temporaries, replace_dir, stop_writes, write_atomic, IoError};
 pub use manifest::{write_manifest, Manifest};

@@ -116,6 +116,7 @@ pub enum ObjKind {
     Actuator,
     /// `mjOBJ_KEY`: a keyframe.
     Key,
+    Camera,
 }
 
 impl ObjKind {
@@ -128,6 +129,7 @@ impl ObjKind {
             ObjKind::Site => sys::mjOBJ_SITE,
             ObjKind::Actuator => sys::mjOBJ_ACTUATOR,
             ObjKind::Key => sys::mjOBJ_KEY,
+            ObjKind::Camera => sys::mjOBJ_CAMERA,
         }) as i32
     }
 }
@@ -141,6 +143,7 @@ impl fmt::Display for ObjKind {
             ObjKind::Site => "site",
             ObjKind::Actuator => "actuator",
             ObjKind::Key => "keyframe",
+            ObjKind::Camera => "camera",
         })
     }
 }

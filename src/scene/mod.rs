@@ -6,6 +6,7 @@
 //! this generator. `simple model generate` rewrites them.
 
 mod arm;
+pub mod cameras;
 pub mod mjcf;
 mod params;
 mod world;

@@ -234,3 +234,6 @@ fn crate_place_target() -> Target {
         half_size: [CRATE_SIZE[0] / 2.0, CRATE_SIZE[1] / 2.0, 0.002],
     }
 }
+
+/// The offscreen buffer size written into `<visual><global>`, pixels: 720p video.
+pub const OFFSCREEN_SIZE: [u32; 2] = [1280, 720];

@@ -214,6 +214,8 @@ pub(super) fn scene_xml(params: &SceneParams) -> String {
         worldbody = worldbody.child(arm(params, side));
     }
     worldbody = worldbody.children(objects(params));
+    // Last, so that adding them moves no id of the simulated elements.
+    worldbody = worldbody.children(super::cameras::elements(params));
     let mut root = Element::new("mujoco")
         .attr("model", params.name.clone())
         .comment(
@@ -241,7 +243,11 @@ pub(super) fn scene_xml(params: &SceneParams) -> String {
             Element::new("visual").child(
                 Element::new("global")
                     .num("azimuth", 180.0)
-                    .num("elevation", -25.0),
+                    .num("elevation", -25.0)
+                    // An offscreen buffer for 1280×720 frames, for tools that size it from
+                    // the model (mujoco::render sizes its own).
+                    .num("offwidth", f64::from(super::params::OFFSCREEN_SIZE[0]))
+                    .num("offheight", f64::from(super::params::OFFSCREEN_SIZE[1])),
             ),
         )
         .child(
