@@ -31,44 +31,67 @@ pub enum VideoError {
         "cannot run `{program}`: it is not installed; install Debian's {FFMPEG_PACKAGE} package \
          (sudo apt-get install -y {FFMPEG_PACKAGE}, or ./scripts/setup)"
     )]
-    FfmpegMissing { program: String },
+    FfmpegMissing {
+        /// The program that was looked for (a name in PATH, or a path).
+        program: String,
+    },
     /// ffmpeg exited with an error, or stopped reading frames.
     #[error("ffmpeg failed ({status}) while writing {path}: {stderr_tail}")]
     FfmpegFailed {
+        /// The video being written.
         path: PathBuf,
+        /// ffmpeg's exit status, or "stopped" if it stopped reading its input.
         status: String,
+        /// The end of what ffmpeg printed on its standard error (at most 2 kB).
         stderr_tail: String,
     },
     /// A frame of another size than the video's.
     #[error("frame is {got_width}×{got_height} but the video is {width}×{height}")]
     FrameSize {
+        /// The video's width, pixels.
         width: u32,
+        /// The video's height, pixels.
         height: u32,
+        /// The frame's width, pixels.
         got_width: u32,
+        /// The frame's height, pixels.
         got_height: u32,
     },
     /// A video size or frame rate libx264 in yuv420p cannot take.
     #[error("invalid video settings: {reason}")]
-    Settings { reason: String },
+    Settings {
+        /// Which setting, and the range it must be in.
+        reason: String,
+    },
     /// A file-system failure on `path`.
     #[error("{path}: {source}")]
     Io {
+        /// The file or folder.
         path: PathBuf,
+        /// What the operating system said.
         source: std::io::Error,
     },
     /// PNG encoding failed.
     #[error("cannot encode a PNG: {message}")]
-    Png { message: String },
+    Png {
+        /// The encoder's message.
+        message: String,
+    },
 }
 
 /// libx264's speed/compression trade-off (`-preset`): slower presets make smaller files of
 /// the same quality.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Preset {
+    /// libx264's fastest preset: the largest files.
     Ultrafast,
+    /// Much faster than `Medium` and a little larger: [`VideoSettings::default`].
     Veryfast,
+    /// Between `Veryfast` and `Medium`.
     Fast,
+    /// libx264's own default.
     Medium,
+    /// Slower than `Medium`, for slightly smaller files.
     Slow,
 }
 
@@ -92,6 +115,7 @@ pub struct VideoSettings {
     /// libx264's constant rate factor, 0 (lossless) to 51; 23 is its default, and lower is
     /// better quality.
     pub crf: u8,
+    /// libx264's speed/size trade-off.
     pub preset: Preset,
     /// The ffmpeg executable: a name looked up in PATH, or a path.
     pub ffmpeg: OsString,

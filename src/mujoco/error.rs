@@ -116,6 +116,7 @@ pub enum ObjKind {
     Actuator,
     /// `mjOBJ_KEY`: a keyframe.
     Key,
+    /// `mjOBJ_CAMERA`: a camera of the model (`<camera>`), e.g. the scenes' `front`.
     Camera,
 }
 

@@ -386,6 +386,8 @@ impl Model {
     pub fn key(&self, name: &str) -> Result<KeyId, MjError> {
         self.id(ObjKind::Key, name).map(KeyId)
     }
+    /// The camera named `name` (the generated scenes have `front`, `top`, `side`, `left` and
+    /// `right`, see `scene::cameras`), for [`Camera::Fixed`](super::render::Camera::Fixed).
     pub fn camera(&self, name: &str) -> Result<CameraId, MjError> {
         self.id(ObjKind::Camera, name).map(CameraId)
     }

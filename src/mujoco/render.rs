@@ -80,13 +80,19 @@ pub enum RenderError {
          are Debian's {GL_PACKAGES} installed?"
     )]
     Egl {
+        /// The EGL function that failed, e.g. `eglInitialize`.
         call: &'static str,
+        /// `eglGetError()` right after the call (EGL 1.5 specification §3.1).
         code: i32,
+        /// The code's name, e.g. `EGL_NOT_INITIALIZED`.
         name: &'static str,
     },
     /// No suitable headless OpenGL exists on this machine.
     #[error("headless OpenGL is not available: {reason}")]
-    Unavailable { reason: String },
+    Unavailable {
+        /// What is missing (an extension, a config) and which Debian packages provide it.
+        reason: String,
+    },
     /// MuJoCo could not load or accept OpenGL in `mjr_makeContext`. It loads OpenGL once per
     /// process and keeps the result, so no later renderer of this process can succeed either.
     #[error(
@@ -94,12 +100,18 @@ pub enum RenderError {
          failure, so restart the program; it needs a compatibility-profile context (Debian's \
          {GL_PACKAGES})"
     )]
-    OpenGl { message: String },
+    OpenGl {
+        /// MuJoCo's own message, e.g. "gladLoadGL error".
+        message: String,
+    },
     /// The requested frame size is empty or larger than OpenGL or [`MAX_PIXELS`] allow.
     #[error("cannot render {width}×{height} frames: {reason}")]
     BadSize {
+        /// Requested frame width, pixels.
         width: u32,
+        /// Requested frame height, pixels.
         height: u32,
+        /// Which limit it breaks.
         reason: String,
     },
     /// The data belongs to another model than the one the renderer was built for.
@@ -110,7 +122,12 @@ pub enum RenderError {
     ModelMismatch,
     /// Overlay text longer than MuJoCo's overlay buffer.
     #[error("overlay text of {len} bytes is longer than the {max} bytes MuJoCo's overlay takes")]
-    TextTooLong { len: usize, max: usize },
+    TextTooLong {
+        /// Length of the text, bytes.
+        len: usize,
+        /// The most MuJoCo takes, bytes ([`MAX_OVERLAY_BYTES`]).
+        max: usize,
+    },
     /// A MuJoCo failure (an `mju_error` inside a render call, an unknown name, a bad id, ...).
     #[error(transparent)]
     Mujoco(#[from] MjError),
@@ -207,7 +224,9 @@ impl FreeCamera {
 /// One rendered image: `width × height` RGB pixels, 8 bits per channel, rows from the top.
 #[derive(Clone, PartialEq, Eq)]
 pub struct Frame {
+    /// Pixels per row.
     pub width: u32,
+    /// Rows.
     pub height: u32,
     /// `3 · width · height` bytes, row-major from the top-left pixel.
     pub rgb: Vec<u8>,
@@ -236,7 +255,9 @@ impl Frame {
 /// Which geom each pixel of a frame shows: a segmentation rendered with MuJoCo's id colours.
 #[derive(Clone, PartialEq, Eq)]
 pub struct GeomMask {
+    /// Pixels per row, as the frame it was rendered as.
     pub width: u32,
+    /// Rows.
     pub height: u32,
     /// Geom index per pixel, row-major from the top left; -1 where no geom is drawn.
     geoms: Vec<i32>,
@@ -266,27 +287,37 @@ impl GeomMask {
 /// A rectangle in frame pixels, origin at the top left of the frame.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Rect {
+    /// Column of the left edge, pixels from the left of the frame (may be negative: clipped).
     pub x: i32,
+    /// Row of the top edge, pixels from the top of the frame (may be negative: clipped).
     pub y: i32,
+    /// Width, pixels.
     pub width: u32,
+    /// Height, pixels.
     pub height: u32,
 }
 
 /// A corner of the frame, for MuJoCo's text panels (`mjtGridPos`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Corner {
+    /// `mjGRID_TOPLEFT`.
     TopLeft,
+    /// `mjGRID_TOPRIGHT`.
     TopRight,
+    /// `mjGRID_BOTTOMLEFT`.
     BottomLeft,
+    /// `mjGRID_BOTTOMRIGHT`.
     BottomRight,
 }
 
 /// MuJoCo's fonts (`mjtFont`), scaled with the frame height (see [`Renderer::new`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Font {
+    /// MuJoCo's normal font (`mjFONT_NORMAL`); [`Renderer::text_height`] gives its line height.
     Normal,
     /// Normal with a dark shadow, readable on any background.
     Shadow,
+    /// MuJoCo's big font (`mjFONT_BIG`), for titles.
     Big,
 }
 

@@ -83,9 +83,13 @@ fn normalize(a: [f64; 3]) -> [f64; 3] {
 /// along right × up's opposite (MuJoCo cameras look along their −z axis).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CameraPose {
+    /// The camera's name in the model (`front`, `top`, `side`, `left`, `right`).
     pub name: &'static str,
+    /// The optical centre, world frame, m.
     pub pos: [f64; 3],
+    /// The image's x axis (pointing right in the picture), world frame, unit.
     pub right: [f64; 3],
+    /// The image's y axis (pointing up in the picture), world frame, unit; orthogonal to `right`.
     pub up: [f64; 3],
 }
 
