@@ -101,8 +101,9 @@ pub enum Command {
     /// Execute demonstrations with the SIMPLe policy (pose + time-belief GGP at --rate,
     /// impedance control at 1 kHz), each arm from its demonstration's start pose. Writes
     /// OUT/trajectory.csv (per arm at --log-rate: pose, attractor, stiffness, σ, β, time belief,
-    /// external force, gripper, phase; world frame, units in the header), OUT/executed.csv and
-    /// OUT/manifest.json.
+    /// external force, gripper, phase; world frame, units in the header), OUT/qpos.csv (the
+    /// scene's joint positions at the same instants, for `simple render OUT`), OUT/executed.csv
+    /// and OUT/manifest.json.
     Execute {
         /// The scene, e.g. models/dual_panda.xml.
         scene: PathBuf,
@@ -150,6 +151,13 @@ pub enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Render a logged run into an MP4 (H.264 through Debian's ffmpeg) and/or PNG frames: the
+    /// run's joint positions replayed in its scene from a named camera, with an overlay of the
+    /// time, the phase and, per arm, the stiffness and σ as bars and the external force. RUN_DIR
+    /// is a `simple execute` output folder or a dual-arm study's trial_0/runs/<run> folder
+    /// (trajectory.csv, qpos.csv and manifest.json, which names the scene). Renders headless
+    /// (EGL); without ffmpeg it stops before rendering and names the package to install.
+    Render(super::render_cmd::RenderArgs),
 }
 
 /// The subcommands of `simple model`.
@@ -220,6 +228,9 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
             shard,
         }),
         Command::Merge { dirs, out } => super::reproduce_cmd::merge(&dirs, &out),
+        Command::Render(args) => {
+            super::render_cmd::render(super::render_cmd::RenderInputs::new(args)?)
+        }
         Command::Teach {
             scene,
             arm,

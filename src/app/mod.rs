@@ -6,6 +6,7 @@
 pub mod bimanual_cmd;
 pub mod cli;
 pub mod model_cmd;
+pub mod render_cmd;
 pub mod reproduce_cmd;
 pub mod session_args;
 pub mod session_cmd;

@@ -74,7 +74,8 @@ impl ExecuteInputs {
 }
 
 /// `simple execute`: runs the demonstrations from their start poses and writes
-/// DIR/trajectory.csv, DIR/executed.csv and DIR/manifest.json.
+/// DIR/trajectory.csv, DIR/qpos.csv (for `simple render`), DIR/executed.csv and
+/// DIR/manifest.json.
 pub fn execute(inputs: ExecuteInputs) -> Result<String, CliError> {
     let ExecuteInputs {
         session,
@@ -92,6 +93,12 @@ pub fn execute(inputs: ExecuteInputs) -> Result<String, CliError> {
     let io = CliError::bad_input;
     crate::io::write_atomic(&out.join("trajectory.csv"), &trajectory_csv(&result.log))
         .map_err(io)?;
+    // The full joint positions at the log's instants: what `simple render OUT` replays.
+    crate::io::write_atomic(
+        &out.join("qpos.csv"),
+        &crate::execution::replay::qpos_csv(&session.model, &result.frames),
+    )
+    .map_err(io)?;
     write_recording(&result.recording, &out.join("executed.csv"))?;
     let manifest = serde_json::json!({
         "scene": session.scene.display().to_string(),

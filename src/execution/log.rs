@@ -162,9 +162,11 @@ pub fn series_csv(rows: &[LogRow]) -> Vec<u8> {
     crate::io::csv::to_bytes(&view)
 }
 
-/// Decides when to log and keeps the rows.
+/// Decides when to log and keeps the rows, and the scene's full `qpos` at the same instants
+/// (for replays).
 pub(super) struct Logger {
     pub(super) rows: Vec<LogRow>,
+    pub(super) frames: Vec<super::replay::QposFrame>,
     every: usize,
     count: usize,
 }
@@ -173,6 +175,7 @@ impl Logger {
     pub(super) fn new(log_rate_hz: f64, dt: f64) -> Logger {
         Logger {
             rows: Vec::new(),
+            frames: Vec::new(),
             every: ((1.0 / log_rate_hz) / dt).round().max(1.0) as usize,
             count: 0,
         }

@@ -1,12 +1,14 @@
 //! Execution, fifth floor: the 1 kHz control [`Cycle`] (the one driver of the simulation),
 //! each arm's pose + time-belief policy ([`ArmPolicy`]), Algorithm 1 of the paper as a
-//! [`Session`] with the simulated teacher, and the typed time series it logs ([`log`]).
+//! [`Session`] with the simulated teacher, the typed time series it logs ([`log`]) and the
+//! full joint positions a replay needs ([`replay`]).
 
 mod arm;
 mod cycle;
 pub mod log;
 mod params;
 mod policy;
+pub mod replay;
 mod session;
 
 pub use arm::SessionArm;
@@ -14,4 +16,5 @@ pub use cycle::Cycle;
 pub use log::{LogRow, Phase};
 pub use params::{Flow, SessionError, SessionParams, SessionResult, GRASP_BELOW_M};
 pub use policy::{ArmPolicy, PolicyOut};
+pub use replay::{QposFrame, RunScene};
 pub use session::Session;

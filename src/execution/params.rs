@@ -117,6 +117,8 @@ pub struct SessionResult {
     pub recording: Recording,
     /// The time series (trajectory.csv), approach included.
     pub log: Vec<LogRow>,
+    /// The scene's full `qpos` at the instants of `log` (qpos.csv: what a replay needs).
+    pub frames: Vec<super::replay::QposFrame>,
     /// Per arm: did its policy finish (last node reached, within tolerance of the end)?
     pub finished: Vec<bool>,
     /// Per arm: the time belief at each policy update, with its session time (s, s).

@@ -16,6 +16,7 @@ use super::cycle::Cycle;
 use super::log::{LogRow, Logger, Phase};
 use super::params::{Flow, SessionError, SessionParams, SessionResult};
 use super::policy::ArmPolicy;
+use super::replay::QposFrame;
 use crate::control::{ArmCommand, Controller, CouplingCommand, CouplingParams, Mode};
 use crate::mujoco::{BodyId, MjError, Model};
 use crate::policy::{ArmDemo, Demonstration, Recording};
@@ -337,6 +338,7 @@ impl<'m> Session<'m> {
         SessionResult {
             recording,
             log: std::mem::take(&mut self.log.rows),
+            frames: std::mem::take(&mut self.log.frames),
             finished,
             time_beliefs,
             betas,
@@ -405,6 +407,11 @@ impl<'m> Session<'m> {
             };
             self.log.rows.push(row.quantized());
         }
+        let frame = QposFrame {
+            t_s: t,
+            qpos: plant.data.qpos().to_vec(),
+        };
+        self.log.frames.push(frame.quantized());
     }
 
     /// The policy of arm i, if it has one.

@@ -1,12 +1,14 @@
 //! Experiments, sixth floor: one module per study, each behind the one [`Study`] trait, and
 //! the batch engine that runs their units of work in parallel, deterministically, resumably
 //! and in shards ([`engine`], [`fragments`], [`progress`]), with the results README composed
-//! from the studies' typed summaries ([`results_readme`]) and figures drawn by [`plot`].
+//! from the studies' typed summaries ([`results_readme`]), figures drawn by [`plot`] and videos
+//! of replayed runs by [`movie`].
 
 pub mod bimanual;
 pub mod controller_checks;
 pub mod engine;
 pub mod fragments;
+pub mod movie;
 pub mod parallel;
 pub mod plot;
 pub mod progress;

@@ -397,6 +397,12 @@ impl Model {
         self.check_id(ObjKind::Key, index).map(|()| KeyId(index))
     }
 
+    /// The joint with index `index`, checked (e.g. to walk every joint of a scene).
+    pub fn joint_at(&self, index: usize) -> Result<JointId, MjError> {
+        self.check_id(ObjKind::Joint, index)
+            .map(|()| JointId(index))
+    }
+
     /// The body with index `index`, checked.
     pub fn body_at(&self, index: usize) -> Result<BodyId, MjError> {
         self.check_id(ObjKind::Body, index).map(|()| BodyId(index))

@@ -893,6 +893,26 @@ impl std::fmt::Debug for Pass<'_, '_> {
 }
 
 impl Pass<'_, '_> {
+    /// Frame width, pixels.
+    pub fn width(&self) -> u32 {
+        self.renderer.width
+    }
+
+    /// Frame height, pixels.
+    pub fn height(&self) -> u32 {
+        self.renderer.height
+    }
+
+    /// Width of `text` in `font`, pixels ([`Renderer::text_width`]).
+    pub fn text_width(&self, font: Font, text: &str) -> u32 {
+        self.renderer.text_width(font, text)
+    }
+
+    /// Height of one line of `font`, pixels ([`Renderer::text_height`]).
+    pub fn text_height(&self, font: Font) -> u32 {
+        self.renderer.text_height(font)
+    }
+
     /// MuJoCo's text panel in a corner of the frame, on a translucent dark box: `titles` in
     /// grey and, if not empty, `values` in white in a second column; lines split at '\n'.
     pub fn overlay(
