@@ -25,10 +25,25 @@ where
             ..RunSize::default()
         },
         success_radius_m: bimanual::SUCCESS_RADIUS_M,
+        video: None,
         study: P::default(),
     };
     let context = study.prepare(&config).unwrap();
     study.run_unit(&context, &config, 0).unwrap()
+}
+
+/// Trial 0 keeps the runs its video shows, named, in order, each with one qpos frame per
+/// logged instant (two log rows, one per arm), and the log starting with the approach.
+fn assert_replays(o: &TrialOutcome, names: &[&str]) {
+    let got: Vec<&str> = o.replays.iter().map(|r| r.name.as_str()).collect();
+    assert_eq!(got, names);
+    for r in &o.replays {
+        assert!(r.frames.len() > 50, "{}: {} frames", r.name, r.frames.len());
+        assert_eq!(2 * r.frames.len(), r.log.len(), "{}", r.name);
+        for (f, rows) in r.frames.iter().zip(r.log.chunks(2)) {
+            assert!(rows.iter().all(|row| row.t_s == f.t_s), "{}", r.name);
+        }
+    }
 }
 
 /// The object's height above its start when it is halfway from its start to the place x
@@ -51,6 +66,15 @@ fn separately_taught_arms_fail_together_until_corrected_then_hold_the_crate() {
     let o = one_trial(&CrateAsync, 2);
     let t = &o.trial;
     eprintln!("{t:?}");
+    assert_replays(
+        &o,
+        &[
+            "uncorrected",
+            "correction_1_sync",
+            "correction_2_press",
+            "execution_0",
+        ],
+    );
     // The right arm was demonstrated slower (0.7×): executed together, the left plate
     // reaches the crate first and the crate is not carried to its place.
     let before = t.reach_gap_before_s.unwrap();
@@ -93,6 +117,7 @@ fn the_reshaped_policy_picks_the_higher_crate_and_places_it_on_the_table() {
     let o = one_trial(&CrateSync, 1);
     let t = &o.trial;
     eprintln!("{t:?}");
+    assert_replays(&o, &["uncorrected", "correction_1_reshape", "execution_0"]);
     // The bimanual demonstration, executed coupled in the original scene, places the crate.
     assert_eq!(t.uncorrected_success, Some(true));
     // The reference (end of the correction) is on the table at the place, not on the support:
@@ -123,6 +148,7 @@ fn the_handover_repeats_when_the_arms_are_dragged_back() {
     let o = one_trial(&Handover, 2);
     let t = &o.trial;
     eprintln!("{t:?}");
+    assert_replays(&o, &["uncorrected", "correction_1_hold", "execution_0"]);
     // Dragged back to the start, away from the demonstration: σ rises and the stiffness
     // falls (eq. 15), and the right arm's time belief jumps back to the start.
     let beta = t.drag_beta_min.unwrap();
@@ -193,6 +219,8 @@ fn jobs_do_not_change_a_byte_and_bad_input_exits_2() {
                 "1",
                 "--jobs",
                 jobs,
+                "--video",
+                "quick",
                 "--out",
             ])
             .arg(dir)
@@ -242,6 +270,8 @@ fn the_log_rate_changes_only_the_time_series() {
                 "1",
                 "--log-rate",
                 rate,
+                "--video",
+                "none",
                 "--out",
             ])
             .arg(dir)

@@ -7,7 +7,7 @@ use std::process::ExitCode;
 use clap::{CommandFactory, FromArgMatches, Parser};
 
 use super::{validate, CliError};
-use crate::experiment::bimanual::{RunSize, TrialConfig, TrialOutcome};
+use crate::experiment::bimanual::{RunSize, TrialConfig, TrialOutcome, VideoSpec};
 use crate::experiment::engine;
 use crate::experiment::parallel::default_jobs;
 use crate::experiment::Study;
@@ -21,7 +21,10 @@ paper's), trials.csv, executions.csv (final object positions and errors, m), per
 recordings (trial_K/*.csv, each arm in its base frame) and one time series per execution \
 (trial_K/execution_J.csv, world frame, units in the header), the figure (<name>.svg/.png) \
 and manifest.json (exact parameters, seed, versions). The folder is written as a whole: an \
-interrupted run leaves the previous one in place. Exit code 2 for bad input.";
+interrupted run leaves the previous one in place. Trial 0's runs are kept for replay \
+(trial_0/runs/<run>/: trajectory.csv, qpos.csv, manifest.json; `simple render` takes each) \
+and shown in sequence in <name>.mp4 with a still <name>_video.png (--video). Exit code 2 \
+for bad input.";
 
 /// The command line of a dual-arm binary.
 #[derive(Parser, Debug)]
@@ -45,6 +48,10 @@ struct Args {
     /// Rate of the per-execution time series, Hz (the control loop runs at 1 kHz).
     #[arg(long, default_value_t = 50.0, value_parser = validate::rate_hz)]
     log_rate: f64,
+    /// The video of trial 0: full (640×360, 30 fps, as `simple reproduce`), quick (320×180,
+    /// 15 fps, as `simple reproduce --quick`) or none.
+    #[arg(long, default_value = "full", value_parser = ["full", "quick", "none"])]
+    video: String,
 }
 
 fn run<S, P>(study: &S, args: Args) -> Result<String, CliError>
@@ -63,6 +70,11 @@ where
             executions: args.executions as usize,
             seed: args.seed,
             log_rate_hz: args.log_rate,
+        },
+        video: match args.video.as_str() {
+            "quick" => Some(VideoSpec::QUICK),
+            "none" => None,
+            _ => Some(VideoSpec::FULL),
         },
         ..TrialConfig::of_plan(&crate::experiment::Plan {
             quick: false,

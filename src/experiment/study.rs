@@ -50,6 +50,9 @@ pub enum StudyError {
     /// A figure could not be drawn.
     #[error(transparent)]
     Figure(#[from] FigureError),
+    /// A video could not be rendered or encoded (no headless OpenGL, no ffmpeg).
+    #[error("cannot make the study's video: {0}")]
+    Video(#[from] super::movie::MovieError),
     /// A unit's fragment could not be read back.
     #[error("fragment {unit} of {study}: {source}")]
     Fragment {

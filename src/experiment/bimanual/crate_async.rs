@@ -181,6 +181,9 @@ pub fn sync_guide(last: &SessionResult, seen: &Observed) -> Option<Action> {
     })
 }
 
+/// The scene preset (`SceneParams::crate_scene`), as the replays name it.
+const SCENE: &str = "crate";
+
 /// The nominal crate centre of a scene, world frame.
 pub fn crate_center(model: &Model) -> Result<Vector3<f64>, TaskError> {
     let body = model.body(CRATE_BODY.0)?;
@@ -234,6 +237,12 @@ pub fn run_trial(
 
     // Executed together, uncorrected.
     let before = run_crate(model, &p.session, &policy, Teacher::idle(), c)?;
+    out.replay(
+        "uncorrected",
+        "uncorrected, the arms taught separately",
+        SCENE,
+        &before.result,
+    );
     let task_target = c + Vector3::new(CRATE_PLACE_X - CRATE_PICK_X, 0.0, 0.0);
     let uncorrected_err = (before.seen.object_end - task_target).norm();
     let gap_before = reach_gap(&before.seen);
@@ -256,6 +265,12 @@ pub fn run_trial(
         sync_rounds += 1;
         policy = both(&corr.result.recording)?;
         out.recording(&format!("correction_{rounds}_sync"), &corr.result.recording);
+        out.replay(
+            &format!("correction_{rounds}_sync"),
+            &format!("correction {rounds}: synchronisation"),
+            SCENE,
+            &corr.result,
+        );
         last = run_crate(model, &p.session, &policy, Teacher::idle(), c)?;
     }
 
@@ -292,6 +307,12 @@ pub fn run_trial(
             &format!("correction_{rounds}_press"),
             &corr.result.recording,
         );
+        out.replay(
+            &format!("correction_{rounds}_press"),
+            &format!("correction {rounds}: pressing"),
+            SCENE,
+            &corr.result,
+        );
         last = run_crate(model, &p.session, &policy, Teacher::idle(), c)?;
     }
     let gap_after = reach_gap(&last.seen);
@@ -306,6 +327,7 @@ pub fn run_trial(
         jitter_m: p.object_jitter_m,
         reference,
         radius_m: config.success_radius_m,
+        scene: SCENE,
     }
     .run(&mut out, size)?;
     out.trial = TrialRecord {

@@ -131,8 +131,21 @@ pub fn run_trial(
     let first = run_crate(scenes.low, &session, &policy, Teacher::idle(), c)?;
     let first_err = (first.seen.object_end - demo_place).norm();
 
-    // Reshaping rounds for the higher crate.
+    // For trial 0's video only: the demonstration executed as it is with the crate 12 cm
+    // higher (no teacher, so it draws nothing from the trial's random stream and changes no
+    // result).
     let ch = high + offset;
+    if out.keeps_replays() {
+        let uncorrected = run_crate(scenes.high, &session, &policy, Teacher::idle(), ch)?;
+        out.replay(
+            "uncorrected",
+            "uncorrected, the crate 12 cm higher",
+            "crate_high",
+            &uncorrected.result,
+        );
+    }
+
+    // Reshaping rounds for the higher crate.
     let mut rounds = 0;
     let mut reference = ch;
     let mut last = first;
@@ -179,6 +192,12 @@ pub fn run_trial(
         if rounds == 1 {
             out.series("correction_1", &corr.result.log);
         }
+        out.replay(
+            &format!("correction_{rounds}_reshape"),
+            &format!("correction {rounds}: reshaping for the higher crate"),
+            "crate_high",
+            &corr.result,
+        );
         // Check: where do the plates reach the crate now?
         last = run_crate(scenes.high, &session, &policy, Teacher::idle(), ch)?;
         (lift_by, reach_height) = match last.seen.reach_z {
@@ -196,6 +215,7 @@ pub fn run_trial(
         jitter_m: p.object_jitter_m,
         reference,
         radius_m: config.success_radius_m,
+        scene: "crate_high",
     }
     .run(&mut out, size)?;
     out.trial = TrialRecord {

@@ -246,6 +246,8 @@ pub struct CrateExecutions<'a> {
     pub reference: Vector3<f64>,
     /// The success radius, m.
     pub radius_m: f64,
+    /// The scene's preset name, for the replay of execution 0 (trial 0's video).
+    pub scene: &'a str,
 }
 
 impl CrateExecutions<'_> {
@@ -264,6 +266,14 @@ impl CrateExecutions<'_> {
                 self.nominal + offset,
             )?;
             out.execution_log(&r.result.log);
+            if j == 0 {
+                out.replay(
+                    "execution_0",
+                    "final policy, execution 0",
+                    self.scene,
+                    &r.result,
+                );
+            }
             out.executions.push(ExecutionRecord::new(
                 (trial, j),
                 offset,

@@ -19,7 +19,9 @@ pub mod teaching;
 
 use std::path::Path;
 
-pub use report::{ExecutionRecord, ExperimentReport, Headline, TrialOutcome, TrialRecord};
+pub use report::{
+    ExecutionRecord, ExperimentReport, Headline, ReplayRun, TrialOutcome, TrialRecord,
+};
 
 use super::study::{FigureLink, Plan, ResultRow, StudyError, StudySummary};
 use crate::execution::{SessionError, SessionParams};
@@ -97,25 +99,86 @@ pub enum TaskError {
 /// states no radius, only that every placement was correct, §V-A).
 pub const SUCCESS_RADIUS_M: f64 = 0.05;
 
-/// The complete configuration of a dual-arm study: its sizes, the success radius and the
-/// study's own parameters.
+/// The complete configuration of a dual-arm study: its sizes, the success radius, the video
+/// and the study's own parameters.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct TrialConfig<P> {
     /// Trials, executions, seed, log rate.
     pub size: RunSize,
     /// An execution succeeds within this distance of the reference, m.
     pub success_radius_m: f64,
+    /// The video of trial 0 written beside the figure (None: no video).
+    pub video: Option<VideoSpec>,
     /// The study's parameters.
     pub study: P,
 }
 
 impl<P: Default> TrialConfig<P> {
-    /// The plan's sizes with the study's default parameters.
+    /// The plan's sizes with the study's default parameters, and the plan's video.
     pub fn of_plan(plan: &Plan) -> TrialConfig<P> {
         TrialConfig {
             size: RunSize::of_plan(plan),
             success_radius_m: SUCCESS_RADIUS_M,
+            video: Some(if plan.quick {
+                VideoSpec::QUICK
+            } else {
+                VideoSpec::FULL
+            }),
             study: P::default(),
+        }
+    }
+}
+
+/// The video of a study's trial 0: its runs in sequence (the failing uncorrected execution,
+/// the correction rounds, the first execution of the final policy), replayed from the logged
+/// joint positions and rendered headless (EGL) without anti-aliasing or shadows, the fast
+/// settings of a software renderer; encoded with libx264 through ffmpeg.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct VideoSpec {
+    /// Frame size, pixels.
+    pub width: u32,
+    /// See `width`.
+    pub height: u32,
+    /// Frames per second.
+    pub fps: u32,
+    /// Simulated seconds per second of video.
+    pub speed: f64,
+    /// The scene camera.
+    pub camera: &'static str,
+    /// libx264's constant rate factor (higher: smaller and blurrier).
+    pub crf: u8,
+}
+
+impl VideoSpec {
+    /// `simple reproduce`: 640×360 at 30 fps, twice real time.
+    pub const FULL: VideoSpec = VideoSpec {
+        width: 640,
+        height: 360,
+        fps: 30,
+        speed: 2.0,
+        camera: "front",
+        crf: 18,
+    };
+    /// `simple reproduce --quick`: a small, fast one (320×180 at 15 fps, four times real
+    /// time), so that CI also renders and encodes a video.
+    pub const QUICK: VideoSpec = VideoSpec {
+        width: 320,
+        height: 180,
+        fps: 15,
+        speed: 4.0,
+        camera: "front",
+        crf: 28,
+    };
+
+    fn settings(&self) -> crate::experiment::movie::MovieSettings {
+        crate::experiment::movie::MovieSettings {
+            width: self.width,
+            height: self.height,
+            fps: self.fps,
+            speed: self.speed,
+            camera: self.camera.to_owned(),
+            crf: self.crf,
+            samples: 0,
         }
     }
 }
@@ -139,15 +202,22 @@ pub struct Presentation {
     pub paper_error_m: (f64, f64),
 }
 
-/// Writes a dual-arm study's files from its trials and returns its README row and figure,
-/// with `extra` appended to the row (study-specific findings).
-pub fn finish_trials(
+/// Writes a dual-arm study's files from its trials and returns its README row and figures,
+/// with `extra` appended to the row (study-specific findings): the CSV files and figure, then
+/// trial 0's runs (`trial_0/runs/NAME/`: trajectory.csv, qpos.csv, manifest.json, each a
+/// folder `simple render` takes) and, if the configuration asks for it, their video
+/// `NAME.mp4` with a still `NAME_video.png`.
+pub fn finish_trials<P: serde::Serialize>(
     p: &Presentation,
-    parameters: &impl serde::Serialize,
+    parameters: &TrialConfig<P>,
     outcomes: Vec<TrialOutcome>,
     dir: &Path,
     extra: impl FnOnce(&[TrialOutcome]) -> String,
 ) -> Result<StudySummary, StudyError> {
+    let replays: Vec<ReplayRun> = outcomes
+        .first()
+        .map(|o| o.replays.clone())
+        .unwrap_or_default();
     let report = ExperimentReport {
         name: p.name,
         outcomes,
@@ -160,7 +230,48 @@ pub fn finish_trials(
         report::ReportError::Figure(e) => StudyError::Figure(e),
     })?;
     let h = report.headline();
-    let extra = extra(&report.outcomes);
+    let mut extra = extra(&report.outcomes);
+    let mut figures = vec![FigureLink {
+        heading: format!("{} (paper {})", p.name, p.paper_ref),
+        alt: p.name.to_owned(),
+        path: format!("{0}/{0}.png", p.name),
+    }];
+    let models = replay_models(&replays)?;
+    write_replays(dir, p.name, &replays, &models)?;
+    if let (Some(spec), false) = (parameters.video, replays.is_empty()) {
+        let (video, still) = (format!("{}.mp4", p.name), format!("{}_video.png", p.name));
+        let segments = replays
+            .iter()
+            .zip(&models)
+            .map(|(r, model)| crate::experiment::movie::Segment {
+                model,
+                track: crate::execution::replay::QposTrack::new(model, r.frames.clone()),
+                log: r.log.clone(),
+                title: format!("{}, trial 0: {}", p.name, r.title),
+            })
+            .collect::<Vec<_>>();
+        let outputs = crate::experiment::movie::Outputs {
+            video: Some(dir.join(&video)),
+            frames_dir: None,
+            still: Some(dir.join(&still)),
+        };
+        crate::experiment::movie::render_headless(&segments, &spec.settings(), &outputs)?;
+        let shown: Vec<&str> = replays.iter().map(|r| r.title.as_str()).collect();
+        extra.push_str(&format!("; [video of trial 0]({0}/{video})", p.name));
+        figures.push(FigureLink {
+            heading: format!(
+                "{} on video: trial 0, {} ([MP4]({}/{video}), {}×{}, {}× real time)",
+                p.name,
+                shown.join("; "),
+                p.name,
+                spec.width,
+                spec.height,
+                spec.speed
+            ),
+            alt: format!("{}: a frame of the video", p.name),
+            path: format!("{}/{still}", p.name),
+        });
+    }
     Ok(StudySummary {
         rows: vec![ResultRow {
             what: p.name.to_owned(),
@@ -170,12 +281,53 @@ pub fn finish_trials(
             ),
             paper: format!("{} ± {} m", p.paper_error_m.0, p.paper_error_m.1),
         }],
-        figures: vec![FigureLink {
-            heading: format!("{} (paper {})", p.name, p.paper_ref),
-            alt: p.name.to_owned(),
-            path: format!("{0}/{0}.png", p.name),
-        }],
+        figures,
     })
+}
+
+/// The compiled scene of each replayed run (presets compiled once each).
+fn replay_models(replays: &[ReplayRun]) -> Result<Vec<Model>, StudyError> {
+    let presets = crate::scene::SceneParams::all();
+    replays
+        .iter()
+        .map(|r| {
+            let params = presets
+                .iter()
+                .find(|p| p.name == r.scene)
+                .cloned()
+                .ok_or_else(|| {
+                    MjError::InvalidInput(format!("no scene preset named {:?}", r.scene))
+                })?;
+            compile(params)
+        })
+        .collect()
+}
+
+/// Writes each replayed run into `dir/trial_0/runs/NAME/`: trajectory.csv, qpos.csv and a
+/// manifest naming the scene preset.
+fn write_replays(
+    dir: &Path,
+    study: &str,
+    replays: &[ReplayRun],
+    models: &[Model],
+) -> Result<(), StudyError> {
+    for (r, model) in replays.iter().zip(models) {
+        let run_dir = dir.join("trial_0").join("runs").join(&r.name);
+        std::fs::create_dir_all(&run_dir).map_err(|e| crate::io::IoError::new(&run_dir, e))?;
+        crate::execution::replay::write_run_files(&run_dir, model, &r.log, &r.frames)?;
+        let parameters = serde_json::json!({
+            "scene_preset": r.scene,
+            "trial": 0,
+            "run": r.name,
+            "title": r.title,
+        });
+        crate::io::write_manifest(
+            &run_dir,
+            &format!("{study}/trial_0/{}", r.name),
+            &parameters,
+        )?;
+    }
+    Ok(())
 }
 
 /// The compiled scene of a study, built once per process.

@@ -10,7 +10,7 @@ use nalgebra::Vector3;
 
 use super::crate_task::Observed;
 use crate::execution::log::series_csv;
-use crate::execution::LogRow;
+use crate::execution::{LogRow, QposFrame, SessionResult};
 use crate::experiment::plot::{Figure, FigureError, Layer, Panel, Rgb, BLUE, RED};
 use crate::experiment::stats::mean_std;
 use crate::io::{csv, write_atomic, IoError};
@@ -128,6 +128,27 @@ pub struct TrialOutcome {
     pub execution_logs: Vec<Vec<LogRow>>,
     /// Time series for the figure (trial 0 only), by name, execution phase only.
     pub series: Vec<(String, Vec<LogRow>)>,
+    /// The runs of trial 0 its video shows, in order (trial_0/runs/NAME/; empty otherwise).
+    /// Fragments written before replays existed read as empty.
+    #[serde(default)]
+    pub replays: Vec<ReplayRun>,
+}
+
+/// A run of trial 0 kept for the study's video and for `simple render`: the scene preset it
+/// ran in, its whole log (approach included) and the scene's joint positions at the log's
+/// instants.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ReplayRun {
+    /// Its folder's name, trial_0/runs/NAME.
+    pub name: String,
+    /// What it shows, for the video's overlay.
+    pub title: String,
+    /// The `scene::SceneParams` preset it ran in (e.g. "crate").
+    pub scene: String,
+    /// Its log, both arms, approach included.
+    pub log: Vec<LogRow>,
+    /// The scene's `qpos` at the log's instants.
+    pub frames: Vec<QposFrame>,
 }
 
 /// The execution phase of a session log.
@@ -150,7 +171,50 @@ impl TrialOutcome {
             recordings: Vec::new(),
             execution_logs: Vec::new(),
             series: Vec::new(),
+            replays: Vec::new(),
         }
+    }
+
+    /// Whether this trial keeps runs for the video (trial 0 only), so that a study can run a
+    /// session only the video needs.
+    pub fn keeps_replays(&self) -> bool {
+        self.trial.trial == 0
+    }
+
+    /// Keeps a session for the video (trial 0 only), in the order the video shows them.
+    pub fn replay(&mut self, name: &str, title: &str, scene: &str, result: &SessionResult) {
+        self.replay_until(name, title, scene, result, f64::INFINITY);
+    }
+
+    /// [`TrialOutcome::replay`] of the part of a session up to simulation time `until_s`.
+    pub fn replay_until(
+        &mut self,
+        name: &str,
+        title: &str,
+        scene: &str,
+        result: &SessionResult,
+        until_s: f64,
+    ) {
+        if !self.keeps_replays() {
+            return;
+        }
+        self.replays.push(ReplayRun {
+            name: name.to_owned(),
+            title: title.to_owned(),
+            scene: scene.to_owned(),
+            log: result
+                .log
+                .iter()
+                .filter(|r| r.t_s <= until_s)
+                .copied()
+                .collect(),
+            frames: result
+                .frames
+                .iter()
+                .filter(|f| f.t_s <= until_s)
+                .cloned()
+                .collect(),
+        });
     }
 
     /// Keeps a teaching or correction session's log for the figure (trial 0 only).

@@ -182,6 +182,9 @@ fn reopen_time(demo: &ArmDemo) -> Option<f64> {
     Some(demo.times[k] - demo.times[0])
 }
 
+/// The scene preset (`SceneParams::handover`), as the replays name it.
+const SCENE: &str = "handover";
+
 /// One trial: the two demonstrations, the correction round and the executions.
 pub fn run_trial(
     model: &Model,
@@ -224,6 +227,26 @@ pub fn run_trial(
     let policy = [get(&rec_l, Side::Left)?, get(&rec_r, Side::Right)?];
     let reopen = reopen_time(&policy[1]).ok_or(TaskError::NeverReleased { side: Side::Right })?;
 
+    // For trial 0's video only: both demonstrations executed together, uncorrected (no
+    // teacher, so it draws nothing from the trial's random stream and changes no result).
+    if out.keeps_replays() {
+        let mut s = Session::new(
+            model,
+            &Side::BOTH,
+            policy.iter().cloned().map(Some).collect(),
+            Teacher::idle(),
+            session.clone(),
+        )?;
+        place_free_body(&mut s, BOX_BODY.1, start)?;
+        let uncorrected = s.run()?;
+        out.replay(
+            "uncorrected",
+            "uncorrected, the arms taught separately",
+            SCENE,
+            &uncorrected,
+        );
+    }
+
     // Correction: hold the left arm until the right one has placed the box.
     let mut t = Teacher::new(p.hand, Vec::new(), &mut rng);
     t.push(Action {
@@ -244,6 +267,12 @@ pub fn run_trial(
     let corr = s.run()?;
     let reference = Vector3::from(s.plant().data.body_pos(box_body));
     out.recording("correction_1_hold", &corr.recording);
+    out.replay(
+        "correction_1_hold",
+        "correction 1: the left arm held until the box is placed",
+        SCENE,
+        &corr,
+    );
     let policy = both(&corr.recording)?;
     let reopen = reopen_time(&policy[1]).unwrap_or(reopen);
     // The teacher drags both arms back to their starts: a pose each demonstration passes
@@ -281,6 +310,15 @@ pub fn run_trial(
         session_exec.run_with(|s, t| state.step(s, t, n, p, &mut rng, start, starts, reopen))?;
     out.series("executions", &result.log);
     let t0 = result.start_time;
+    if let Some((_, end)) = state.windows.first() {
+        out.replay_until(
+            "execution_0",
+            "final policy, execution 0",
+            SCENE,
+            &result,
+            end + t0,
+        );
+    }
     for (a, b) in &state.windows {
         let (a, b) = (a + t0, b + t0);
         let part: Vec<_> = result
