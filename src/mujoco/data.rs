@@ -388,6 +388,12 @@ impl<'m> Data<'m> {
         self.raw.as_ptr()
     }
 
+    /// The raw pointer for a MuJoCo routine that writes the data; `&mut self` makes the
+    /// access exclusive for as long as the pointer is used within the caller's call.
+    pub(crate) fn as_mut_ptr(&mut self) -> *mut sys::mjData {
+        self.raw.as_ptr()
+    }
+
     /// Contacts found by the last collision detection.
     pub fn contacts(&self) -> &[Contact] {
         let n = self.raw().ncon.max(0) as usize;

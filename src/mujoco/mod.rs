@@ -2,7 +2,8 @@
 //!
 //! [`Model`] owns a compiled `mjModel`; [`Data`] owns an `mjData` and borrows its model, so it
 //! cannot outlive it. MuJoCo errors, warnings and silent resets come back as [`MjError`].
-//! [`render`] draws a `Data` into RGB frames with MuJoCo's OpenGL renderer.
+//! [`render`] draws a `Data` into RGB frames with MuJoCo's OpenGL renderer, headless or into
+//! a GLFW [`window`].
 
 mod data;
 mod egl;
@@ -11,6 +12,7 @@ mod model;
 pub mod render;
 #[allow(unsafe_code)]
 pub(crate) mod sys;
+pub mod window;
 
 pub use data::{Contact, Data};
 pub use error::{take_thread_warnings, MjError, ObjKind, Warning};

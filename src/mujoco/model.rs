@@ -527,6 +527,16 @@ impl Model {
         self.check_id(ObjKind::Geom, index).map(|()| GeomId(index))
     }
 
+    /// The spring constant of MuJoCo's mouse perturbation of `body` in translation, N/m:
+    /// `visual/map/stiffness` times the body's mass as seen at `qpos0` (1 / `body_invweight0`),
+    /// as `mjv_applyPerturbForce` of MuJoCo 2.2.2 computes it (the critically damped spring
+    /// pulls the centre of mass).
+    pub fn perturbation_stiffness(&self, body: BodyId) -> f64 {
+        let b = self.id_in(ObjKind::Body, body.0);
+        let inv = self.array(self.raw().body_invweight0, 2 * self.nbody(), 2 * b, 1)[0];
+        f64::from(self.visual().map.stiffness) / inv.max(sys::mjMINVAL)
+    }
+
     /// Vertical field of view of a camera, degrees (`cam_fovy`): the full angle between the
     /// top and bottom edges of the image.
     pub fn camera_fovy(&self, camera: CameraId) -> f64 {
