@@ -158,6 +158,15 @@ pub enum Command {
     /// (trajectory.csv, qpos.csv and manifest.json, which names the scene). Renders headless
     /// (EGL); without ffmpeg it stops before rendering and names the package to install.
     Render(super::render_cmd::RenderArgs),
+    /// A live viewer (a window; needs an X display, e.g. Xvfb): kinesthetic teaching with the
+    /// mouse (the arms in teaching mode; double-click a hand, Ctrl + right drag pulls it with
+    /// MuJoCo's perturbation spring, B moves both hands together), recording at 30 Hz (R) and
+    /// saving to our CSV or the authors' .npz (S, --save); executing the learned policies (E),
+    /// where dragging an arm is an interactive correction that becomes the new demonstration
+    /// when the run ends; keyboard teleoperation of the selected arm's attractor (Y). The
+    /// simulation runs at 1 kHz paced to real time; the real-time factor is shown and printed.
+    /// F1 lists the keys. What it does is printed on stderr as `studio: ...` lines.
+    Studio(super::studio::StudioArgs),
 }
 
 /// The subcommands of `simple model`.
@@ -228,6 +237,7 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
             shard,
         }),
         Command::Merge { dirs, out } => super::reproduce_cmd::merge(&dirs, &out),
+        Command::Studio(args) => super::studio::studio(args),
         Command::Render(args) => {
             super::render_cmd::render(super::render_cmd::RenderInputs::new(args)?)
         }

@@ -10,6 +10,7 @@ pub mod render_cmd;
 pub mod reproduce_cmd;
 pub mod session_args;
 pub mod session_cmd;
+pub mod studio;
 pub mod validate;
 
 use std::fmt;
