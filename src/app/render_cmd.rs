@@ -27,7 +27,9 @@ pub struct RenderArgs {
     #[arg(long)]
     pub frames: Option<PathBuf>,
     /// Camera: front, top, side, left or right (the generated scenes' cameras), any camera of
-    /// the scene, or free (MuJoCo's default view).
+    /// the scene, free (MuJoCo's default view), or free:LX,LY,LZ,DISTANCE,AZIMUTH,ELEVATION (a
+    /// view of the point (LX, LY, LZ) m from DISTANCE m, angles in degrees, e.g.
+    /// free:0.3,0,0.3,1.8,180,-25).
     #[arg(long, default_value = "front")]
     pub camera: String,
     /// Simulated seconds per second of video (2 plays twice as fast as real time).

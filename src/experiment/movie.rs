@@ -62,7 +62,8 @@ pub struct MovieSettings {
     /// Simulated seconds per second of video (2: twice as fast as real time).
     pub speed: f64,
     /// A camera of the scene (`front`, `top`, `side`, `left`, `right` in the generated
-    /// scenes), or `free` for MuJoCo's default free camera.
+    /// scenes), `free` for MuJoCo's default free camera, or a free camera
+    /// `free:LX,LY,LZ,DISTANCE,AZIMUTH,ELEVATION` ([`camera`]).
     pub camera: String,
     /// libx264's constant rate factor (23 is its default; higher is smaller).
     pub crf: u8,
@@ -125,10 +126,36 @@ pub struct MovieReport {
     pub gl_info: String,
 }
 
-/// The camera named `name` in `model`, or MuJoCo's free camera for "free".
+/// The camera named `name` in `model`; "free" for MuJoCo's default free camera; or
+/// "free:LX,LY,LZ,DISTANCE,AZIMUTH,ELEVATION" for a free camera looking at (LX, LY, LZ)
+/// (world frame, m) from DISTANCE m away, azimuth and elevation in degrees (MuJoCo's
+/// `mjvCamera` conventions, negative elevation looking down).
 pub fn camera(model: &Model, name: &str) -> Result<Camera, MovieError> {
     if name == "free" {
         return Ok(Camera::Free(FreeCamera::of_model(model)));
+    }
+    if let Some(spec) = name.strip_prefix("free:") {
+        let v: Vec<f64> = spec
+            .split(',')
+            .filter_map(|t| t.trim().parse::<f64>().ok())
+            .filter(|v| v.is_finite())
+            .collect();
+        if let [lx, ly, lz, distance, azimuth_deg, elevation_deg] = v[..] {
+            if distance > 0.0 {
+                return Ok(Camera::Free(FreeCamera {
+                    lookat: [lx, ly, lz],
+                    distance,
+                    azimuth_deg,
+                    elevation_deg,
+                }));
+            }
+        }
+        return Err(MovieError::NoCamera {
+            name: name.to_owned(),
+            available: "free:LX,LY,LZ,DISTANCE,AZIMUTH,ELEVATION with six finite numbers and \
+                        a positive distance"
+                .to_owned(),
+        });
     }
     model.camera(name).map(Camera::Fixed).map_err(|_| {
         let mut names: Vec<&str> = model

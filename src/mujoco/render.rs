@@ -1226,7 +1226,7 @@ impl Renderer<'_> {
         if !std::ptr::eq(data.model(), self.model) {
             return Err(RenderError::ModelMismatch);
         }
-        if !perturbation.is_active() || !(dx.is_finite() && dy.is_finite()) {
+        if !(perturbation.is_active() && dx.is_finite() && dy.is_finite()) {
             return Ok(());
         }
         let h = f64::from(self.target_size().1);

@@ -228,6 +228,7 @@ fn error_screen(window: &Window, message: String) -> Result<String, CliError> {
             let mut pass = renderer
                 .draw_window(&data, &camera, None, w, h)
                 .map_err(CliError::failure)?;
+            // The pass borrows the renderer until its last use; the buffers are swapped after.
             let line = pass.text_height(crate::mujoco::render::Font::Normal) as i32;
             for (k, l) in lines.iter().enumerate() {
                 pass.text(
@@ -247,7 +248,6 @@ fn error_screen(window: &Window, message: String) -> Result<String, CliError> {
                 [1.0, 1.0, 1.0],
             )
             .map_err(CliError::failure)?;
-            drop(pass);
             window.swap_buffers();
         }
         std::thread::sleep(std::time::Duration::from_millis(30));
@@ -319,6 +319,8 @@ where
         let mut last = Instant::now();
         let mut owed = 0.0f64;
         let mut interval = (Instant::now(), self.sim.time(), 0u64);
+        // Wall-clock time spent stepping the simulation, s (in this interval, and in all).
+        let (mut stepping, mut stepping_all) = (0.0f64, 0.0f64);
         let mut frames = 0u64;
         let mut announced = false;
         let mut teleop = Teleop::default();
@@ -340,6 +342,7 @@ where
                 owed = (owed + wall).min(MAX_CATCH_UP_S);
             }
             let dt = self.sim.dt();
+            let steps_began = Instant::now();
             while owed >= dt {
                 if let Err(e) = self.sim.step(&teleop) {
                     self.say(format!(
@@ -352,6 +355,9 @@ where
                 }
                 owed -= dt;
             }
+            let spent = steps_began.elapsed().as_secs_f64();
+            stepping += spent;
+            stepping_all += spent;
             for m in self.sim.take_messages() {
                 self.say(m);
             }
@@ -366,21 +372,27 @@ where
                 self.rtf = (self.sim.time() - interval.1) / span;
                 self.fps = (frames - interval.2) as f64 / span;
                 eprintln!(
-                    "studio: t = {:.2} s, real-time factor {:.2}, {:.1} frames/s",
+                    "studio: t = {:.2} s, real-time factor {:.2}, {:.1} frames/s, simulation \
+                     {:.0} % of the wall clock",
                     self.sim.time(),
                     self.rtf,
-                    self.fps
+                    self.fps,
+                    100.0 * stepping / span
                 );
                 interval = (Instant::now(), self.sim.time(), frames);
+                stepping = 0.0;
             }
         }
         let wall = started.elapsed().as_secs_f64();
         let simulated = self.sim.time() - sim_started;
         Ok(format!(
             "studio: simulated {simulated:.2} s in {wall:.2} s of wall-clock time (real-time \
-             factor {:.2}), {frames} frames ({:.1} frames/s)\n",
+             factor {:.2}), {frames} frames ({:.1} frames/s); the 1 kHz simulation took \
+             {:.0} % of the wall clock ({:.0} µs per simulated ms)\n",
             simulated / wall.max(1e-9),
-            frames as f64 / wall.max(1e-9)
+            frames as f64 / wall.max(1e-9),
+            100.0 * stepping_all / wall.max(1e-9),
+            1e6 * stepping_all / (simulated / self.sim.dt()).max(1.0)
         ))
     }
 
@@ -456,15 +468,16 @@ where
         };
         let arms = self.sim.arm_views();
         let camera = Camera::Free(self.camera);
-        let mut pass = self.renderer.draw_window(
-            self.sim.data(),
-            &camera,
-            Some(&self.sim.perturbation),
-            w,
-            h,
-        )?;
-        overlay::draw(&mut pass, &status, &arms, k_max)?;
-        drop(pass);
+        {
+            let mut pass = self.renderer.draw_window(
+                self.sim.data(),
+                &camera,
+                Some(&self.sim.perturbation),
+                w,
+                h,
+            )?;
+            overlay::draw(&mut pass, &status, &arms, k_max)?;
+        }
         self.window.swap_buffers();
         Ok(())
     }

@@ -143,11 +143,17 @@ pub struct VideoSpec {
     pub fps: u32,
     /// Simulated seconds per second of video.
     pub speed: f64,
-    /// The scene camera.
+    /// The camera, as `experiment::movie::camera` reads it.
     pub camera: &'static str,
     /// libx264's constant rate factor (higher: smaller and blurrier).
     pub crf: u8,
 }
+
+/// The view of the videos: a free camera from the front, 30° above the table, looking at a point
+/// between the arms' bases and the objects (where the crates and the box are carried) from
+/// 1.9 m: closer than the scenes' `front` camera, which frames the whole workspace and shows
+/// the 5 cm box of the hand-over only a few pixels wide at 640×360.
+pub const VIDEO_CAMERA: &str = "free:0.3,0,0.25,1.9,180,-30";
 
 impl VideoSpec {
     /// `simple reproduce`: 640×360 at 30 fps, twice real time.
@@ -156,7 +162,7 @@ impl VideoSpec {
         height: 360,
         fps: 30,
         speed: 2.0,
-        camera: "front",
+        camera: VIDEO_CAMERA,
         crf: 18,
     };
     /// `simple reproduce --quick`: a small, fast one (320×180 at 15 fps, four times real
@@ -166,7 +172,7 @@ impl VideoSpec {
         height: 180,
         fps: 15,
         speed: 4.0,
-        camera: "front",
+        camera: VIDEO_CAMERA,
         crf: 28,
     };
 
