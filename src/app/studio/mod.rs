@@ -38,9 +38,11 @@ use crate::robot::Side;
 /// The window's title (what a script looks the window up by).
 pub const TITLE: &str = "simple studio";
 
-/// The most simulated time one frame may catch up, s: after a stall (a slow frame, a
-/// suspended process) the simulation falls behind instead of racing to catch up.
-const MAX_CATCH_UP_S: f64 = 0.25;
+/// The most simulated time one frame may catch up, s: after a longer stall (a suspended
+/// process) the simulation falls behind instead of racing to catch up. A simulated second
+/// costs about 50 ms of one core (the studio prints the share), so catching up one is cheap,
+/// and frames of a loaded software renderer (100–300 ms) lose nothing.
+const MAX_CATCH_UP_S: f64 = 1.0;
 
 /// How often the real-time factor is printed and refreshed on the overlay, s.
 const RTF_INTERVAL_S: f64 = 2.0;
