@@ -36,8 +36,10 @@ fn take_glfw_error() -> Option<String> {
 
 /// A window with an OpenGL context, current on the thread that opened it.
 pub struct Window {
-    glfw: RefCell<glfw::Glfw>,
+    // Declared (so dropped) before `glfw`: the window is destroyed while GLFW is initialised
+    // (it also holds a handle of its own, so GLFW terminates only after it).
     window: RefCell<glfw::PWindow>,
+    glfw: RefCell<glfw::Glfw>,
     events: glfw::GlfwReceiver<(f64, WindowEvent)>,
     /// Raw handle, to make the context current without borrowing the window mutably.
     handle: *mut glfw::ffi::GLFWwindow,
@@ -90,8 +92,8 @@ impl Window {
         window.set_all_polling(true);
         let handle = window.window_ptr();
         Ok(Window {
-            glfw: RefCell::new(glfw),
             window: RefCell::new(window),
+            glfw: RefCell::new(glfw),
             events,
             handle,
             closing: Cell::new(false),
