@@ -4,8 +4,8 @@
 use std::process::ExitCode;
 
 use simple_bimanual::app::bimanual_cmd;
-use simple_bimanual::experiment::bimanual::crate_async::{CrateAsync, ABOUT};
+use simple_bimanual::experiment::bimanual::crate_async::ABOUT;
 
 fn main() -> ExitCode {
-    bimanual_cmd::main(&CrateAsync, ABOUT)
+    bimanual_cmd::main("crate_async", ABOUT)
 }

@@ -4,8 +4,8 @@
 use std::process::ExitCode;
 
 use simple_bimanual::app::bimanual_cmd;
-use simple_bimanual::experiment::bimanual::crate_sync::{CrateSync, ABOUT};
+use simple_bimanual::experiment::bimanual::crate_sync::ABOUT;
 
 fn main() -> ExitCode {
-    bimanual_cmd::main(&CrateSync, ABOUT)
+    bimanual_cmd::main("crate_sync", ABOUT)
 }

@@ -4,8 +4,8 @@
 use std::process::ExitCode;
 
 use simple_bimanual::app::bimanual_cmd;
-use simple_bimanual::experiment::bimanual::handover::{Handover, ABOUT};
+use simple_bimanual::experiment::bimanual::handover::ABOUT;
 
 fn main() -> ExitCode {
-    bimanual_cmd::main(&Handover, ABOUT)
+    bimanual_cmd::main("handover", ABOUT)
 }

@@ -6,9 +6,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Parser;
+use simple_bimanual::app::run_cmd::ConfigArgs;
 use simple_bimanual::app::{self, CliError};
 use simple_bimanual::experiment::plot::check_figure_font;
-use simple_bimanual::experiment::vector_fields::{write_all, FieldParams};
+use simple_bimanual::experiment::vector_fields::{write_all, FieldParams, VectorFields};
+use simple_bimanual::experiment::{Plan, Study};
 use simple_bimanual::policy::letters;
 
 /// GP vs GGP vector fields and time-belief fields on a 2-D demonstration. Writes field.csv
@@ -26,19 +28,33 @@ struct Args {
     /// A 2-D demonstration CSV with columns t,x,y (default: the built-in letter B).
     #[arg(long)]
     demo: Option<PathBuf>,
-    /// Grid points per axis.
-    #[arg(long, default_value_t = 25, value_parser = clap::value_parser!(u64).range(2..=400))]
-    grid: u64,
+    /// Grid points per axis (grid).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(2..=400))]
+    grid: Option<u64>,
+    /// --config, --set, --print-config.
+    #[command(flatten)]
+    config: ConfigArgs,
 }
 
 fn run(args: Args) -> Result<String, CliError> {
+    let mut sugar = vec![format!("seed={}", args.seed)];
+    if let Some(g) = args.grid {
+        sugar.push(format!("grid={g}"));
+    }
+    let plan = Plan {
+        quick: false,
+        seed: args.seed,
+        log_rate_hz: 50.0,
+    };
+    let params: FieldParams = args
+        .config
+        .layers(&sugar)?
+        .resolve(&VectorFields.config(&plan))?;
+    if args.config.print_config {
+        return Ok(simple_bimanual::io::layered::to_toml(&params));
+    }
     check_figure_font().map_err(CliError::failure)?;
     let (demo, name) = letters::demo_or_builtin_b(args.demo.as_deref())?;
-    let params = FieldParams {
-        grid: args.grid as usize,
-        seed: args.seed,
-        ..FieldParams::default()
-    };
     let fields = write_all(&args.out, &demo, &name, &params).map_err(CliError::failure)?;
     Ok(format!(
         "wrote {} fields to {}\n",

@@ -7,26 +7,23 @@ use std::process::Command;
 use simple_bimanual::experiment::bimanual::crate_async::CrateAsync;
 use simple_bimanual::experiment::bimanual::crate_sync::CrateSync;
 use simple_bimanual::experiment::bimanual::handover::Handover;
-use simple_bimanual::experiment::bimanual::{self, RunSize, TrialConfig, TrialOutcome};
-use simple_bimanual::experiment::Study;
+use simple_bimanual::experiment::bimanual::{self, TrialConfig, TrialOutcome};
+use simple_bimanual::experiment::{Plan, Study};
 use simple_bimanual::mujoco::Model;
 use simple_bimanual::scene::SceneParams;
 
 /// Trial 0 of a dual-arm study with `executions` executions, through the study's own units.
-fn one_trial<S, P>(study: &S, executions: usize) -> TrialOutcome
+fn one_trial<S, T, Sc>(study: &S, executions: usize) -> TrialOutcome
 where
-    S: Study<Config = TrialConfig<P>, Fragment = TrialOutcome>,
-    P: Default,
+    S: Study<Config = TrialConfig<T, Sc>, Fragment = TrialOutcome>,
 {
-    let config = TrialConfig {
-        size: RunSize {
-            trials: 1,
-            executions,
-            ..RunSize::default()
-        },
-        success_radius_m: bimanual::SUCCESS_RADIUS_M,
-        study: P::default(),
-    };
+    let mut config = study.config(&Plan {
+        quick: false,
+        seed: 0,
+        log_rate_hz: 50.0,
+    });
+    config.protocol.trials = 1;
+    config.protocol.executions = executions;
     let context = study.prepare(&config).unwrap();
     study.run_unit(&context, &config, 0).unwrap()
 }

@@ -1,6 +1,6 @@
 //! The controller checks (paper §IV-C to §IV-E), asserted: each runs the real dual-Panda scene in MuJoCo.
 
-use simple_bimanual::control::DampingDesign;
+use simple_bimanual::experiment::config::DampingChoice;
 use simple_bimanual::experiment::controller_checks::{
     self, checks, BoundKind, CheckParams, CheckRun,
 };
@@ -43,13 +43,13 @@ fn speed_stays_within_the_saturation_bounds() {
     let runs = checks::speed(&p).unwrap();
     // Eq. 9: the saturation bounds the free-motion speed by v_max; the peak must also come
     // close to it (else the bound is not what limits the motion).
-    let v = p.impedance.limits.linear.v_max;
+    let v = p.impedance().limits.linear.v_max;
     assert_in(&runs, "speed_linear_peak_max", 0.0, 1.1 * v);
     assert_in(&runs, "speed_linear_peak_min", 0.5 * v, f64::INFINITY);
     assert_in(&runs, "speed_linear_final_error", 0.0, 0.005);
     // Past the goal by less than the saturated displacement Δx_max (paper §V: 5 cm).
     assert_in(&runs, "speed_linear_overshoot", 0.0, 0.05);
-    let w = p.impedance.limits.angular.v_max;
+    let w = p.impedance().limits.angular.v_max;
     assert_in(&runs, "speed_angular_peak_max", 0.0, 1.1 * w);
     assert_in(&runs, "speed_angular_peak_min", 0.5 * w, f64::INFINITY);
     assert_in(&runs, "speed_angular_final_error", 0.0, 0.02);
@@ -62,7 +62,7 @@ fn wall_force_stays_below_f_max() {
     let runs = [checks::force(&p).unwrap()];
     // Eq. 14: the steady push on a rigid wall is bounded by F_max (10 % for contact noise),
     // and it is a real push (at least half of F_max with the goal 0.3 m behind the wall).
-    let f = p.impedance.limits.linear.f_max;
+    let f = p.impedance().limits.linear.f_max;
     assert_in(&runs, "force_wall_steady", 0.0, 1.1 * f);
     assert_in(&runs, "force_wall_contact", 0.5 * f, f64::INFINITY);
     assert_within_limits(&runs);
@@ -134,10 +134,11 @@ fn coupling_makes_the_other_arm_follow() {
 fn inertia_aware_damping_respects_the_speed_bound_and_damps_the_overshoot() {
     // With D from Λ, eq. 9 in its general form K⁻¹ D v_max still bounds the speed.
     let mut params = CheckParams::default();
-    params.impedance.damping = DampingDesign::InertiaAware { zeta: 1.0 };
+    params.controller.damping = DampingChoice::InertiaAware;
+    params.controller.damping_ratio = 1.0;
     let runs = checks::speed(&params).unwrap();
-    let v = params.impedance.limits.linear.v_max;
-    let w = params.impedance.limits.angular.v_max;
+    let v = params.impedance().limits.linear.v_max;
+    let w = params.impedance().limits.angular.v_max;
     assert_in(&runs, "speed_linear_peak_max", 0.0, 1.1 * v);
     assert_in(&runs, "speed_angular_peak_max", 0.0, 1.1 * w);
     assert_within_limits(&runs);

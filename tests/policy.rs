@@ -61,6 +61,9 @@ fn check<const D: usize>(seed: u64, cases: usize) {
             } else {
                 None
             },
+            // Look-ahead 1 (the paper) in most cases, 3 (the authors') in some.
+            lookahead: if case % 5 == 0 { 3 } else { 1 },
+            ..GgpParams::default()
         };
         let ggp = Ggp::new(points.clone(), times.clone(), params).unwrap();
         let t_end = *times.last().unwrap();

@@ -37,7 +37,7 @@ fn gp_fades_away_from_the_data_while_the_ggp_keeps_pointing_back() {
         );
         // and its uncertainty is the kernel's distance to the nearest node: for the pose-only
         // GGP with the negative-exponential kernel, σ = 1 − exp(−d / λ_x) (eq. 6).
-        let expected = 1.0 - (-dist(&ggp.samples[i]) / params.ggp.lambda_pose).exp();
+        let expected = 1.0 - (-dist(&ggp.samples[i]) / params.policy.lambda_pose).exp();
         assert!(
             (ggp.samples[i][4] - expected).abs() < 1e-9,
             "σ {} at distance {} (expected {expected})",

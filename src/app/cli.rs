@@ -7,6 +7,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 use super::reproduce_cmd::ReproduceInputs;
+use super::run_cmd::{ConfigArgs, RunInputs};
 use super::session_cmd::{
     ActionArg, CorrectInputs, DemoArg, ExecuteInputs, SessionArgs, TeachInputs,
 };
@@ -65,8 +66,56 @@ pub enum Command {
         #[arg(long, value_parser = validate::shard)]
         shard: Option<Shard>,
     },
-    /// Join the fragments of shard folders into OUT and write every experiment's files, byte
-    /// for byte those of the full run.
+    /// Run one study with its whole configuration open: the paper's defaults (or --quick
+    /// sizes), then configuration files (--config: TOML, or the manifest.json of an earlier
+    /// run, which reruns it byte for byte), then --set KEY.PATH=VALUE overrides, later winning.
+    /// An unknown key or a value of the wrong type exits 2 naming the key, where it was given
+    /// and the nearest valid key. --print-config shows every key with its value. Writes
+    /// OUT (default results/STUDY) as a whole: the study's CSV, figures and manifest.json.
+    /// Studies: controller_checks, vector_fields, rollouts, crate_async, crate_sync, handover.
+    Run {
+        /// The study.
+        study: String,
+        /// Start from the reduced sizes of `simple reproduce --quick`.
+        #[arg(long)]
+        quick: bool,
+        /// Output folder [default: results/STUDY].
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Worker threads (results do not depend on it).
+        #[arg(long, default_value_t = default_jobs() as u64, value_parser = clap::value_parser!(u64).range(1..))]
+        jobs: u64,
+        /// --config, --set, --print-config.
+        #[command(flatten)]
+        config: ConfigArgs,
+    },
+    /// Run a study over a grid of configuration values × seeds as one deterministic batch
+    /// (the engine of `simple reproduce`: bytes independent of --jobs and of sharding,
+    /// --resume after a kill, --shard K/N with `simple merge`). The spec (TOML) names the
+    /// study, its seeds, a [base] configuration, [grid] axes (Cartesian product) and [zip]
+    /// axes (paired lists) over any configuration keys. Writes OUT/runs.csv (one row per
+    /// execution, rollout or check: variant, every swept key, seed, trial, metrics),
+    /// variants.csv (n, mean, sd and a 95 % Student-t interval per metric; rates with Wilson
+    /// intervals), a figure per headline metric, manifest.json (the spec and every run's
+    /// resolved configuration) and README.md. A bad spec exits 2 and writes nothing.
+    Sweep {
+        /// The spec file, e.g. experiments/sweeps/ablation_2d.toml.
+        spec: PathBuf,
+        /// Output folder [default: results/sweeps/<spec name>].
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Worker threads (results do not depend on it).
+        #[arg(long, default_value_t = default_jobs() as u64, value_parser = clap::value_parser!(u64).range(1..))]
+        jobs: u64,
+        /// Run only the units whose fragments are missing (after an interrupted run).
+        #[arg(long)]
+        resume: bool,
+        /// Run only shard K of N; join with `simple merge`.
+        #[arg(long, value_parser = validate::shard)]
+        shard: Option<Shard>,
+    },
+    /// Join the fragments of shard folders (of `simple reproduce` or of `simple sweep`) into
+    /// OUT and write every file, byte for byte those of the full run.
     Merge {
         /// Shard output folders.
         #[arg(required = true)]
@@ -219,6 +268,37 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
             resume,
             shard,
         }),
+        Command::Run {
+            study,
+            quick,
+            out,
+            jobs,
+            config,
+        } => super::run_cmd::run(RunInputs {
+            study: super::run_cmd::find_study(&study)?,
+            plan: Plan {
+                quick,
+                seed: 0,
+                log_rate_hz: if quick { 10.0 } else { 50.0 },
+            },
+            layers: config.layers(&[])?,
+            out: out.unwrap_or_else(|| PathBuf::from("results").join(&study)),
+            jobs: jobs as usize,
+            print_config: config.print_config,
+        }),
+        Command::Sweep {
+            spec,
+            out,
+            jobs,
+            resume,
+            shard,
+        } => super::sweep_cmd::run(super::sweep_cmd::SweepInputs::new(
+            &spec,
+            out,
+            jobs as usize,
+            resume,
+            shard,
+        )?),
         Command::Merge { dirs, out } => super::reproduce_cmd::merge(&dirs, &out),
         Command::Teach {
             scene,

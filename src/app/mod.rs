@@ -7,8 +7,10 @@ pub mod bimanual_cmd;
 pub mod cli;
 pub mod model_cmd;
 pub mod reproduce_cmd;
+pub mod run_cmd;
 pub mod session_args;
 pub mod session_cmd;
+pub mod sweep_cmd;
 pub mod validate;
 
 use std::fmt;
@@ -87,11 +89,11 @@ impl From<crate::policy::DemoError> for CliError {
 
 impl From<crate::experiment::engine::EngineError> for CliError {
     /// A folder of another plan, missing shards or an unwritable folder are the user's; a
-    /// study that fails to finish is the tool's.
+    /// study or unit that fails is the tool's.
     fn from(e: crate::experiment::engine::EngineError) -> CliError {
         use crate::experiment::engine::EngineError;
         match e {
-            EngineError::Finish { .. } => CliError::failure(e),
+            EngineError::Finish { .. } | EngineError::Unit { .. } => CliError::failure(e),
             other => CliError::bad_input(other),
         }
     }

@@ -83,11 +83,11 @@ pub fn reproduce(inputs: ReproduceInputs) -> Result<String, CliError> {
 /// A batch with failed units.
 #[derive(Debug, thiserror::Error)]
 #[error("{done}{} units failed:\n{}", failed.len(), failed.join("\n"))]
-struct Incomplete {
+pub struct Incomplete {
     /// What the run did.
-    done: String,
+    pub done: String,
     /// One line per failed unit.
-    failed: Vec<String>,
+    pub failed: Vec<String>,
 }
 
 /// `simple merge`.

@@ -32,18 +32,28 @@ impl CouplingParams {
     /// K_c with the limits of the (K_c, 0.05 m) form, so that the relative error is saturated
     /// at 0.05 m whatever K_c is. K_c = 0 disables the coupling.
     pub fn with_stiffness(stiffness: f64) -> CouplingParams {
+        CouplingParams {
+            stiffness,
+            limits: BlockLimits {
+                v_max: 0.0,
+                f_max: 0.0,
+            },
+        }
+        .with_max_error(PAPER_COUPLING_DISPLACEMENT)
+    }
+
+    /// These parameters with the relative error saturated at `max_error_m`, m: the limits of
+    /// the (K_c, Δx_max) form.
+    pub fn with_max_error(self, max_error_m: f64) -> CouplingParams {
         // With K_c = 0 the limits are irrelevant; keep them finite.
-        let k_for_limits = if stiffness > 0.0 {
-            stiffness
+        let k_for_limits = if self.stiffness > 0.0 {
+            self.stiffness
         } else {
             PAPER_COUPLING_STIFFNESS
         };
         CouplingParams {
-            stiffness,
-            limits: BlockLimits::from_stiffness_and_displacement(
-                k_for_limits,
-                PAPER_COUPLING_DISPLACEMENT,
-            ),
+            limits: BlockLimits::from_stiffness_and_displacement(k_for_limits, max_error_m),
+            ..self
         }
     }
 }

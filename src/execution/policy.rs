@@ -23,6 +23,8 @@ pub struct PolicyOut {
     pub time_belief: f64,
     /// The selected (most correlated) node.
     pub node: usize,
+    /// Its label, the goal's node.
+    pub label: usize,
 }
 
 /// One arm's policy and its time belief, which persists between updates.
@@ -57,6 +59,7 @@ impl ArmPolicy {
                 beta: 1.0,
                 time_belief: demo.times[0],
                 node: 0,
+                label: 0,
             },
             demo,
             ggp,
@@ -98,6 +101,7 @@ impl ArmPolicy {
         self.t_b = self.demo.times[0];
         self.last.time_belief = self.t_b;
         self.last.node = 0;
+        self.last.label = 0;
     }
 
     /// One policy step at the end-effector position `ee_world`: select the node, take its
@@ -114,6 +118,7 @@ impl ArmPolicy {
             beta: regulation_factor(sel.sigma, self.ggp.sigma_threshold()),
             time_belief: self.t_b,
             node: sel.node,
+            label: sel.label,
         };
         self.last
     }
@@ -123,9 +128,8 @@ impl ArmPolicy {
         &self.last
     }
 
-    /// Whether the last update selected the final node or its predecessor (whose label is
-    /// the final node).
+    /// Whether the last update's goal is the demonstration's final node.
     pub fn at_end(&self) -> bool {
-        self.last.node + 2 >= self.demo.len()
+        self.last.label + 1 >= self.demo.len()
     }
 }

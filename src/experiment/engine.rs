@@ -1,6 +1,6 @@
-//! The batch engine behind `simple reproduce`: every study's units of work, run in parallel,
-//! deterministic, crash-safe, resumable and shardable. It knows studies only through
-//! [`BoundStudy`].
+//! The batch engine behind `simple reproduce` and `simple sweep`: the units of work of a list
+//! of bound studies (jobs), run in parallel, deterministic, crash-safe, resumable and
+//! shardable. It knows studies only through [`BoundStudy`].
 //!
 //! Each unit writes its result as a fragment, atomically, as soon as it is done (see
 //! [`super::fragments`]). When all fragments of a study are there, its files are written
@@ -18,7 +18,8 @@ use super::parallel::map_indexed;
 use super::progress::Progress;
 use super::registry;
 use super::results_readme;
-use super::study::{BoundStudy, Plan, Study, StudyError, StudySummary};
+use super::study::{BoundStudy, Plan, StudyError, StudySummary};
+use super::sweep;
 use crate::io::{remove_stale_temporaries, write_atomic, IoError};
 
 /// A shard K/N (0 ≤ K < N): the units k with k mod N = K.
@@ -70,8 +71,8 @@ pub struct RunOptions {
 /// A unit that failed.
 #[derive(Debug)]
 pub struct FailedUnit {
-    /// Its study.
-    pub study: &'static str,
+    /// Its job's label (the study, or the sweep's variant and seed).
+    pub study: String,
     /// Its id.
     pub unit: String,
     /// Why.
@@ -87,8 +88,8 @@ pub struct RunReport {
     pub skipped: usize,
     /// Units that failed.
     pub failed: Vec<FailedUnit>,
-    /// Studies whose files were written.
-    pub finished: Vec<&'static str>,
+    /// What was written (the studies' folders, or the sweep's tables).
+    pub finished: Vec<String>,
 }
 
 /// Why a batch run could not go on.
@@ -98,12 +99,20 @@ pub enum EngineError {
     #[error(transparent)]
     Io(#[from] IoError),
     /// `--resume` into a folder made with another plan.
-    #[error("{dir} was made with another plan ({old:?}); resume with the same --quick and --seed")]
+    #[error(
+        "{dir} was made with another plan; resume with the same arguments, or use another --out"
+    )]
     OtherPlan {
         /// The folder.
         dir: PathBuf,
-        /// The plan found there.
-        old: Option<Plan>,
+    },
+    /// A folder that holds another batch, written over without `--resume`.
+    #[error(
+        "{dir} holds another batch's fragments; give --resume to continue it, or use another --out"
+    )]
+    Occupied {
+        /// The folder.
+        dir: PathBuf,
     },
     /// A shard folder's plan cannot be read.
     #[error("{path}: {source}")]
@@ -128,7 +137,7 @@ pub enum EngineError {
     MissingUnits {
         /// How many.
         count: usize,
-        /// The first one, study/unit.
+        /// The first one, label/unit.
         example: String,
     },
     /// A unit of a study run whole failed.
@@ -146,18 +155,38 @@ pub enum EngineError {
     #[error("{study}: {source}")]
     Finish {
         /// The study.
-        study: &'static str,
+        study: String,
         /// Why.
         #[source]
         source: StudyError,
     },
+    /// A sweep's plan could not be rebuilt.
+    #[error(transparent)]
+    Sweep(#[from] Box<sweep::SweepError>),
+}
+
+/// One job of a batch: a bound study and the label of its fragments' folder.
+pub struct Job<'a> {
+    /// The fragments' folder under `.units/`.
+    pub label: String,
+    /// The study and its configuration.
+    pub bound: Box<dyn BoundStudy + 'a>,
+}
+
+/// What a batch is: the plan (stored as `.units/plan.json`, compared on `--resume` and
+/// merge) and its jobs.
+pub struct Batch<'a> {
+    /// The plan, as JSON: `{"kind": "reproduce", ...}` or `{"kind": "sweep", ...}`.
+    pub plan: serde_json::Value,
+    /// The jobs, in output order.
+    pub jobs: Vec<Job<'a>>,
 }
 
 fn plan_path(out: &Path) -> PathBuf {
     units_dir(out).join("plan.json")
 }
 
-fn write_plan(out: &Path, plan: &Plan) -> Result<(), IoError> {
+fn write_plan(out: &Path, plan: &serde_json::Value) -> Result<(), IoError> {
     let dir = units_dir(out);
     std::fs::create_dir_all(&dir).map_err(|e| IoError::new(&dir, e))?;
     write_atomic(
@@ -166,87 +195,126 @@ fn write_plan(out: &Path, plan: &Plan) -> Result<(), IoError> {
     )
 }
 
-/// A unit of the whole plan: its study (index into the bound list) and its index there.
+/// The plan stored in a batch folder, if any.
+pub fn read_plan(dir: &Path) -> Result<serde_json::Value, EngineError> {
+    let path = plan_path(dir);
+    let bytes = std::fs::read(&path).map_err(|e| IoError::new(&path, e))?;
+    serde_json::from_slice(&bytes).map_err(|source| EngineError::BadPlan { path, source })
+}
+
+/// A unit of the whole batch: its job and its index there.
 #[derive(Debug, Clone, Copy)]
 struct UnitRef {
-    study: usize,
+    job: usize,
     unit: usize,
 }
 
-fn all_units(bound: &[Box<dyn BoundStudy + '_>]) -> Vec<UnitRef> {
-    bound
-        .iter()
+fn all_units(jobs: &[Job<'_>]) -> Vec<UnitRef> {
+    jobs.iter()
         .enumerate()
-        .flat_map(|(s, b)| (0..b.units().len()).map(move |u| UnitRef { study: s, unit: u }))
+        .flat_map(|(j, b)| (0..b.bound.units().len()).map(move |u| UnitRef { job: j, unit: u }))
         .collect()
 }
 
-/// Runs the plan's units (this shard's, and only the missing ones with `resume`), then writes
-/// every study whose fragments are complete.
-pub fn run(opts: &RunOptions) -> Result<RunReport, EngineError> {
-    let out = &opts.out;
-    std::fs::create_dir_all(units_dir(out)).map_err(|e| IoError::new(out, e))?;
-    remove_stale_temporaries(out);
-    if let Ok(bytes) = std::fs::read(plan_path(out)) {
-        let old: Option<Plan> = serde_json::from_slice(&bytes).ok();
-        if opts.resume && old.as_ref() != Some(&opts.plan) {
-            return Err(EngineError::OtherPlan {
-                dir: out.clone(),
-                old,
-            });
+/// What [`run_batch`] did.
+pub struct BatchReport {
+    /// Units run now.
+    pub ran: usize,
+    /// Units whose fragments were there.
+    pub skipped: usize,
+    /// Units that failed.
+    pub failed: Vec<FailedUnit>,
+}
+
+/// Runs the batch's units (this shard's, and only the missing ones with `resume`) into
+/// fragments under `out`, and writes `run.log`. Nothing is finished here. A folder holding
+/// another plan's fragments is refused with `resume`; without it, it is refused too unless
+/// `overwrite` (`simple reproduce` rewrites its folder; a sweep never writes over another).
+pub fn run_batch(
+    out: &Path,
+    batch: &Batch<'_>,
+    jobs: usize,
+    resume: bool,
+    shard: Option<Shard>,
+    overwrite: bool,
+) -> Result<BatchReport, EngineError> {
+    if plan_path(out).exists() {
+        let old = read_plan(out).ok();
+        if old.as_ref() != Some(&batch.plan) {
+            if resume {
+                return Err(EngineError::OtherPlan {
+                    dir: out.to_owned(),
+                });
+            }
+            if !overwrite {
+                return Err(EngineError::Occupied {
+                    dir: out.to_owned(),
+                });
+            }
+            let units = units_dir(out);
+            std::fs::remove_dir_all(&units).map_err(|e| IoError::new(&units, e))?;
         }
     }
-    write_plan(out, &opts.plan)?;
-    let studies = registry::all();
-    let bound: Vec<Box<dyn BoundStudy>> = studies.iter().map(|s| s.bind(&opts.plan)).collect();
-    let mine: Vec<UnitRef> = all_units(&bound)
+    std::fs::create_dir_all(units_dir(out)).map_err(|e| IoError::new(out, e))?;
+    remove_stale_temporaries(out);
+    write_plan(out, &batch.plan)?;
+    let mine: Vec<UnitRef> = all_units(&batch.jobs)
         .into_iter()
         .enumerate()
-        .filter(|(k, _)| opts.shard.is_none_or(|s| k % s.count == s.index))
+        .filter(|(k, _)| shard.is_none_or(|s| k % s.count == s.index))
         .map(|(_, u)| u)
         .collect();
-    let id = |u: &UnitRef| (bound[u.study].name(), &bound[u.study].units()[u.unit]);
+    let id = |u: &UnitRef| {
+        let j = &batch.jobs[u.job];
+        (j.label.as_str(), &j.bound.units()[u.unit])
+    };
     let mut pending: Vec<UnitRef> = mine
         .iter()
         .filter(|u| {
-            let (study, unit) = id(u);
-            !(opts.resume && fragment_ok(out, study, unit))
+            let (label, unit) = id(u);
+            !(resume && fragment_ok(out, label, unit))
         })
         .copied()
         .collect();
     let skipped = mine.len() - pending.len();
     // Longest first, so that the workers finish together (a stable sort keeps the order
     // within a study).
-    pending.sort_by_key(|u| std::cmp::Reverse(bound[u.study].unit_cost()));
-    let totals: Vec<(&'static str, usize)> = bound
-        .iter()
-        .enumerate()
-        .map(|(s, b)| (b.name(), pending.iter().filter(|u| u.study == s).count()))
-        .collect();
+    pending.sort_by_key(|u| std::cmp::Reverse(batch.jobs[u.job].bound.unit_cost()));
+    // Progress per study (a sweep's variants of one study share a line).
+    let mut totals: Vec<(&'static str, usize)> = Vec::new();
+    for u in &pending {
+        let name = batch.jobs[u.job].bound.name();
+        match totals.iter_mut().find(|(n, _)| *n == name) {
+            Some((_, c)) => *c += 1,
+            None => totals.push((name, 1)),
+        }
+    }
     let progress = Progress::new(&totals);
     let log_start = Instant::now();
-    let results = map_indexed(pending.len(), opts.jobs, |i| {
+    let results = map_indexed(pending.len(), jobs, |i| {
         let u = pending[i];
-        let (study, unit) = id(&u);
-        progress.start(study);
+        let (label, unit) = id(&u);
+        let name = batch.jobs[u.job].bound.name();
+        progress.start(name);
         let t0 = Instant::now();
-        let r = bound[u.study]
+        let r = batch.jobs[u.job]
+            .bound
             .run_unit(u.unit)
-            .and_then(|bytes| Ok(write_fragment(out, study, unit, &bytes)?));
-        progress.tick(study);
+            .and_then(|bytes| Ok(write_fragment(out, label, unit, &bytes)?));
+        progress.tick(name);
         (r, t0.elapsed().as_secs_f64())
     });
     let mut failed = Vec::new();
     let mut log = String::new();
     for (u, (r, secs)) in pending.iter().zip(results) {
-        let (study, unit) = id(u);
+        let (label, unit) = id(u);
         log.push_str(&format!(
-            "{study} {unit} {secs:.3} s{}\n",
+            "{label} {unit} {secs:.3} s{}\n",
             if r.is_ok() { "" } else { " FAILED" }
         ));
         if let Err(error) = r {
             failed.push(FailedUnit {
-                study,
+                study: label.to_owned(),
                 unit: unit.clone(),
                 error,
             });
@@ -256,7 +324,7 @@ pub fn run(opts: &RunOptions) -> Result<RunReport, EngineError> {
         "units run {} in {:.1} s with {} jobs\n",
         pending.len(),
         log_start.elapsed().as_secs_f64(),
-        opts.jobs
+        jobs
     ));
     if let Some(peak) = crate::io::peak_resident_bytes() {
         log.push_str(&format!(
@@ -265,89 +333,113 @@ pub fn run(opts: &RunOptions) -> Result<RunReport, EngineError> {
         ));
     }
     let _ = write_atomic(&out.join("run.log"), log.as_bytes());
-    let finished = finish(out, &opts.plan, &bound)?;
-    Ok(RunReport {
+    Ok(BatchReport {
         ran: pending.len(),
         skipped,
         failed,
+    })
+}
+
+/// A job's fragments in unit order, if every one is there.
+pub fn job_fragments(out: &Path, job: &Job<'_>) -> Option<Vec<Vec<u8>>> {
+    job.bound
+        .units()
+        .iter()
+        .map(|u| read_fragment(out, &job.label, u))
+        .collect()
+}
+
+/// The batch `simple reproduce` runs: every study of the registry, bound to `plan`.
+pub fn reproduce_batch(plan: &Plan) -> Batch<'static> {
+    Batch {
+        plan: serde_json::json!({"kind": "reproduce", "plan": plan}),
+        jobs: registry::all()
+            .iter()
+            .map(|s| Job {
+                label: s.name().to_owned(),
+                bound: s.bind(plan),
+            })
+            .collect(),
+    }
+}
+
+/// Runs the plan's units (this shard's, and only the missing ones with `resume`), then writes
+/// every study whose fragments are complete.
+pub fn run(opts: &RunOptions) -> Result<RunReport, EngineError> {
+    let batch = reproduce_batch(&opts.plan);
+    let r = run_batch(&opts.out, &batch, opts.jobs, opts.resume, opts.shard, true)?;
+    let finished = finish_reproduce(&opts.out, &opts.plan, &batch)?;
+    Ok(RunReport {
+        ran: r.ran,
+        skipped: r.skipped,
+        failed: r.failed,
         finished,
     })
 }
 
 /// Writes the files of every study whose fragments are all present, and the results README
 /// when all are.
-fn finish(
+fn finish_reproduce(
     out: &Path,
     plan: &Plan,
-    bound: &[Box<dyn BoundStudy + '_>],
-) -> Result<Vec<&'static str>, EngineError> {
+    batch: &Batch<'_>,
+) -> Result<Vec<String>, EngineError> {
     let mut finished = Vec::new();
     let mut summaries: Vec<(&'static str, StudySummary)> = Vec::new();
-    for b in bound {
-        let fragments: Option<Vec<Vec<u8>>> = b
-            .units()
-            .iter()
-            .map(|u| read_fragment(out, b.name(), u))
-            .collect();
-        let Some(fragments) = fragments else {
+    for job in &batch.jobs {
+        let Some(fragments) = job_fragments(out, job) else {
             continue;
         };
+        let b = &job.bound;
         // The study's folder is replaced as a whole: no file of an earlier run stays beside
         // the new ones, and a failure leaves the earlier folder as it was.
         let mut summary = StudySummary::default();
-        crate::io::replace_dir(&out.join(b.name()), |dir| -> Result<(), EngineError> {
+        crate::io::replace_dir(&out.join(&job.label), |dir| -> Result<(), EngineError> {
             summary = b
                 .finish(fragments, dir)
                 .map_err(|source| EngineError::Finish {
-                    study: b.name(),
+                    study: job.label.clone(),
                     source,
                 })?;
             Ok(())
         })?;
-        finished.push(b.name());
+        finished.push(job.label.clone());
         summaries.push((b.name(), summary));
     }
-    if finished.len() == bound.len() {
+    if finished.len() == batch.jobs.len() {
         results_readme::write(out, plan, &summaries)?;
     }
     Ok(finished)
 }
 
-/// Copies the fragments of several shard folders into `out` and writes what is complete.
-pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<Vec<&'static str>, EngineError> {
-    let mut plan: Option<Plan> = None;
-    for d in dirs {
-        let path = plan_path(d);
-        let bytes = std::fs::read(&path).map_err(|e| IoError::new(&path, e))?;
-        let this: Plan = serde_json::from_slice(&bytes)
-            .map_err(|source| EngineError::BadPlan { path, source })?;
-        if plan.as_ref().is_some_and(|q| *q != this) {
-            return Err(EngineError::MixedPlans { dir: d.clone() });
-        }
-        plan = Some(this);
-    }
-    let plan = plan.ok_or(EngineError::NothingToMerge)?;
+/// Copies the fragments of `batch` from several shard folders into `out` (made with the same
+/// plan); returns the labels of jobs that are complete.
+pub fn gather(dirs: &[PathBuf], out: &Path, batch: &Batch<'_>) -> Result<(), EngineError> {
     std::fs::create_dir_all(units_dir(out)).map_err(|e| IoError::new(out, e))?;
     remove_stale_temporaries(out);
-    write_plan(out, &plan)?;
-    let studies = registry::all();
-    let bound: Vec<Box<dyn BoundStudy>> = studies.iter().map(|s| s.bind(&plan)).collect();
+    if plan_path(out).exists() && read_plan(out).ok().as_ref() != Some(&batch.plan) {
+        return Err(EngineError::Occupied {
+            dir: out.to_owned(),
+        });
+    }
+    write_plan(out, &batch.plan)?;
     let mut missing = Vec::new();
-    for u in all_units(&bound) {
-        let (study, unit) = (bound[u.study].name(), &bound[u.study].units()[u.unit]);
-        let dest = fragment_path(out, study, unit);
+    for u in all_units(&batch.jobs) {
+        let job = &batch.jobs[u.job];
+        let (label, unit) = (job.label.as_str(), &job.bound.units()[u.unit]);
+        let dest = fragment_path(out, label, unit);
         match dirs
             .iter()
-            .map(|d| fragment_path(d, study, unit))
+            .map(|d| fragment_path(d, label, unit))
             .find(|p| p.is_file())
         {
             Some(src) if src != dest => {
                 let bytes = std::fs::read(&src).map_err(|e| IoError::new(&src, e))?;
-                write_fragment(out, study, unit, &bytes)?;
+                write_fragment(out, label, unit, &bytes)?;
             }
             Some(_) => {}
             None if dest.is_file() => {}
-            None => missing.push(format!("{study}/{unit}")),
+            None => missing.push(format!("{label}/{unit}")),
         }
     }
     if let Some(example) = missing.first() {
@@ -356,49 +448,70 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<Vec<&'static str>, EngineEr
             example: example.clone(),
         });
     }
-    finish(out, &plan, &bound)
+    Ok(())
 }
 
-/// Runs every unit of one study in this process (no fragments on disk) on `jobs` threads,
-/// then writes its files into `out` as a whole: the previous `out` stays until the new one is
-/// complete. `done(k)` is called as unit k finishes. The bytes are those of the same study in
-/// a batch run with the same configuration.
-pub fn run_whole<S: Study>(
-    study: &S,
-    config: &S::Config,
+/// Joins shard folders (of `simple reproduce` or of `simple sweep`) into `out` and writes
+/// every file of the full run.
+pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<Vec<String>, EngineError> {
+    let mut plan: Option<serde_json::Value> = None;
+    for d in dirs {
+        let this = read_plan(d)?;
+        if plan.as_ref().is_some_and(|q| *q != this) {
+            return Err(EngineError::MixedPlans { dir: d.clone() });
+        }
+        plan = Some(this);
+    }
+    let plan = plan.ok_or(EngineError::NothingToMerge)?;
+    if plan.get("kind").and_then(|k| k.as_str()) == Some("sweep") {
+        return sweep::merge(&plan, dirs, out);
+    }
+    let reproduce: Plan =
+        serde_json::from_value(plan["plan"].clone()).map_err(|source| EngineError::BadPlan {
+            path: plan_path(&dirs[0]),
+            source,
+        })?;
+    let batch = reproduce_batch(&reproduce);
+    gather(dirs, out, &batch)?;
+    finish_reproduce(out, &reproduce, &batch)
+}
+
+/// Runs every unit of one bound study in this process (no fragments on disk) on `jobs`
+/// threads, then writes its files into `out` as a whole: the previous `out` stays until the
+/// new one is complete. `done(k)` is called as unit k finishes. The bytes are those of the
+/// same study in a batch run with the same configuration.
+pub fn run_bound(
+    bound: &dyn BoundStudy,
     jobs: usize,
     out: &Path,
     done: &(dyn Fn(usize) + Sync),
 ) -> Result<StudySummary, EngineError> {
-    let units = study.units(config);
-    let fail = |unit: usize, source| EngineError::Unit {
-        study: study.name(),
-        unit: units.get(unit).cloned().unwrap_or_default(),
-        source,
-    };
-    let context = study.prepare(config).map_err(|e| fail(0, e))?;
+    let units = bound.units();
     let fragments = map_indexed(units.len(), jobs, |k| {
-        let r = study.run_unit(&context, config, k);
+        let r = bound.run_unit(k);
         done(k);
         r
     });
     let fragments = fragments
         .into_iter()
         .enumerate()
-        .map(|(k, r)| r.map_err(|e| fail(k, e)))
+        .map(|(k, r)| {
+            r.map_err(|source| EngineError::Unit {
+                study: bound.name(),
+                unit: units[k].clone(),
+                source,
+            })
+        })
         .collect::<Result<Vec<_>, _>>()?;
-    let mut summary = None;
+    let mut summary = StudySummary::default();
     crate::io::replace_dir(out, |dir| -> Result<(), EngineError> {
-        summary =
-            Some(
-                study
-                    .finish(config, fragments, dir)
-                    .map_err(|source| EngineError::Finish {
-                        study: study.name(),
-                        source,
-                    })?,
-            );
+        summary = bound
+            .finish(fragments, dir)
+            .map_err(|source| EngineError::Finish {
+                study: bound.name().to_owned(),
+                source,
+            })?;
         Ok(())
     })?;
-    Ok(summary.unwrap_or_default())
+    Ok(summary)
 }

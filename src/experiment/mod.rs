@@ -4,6 +4,7 @@
 //! from the studies' typed summaries ([`results_readme`]) and figures drawn by [`plot`].
 
 pub mod bimanual;
+pub mod config;
 pub mod controller_checks;
 pub mod engine;
 pub mod fragments;
@@ -15,6 +16,7 @@ pub mod results_readme;
 pub mod rollouts;
 pub mod stats;
 pub mod study;
+pub mod sweep;
 pub mod vector_fields;
 
-pub use study::{BoundStudy, DynStudy, Plan, Study, StudyError, StudySummary};
+pub use study::{BoundStudy, DynStudy, Metric, Plan, RunRow, Study, StudyError, StudySummary};

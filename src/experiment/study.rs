@@ -12,6 +12,7 @@ use serde::Serialize;
 
 use super::plot::FigureError;
 use crate::execution::SessionError;
+use crate::io::layered::{ConfigError, Layers};
 use crate::io::IoError;
 use crate::mujoco::MjError;
 
@@ -97,10 +98,63 @@ pub struct StudySummary {
     pub figures: Vec<FigureLink>,
 }
 
+/// One measurement of a run row: a number (in the unit its name says) or a yes/no.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Metric {
+    /// A number.
+    Number(f64),
+    /// A success or failure.
+    Flag(bool),
+    /// Not measured in this row.
+    Missing,
+}
+
+impl From<f64> for Metric {
+    fn from(v: f64) -> Metric {
+        if v.is_nan() {
+            Metric::Missing
+        } else {
+            Metric::Number(v)
+        }
+    }
+}
+
+impl From<bool> for Metric {
+    fn from(v: bool) -> Metric {
+        Metric::Flag(v)
+    }
+}
+
+impl From<Option<f64>> for Metric {
+    fn from(v: Option<f64>) -> Metric {
+        v.map_or(Metric::Missing, Metric::from)
+    }
+}
+
+impl From<Option<bool>> for Metric {
+    fn from(v: Option<bool>) -> Metric {
+        v.map_or(Metric::Missing, Metric::Flag)
+    }
+}
+
+/// One row of a sweep's `runs.csv`: one execution (dual-arm), rollout (2-D) or check.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunRow {
+    /// The trial, for studies with trials.
+    pub trial: Option<usize>,
+    /// The execution, rollout or field within it.
+    pub item: Option<usize>,
+    /// What the row is of: the policy variant, the check's name.
+    pub label: String,
+    /// The measurements, name (with unit) and value, the same names in every row of a study.
+    pub metrics: Vec<(&'static str, Metric)>,
+}
+
 /// One experiment of the paper (or a check of ours), as units of work.
 pub trait Study: Sync {
-    /// Its complete, exact parameters (written into the manifest).
-    type Config: Serialize + Clone + Send + Sync;
+    /// Its complete, exact parameters: written into the manifest, read back from a
+    /// configuration file, a manifest or `--set` overrides.
+    type Config: Serialize + DeserializeOwned + Clone + Send + Sync;
     /// What every unit shares, built once per process (compiled scenes, GGPs).
     type Context: Send + Sync;
     /// What one unit produces, kept as a JSON fragment until the study is finished.
@@ -130,12 +184,24 @@ pub trait Study: Sync {
         fragments: Vec<Self::Fragment>,
         dir: &Path,
     ) -> Result<StudySummary, StudyError>;
+    /// The rows of a sweep's `runs.csv` from every unit's fragment: one per execution,
+    /// rollout or check.
+    fn runs(&self, config: &Self::Config, fragments: &[Self::Fragment]) -> Vec<RunRow>;
+    /// The metrics a sweep plots and tabulates first (names of [`RunRow`] metrics).
+    fn headline(&self) -> &'static [&'static str];
+    /// The configuration key of the seed, for sweeps over seeds (None: the study draws no
+    /// random numbers).
+    fn seed_key(&self) -> Option<&'static str> {
+        Some("seed")
+    }
 }
 
 /// A study bound to a plan, without its types: what the batch engine drives.
 pub trait BoundStudy: Sync {
     /// The study's name.
     fn name(&self) -> &'static str;
+    /// Its resolved configuration, as JSON (for manifests and sweeps).
+    fn config_json(&self) -> serde_json::Value;
     /// The units' ids, in output order.
     fn units(&self) -> &[String];
     /// The relative cost of one unit.
@@ -144,14 +210,29 @@ pub trait BoundStudy: Sync {
     fn run_unit(&self, index: usize) -> Result<Vec<u8>, StudyError>;
     /// Writes the study's files from the fragments (JSON, in unit order).
     fn finish(&self, fragments: Vec<Vec<u8>>, dir: &Path) -> Result<StudySummary, StudyError>;
+    /// A sweep's rows from the fragments (JSON, in unit order).
+    fn runs(&self, fragments: &[Vec<u8>]) -> Result<Vec<RunRow>, StudyError>;
+    /// The metrics a sweep plots first.
+    fn headline(&self) -> &'static [&'static str];
 }
 
 /// A study as the registry lists it.
 pub trait DynStudy: Sync {
     /// The study's name.
     fn name(&self) -> &'static str;
-    /// The study bound to `plan`.
+    /// The study bound to `plan`'s configuration.
     fn bind(&self, plan: &Plan) -> Box<dyn BoundStudy + '_>;
+    /// The study bound to `plan`'s configuration with `layers` (files, manifests, `--set`)
+    /// applied over it.
+    fn bind_with(
+        &self,
+        plan: &Plan,
+        layers: &Layers,
+    ) -> Result<Box<dyn BoundStudy + '_>, ConfigError>;
+    /// `plan`'s configuration with `layers` applied, as TOML (for `--print-config`).
+    fn config_toml(&self, plan: &Plan, layers: &Layers) -> Result<String, ConfigError>;
+    /// The configuration key of the seed (None: the study draws no random numbers).
+    fn seed_key(&self) -> Option<&'static str>;
 }
 
 impl<S: Study> DynStudy for S {
@@ -160,13 +241,52 @@ impl<S: Study> DynStudy for S {
     }
 
     fn bind(&self, plan: &Plan) -> Box<dyn BoundStudy + '_> {
-        let config = self.config(plan);
-        Box::new(Bound {
-            units: self.units(&config),
-            study: self,
+        Box::new(Bound::new(self, self.config(plan)))
+    }
+
+    fn bind_with(
+        &self,
+        plan: &Plan,
+        layers: &Layers,
+    ) -> Result<Box<dyn BoundStudy + '_>, ConfigError> {
+        let config = layers.resolve(&self.config(plan))?;
+        Ok(Box::new(Bound::new(self, config)))
+    }
+
+    fn config_toml(&self, plan: &Plan, layers: &Layers) -> Result<String, ConfigError> {
+        Ok(crate::io::layered::to_toml(
+            &layers.resolve(&self.config(plan))?,
+        ))
+    }
+
+    fn seed_key(&self) -> Option<&'static str> {
+        Study::seed_key(self)
+    }
+}
+
+impl<'a, S: Study> Bound<'a, S> {
+    fn new(study: &'a S, config: S::Config) -> Bound<'a, S> {
+        Bound {
+            units: study.units(&config),
+            study,
             config,
             context: OnceLock::new(),
-        })
+        }
+    }
+
+    /// The fragments as the study's type.
+    fn decode(&self, fragments: &[Vec<u8>]) -> Result<Vec<S::Fragment>, StudyError> {
+        fragments
+            .iter()
+            .zip(&self.units)
+            .map(|(bytes, unit)| {
+                serde_json::from_slice(bytes).map_err(|source| StudyError::Fragment {
+                    study: self.study.name(),
+                    unit: unit.clone(),
+                    source,
+                })
+            })
+            .collect()
     }
 }
 
@@ -181,6 +301,10 @@ struct Bound<'a, S: Study> {
 impl<S: Study> BoundStudy for Bound<'_, S> {
     fn name(&self) -> &'static str {
         self.study.name()
+    }
+
+    fn config_json(&self) -> serde_json::Value {
+        serde_json::to_value(&self.config).unwrap_or(serde_json::Value::Null)
     }
 
     fn units(&self) -> &[String] {
@@ -202,18 +326,16 @@ impl<S: Study> BoundStudy for Bound<'_, S> {
     }
 
     fn finish(&self, fragments: Vec<Vec<u8>>, dir: &Path) -> Result<StudySummary, StudyError> {
-        let typed = fragments
-            .iter()
-            .zip(&self.units)
-            .map(|(bytes, unit)| {
-                serde_json::from_slice(bytes).map_err(|source| StudyError::Fragment {
-                    study: self.study.name(),
-                    unit: unit.clone(),
-                    source,
-                })
-            })
-            .collect::<Result<Vec<S::Fragment>, _>>()?;
+        let typed = self.decode(&fragments)?;
         std::fs::create_dir_all(dir).map_err(|e| IoError::new(dir, e))?;
         self.study.finish(&self.config, typed, dir)
+    }
+
+    fn runs(&self, fragments: &[Vec<u8>]) -> Result<Vec<RunRow>, StudyError> {
+        Ok(self.study.runs(&self.config, &self.decode(fragments)?))
+    }
+
+    fn headline(&self) -> &'static [&'static str] {
+        self.study.headline()
     }
 }

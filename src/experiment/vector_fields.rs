@@ -8,16 +8,18 @@
 use std::path::Path;
 
 use super::plot::{Figure, Layer, Panel, BLUE, GREEN, RED};
-use super::study::{FigureLink, Plan, Study, StudyError, StudySummary};
+use super::rollouts::Ggp2d;
+use super::study::{FigureLink, Metric, Plan, RunRow, Study, StudyError, StudySummary};
 use crate::io::csv;
 use crate::policy::gp::{FullGp, GpParams};
-use crate::policy::{letters, Demonstration, Ggp, GgpParams, StateKind};
+use crate::policy::{letters, Demonstration, Ggp, StateKind};
 
 /// Parameters of the fields.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct FieldParams {
     /// Kernel and length scales of the GGP fields; the state is set per field.
-    pub ggp: GgpParams,
+    pub policy: Ggp2d,
     /// The GP baseline of Fig. 3.
     pub gp: GpParams,
     /// Grid points per axis.
@@ -33,7 +35,7 @@ pub struct FieldParams {
 impl Default for FieldParams {
     fn default() -> FieldParams {
         FieldParams {
-            ggp: GgpParams::default(),
+            policy: Ggp2d::default(),
             gp: GpParams::default(),
             grid: 25,
             margin: 0.15,
@@ -105,10 +107,7 @@ pub fn fields(demo: &Demonstration<2>, params: &FieldParams) -> Result<Vec<Field
         Ggp::new(
             demo.positions.clone(),
             demo.times.clone(),
-            GgpParams {
-                state,
-                ..params.ggp
-            },
+            params.policy.params(state),
         )
     };
     let attractor_field = |ggp: &Ggp<2>, t_b: f64| -> Vec<[f64; 5]> {
@@ -280,13 +279,12 @@ pub fn write_fields(
 ) -> Result<(), StudyError> {
     csv::write(&out.join("field.csv"), &field_samples(fields))?;
     demo.write_csv(&out.join("demo.csv"))?;
-    let manifest = serde_json::json!({
+    let about = serde_json::json!({
         "demonstration": demo_name,
         "demonstration_samples": demo.len(),
         "units": "lengths in the demonstration's unit; t_b in s; uncertainty is σ for GGP fields and the predictive variance for the GP",
-        "parameters": params,
     });
-    crate::io::write_manifest(out, "vector_fields", &manifest)?;
+    crate::io::write_manifest_about(out, "vector_fields", params, Some(about))?;
     let fig3: Vec<&Field> = fields.iter().take(2).collect();
     figure(demo, &fig3, params, 2).write(out, "gp_vs_ggp")?;
     let fig5: Vec<&Field> = fields.iter().skip(2).collect();
@@ -358,5 +356,28 @@ impl Study for VectorFields {
                 },
             ],
         })
+    }
+
+    fn runs(&self, _config: &FieldParams, fragments: &[Vec<Field>]) -> Vec<RunRow> {
+        fragments
+            .iter()
+            .flatten()
+            .map(|f| {
+                let n = f.samples.len().max(1) as f64;
+                RunRow {
+                    trial: None,
+                    item: None,
+                    label: f.name.clone(),
+                    metrics: vec![(
+                        "mean_uncertainty",
+                        Metric::from(f.samples.iter().map(|s| s[4]).sum::<f64>() / n),
+                    )],
+                }
+            })
+            .collect()
+    }
+
+    fn headline(&self) -> &'static [&'static str] {
+        &["mean_uncertainty"]
     }
 }

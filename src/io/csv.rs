@@ -137,6 +137,18 @@ pub fn to_bytes<R: Record>(rows: &[R]) -> Vec<u8> {
     out
 }
 
+/// The CSV text of a table whose columns are known only at run time (e.g. one column per
+/// swept key): `header`, then `rows` of as many cells.
+pub fn table_bytes(header: &[String], rows: &[Vec<String>]) -> Vec<u8> {
+    let mut out = Vec::new();
+    push_line(&mut out, header);
+    for row in rows {
+        debug_assert_eq!(row.len(), header.len(), "one cell per column");
+        push_line(&mut out, row);
+    }
+    out
+}
+
 /// Writes `rows` to `path` atomically.
 pub fn write<R: Record>(path: &Path, rows: &[R]) -> Result<(), IoError> {
     write_atomic(path, &to_bytes(rows))

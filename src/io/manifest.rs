@@ -6,9 +6,11 @@ use std::path::Path;
 
 use super::atomic::{write_atomic, IoError};
 
-/// The fixed part of every manifest.
+/// Every manifest: what wrote the folder, with which versions, and the complete
+/// configuration it ran with (`config`, which `--config manifest.json` gives back to rerun
+/// it), plus what else the study records about its inputs (`about`).
 #[derive(Debug, Clone, serde::Serialize)]
-pub struct Manifest<'a, P: serde::Serialize> {
+pub struct Manifest<'a, C: serde::Serialize> {
     /// The study or command that wrote the folder.
     pub experiment: &'a str,
     /// This crate's version.
@@ -17,22 +19,36 @@ pub struct Manifest<'a, P: serde::Serialize> {
     pub git_revision: &'static str,
     /// `mj_version()` of the loaded MuJoCo (222 for 2.2.2).
     pub mujoco_version: i32,
-    /// The exact parameters.
-    pub parameters: &'a P,
+    /// The complete, resolved configuration.
+    pub config: &'a C,
+    /// Anything else about the inputs (the demonstration used, units), if any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub about: Option<serde_json::Value>,
 }
 
-/// Writes `dir/manifest.json` for `experiment` with `parameters`.
+/// Writes `dir/manifest.json` for `experiment` with its configuration.
 pub fn write_manifest(
     dir: &Path,
     experiment: &str,
-    parameters: &impl serde::Serialize,
+    config: &impl serde::Serialize,
+) -> Result<(), IoError> {
+    write_manifest_about(dir, experiment, config, None)
+}
+
+/// [`write_manifest`] with notes about the inputs.
+pub fn write_manifest_about(
+    dir: &Path,
+    experiment: &str,
+    config: &impl serde::Serialize,
+    about: Option<serde_json::Value>,
 ) -> Result<(), IoError> {
     let manifest = Manifest {
         experiment,
         crate_version: env!("CARGO_PKG_VERSION"),
         git_revision: env!("SIMPLE_GIT_REVISION"),
         mujoco_version: crate::mujoco::library_version(),
-        parameters,
+        config,
+        about,
     };
     let text = super::json::to_pretty(&manifest);
     write_atomic(&dir.join("manifest.json"), text.as_bytes())

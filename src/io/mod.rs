@@ -5,12 +5,13 @@
 mod atomic;
 pub mod csv;
 pub mod json;
+pub mod layered;
 mod manifest;
 pub mod number;
 pub mod video;
 
 pub use atomic::{remove_stale_temporaries, replace_dir, stop_writes, write_atomic, IoError};
-pub use manifest::{write_manifest, Manifest};
+pub use manifest::{write_manifest, write_manifest_about, Manifest};
 
 /// The process's peak resident memory so far (VmHWM of /proc/self/status), bytes; None where
 /// that file does not exist.

@@ -514,6 +514,13 @@ impl Model {
         BodyId(self.array(self.raw().geom_bodyid, self.ngeom(), g, 1)[0] as usize)
     }
 
+    /// A geom's size parameters (`geom_size`): half-sizes for a box, m.
+    pub fn geom_size(&self, geom: GeomId) -> [f64; 3] {
+        let g = self.id_in(ObjKind::Geom, geom.0);
+        let v = self.array(self.raw().geom_size, 3 * self.ngeom(), 3 * g, 3);
+        [v[0], v[1], v[2]]
+    }
+
     /// A geom of this model by index, checked.
     pub fn geom_at(&self, index: usize) -> Result<GeomId, MjError> {
         self.check_id(ObjKind::Geom, index).map(|()| GeomId(index))

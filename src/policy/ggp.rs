@@ -17,10 +17,13 @@ use super::kernel::Kernel;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum StateKind {
     /// Pose only: a reactive "feedback" policy.
+    #[serde(rename = "pose_only")]
     Pose,
     /// Time only: a "feed-forward" policy.
+    #[serde(rename = "time_only")]
     Time,
     /// Pose and time belief, with the product kernel (SIMPLe's choice).
+    #[serde(rename = "pose_time")]
     PoseTime,
 }
 
@@ -63,6 +66,18 @@ pub struct GgpParams {
     /// and loop (seen in coupled execution of the dual recording); with 3 or more a held arm's
     /// belief runs ahead as without a cap (tests/execution.rs).
     pub time_cost_cap: Option<f64>,
+    /// σ_th of eq. 15; None: σ at distance λ for the kernel (1 − e⁻¹ for the negative
+    /// exponential, paper §III; the authors' code uses 1 − e⁻²).
+    #[serde(default)]
+    pub sigma_threshold: Option<f64>,
+    /// Goal look-ahead, nodes: the label (the attractor) of node i is node i + this, capped at
+    /// the last. 1 is the paper's next sample (§III); the authors' code looks 3 ahead.
+    #[serde(default = "default_lookahead")]
+    pub lookahead: usize,
+}
+
+fn default_lookahead() -> usize {
+    1
 }
 
 impl Default for GgpParams {
@@ -74,6 +89,8 @@ impl Default for GgpParams {
             lambda_pose: 0.05,
             lambda_time: 0.05,
             time_cost_cap: Some(2.0),
+            sigma_threshold: None,
+            lookahead: 1,
         }
     }
 }
@@ -208,16 +225,24 @@ impl<const D: usize> Ggp<D> {
         &self.times
     }
 
-    /// σ_th: σ at distance λ (eq. 15's threshold).
+    /// σ_th, eq. 15's threshold: as set, or σ at distance λ for the kernel.
     pub fn sigma_threshold(&self) -> f64 {
-        match self.params.state {
-            StateKind::Time => self.params.kernel_time.sigma_threshold(),
-            _ => self.params.kernel_pose.sigma_threshold(),
-        }
+        self.params
+            .sigma_threshold
+            .unwrap_or_else(|| match self.params.state {
+                StateKind::Time => self.params.kernel_time.sigma_threshold(),
+                _ => self.params.kernel_pose.sigma_threshold(),
+            })
     }
 
+    /// The label (goal) of a node: `lookahead` nodes on, at most the last.
     fn label(&self, node: usize) -> usize {
-        (node + 1).min(self.points.len() - 1)
+        (node + self.params.lookahead.max(1)).min(self.points.len() - 1)
+    }
+
+    /// Whether a selection's label is the last node (the demonstration's end).
+    pub fn at_end(&self, sel: &Selection) -> bool {
+        sel.label + 1 >= self.points.len()
     }
 
     fn selection(&self, node: usize, cost: f64) -> Selection {

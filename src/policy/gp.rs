@@ -10,7 +10,8 @@ use super::kdtree::dist2;
 use super::kernel::Kernel;
 
 /// Hyper-parameters of the baseline.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct GpParams {
     /// The kernel: the squared exponential (RBF), the paper's example of a distance-based
     /// kernel whose mean decays to the prior far from the data (§III-A).

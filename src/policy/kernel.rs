@@ -4,6 +4,7 @@
 /// A stationary kernel k(a, b) = f(|a − b| / λ) with f(0) = 1 (normalised), so that the GGP's
 /// σ = 1 − k_max lies in [0, 1].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Kernel {
     /// k = exp(−|a − b| / λ): the paper's and the authors' choice.
     NegExp,

@@ -79,6 +79,12 @@ pub struct SceneParams {
     pub fixtures: Vec<Fixture>,
     /// Place poses, markers only.
     pub targets: Vec<Target>,
+    /// Sliding friction of the plates' pads and foam (1.5: a high-grip foam, our choice).
+    pub pad_friction: f64,
+    /// The plates' foam contact softness, MuJoCo solref: time constant, s, and damping ratio.
+    /// [0.2, 1.0] was measured with a 50 N squeeze on the crate (`tests/crate_grasp.rs`): see
+    /// the test for the compression it gives.
+    pub foam_solref: [f64; 2],
     /// Simulation step, s: the 1 kHz rate of the Panda's torque interface (libfranka's
     /// `kDeltaT`, 1 ms).
     pub timestep: f64,
@@ -129,34 +135,44 @@ impl SceneParams {
             objects: Vec::new(),
             fixtures: Vec::new(),
             targets: Vec::new(),
+            pad_friction: 1.5,
+            foam_solref: [0.2, 1.0],
             timestep: 0.001,
         }
     }
 
     /// Crate picking (paper §V-A and §V-B): the crate on the table between the plates.
     pub fn crate_scene() -> SceneParams {
-        let h = CRATE_SIZE[2];
+        SceneParams::crate_scene_with(&CrateSpec::default())
+    }
+
+    /// [`SceneParams::crate_scene`] with another crate.
+    pub fn crate_scene_with(c: &CrateSpec) -> SceneParams {
         SceneParams {
             name: "crate".to_owned(),
-            objects: vec![crate_box([CRATE_PICK_X, 0.0, h / 2.0])],
-            targets: vec![crate_place_target()],
+            objects: vec![crate_box(c, [CRATE_PICK_X, 0.0, c.size[2] / 2.0])],
+            targets: vec![crate_place_target(c)],
             ..SceneParams::dual_panda()
         }
     }
 
     /// Crate picking with the crate on a raised support (paper §V-B, Fig. 8).
     pub fn crate_high() -> SceneParams {
-        let h = CRATE_SIZE[2];
-        let s = CRATE_SUPPORT_HEIGHT;
+        SceneParams::crate_high_with(&CrateSpec::default(), CRATE_SUPPORT_HEIGHT)
+    }
+
+    /// [`SceneParams::crate_high`] with another crate on a support `support_height` m high.
+    pub fn crate_high_with(c: &CrateSpec, support_height: f64) -> SceneParams {
+        let (h, s) = (c.size[2], support_height);
         SceneParams {
             name: "crate_high".to_owned(),
-            objects: vec![crate_box([CRATE_PICK_X, 0.0, s + h / 2.0])],
+            objects: vec![crate_box(c, [CRATE_PICK_X, 0.0, s + h / 2.0])],
             fixtures: vec![Fixture {
                 name: "crate_support".to_owned(),
                 size: [CRATE_SUPPORT_SIZE[0], CRATE_SUPPORT_SIZE[1], s],
                 pos: [CRATE_PICK_X, 0.0, s / 2.0],
             }],
-            targets: vec![crate_place_target()],
+            targets: vec![crate_place_target(c)],
             ..SceneParams::dual_panda()
         }
     }
@@ -216,22 +232,47 @@ impl SceneParams {
     }
 }
 
-fn crate_box(pos: [f64; 3]) -> FreeBox {
+/// The crate of the crate scenes: its size, mass and surface friction.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CrateSpec {
+    /// Full size along x, y (between the plates) and z, m ([`CRATE_SIZE`]).
+    #[serde(rename = "size_m")]
+    pub size: [f64; 3],
+    /// Mass, kg ([`CRATE_MASS`]).
+    #[serde(rename = "mass_kg")]
+    pub mass: f64,
+    /// Sliding friction of its surface against the pads and the table (1.0, our choice: a
+    /// plastic crate; MuJoCo uses the larger of the two geoms' coefficients).
+    pub friction: f64,
+}
+
+impl Default for CrateSpec {
+    fn default() -> CrateSpec {
+        CrateSpec {
+            size: CRATE_SIZE,
+            mass: CRATE_MASS,
+            friction: 1.0,
+        }
+    }
+}
+
+fn crate_box(c: &CrateSpec, pos: [f64; 3]) -> FreeBox {
     FreeBox {
         name: "crate".to_owned(),
-        size: CRATE_SIZE,
-        mass: CRATE_MASS,
+        size: c.size,
+        mass: c.mass,
         pos,
-        friction: 1.0,
+        friction: c.friction,
         rgba: [0.15, 0.45, 0.25, 1.0],
     }
 }
 
-fn crate_place_target() -> Target {
+fn crate_place_target(c: &CrateSpec) -> Target {
     Target {
         name: "crate_place".to_owned(),
-        pos: [CRATE_PLACE_X, 0.0, CRATE_SIZE[2] / 2.0],
-        half_size: [CRATE_SIZE[0] / 2.0, CRATE_SIZE[1] / 2.0, 0.002],
+        pos: [CRATE_PLACE_X, 0.0, c.size[2] / 2.0],
+        half_size: [c.size[0] / 2.0, c.size[1] / 2.0, 0.002],
     }
 }
 

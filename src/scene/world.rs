@@ -8,11 +8,6 @@ use super::params::{EndEffector, SceneParams};
 use crate::robot::panda;
 use crate::robot::Side;
 
-/// The plates' foam contact softness (MuJoCo solref: time constant, s, and damping ratio).
-/// Measured with a 50 N squeeze on the crate (`tests/crate_grasp.rs`): see the test for the
-/// compression it gives.
-const FOAM_SOLREF: [f64; 2] = [0.2, 1.0];
-
 /// Gripper servo gains: stiffness on the opening width, N/m, and damping, N·s/m. With the
 /// 70 N force limit of the Franka Hand's continuous grasp (datasheet), closing fully on a
 /// 5 cm box squeezes it with 50 N.
@@ -20,7 +15,7 @@ const GRIPPER_KP: f64 = 1000.0;
 const GRIPPER_KV: f64 = 20.0;
 const GRIPPER_FORCE_MAX: f64 = 70.0;
 
-fn defaults() -> Element {
+fn defaults(params: &SceneParams) -> Element {
     let t = panda::GRIPPER_MAX_OPENING;
     Element::new("default")
         .child(
@@ -44,12 +39,12 @@ fn defaults() -> Element {
                 .child(
                     Element::new("default")
                         .attr("class", "pad")
-                        // Soft foam pad with high grip: friction 1.5, torsional friction so a
-                        // squeezed crate does not spin about the plate normal.
+                        // Soft foam pad with high grip, torsional friction so a squeezed crate
+                        // does not spin about the plate normal.
                         .child(
                             Element::new("geom")
                                 .attr("condim", "4")
-                                .nums("friction", &[1.5, 0.02, 0.0001])
+                                .nums("friction", &[params.pad_friction, 0.02, 0.0001])
                                 .nums("solref", &[0.01, 1.0])
                                 .nums("rgba", &[0.2, 0.2, 0.2, 1.0]),
                         ),
@@ -64,8 +59,8 @@ fn defaults() -> Element {
                         .child(
                             Element::new("geom")
                                 .attr("condim", "4")
-                                .nums("friction", &[1.5, 0.02, 0.0001])
-                                .nums("solref", &FOAM_SOLREF)
+                                .nums("friction", &[params.pad_friction, 0.02, 0.0001])
+                                .nums("solref", &params.foam_solref)
                                 .num("solmix", 1000.0)
                                 .nums("rgba", &[0.2, 0.2, 0.2, 1.0]),
                         ),
@@ -274,7 +269,7 @@ pub(super) fn scene_xml(params: &SceneParams) -> String {
                         .nums("rgba", &[0.55, 0.42, 0.3, 1.0]),
                 ),
         )
-        .child(defaults())
+        .child(defaults(params))
         .child(worldbody);
     let mut actuator = Element::new("actuator");
     for side in Side::BOTH {

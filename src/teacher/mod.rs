@@ -10,28 +10,44 @@ use nalgebra::{UnitQuaternion, Vector3};
 use crate::control::orientation_error;
 use crate::rng::Rng;
 
-/// How a person's hand holds an end-effector.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+/// How a person's hand holds an end-effector (the `teacher` section of a study's
+/// configuration; the keys carry their units).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct HandParams {
-    /// Grip stiffness, N/m: a firm grasp.
+    /// Grip stiffness, N/m: a firm grasp (our choice).
+    #[serde(rename = "hand_stiffness_n_per_m")]
     pub stiffness: f64,
-    /// Grip damping, N·s/m.
+    /// Grip damping, N·s/m (our choice).
+    #[serde(rename = "hand_damping_ns_per_m")]
     pub damping: f64,
     /// The largest force a person applies comfortably when guiding a robot, N (about 50 N).
+    #[serde(rename = "force_max_n")]
     pub force_max: f64,
     /// Rotational grip stiffness, Nm/rad.
+    #[serde(rename = "hand_rot_stiffness_nm_per_rad")]
     pub rot_stiffness: f64,
     /// Rotational grip damping, Nm·s/rad.
+    #[serde(rename = "hand_rot_damping_nms_per_rad")]
     pub rot_damping: f64,
     /// Bound on the torque the hand applies, Nm.
+    #[serde(rename = "torque_max_nm")]
     pub torque_max: f64,
     /// Tremor amplitude per axis, m (physiological tremor is well under a millimetre at the
     /// hand).
+    #[serde(rename = "tremor_m")]
     pub tremor_m: f64,
     /// Tremor frequency, Hz (physiological tremor is 8–12 Hz).
+    #[serde(rename = "tremor_hz")]
     pub tremor_hz: f64,
     /// Speed along a demonstrated path, m/s.
+    #[serde(rename = "speed_m_per_s")]
     pub speed: f64,
+    /// Spread of the speed between trials: each trial's teacher moves at a factor drawn
+    /// uniformly from [1 − spread, 1 + spread] (people are never equally fast twice; ±10 %,
+    /// our choice).
+    #[serde(rename = "speed_spread")]
+    pub speed_spread: f64,
 }
 
 impl Default for HandParams {
@@ -46,6 +62,7 @@ impl Default for HandParams {
             tremor_m: 0.0005,
             tremor_hz: 9.0,
             speed: 0.15,
+            speed_spread: 0.1,
         }
     }
 }
@@ -250,7 +267,8 @@ pub struct Teacher {
 impl Teacher {
     /// A teacher for `script`, with speed ±10 % and tremor phase drawn from `rng`.
     pub fn new(hand: HandParams, script: Vec<Action>, rng: &mut Rng) -> Teacher {
-        let speed_factor = rng.uniform_in(0.9, 1.1);
+        let s = hand.speed_spread;
+        let speed_factor = rng.uniform_in(1.0 - s, 1.0 + s);
         let tremor_phase = [0.0; 3].map(|_: f64| rng.uniform_in(0.0, std::f64::consts::TAU));
         let grasp = vec![None; script.len()];
         Teacher {

@@ -19,27 +19,23 @@ use super::crate_task::{
 use super::objects::{jitter, place_free_body};
 use super::report::{TrialOutcome, TrialRecord};
 use super::teaching::{teach, teacher, Pose, Stroke};
-use super::{Presentation, TaskError, TrialConfig};
-use crate::execution::{SessionParams, SessionResult};
+use super::{CrateScene, Presentation, TaskError, TrialConfig};
+use crate::execution::SessionResult;
 use crate::experiment::study::{Plan, Study, StudyError, StudySummary};
 use crate::mujoco::Model;
 use crate::policy::ArmDemo;
 use crate::rng::Rng;
 use crate::robot::Side;
-use crate::scene::{SceneParams, CRATE_PICK_X, CRATE_PLACE_X, CRATE_SIZE};
-use crate::teacher::{path_at, Action, ActionKind, HandParams, Teacher, Waypoint};
+use crate::scene::{CRATE_PICK_X, CRATE_PLACE_X};
+use crate::teacher::{path_at, Action, ActionKind, Teacher, Waypoint};
 
-/// Parameters of the experiment.
-#[derive(Debug, Clone, serde::Serialize)]
-pub struct AsyncParams {
-    /// Uncoupled execution, the crate as the tracked object.
-    pub session: SessionParams,
-    /// How the simulated teacher holds the plates.
-    pub hand: HandParams,
-    /// The right arm's demonstration speed relative to the left arm's (paper: it is slower).
+/// The study's own parameters (the `task` section of its configuration).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AsyncTask {
+    /// The right arm's demonstration speed relative to the left arm's (paper §V-A: it is
+    /// slower; 0.7, our choice).
     pub right_speed_scale: f64,
-    /// The crate is put down within ± this of its nominal pose on x and y, m.
-    pub object_jitter_m: f64,
     /// Synchronised: both arms complete every phase within this time of each other, s (our
     /// choice).
     pub sync_tolerance_s: f64,
@@ -57,16 +53,10 @@ pub struct AsyncParams {
     pub touch_gap_m: f64,
 }
 
-impl Default for AsyncParams {
-    fn default() -> AsyncParams {
-        AsyncParams {
-            session: SessionParams {
-                object: Some("crate".to_owned()),
-                ..SessionParams::default()
-            },
-            hand: HandParams::default(),
+impl Default for AsyncTask {
+    fn default() -> AsyncTask {
+        AsyncTask {
             right_speed_scale: 0.7,
-            object_jitter_m: 0.01,
             sync_tolerance_s: 0.2,
             max_sync_rounds: 3,
             press_offset_m: 0.05,
@@ -77,15 +67,24 @@ impl Default for AsyncParams {
     }
 }
 
+/// The study's complete configuration.
+pub type AsyncConfig = TrialConfig<AsyncTask, CrateScene>;
+
 /// The paper's result (§V-A): final crate position error over 25 executions, m.
 pub const PAPER_ERROR_M: (f64, f64) = (0.021, 0.009);
 
 /// The teacher's pick-and-place path for the plate on `side` around a crate centred at `c`:
 /// above and beside the crate, beside it, against its face (`squeeze` m inside it; negative:
 /// outside), lift 0.15 m, carry to the place x, lower, open and go to a rest pose.
-pub fn crate_strokes(side: Side, c: Vector3<f64>, squeeze: f64, lift: f64) -> Vec<Stroke> {
+pub fn crate_strokes(
+    side: Side,
+    c: Vector3<f64>,
+    width: f64,
+    squeeze: f64,
+    lift: f64,
+) -> Vec<Stroke> {
     let sy = side.y_sign();
-    let half = CRATE_SIZE[1] / 2.0;
+    let half = width / 2.0;
     let rot = Some(plate_facing(side));
     let y = |gap: f64| c.y + sy * (half + gap);
     let at = |x: f64, gap: f64, z: f64| {
@@ -190,19 +189,18 @@ pub fn crate_center(model: &Model) -> Result<Vector3<f64>, TaskError> {
 /// One trial: teaching, corrections and `size.executions` executions.
 pub fn run_trial(
     model: &Model,
-    config: &TrialConfig<AsyncParams>,
+    config: &AsyncConfig,
     trial: usize,
 ) -> Result<TrialOutcome, TaskError> {
-    let (p, size) = (&config.study, &config.size);
+    let (p, size) = (&config.task, &config.protocol);
+    let session = config.session(CRATE_BODY.0);
+    let hand = config.teacher;
     let mut rng = Rng::for_unit(size.seed, "crate_async", trial as u64);
     let nominal = crate_center(model)?;
-    let offset = jitter(&mut rng, p.object_jitter_m);
+    let offset = jitter(&mut rng, config.scene.start_jitter_m);
     let c = nominal + offset;
+    let crate_size = config.scene.crate_box.size;
     let mut out = TrialOutcome::new(trial);
-    let p = &AsyncParams {
-        session: size.session(&p.session),
-        ..p.clone()
-    };
 
     // Teaching: the right arm alone (slower), then the left arm alone.
     let mut demos: Vec<ArmDemo> = Vec::new();
@@ -212,12 +210,12 @@ pub fn run_trial(
         } else {
             1.0
         };
-        let t = teacher(&mut rng, p.hand, scale);
-        let strokes = crate_strokes(side, c, -p.touch_gap_m, CRATE_LIFT_M);
+        let t = teacher(&mut rng, hand, scale);
+        let strokes = crate_strokes(side, c, crate_size[1], -p.touch_gap_m, CRATE_LIFT_M);
         let mut which: [Option<&[Stroke]>; 2] = [None, None];
         which[side.index()] = Some(&strokes);
         let home = [Side::Left, Side::Right].map(|s| Some(crate_home(s, nominal)));
-        let (rec, res) = teach(model, &p.session, t, home, which, |s| {
+        let (rec, res) = teach(model, &session, t, home, which, |s| {
             Ok(place_free_body(s, CRATE_BODY.1, c)?)
         })?;
         out.series(&format!("demo_{}", side.name()), &res.log);
@@ -233,7 +231,7 @@ pub fn run_trial(
     let mut policy = [left, right];
 
     // Executed together, uncorrected.
-    let before = run_crate(model, &p.session, &policy, Teacher::idle(), c)?;
+    let before = run_crate(model, &session, &policy, Teacher::idle(), c)?;
     let task_target = c + Vector3::new(CRATE_PLACE_X - CRATE_PICK_X, 0.0, 0.0);
     let uncorrected_err = (before.seen.object_end - task_target).norm();
     let gap_before = reach_gap(&before.seen);
@@ -246,17 +244,17 @@ pub fn run_trial(
         if worst_gap(&last.seen).is_some_and(|g| g < p.sync_tolerance_s) {
             break;
         }
-        let mut t = Teacher::new(p.hand, Vec::new(), &mut rng);
+        let mut t = Teacher::new(hand, Vec::new(), &mut rng);
         match sync_guide(&last.result, &last.seen) {
             Some(a) => t.push(a),
             None => break,
         }
-        let corr = run_crate(model, &p.session, &policy, t, c)?;
+        let corr = run_crate(model, &session, &policy, t, c)?;
         rounds += 1;
         sync_rounds += 1;
         policy = both(&corr.result.recording)?;
         out.recording(&format!("correction_{rounds}_sync"), &corr.result.recording);
-        last = run_crate(model, &p.session, &policy, Teacher::idle(), c)?;
+        last = run_crate(model, &session, &policy, Teacher::idle(), c)?;
     }
 
     // Pressing rounds: the teacher pushes both plates inwards while they hold the crate.
@@ -265,11 +263,11 @@ pub fn run_trial(
     while press_rounds < p.max_press_rounds {
         let firm = press_rounds > 0
             && last.seen.max_slip_m < p.firm_slip_m
-            && (last.seen.object_end - reference).norm() < config.success_radius_m;
+            && (last.seen.object_end - reference).norm() < size.success_radius_m;
         if firm {
             break;
         }
-        let mut t = Teacher::new(p.hand, Vec::new(), &mut rng);
+        let mut t = Teacher::new(hand, Vec::new(), &mut rng);
         for (i, side) in Side::BOTH.iter().enumerate() {
             if let (Some(a), Some(b)) = (last.seen.reach_s()[i], last.seen.leave_s()[i]) {
                 t.push(Action {
@@ -283,7 +281,7 @@ pub fn run_trial(
                 });
             }
         }
-        let corr = run_crate(model, &p.session, &policy, t, c)?;
+        let corr = run_crate(model, &session, &policy, t, c)?;
         rounds += 1;
         press_rounds += 1;
         reference = corr.seen.object_end;
@@ -292,7 +290,7 @@ pub fn run_trial(
             &format!("correction_{rounds}_press"),
             &corr.result.recording,
         );
-        last = run_crate(model, &p.session, &policy, Teacher::idle(), c)?;
+        last = run_crate(model, &session, &policy, Teacher::idle(), c)?;
     }
     let gap_after = reach_gap(&last.seen);
 
@@ -300,12 +298,12 @@ pub fn run_trial(
     CrateExecutions {
         study: "crate_async",
         model,
-        params: &p.session,
+        params: &session,
         policy: &policy,
         nominal,
-        jitter_m: p.object_jitter_m,
+        jitter_m: config.scene.start_jitter_m,
         reference,
-        radius_m: config.success_radius_m,
+        radius_m: size.success_radius_m,
     }
     .run(&mut out, size)?;
     out.trial = TrialRecord {
@@ -316,7 +314,7 @@ pub fn run_trial(
         sync_rounds: Some(sync_rounds),
         press_rounds: Some(press_rounds),
         uncorrected_error_m: Some(uncorrected_err),
-        uncorrected_success: Some(uncorrected_err < config.success_radius_m),
+        uncorrected_success: Some(uncorrected_err < size.success_radius_m),
         reach_gap_before_s: gap_before,
         reach_gap_after_s: gap_after,
         reference: reference.into(),
@@ -342,7 +340,7 @@ const PRESENTATION: Presentation = Presentation {
 pub struct CrateAsync;
 
 impl Study for CrateAsync {
-    type Config = TrialConfig<AsyncParams>;
+    type Config = AsyncConfig;
     /// The crate scene.
     type Context = Model;
     type Fragment = TrialOutcome;
@@ -356,15 +354,15 @@ impl Study for CrateAsync {
     }
 
     fn units(&self, config: &Self::Config) -> Vec<String> {
-        super::trial_units(&config.size)
+        super::trial_units(&config.protocol)
     }
 
     fn unit_cost(&self) -> u32 {
         10_000
     }
 
-    fn prepare(&self, _config: &Self::Config) -> Result<Model, StudyError> {
-        super::compile(SceneParams::crate_scene())
+    fn prepare(&self, config: &Self::Config) -> Result<Model, StudyError> {
+        super::compile(config.scene.low())
     }
 
     fn run_unit(
@@ -402,5 +400,21 @@ impl Study for CrateAsync {
                 gap(|t| t.reach_gap_after_s)
             )
         })
+    }
+
+    fn runs(
+        &self,
+        _config: &AsyncConfig,
+        outcomes: &[TrialOutcome],
+    ) -> Vec<crate::experiment::RunRow> {
+        super::trial_runs(PRESENTATION.name, outcomes)
+    }
+
+    fn headline(&self) -> &'static [&'static str] {
+        super::TRIAL_HEADLINE
+    }
+
+    fn seed_key(&self) -> Option<&'static str> {
+        Some("protocol.seed")
     }
 }

@@ -16,25 +16,18 @@ use super::crate_task::{
 use super::objects::{jitter, place_free_body};
 use super::report::{TrialOutcome, TrialRecord};
 use super::teaching::{teach, teacher, Stroke};
-use super::{crate_async, Presentation, TaskError, TrialConfig};
-use crate::control::CouplingParams;
-use crate::execution::SessionParams;
+use super::{crate_async, CrateScene, Presentation, TaskError, TrialConfig};
 use crate::experiment::study::{Plan, Study, StudyError, StudySummary};
 use crate::mujoco::Model;
 use crate::rng::Rng;
 use crate::robot::Side;
-use crate::scene::{SceneParams, CRATE_PICK_X, CRATE_PLACE_X};
-use crate::teacher::{Action, ActionKind, HandParams, Teacher};
+use crate::scene::{CRATE_PICK_X, CRATE_PLACE_X};
+use crate::teacher::{Action, ActionKind, Teacher};
 
-/// Parameters of the experiment.
-#[derive(Debug, Clone, serde::Serialize)]
-pub struct SyncParams {
-    /// Coupled: the paper's 800 N/m spring between the end-effectors.
-    pub session: SessionParams,
-    /// How the simulated teacher holds the plates.
-    pub hand: HandParams,
-    /// Half-width of the uniform jitter of the crate's x and y per trial, m: our choice.
-    pub object_jitter_m: f64,
+/// The study's own parameters (the `task` section of its configuration).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SyncTask {
     /// In the bimanual demonstration the hands aim this far inside the crate's faces, m: each
     /// squeezes with the hand's force limit, which the foam records as a squeeze.
     pub demo_squeeze_m: f64,
@@ -52,16 +45,9 @@ pub struct SyncParams {
     pub max_rounds: usize,
 }
 
-impl Default for SyncParams {
-    fn default() -> SyncParams {
-        SyncParams {
-            session: SessionParams {
-                object: Some(CRATE_BODY.0.to_owned()),
-                coupling: Some(CouplingParams::default()),
-                ..SessionParams::default()
-            },
-            hand: HandParams::default(),
-            object_jitter_m: 0.01,
+impl Default for SyncTask {
+    fn default() -> SyncTask {
+        SyncTask {
             demo_squeeze_m: 0.05,
             press_offset_m: 0.05,
             push_start_fraction: 0.3,
@@ -70,6 +56,16 @@ impl Default for SyncParams {
             max_rounds: 3,
         }
     }
+}
+
+/// The study's complete configuration.
+pub type SyncConfig = TrialConfig<SyncTask, CrateScene>;
+
+/// The study's defaults: coupled (paper §V-B: the arms are coupled, eq. 16–17).
+pub fn default_config(plan: &Plan) -> SyncConfig {
+    let mut c = SyncConfig::of_plan(plan);
+    c.controller.coupling = true;
+    c
 }
 
 /// The paper's result (§V-B), m.
@@ -95,23 +91,25 @@ pub struct OwnedScenes {
 /// crate and `size.executions` executions there.
 pub fn run_trial(
     scenes: &Scenes,
-    config: &TrialConfig<SyncParams>,
+    config: &SyncConfig,
     trial: usize,
 ) -> Result<TrialOutcome, TaskError> {
-    let (p, size) = (&config.study, &config.size);
+    let (p, size) = (&config.task, &config.protocol);
     let mut rng = Rng::for_unit(size.seed, "crate_sync", trial as u64);
-    let session = size.session(&p.session);
+    let session = config.session(CRATE_BODY.0);
+    let hand = config.teacher;
+    let crate_size = config.scene.crate_box.size;
     let low = crate_async::crate_center(scenes.low)?;
     let high = crate_async::crate_center(scenes.high)?;
-    let offset = jitter(&mut rng, p.object_jitter_m);
+    let offset = jitter(&mut rng, config.scene.start_jitter_m);
     let c = low + offset;
     let mut out = TrialOutcome::new(trial);
 
     // One bimanual demonstration, squeezing the crate.
-    let t = teacher(&mut rng, p.hand, 1.0);
+    let t = teacher(&mut rng, hand, 1.0);
     let strokes: Vec<Vec<Stroke>> = Side::BOTH
         .iter()
-        .map(|&s| crate_async::crate_strokes(s, c, p.demo_squeeze_m, CRATE_LIFT_M))
+        .map(|&s| crate_async::crate_strokes(s, c, crate_size[1], p.demo_squeeze_m, CRATE_LIFT_M))
         .collect();
     let home = Side::BOTH.map(|s| Some(crate_async::crate_home(s, low)));
     let (rec, res) = teach(
@@ -142,7 +140,7 @@ pub fn run_trial(
         // From the last execution: when the plates reached the crate, when the original lift
         // came up to the new crate height, and when they let go.
         let reach = last.seen.reach_s();
-        let mut t = Teacher::new(p.hand, Vec::new(), &mut rng);
+        let mut t = Teacher::new(hand, Vec::new(), &mut rng);
         for (i, side) in Side::BOTH.iter().enumerate() {
             let r = reach[i].unwrap_or(0.3 * last.seen.duration_s);
             let path = executed_path(&last.result, *side);
@@ -193,9 +191,9 @@ pub fn run_trial(
         params: &session,
         policy: &policy,
         nominal: high,
-        jitter_m: p.object_jitter_m,
+        jitter_m: config.scene.start_jitter_m,
         reference,
-        radius_m: config.success_radius_m,
+        radius_m: size.success_radius_m,
     }
     .run(&mut out, size)?;
     out.trial = TrialRecord {
@@ -204,7 +202,7 @@ pub fn run_trial(
         object_dy_m: offset.y,
         correction_rounds: rounds,
         uncorrected_error_m: Some(first_err),
-        uncorrected_success: Some(first_err < config.success_radius_m),
+        uncorrected_success: Some(first_err < size.success_radius_m),
         reference: reference.into(),
         ..TrialRecord::default()
     };
@@ -228,7 +226,7 @@ const PRESENTATION: Presentation = Presentation {
 pub struct CrateSync;
 
 impl Study for CrateSync {
-    type Config = TrialConfig<SyncParams>;
+    type Config = SyncConfig;
     type Context = OwnedScenes;
     type Fragment = TrialOutcome;
 
@@ -237,21 +235,21 @@ impl Study for CrateSync {
     }
 
     fn config(&self, plan: &Plan) -> Self::Config {
-        TrialConfig::of_plan(plan)
+        default_config(plan)
     }
 
     fn units(&self, config: &Self::Config) -> Vec<String> {
-        super::trial_units(&config.size)
+        super::trial_units(&config.protocol)
     }
 
     fn unit_cost(&self) -> u32 {
         10_000
     }
 
-    fn prepare(&self, _config: &Self::Config) -> Result<OwnedScenes, StudyError> {
+    fn prepare(&self, config: &Self::Config) -> Result<OwnedScenes, StudyError> {
         Ok(OwnedScenes {
-            low: super::compile(SceneParams::crate_scene())?,
-            high: super::compile(SceneParams::crate_high())?,
+            low: super::compile(config.scene.low())?,
+            high: super::compile(config.scene.high())?,
         })
     }
 
@@ -275,5 +273,21 @@ impl Study for CrateSync {
         dir: &Path,
     ) -> Result<StudySummary, StudyError> {
         super::finish_trials(&PRESENTATION, config, outcomes, dir, |_| String::new())
+    }
+
+    fn runs(
+        &self,
+        _config: &SyncConfig,
+        outcomes: &[TrialOutcome],
+    ) -> Vec<crate::experiment::RunRow> {
+        super::trial_runs(PRESENTATION.name, outcomes)
+    }
+
+    fn headline(&self) -> &'static [&'static str] {
+        super::TRIAL_HEADLINE
+    }
+
+    fn seed_key(&self) -> Option<&'static str> {
+        Some("protocol.seed")
     }
 }

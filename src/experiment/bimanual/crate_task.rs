@@ -7,13 +7,14 @@ use nalgebra::{UnitQuaternion, Vector3};
 
 use super::objects::{jitter, place_free_body};
 use super::report::{ExecutionRecord, TrialOutcome};
-use super::{RunSize, TaskError};
+use super::TaskError;
 use crate::execution::{Flow, Session, SessionParams, SessionResult};
+use crate::experiment::config::Protocol;
 use crate::mujoco::{BodyId, Model};
 use crate::policy::{ArmDemo, Recording};
 use crate::rng::Rng;
 use crate::robot::Side;
-use crate::scene::{CRATE_PICK_X, CRATE_PLACE_X, CRATE_SIZE};
+use crate::scene::{CRATE_PICK_X, CRATE_PLACE_X};
 use crate::teacher::Teacher;
 
 /// How high the crate is lifted, m.
@@ -97,12 +98,15 @@ impl Watch {
     /// Watches body `object` of the session's scene through `task`.
     pub fn new(session: &Session, object: &str, task: CrateTask) -> Result<Watch, TaskError> {
         let data = &session.plant().data;
-        let body = data.model().body(object)?;
+        let model = data.model();
+        let body = model.body(object)?;
         let p = Vector3::from(data.body_pos(body));
+        // The object's half-sizes, from its box geom in the scene.
+        let half = model.geom_size(model.geom(&format!("{object}_geom"))?);
         Ok(Watch {
             body,
             task,
-            half: CRATE_SIZE.map(|v| v / 2.0),
+            half,
             reach_tol_m: 0.01,
             seen: Observed::at_rest(p),
             grip_offset: None,
@@ -250,7 +254,7 @@ pub struct CrateExecutions<'a> {
 
 impl CrateExecutions<'_> {
     /// Runs `size.executions` executions into `out`.
-    pub fn run(&self, out: &mut TrialOutcome, size: &RunSize) -> Result<(), TaskError> {
+    pub fn run(&self, out: &mut TrialOutcome, size: &Protocol) -> Result<(), TaskError> {
         let trial = out.trial.trial;
         let stream = format!("{}/execution", self.study);
         for j in 0..size.executions {
@@ -263,7 +267,7 @@ impl CrateExecutions<'_> {
                 Teacher::idle(),
                 self.nominal + offset,
             )?;
-            out.execution_log(&r.result.log);
+            out.execution_log(j, &r.result.log, size.time_series);
             out.executions.push(ExecutionRecord::new(
                 (trial, j),
                 offset,

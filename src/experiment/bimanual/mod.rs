@@ -21,54 +21,13 @@ use std::path::Path;
 
 pub use report::{ExecutionRecord, ExperimentReport, Headline, TrialOutcome, TrialRecord};
 
-use super::study::{FigureLink, Plan, ResultRow, StudyError, StudySummary};
+use super::config::{self, ControllerConfig, ExecutionConfig, PolicyConfig, Protocol};
+use super::study::{FigureLink, Metric, Plan, ResultRow, RunRow, StudyError, StudySummary};
 use crate::execution::{SessionError, SessionParams};
 use crate::mujoco::{MjError, Model};
 use crate::robot::Side;
-
-/// Sizes, seed and logging of a run of one study (paper: 5 trials × 5 executions).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct RunSize {
-    /// Trials, each with its own teaching and corrections.
-    pub trials: usize,
-    /// Executions of each trial's final policy.
-    pub executions: usize,
-    /// Seed: trial k draws its teacher and object poses from (seed, k).
-    pub seed: u64,
-    /// Rate of the per-execution time series, Hz.
-    pub log_rate_hz: f64,
-}
-
-impl RunSize {
-    /// `base` with this run's log rate.
-    pub fn session(&self, base: &SessionParams) -> SessionParams {
-        SessionParams {
-            log_rate_hz: self.log_rate_hz,
-            ..base.clone()
-        }
-    }
-
-    /// The paper's sizes (5 × 5) or quick ones (1 × 2), with the plan's seed and log rate.
-    pub fn of_plan(plan: &Plan) -> RunSize {
-        RunSize {
-            trials: if plan.quick { 1 } else { 5 },
-            executions: if plan.quick { 2 } else { 5 },
-            seed: plan.seed,
-            log_rate_hz: plan.log_rate_hz,
-        }
-    }
-}
-
-impl Default for RunSize {
-    fn default() -> RunSize {
-        RunSize {
-            trials: 5,
-            executions: 5,
-            seed: 0,
-            log_rate_hz: 50.0,
-        }
-    }
-}
+use crate::scene::{CrateSpec, SceneParams};
+use crate::teacher::HandParams;
 
 /// Problems of a dual-arm task.
 #[derive(Debug, thiserror::Error)]
@@ -93,36 +52,162 @@ pub enum TaskError {
     },
 }
 
-/// The success radius around the reference object position, m: 5 cm, our choice (the paper
-/// states no radius, only that every placement was correct, §V-A).
+/// The success radius around the reference object position, m (5 cm, our choice: the
+/// paper reports the placements, not a radius): the default of `protocol.success_radius_m`.
 pub const SUCCESS_RADIUS_M: f64 = 0.05;
 
-/// The complete configuration of a dual-arm study: its sizes, the success radius and the
-/// study's own parameters.
-#[derive(Debug, Clone, serde::Serialize)]
-pub struct TrialConfig<P> {
-    /// Trials, executions, seed, log rate.
-    pub size: RunSize,
-    /// An execution succeeds within this distance of the reference, m.
-    pub success_radius_m: f64,
-    /// The study's parameters.
-    pub study: P,
+/// The complete configuration of a dual-arm study: the shared sections and the study's own
+/// scene and task parameters.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrialConfig<T, S> {
+    /// Trials, executions, seed, success radius, logging.
+    pub protocol: Protocol,
+    /// Each arm's GGP.
+    pub policy: PolicyConfig,
+    /// The impedance controller and the coupling.
+    pub controller: ControllerConfig,
+    /// How sessions start and end.
+    pub execution: ExecutionConfig,
+    /// The simulated person's hand.
+    pub teacher: HandParams,
+    /// The scene: the object and what it rests on.
+    pub scene: S,
+    /// The study's own parameters.
+    pub task: T,
 }
 
-impl<P: Default> TrialConfig<P> {
-    /// The plan's sizes with the study's default parameters.
-    pub fn of_plan(plan: &Plan) -> TrialConfig<P> {
+impl<T: Default, S: Default> TrialConfig<T, S> {
+    /// The paper's sizes (5 × 5) or quick ones (1 × 2), with the plan's seed and log rate,
+    /// and the sections' defaults.
+    pub fn of_plan(plan: &Plan) -> TrialConfig<T, S> {
         TrialConfig {
-            size: RunSize::of_plan(plan),
-            success_radius_m: SUCCESS_RADIUS_M,
-            study: P::default(),
+            protocol: Protocol {
+                trials: if plan.quick { 1 } else { 5 },
+                executions: if plan.quick { 2 } else { 5 },
+                seed: plan.seed,
+                log_rate_hz: plan.log_rate_hz,
+                ..Protocol::default()
+            },
+            policy: PolicyConfig::default(),
+            controller: ControllerConfig::default(),
+            execution: ExecutionConfig::default(),
+            teacher: HandParams::default(),
+            scene: S::default(),
+            task: T::default(),
         }
     }
 }
 
+impl<T, S> TrialConfig<T, S> {
+    /// The session parameters, following body `object`.
+    pub fn session(&self, object: &str) -> SessionParams {
+        config::session_params(
+            &self.policy,
+            &self.controller,
+            &self.execution,
+            self.protocol.log_rate_hz,
+            Some(object),
+        )
+    }
+}
+
+/// The crate scenes (crate_async; crate_sync, whose corrections and executions have the crate
+/// on a support).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CrateScene {
+    /// The crate.
+    #[serde(rename = "crate")]
+    pub crate_box: CrateSpec,
+    /// Sliding friction of the plates' pads (1.5, our choice: a high-grip foam).
+    pub pad_friction: f64,
+    /// Time constant of the foam's contact, s (MuJoCo solref; 0.2, measured to compress by
+    /// about 3 cm under a 50 N squeeze, tests/crate_grasp.rs).
+    pub foam_time_constant_s: f64,
+    /// Height of the support the crate stands on in crate_sync's corrections and
+    /// executions, m (0.12, our choice).
+    pub support_height_m: f64,
+    /// The crate is put down within ± this of its nominal position on x and y, m (1 cm).
+    pub start_jitter_m: f64,
+}
+
+impl Default for CrateScene {
+    fn default() -> CrateScene {
+        let d = SceneParams::dual_panda();
+        CrateScene {
+            crate_box: CrateSpec::default(),
+            pad_friction: d.pad_friction,
+            foam_time_constant_s: d.foam_solref[0],
+            support_height_m: crate::scene::CRATE_SUPPORT_HEIGHT,
+            start_jitter_m: 0.01,
+        }
+    }
+}
+
+impl CrateScene {
+    /// The scene with the crate on the table.
+    pub fn low(&self) -> SceneParams {
+        self.soften(SceneParams::crate_scene_with(&self.crate_box))
+    }
+
+    /// The scene with the crate on its support.
+    pub fn high(&self) -> SceneParams {
+        self.soften(SceneParams::crate_high_with(
+            &self.crate_box,
+            self.support_height_m,
+        ))
+    }
+
+    fn soften(&self, mut p: SceneParams) -> SceneParams {
+        p.pad_friction = self.pad_friction;
+        p.foam_solref[0] = self.foam_time_constant_s;
+        p
+    }
+}
+
+/// The hand-over box.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoxScene {
+    /// Mass, kg (0.1).
+    pub box_mass_kg: f64,
+    /// Sliding friction (1.0).
+    pub box_friction: f64,
+    /// The box starts within ± this of its spot on x and y, m (1 cm).
+    pub start_jitter_m: f64,
+    /// Between executions the experimenter puts it back within ± this, m.
+    pub replace_jitter_m: f64,
+}
+
+impl Default for BoxScene {
+    fn default() -> BoxScene {
+        BoxScene {
+            box_mass_kg: 0.1,
+            box_friction: 1.0,
+            start_jitter_m: 0.01,
+            replace_jitter_m: 0.005,
+        }
+    }
+}
+
+impl BoxScene {
+    /// The hand-over scene with this box.
+    pub fn scene(&self) -> SceneParams {
+        let mut p = SceneParams::handover();
+        if let Some(b) = p.objects.first_mut() {
+            b.mass = self.box_mass_kg;
+            b.friction = self.box_friction;
+        }
+        p
+    }
+}
+
 /// The unit ids of a dual-arm study: one per trial.
-pub fn trial_units(size: &RunSize) -> Vec<String> {
-    (0..size.trials).map(|k| format!("trial-{k:02}")).collect()
+pub fn trial_units(protocol: &Protocol) -> Vec<String> {
+    (0..protocol.trials)
+        .map(|k| format!("trial-{k:02}"))
+        .collect()
 }
 
 /// A dual-arm study as the README and its figure present it.
@@ -179,6 +264,42 @@ pub fn finish_trials(
 }
 
 /// The compiled scene of a study, built once per process.
-pub fn compile(scene: crate::scene::SceneParams) -> Result<Model, StudyError> {
+pub fn compile(scene: SceneParams) -> Result<Model, StudyError> {
     Ok(Model::from_xml_str(&scene.to_mjcf())?)
 }
+
+/// A dual-arm study's sweep rows: one per execution, with its trial's corrections.
+pub fn trial_runs(name: &str, outcomes: &[TrialOutcome]) -> Vec<RunRow> {
+    outcomes
+        .iter()
+        .flat_map(|o| {
+            o.executions.iter().map(move |e| RunRow {
+                trial: Some(e.trial),
+                item: Some(e.execution),
+                label: name.to_owned(),
+                metrics: vec![
+                    ("success", Metric::Flag(e.success)),
+                    ("error_m", Metric::from(e.error_m)),
+                    ("max_slip_m", Metric::from(e.max_slip_m)),
+                    ("reach_gap_s", Metric::from(e.reach_gap_s)),
+                    ("duration_s", Metric::from(e.duration_s)),
+                    (
+                        "correction_rounds",
+                        Metric::from(o.trial.correction_rounds as f64),
+                    ),
+                    (
+                        "uncorrected_success",
+                        Metric::from(o.trial.uncorrected_success),
+                    ),
+                    (
+                        "uncorrected_error_m",
+                        Metric::from(o.trial.uncorrected_error_m),
+                    ),
+                ],
+            })
+        })
+        .collect()
+}
+
+/// The metrics a sweep of a dual-arm study plots first.
+pub const TRIAL_HEADLINE: &[&str] = &["success", "error_m", "correction_rounds"];

@@ -165,12 +165,15 @@ impl TrialOutcome {
         self.recordings.push((name.to_owned(), rec.clone()));
     }
 
-    /// The next execution's time series, as trial_K/execution_J.csv (and for the figure).
-    pub fn execution_log(&mut self, log: &[LogRow]) {
-        if self.execution_logs.is_empty() {
+    /// Execution `j`'s time series: kept as trial_K/execution_J.csv if `keep` (the
+    /// protocol's `time_series`), and execution 0's for the figure either way.
+    pub fn execution_log(&mut self, j: usize, log: &[LogRow], keep: bool) {
+        if j == 0 {
             self.series("execution_0", log);
         }
-        self.execution_logs.push(executed(log));
+        if keep {
+            self.execution_logs.push(executed(log));
+        }
     }
 
     fn dir(&self) -> String {

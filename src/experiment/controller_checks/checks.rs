@@ -7,7 +7,7 @@ use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use super::harness::Harness;
 use super::{CheckParams, CheckRow, CheckRun};
 use crate::control::stiffness::PAPER_DISPLACEMENT_LINEAR;
-use crate::control::{regulation_factor, ArmCommand, CouplingCommand, CouplingParams};
+use crate::control::{regulation_factor, ArmCommand, CouplingCommand};
 use crate::mujoco::{MjError, Model};
 use crate::robot::Side;
 use crate::scene::{Fixture, SceneParams};
@@ -22,8 +22,8 @@ const RIGHT: usize = 1;
 /// [0.5, 1.1]·v_max. Then the same for a 1 rad rotation with the angular bounds.
 pub fn speed(params: &CheckParams) -> Result<Vec<CheckRun>, MjError> {
     let model = dual_panda()?;
-    let v_max = params.impedance.limits.linear.v_max;
-    let w_max = params.impedance.limits.angular.v_max;
+    let v_max = params.impedance().limits.linear.v_max;
+    let w_max = params.impedance().limits.angular.v_max;
 
     let mut h = Harness::new(&model, params)?;
     h.run(0.1)?;
@@ -112,7 +112,7 @@ pub fn force(params: &CheckParams) -> Result<CheckRun, MjError> {
         sum += h.ee_contact_force(RIGHT).norm();
     }
     let steady = sum / n as f64;
-    let f_max = params.impedance.limits.linear.f_max;
+    let f_max = params.impedance().limits.linear.f_max;
     Ok(CheckRun::new(
         "force_wall",
         h.finish(),
@@ -168,7 +168,7 @@ pub fn regulation(params: &CheckParams) -> Result<Vec<CheckRun>, MjError> {
         let beta = regulation_factor(sigma, th);
         let mut h = Harness::new(&model, params)?;
         h.run(0.1)?;
-        let k_sat = params.impedance.limits.linear.max_stiffness().min(
+        let k_sat = params.impedance().limits.linear.max_stiffness().min(
             h.cycle
                 .command(RIGHT)
                 .stiffness_linear
@@ -223,13 +223,11 @@ pub fn coupling(params: &CheckParams) -> Result<Vec<CheckRun>, MjError> {
     let model = dual_panda()?;
     let mut runs = Vec::new();
     for (name, k_c) in [
-        ("coupling_on", params.coupling.stiffness),
+        ("coupling_on", params.coupling().stiffness),
         ("coupling_off", 0.0),
     ] {
-        let p = CheckParams {
-            coupling: CouplingParams::with_stiffness(k_c),
-            ..params.clone()
-        };
+        let mut p = params.clone();
+        p.controller.coupling_stiffness_n_per_m = k_c;
         let mut h = Harness::new(&model, &p)?;
         for i in 0..2 {
             h.cycle.command_mut(i).stiffness_linear =

@@ -78,7 +78,7 @@ impl<'m> Harness<'m> {
     /// Both arms of `model` at the ready pose, holding it.
     pub(super) fn new(model: &'m Model, params: &CheckParams) -> Result<Harness<'m>, MjError> {
         let dt = model.timestep();
-        let controller = Controller::new(2, params.impedance, params.coupling, dt);
+        let controller = Controller::new(2, params.impedance(), params.coupling(), dt);
         let mut cycle = Cycle::new(model, &Side::BOTH, controller).map_err(|e| match e {
             crate::robot::RobotError::Engine(e) => e,
             crate::robot::RobotError::MissingArmPart(p) => MjError::UnknownName {
@@ -98,7 +98,7 @@ impl<'m> Harness<'m> {
             prev_tau: vec![None; 2],
             torque_violations: 0,
             rate_violations: 0,
-            limits: params.impedance.joints,
+            limits: params.impedance().joints,
             ext_force: vec![0.0; 2],
         })
     }

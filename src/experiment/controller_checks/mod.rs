@@ -10,18 +10,19 @@ use std::path::Path;
 
 pub use harness::CheckSample;
 
-use super::study::{Plan, ResultRow, Study, StudyError, StudySummary};
+use super::config::ControllerConfig;
+use super::study::{Metric, Plan, ResultRow, RunRow, Study, StudyError, StudySummary};
 use crate::control::{CouplingParams, ImpedanceParams};
 use crate::io::csv;
 use crate::mujoco::MjError;
 
 /// Parameters of the checks.
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct CheckParams {
-    /// The controller under test (the paper's defaults).
-    pub impedance: ImpedanceParams,
-    /// The coupling of the coupling check (eq. 16–17, K_c = 800 N/m).
-    pub coupling: CouplingParams,
+    /// The controller under test (the paper's defaults) and the coupling of the coupling
+    /// check (eq. 16–17, K_c = 800 N/m).
+    pub controller: ControllerConfig,
     /// Rate of the time-series CSVs, Hz (the controller runs at 1 kHz).
     pub log_rate_hz: f64,
     /// Distance of the step goal in the speed check, m.
@@ -47,11 +48,22 @@ pub struct CheckParams {
     pub coupling_push_m: f64,
 }
 
+impl CheckParams {
+    /// The per-arm law under test.
+    pub fn impedance(&self) -> ImpedanceParams {
+        self.controller.impedance()
+    }
+
+    /// The coupling of the coupling check.
+    pub fn coupling(&self) -> CouplingParams {
+        self.controller.coupling_params()
+    }
+}
+
 impl Default for CheckParams {
     fn default() -> CheckParams {
         CheckParams {
-            impedance: ImpedanceParams::default(),
-            coupling: CouplingParams::default(),
+            controller: ControllerConfig::default(),
             log_rate_hz: 100.0,
             step_distance_m: 0.4,
             step_rotation_rad: 1.0,
@@ -283,5 +295,30 @@ impl Study for ControllerChecks {
             }],
             figures: Vec::new(),
         })
+    }
+
+    fn runs(&self, _config: &CheckParams, fragments: &[Vec<CheckRun>]) -> Vec<RunRow> {
+        let runs: Vec<CheckRun> = fragments.iter().flatten().cloned().collect();
+        rows_of(&runs)
+            .into_iter()
+            .map(|r| RunRow {
+                trial: None,
+                item: None,
+                label: r.name,
+                metrics: vec![
+                    ("measured", Metric::from(r.measured)),
+                    ("pass", Metric::Flag(r.pass)),
+                ],
+            })
+            .collect()
+    }
+
+    fn headline(&self) -> &'static [&'static str] {
+        &["pass", "measured"]
+    }
+
+    /// The checks draw no random numbers.
+    fn seed_key(&self) -> Option<&'static str> {
+        None
     }
 }

@@ -61,6 +61,10 @@ pub struct RolloutRow {
     pub path_err: f64,
     /// Whether it converged.
     pub converged: bool,
+    /// Its largest distance from the demonstration after the perturbation (empty without).
+    pub max_dist_after_perturbation: Option<f64>,
+    /// How far its time belief advanced during a hold, s (empty without).
+    pub hold_belief_advance_s: Option<f64>,
 }
 
 crate::csv_record!(RolloutRow as r {
@@ -69,6 +73,8 @@ crate::csv_record!(RolloutRow as r {
     "final_err" => r.final_err,
     "path_err" => r.path_err,
     "converged" => r.converged,
+    "max_dist_after_perturbation" => r.max_dist_after_perturbation,
+    "hold_belief_advance_s" => r.hold_belief_advance_s,
 });
 
 /// The rows of summary.csv.
@@ -115,24 +121,11 @@ pub fn rollout_rows(results: &[VariantResult]) -> Vec<RolloutRow> {
                 final_err: r.final_err[i],
                 path_err: r.path_err[i],
                 converged: r.converged[i],
+                max_dist_after_perturbation: r.max_dist_after_perturbation[i],
+                hold_belief_advance_s: r.hold_belief_advance_s[i],
             })
         })
         .collect()
-}
-
-/// Everything written beside the rollout results.
-#[derive(Debug, Clone, serde::Serialize)]
-pub struct RolloutManifest<'a> {
-    /// Where the demonstration came from (`builtin:B`, or a file path).
-    pub demonstration: &'a str,
-    /// Number of samples in it, i.e. GGP nodes.
-    pub demonstration_samples: usize,
-    /// A sentence stating the units of the tables.
-    pub units: &'static str,
-    /// Names of the variants run, in table order.
-    pub variants: Vec<&'static str>,
-    /// The parameters of the run.
-    pub parameters: &'a RolloutParams,
 }
 
 /// Runs every variant and writes summary.csv, steps.csv, rollouts.csv, demo.csv,
@@ -166,14 +159,12 @@ pub fn write_results(
     csv::write(&out.join("steps.csv"), &step_rows(results))?;
     csv::write(&out.join("rollouts.csv"), &rollout_rows(results))?;
     demo.write_csv(&out.join("demo.csv"))?;
-    let manifest = RolloutManifest {
-        demonstration: demo_name,
-        demonstration_samples: demo.len(),
-        units: "lengths in the demonstration's unit (the letters are 1.5 units tall); time in s",
-        variants: results.iter().map(|r| r.variant.name()).collect(),
-        parameters: params,
-    };
-    crate::io::write_manifest(out, "rollouts", &manifest)?;
+    let about = serde_json::json!({
+        "demonstration": demo_name,
+        "demonstration_samples": demo.len(),
+        "units": "lengths in the demonstration's unit (the letters are 1.5 units tall); time in s",
+    });
+    crate::io::write_manifest_about(out, "rollouts", params, Some(about))?;
     figure(demo, results).write(out, "rollouts")?;
     Ok(())
 }

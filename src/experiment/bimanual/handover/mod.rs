@@ -20,30 +20,21 @@ use super::crate_task::{both, Observed};
 use super::objects::{jitter, place_free_body};
 use super::report::{ExecutionRecord, TrialOutcome, TrialRecord};
 use super::teaching::{teach, teacher, Stroke};
-use super::{Presentation, TaskError, TrialConfig};
+use super::{BoxScene, Presentation, TaskError, TrialConfig};
 use crate::execution::{Session, SessionParams};
 use crate::experiment::study::{Plan, Study, StudyError, StudySummary};
 use crate::mujoco::Model;
 use crate::policy::ArmDemo;
 use crate::rng::Rng;
 use crate::robot::{panda, Side};
-use crate::scene::SceneParams;
 use crate::teacher::{Action, ActionKind, HandParams, Teacher, Waypoint};
 
-/// Parameters of the experiment.
-#[derive(Debug, Clone, serde::Serialize)]
-pub struct HandoverParams {
-    /// Uncoupled execution, the box as the tracked object.
-    pub session: SessionParams,
-    /// How the simulated teacher holds the grippers.
-    pub hand: HandParams,
-    /// Half-width of the uniform jitter of the box's start x and y per trial, m: our choice.
-    pub object_jitter_m: f64,
-    /// Between executions the experimenter puts the box back on its marked spot, within ± this
-    /// on x and y, m.
-    pub replace_jitter_m: f64,
+/// The study's own parameters (the `task` section of its configuration).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HandoverTask {
     /// Height of the hand above the table when carrying, m.
-    pub carry_z: f64,
+    pub carry_z_m: f64,
     /// The teacher drags an arm back to the start over this time, s.
     pub drag_s: f64,
     /// How long the teacher keeps holding an arm at the start after dragging it there, s.
@@ -55,25 +46,65 @@ pub struct HandoverParams {
     pub execution_timeout_s: f64,
 }
 
-impl Default for HandoverParams {
-    fn default() -> HandoverParams {
-        HandoverParams {
-            session: SessionParams {
-                object: Some(BOX_BODY.0.to_owned()),
-                ..SessionParams::default()
-            },
-            // Placing small objects, people move more slowly than when guiding a crate.
-            hand: HandParams {
-                speed: 0.08,
-                ..HandParams::default()
-            },
-            object_jitter_m: 0.01,
-            replace_jitter_m: 0.005,
-            carry_z: 0.15,
+impl Default for HandoverTask {
+    fn default() -> HandoverTask {
+        HandoverTask {
+            carry_z_m: 0.15,
             drag_s: 2.0,
             drag_hold_s: 1.0,
             release_after_s: 1.0,
             execution_timeout_s: 90.0,
+        }
+    }
+}
+
+/// The study's complete configuration.
+pub type HandoverConfig = TrialConfig<HandoverTask, BoxScene>;
+
+/// The study's defaults: placing small objects, people move more slowly than when guiding a
+/// crate (0.08 m/s, our choice).
+pub fn default_config(plan: &Plan) -> HandoverConfig {
+    let mut c = HandoverConfig::of_plan(plan);
+    c.teacher.speed = 0.08;
+    c
+}
+
+/// The parameters a trial runs with, resolved from its configuration.
+#[derive(Debug, Clone)]
+pub struct HandoverParams {
+    /// Uncoupled execution, the box as the tracked object.
+    pub session: SessionParams,
+    /// How the simulated teacher holds the grippers.
+    pub hand: HandParams,
+    /// Half-width of the uniform jitter of the box's start x and y per trial, m.
+    pub object_jitter_m: f64,
+    /// Between executions the experimenter puts the box back within ± this, m.
+    pub replace_jitter_m: f64,
+    /// Height of the hand above the table when carrying, m.
+    pub carry_z: f64,
+    /// The teacher drags an arm back to the start over this time, s.
+    pub drag_s: f64,
+    /// How long the teacher keeps holding an arm at the start after dragging it, s.
+    pub drag_hold_s: f64,
+    /// The left arm is released this long after the right one opens its gripper, s.
+    pub release_after_s: f64,
+    /// An execution that has not finished after this long is abandoned, s.
+    pub execution_timeout_s: f64,
+}
+
+impl HandoverParams {
+    /// From the study's configuration.
+    pub fn of(c: &HandoverConfig) -> HandoverParams {
+        HandoverParams {
+            session: c.session(BOX_BODY.0),
+            hand: c.teacher,
+            object_jitter_m: c.scene.start_jitter_m,
+            replace_jitter_m: c.scene.replace_jitter_m,
+            carry_z: c.task.carry_z_m,
+            drag_s: c.task.drag_s,
+            drag_hold_s: c.task.drag_hold_s,
+            release_after_s: c.task.release_after_s,
+            execution_timeout_s: c.task.execution_timeout_s,
         }
     }
 }
@@ -185,12 +216,12 @@ fn reopen_time(demo: &ArmDemo) -> Option<f64> {
 /// One trial: the two demonstrations, the correction round and the executions.
 pub fn run_trial(
     model: &Model,
-    config: &TrialConfig<HandoverParams>,
+    config: &HandoverConfig,
     trial: usize,
 ) -> Result<TrialOutcome, TaskError> {
-    let (p, size) = (&config.study, &config.size);
+    let (p, size) = (&HandoverParams::of(config), &config.protocol);
     let mut rng = Rng::for_unit(size.seed, "handover", trial as u64);
-    let session = size.session(&p.session);
+    let session = p.session.clone();
     let spots = spots(model)?;
     let offset = jitter(&mut rng, p.object_jitter_m);
     let start = spots.start + offset;
@@ -281,7 +312,7 @@ pub fn run_trial(
         session_exec.run_with(|s, t| state.step(s, t, n, p, &mut rng, start, starts, reopen))?;
     out.series("executions", &result.log);
     let t0 = result.start_time;
-    for (a, b) in &state.windows {
+    for (j, (a, b)) in state.windows.iter().enumerate() {
         let (a, b) = (a + t0, b + t0);
         let part: Vec<_> = result
             .log
@@ -289,7 +320,7 @@ pub fn run_trial(
             .filter(|r| r.t_s >= a - 1e-9 && r.t_s < b - 1e-9)
             .copied()
             .collect();
-        out.execution_log(&part);
+        out.execution_log(j, &part, size.time_series);
     }
     for (j, fin) in state.finals.iter().enumerate() {
         let seen = Observed {
@@ -302,7 +333,7 @@ pub fn run_trial(
             state.offsets[j],
             &seen,
             reference.into(),
-            config.success_radius_m,
+            size.success_radius_m,
             None,
         ));
     }
@@ -336,7 +367,7 @@ const PRESENTATION: Presentation = Presentation {
 pub struct Handover;
 
 impl Study for Handover {
-    type Config = TrialConfig<HandoverParams>;
+    type Config = HandoverConfig;
     /// The hand-over scene.
     type Context = Model;
     type Fragment = TrialOutcome;
@@ -346,19 +377,19 @@ impl Study for Handover {
     }
 
     fn config(&self, plan: &Plan) -> Self::Config {
-        TrialConfig::of_plan(plan)
+        default_config(plan)
     }
 
     fn units(&self, config: &Self::Config) -> Vec<String> {
-        super::trial_units(&config.size)
+        super::trial_units(&config.protocol)
     }
 
     fn unit_cost(&self) -> u32 {
         10_000
     }
 
-    fn prepare(&self, _config: &Self::Config) -> Result<Model, StudyError> {
-        super::compile(SceneParams::handover())
+    fn prepare(&self, config: &Self::Config) -> Result<Model, StudyError> {
+        super::compile(config.scene.scene())
     }
 
     fn run_unit(
@@ -383,5 +414,21 @@ impl Study for Handover {
                 .fold(f64::INFINITY, f64::min);
             format!("; stiffness fell to β = {b:.2} while dragged back")
         })
+    }
+
+    fn runs(
+        &self,
+        _config: &HandoverConfig,
+        outcomes: &[TrialOutcome],
+    ) -> Vec<crate::experiment::RunRow> {
+        crate::experiment::bimanual::trial_runs(PRESENTATION.name, outcomes)
+    }
+
+    fn headline(&self) -> &'static [&'static str] {
+        crate::experiment::bimanual::TRIAL_HEADLINE
+    }
+
+    fn seed_key(&self) -> Option<&'static str> {
+        Some("protocol.seed")
     }
 }

@@ -1,0 +1,403 @@
+//! The sections every study's configuration is made of, with the paper's values as defaults
+//! and the unit in every key: `policy` (the GGP, paper §III), `controller` (the safe
+//! impedance controller, §IV-C to §IV-E), `execution` (how a session starts and ends),
+//! `teacher` (the simulated hand, [`HandParams`]) and `protocol` (sizes, seed, logging).
+//! Each turns into the parameters the lower floors take; the defaults turn into exactly the
+//! parameters the studies ran with before they were configurable.
+
+use crate::control::coupling::{PAPER_COUPLING_DISPLACEMENT, PAPER_COUPLING_STIFFNESS};
+use crate::control::stiffness::{
+    PAPER_DISPLACEMENT_ANGULAR, PAPER_DISPLACEMENT_LINEAR, PAPER_STIFFNESS_ANGULAR,
+    PAPER_STIFFNESS_LINEAR,
+};
+use crate::control::{
+    BlockLimits, CouplingParams, DampingDesign, ImpedanceParams, JointLimits, NullspaceParams,
+    SafetyLimits,
+};
+use crate::execution::{SessionParams, GRASP_BELOW_M};
+use crate::policy::{GgpParams, Kernel, StateKind};
+use crate::robot::panda;
+
+/// The policy: each arm's GGP over its demonstration (paper §III).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PolicyConfig {
+    /// The state: "pose_time" (SIMPLe), "pose_only" or "time_only".
+    pub state: StateKind,
+    /// The kernel of both the pose and the time term: "neg-exp" (the paper's) or "sq-exp".
+    pub kernel: Kernel,
+    /// λ_x, m (paper §V: 0.05 m).
+    pub lambda_pose_m: f64,
+    /// λ_t, s (paper §V: 0.05 s).
+    pub lambda_time_s: f64,
+    /// Whether the time part of the cost is capped (ours: yes; without a cap the time term
+    /// dominates wherever the demonstration moves slower than λ_x / λ_t).
+    pub time_cost_capped: bool,
+    /// The cap on −ln k_t (ours 2; the authors' code clips the time term at 1).
+    pub time_cost_cap: f64,
+    /// σ_th of eq. 15 (1 − e⁻¹: σ at distance λ for the negative-exponential kernel; with
+    /// "sq-exp" the same rule gives 1 − e^{−1/2}).
+    pub sigma_threshold: f64,
+    /// Goal look-ahead, nodes: the attractor is the node this many samples after the
+    /// selected one (paper: the next sample, 1; the authors' code: 3).
+    pub goal_lookahead: usize,
+    /// Policy and recording rate, Hz (the authors' bimanual set-up: 30 Hz).
+    pub rate_hz: f64,
+}
+
+impl Default for PolicyConfig {
+    fn default() -> PolicyConfig {
+        let g = GgpParams::default();
+        PolicyConfig {
+            state: g.state,
+            kernel: g.kernel_pose,
+            lambda_pose_m: g.lambda_pose,
+            lambda_time_s: g.lambda_time,
+            time_cost_capped: g.time_cost_cap.is_some(),
+            time_cost_cap: g.time_cost_cap.unwrap_or(2.0),
+            sigma_threshold: g.kernel_pose.sigma_threshold(),
+            goal_lookahead: g.lookahead,
+            rate_hz: 30.0,
+        }
+    }
+}
+
+impl PolicyConfig {
+    /// The GGP's parameters.
+    pub fn ggp(&self) -> GgpParams {
+        GgpParams {
+            state: self.state,
+            kernel_pose: self.kernel,
+            kernel_time: self.kernel,
+            lambda_pose: self.lambda_pose_m,
+            lambda_time: self.lambda_time_s,
+            time_cost_cap: self.time_cost_capped.then_some(self.time_cost_cap),
+            sigma_threshold: Some(self.sigma_threshold),
+            lookahead: self.goal_lookahead,
+        }
+    }
+}
+
+/// How D follows from K.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DampingChoice {
+    /// The paper's D = 2√K (§IV-C): critical for a unit mass.
+    Paper,
+    /// Critical (scaled by `damping_ratio`) with respect to the arm's Cartesian inertia.
+    InertiaAware,
+}
+
+/// Which pair of numbers bounds the controller (eq. 9, 14): they are two forms of one bound.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LimitsFrom {
+    /// The paper's form: the largest free-motion speed and the largest static force
+    /// (`v_max_m_per_s`, `f_max_n`, `w_max_rad_per_s`, `tau_max_nm`); a stiffness above
+    /// (F_max / 2 v_max)² is saturated (eq. 14).
+    VelocityForce,
+    /// The authors' code's form: the attractor distance is saturated at a fixed
+    /// `max_displacement_m` / `max_rotation_rad`, whatever the stiffness (so v_max and F_max
+    /// follow the stiffness).
+    Displacement,
+}
+
+/// The safe Cartesian impedance controller (paper §IV-C to §IV-E) and the coupling
+/// (eq. 16–17).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerConfig {
+    /// Nominal translational stiffness, N/m (paper §V: 600; the authors' bimanual code: 400).
+    pub stiffness_linear_n_per_m: f64,
+    /// Nominal rotational stiffness, Nm/rad (paper §V: 30).
+    pub stiffness_angular_nm_per_rad: f64,
+    /// Which form of the safety bounds applies.
+    pub limits_from: LimitsFrom,
+    /// v_max, m/s: √600 · 0.05 / 2 ≈ 0.61 (the paper's 600 N/m saturated at 0.05 m).
+    pub v_max_m_per_s: f64,
+    /// F_max, N: 600 · 0.05 = 30.
+    pub f_max_n: f64,
+    /// ω_max, rad/s: √30 · 0.15 / 2 ≈ 0.41.
+    pub w_max_rad_per_s: f64,
+    /// τ_max (Cartesian), Nm: 30 · 0.15 = 4.5.
+    pub tau_max_nm: f64,
+    /// Δx_max, m, for `limits_from = "displacement"` (the authors' delta_lim at paper time:
+    /// 0.05 m).
+    pub max_displacement_m: f64,
+    /// Δθ_max, rad, for `limits_from = "displacement"` (the authors': 0.15 rad).
+    pub max_rotation_rad: f64,
+    /// How D follows from K.
+    pub damping: DampingChoice,
+    /// Damping ratio of the inertia-aware design (1: critical).
+    pub damping_ratio: f64,
+    /// Nullspace posture stiffness, Nm/rad (10, as the authors' `home()`).
+    pub nullspace_stiffness_nm_per_rad: f64,
+    /// Nullspace posture damping, Nm·s/rad (2√10).
+    pub nullspace_damping_nms_per_rad: f64,
+    /// Joint torque limits, Nm (Franka docs: 87 for joints 1–4, 12 for 5–7).
+    pub joint_torque_max_nm: [f64; 7],
+    /// Joint torque-rate limit, Nm/s (Franka docs: 1000, i.e. 1 Nm per 1 ms cycle).
+    pub torque_rate_max_nm_per_s: f64,
+    /// Couple the two arms (eq. 16–17).
+    pub coupling: bool,
+    /// K_c, N/m (the authors' code at paper time: 800).
+    pub coupling_stiffness_n_per_m: f64,
+    /// The relative error at which the coupling saturates, m (the authors' delta_lim, 0.05).
+    pub coupling_max_error_m: f64,
+}
+
+impl Default for ControllerConfig {
+    fn default() -> ControllerConfig {
+        let limits = SafetyLimits::default();
+        let nullspace = NullspaceParams::default();
+        ControllerConfig {
+            stiffness_linear_n_per_m: PAPER_STIFFNESS_LINEAR,
+            stiffness_angular_nm_per_rad: PAPER_STIFFNESS_ANGULAR,
+            limits_from: LimitsFrom::VelocityForce,
+            v_max_m_per_s: limits.linear.v_max,
+            f_max_n: limits.linear.f_max,
+            w_max_rad_per_s: limits.angular.v_max,
+            tau_max_nm: limits.angular.f_max,
+            max_displacement_m: PAPER_DISPLACEMENT_LINEAR,
+            max_rotation_rad: PAPER_DISPLACEMENT_ANGULAR,
+            damping: DampingChoice::Paper,
+            damping_ratio: 1.0,
+            nullspace_stiffness_nm_per_rad: nullspace.stiffness,
+            nullspace_damping_nms_per_rad: nullspace.damping,
+            joint_torque_max_nm: panda::TORQUE_MAX,
+            torque_rate_max_nm_per_s: panda::TORQUE_RATE_MAX,
+            coupling: false,
+            coupling_stiffness_n_per_m: PAPER_COUPLING_STIFFNESS,
+            coupling_max_error_m: PAPER_COUPLING_DISPLACEMENT,
+        }
+    }
+}
+
+impl ControllerConfig {
+    /// The per-arm law's parameters.
+    pub fn impedance(&self) -> ImpedanceParams {
+        let limits = match self.limits_from {
+            LimitsFrom::VelocityForce => SafetyLimits {
+                linear: BlockLimits {
+                    v_max: self.v_max_m_per_s,
+                    f_max: self.f_max_n,
+                },
+                angular: BlockLimits {
+                    v_max: self.w_max_rad_per_s,
+                    f_max: self.tau_max_nm,
+                },
+            },
+            LimitsFrom::Displacement => SafetyLimits {
+                linear: BlockLimits::from_stiffness_and_displacement(
+                    self.stiffness_linear_n_per_m,
+                    self.max_displacement_m,
+                ),
+                angular: BlockLimits::from_stiffness_and_displacement(
+                    self.stiffness_angular_nm_per_rad,
+                    self.max_rotation_rad,
+                ),
+            },
+        };
+        ImpedanceParams {
+            limits,
+            damping: match self.damping {
+                DampingChoice::Paper => DampingDesign::Paper,
+                DampingChoice::InertiaAware => DampingDesign::InertiaAware {
+                    zeta: self.damping_ratio,
+                },
+            },
+            nullspace: NullspaceParams {
+                stiffness: self.nullspace_stiffness_nm_per_rad,
+                damping: self.nullspace_damping_nms_per_rad,
+            },
+            joints: JointLimits {
+                torque_max: self.joint_torque_max_nm,
+                torque_rate_max: self.torque_rate_max_nm_per_s,
+                ..JointLimits::default()
+            },
+        }
+    }
+
+    /// The coupling, if on.
+    pub fn coupling(&self) -> Option<CouplingParams> {
+        self.coupling.then(|| self.coupling_params())
+    }
+
+    /// The coupling's parameters (whether or not it is on).
+    pub fn coupling_params(&self) -> CouplingParams {
+        let k = self.coupling_stiffness_n_per_m;
+        CouplingParams {
+            stiffness: k,
+            ..CouplingParams::with_stiffness(k).with_max_error(self.coupling_max_error_m)
+        }
+    }
+}
+
+/// How a session starts (the approach to the demonstration's start) and ends.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExecutionConfig {
+    /// The arms have reached their start within this distance, m (our choice).
+    pub approach_tolerance_m: f64,
+    /// The longest approach, s.
+    pub approach_timeout_s: f64,
+    /// An arm has finished within this distance of its demonstration's end, m.
+    pub finish_tolerance_m: f64,
+    /// ... and within this angle of its end orientation, rad.
+    pub finish_tolerance_rad: f64,
+    /// An execution ends at the latest after this many times the demonstration's duration...
+    pub max_duration_factor: f64,
+    /// ... plus this, s.
+    pub extra_time_s: f64,
+    /// Binary grasp as the authors' gripper interface: a recorded width below
+    /// `grasp_below_m` closes the gripper with its force limit; otherwise the recorded width
+    /// is the servo's set point.
+    pub binary_grasp: bool,
+    /// The authors' grasp threshold, m (0.07).
+    pub grasp_below_m: f64,
+}
+
+impl Default for ExecutionConfig {
+    fn default() -> ExecutionConfig {
+        let s = SessionParams::default();
+        ExecutionConfig {
+            approach_tolerance_m: s.approach_tolerance_m,
+            approach_timeout_s: s.approach_timeout_s,
+            finish_tolerance_m: s.finish_tolerance_m,
+            finish_tolerance_rad: s.finish_tolerance_rad,
+            max_duration_factor: s.max_duration_factor,
+            extra_time_s: s.extra_time_s,
+            binary_grasp: s.grasp_below_m.is_some(),
+            grasp_below_m: s.grasp_below_m.unwrap_or(GRASP_BELOW_M),
+        }
+    }
+}
+
+/// The sizes, seed and logging of a study with trials.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Protocol {
+    /// Trials, each with its own teaching and corrections (paper §V: 5).
+    pub trials: usize,
+    /// Executions of each trial's final policy (paper §V: 5).
+    pub executions: usize,
+    /// Seed: trial k draws its teacher and object poses from (seed, k).
+    pub seed: u64,
+    /// An execution succeeds when the object ends within this distance of the reference, m
+    /// (5 cm, our choice: the paper reports placements, not a radius).
+    pub success_radius_m: f64,
+    /// Rate of the logged time series, Hz (the control loop runs at 1 kHz).
+    pub log_rate_hz: f64,
+    /// Whether each execution's time series is written (off in sweeps, to keep them small).
+    pub time_series: bool,
+}
+
+impl Default for Protocol {
+    fn default() -> Protocol {
+        Protocol {
+            trials: 5,
+            executions: 5,
+            seed: 0,
+            success_radius_m: super::bimanual::SUCCESS_RADIUS_M,
+            log_rate_hz: 50.0,
+            time_series: true,
+        }
+    }
+}
+
+/// The session parameters of these sections, following `object` (a body name) if given.
+pub fn session_params(
+    policy: &PolicyConfig,
+    controller: &ControllerConfig,
+    execution: &ExecutionConfig,
+    log_rate_hz: f64,
+    object: Option<&str>,
+) -> SessionParams {
+    SessionParams {
+        rate_hz: policy.rate_hz,
+        log_rate_hz,
+        ggp: policy.ggp(),
+        impedance: controller.impedance(),
+        stiffness_linear: controller.stiffness_linear_n_per_m,
+        stiffness_angular: controller.stiffness_angular_nm_per_rad,
+        coupling: controller.coupling(),
+        approach_tolerance_m: execution.approach_tolerance_m,
+        approach_timeout_s: execution.approach_timeout_s,
+        finish_tolerance_m: execution.finish_tolerance_m,
+        finish_tolerance_rad: execution.finish_tolerance_rad,
+        max_duration_factor: execution.max_duration_factor,
+        extra_time_s: execution.extra_time_s,
+        grasp_below_m: execution.binary_grasp.then_some(execution.grasp_below_m),
+        object: object.map(str::to_owned),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_defaults_are_the_parameters_the_studies_ran_with() {
+        let s = session_params(
+            &PolicyConfig::default(),
+            &ControllerConfig::default(),
+            &ExecutionConfig::default(),
+            50.0,
+            None,
+        );
+        let d = SessionParams::default();
+        assert_eq!(s.impedance, d.impedance);
+        assert_eq!(s.rate_hz, d.rate_hz);
+        assert_eq!(
+            (s.stiffness_linear, s.stiffness_angular),
+            (d.stiffness_linear, d.stiffness_angular)
+        );
+        assert_eq!(s.grasp_below_m, d.grasp_below_m);
+        assert_eq!(s.coupling, None);
+        let g = PolicyConfig::default().ggp();
+        assert_eq!(
+            (
+                g.state,
+                g.lambda_pose,
+                g.lambda_time,
+                g.time_cost_cap,
+                g.lookahead
+            ),
+            (
+                d.ggp.state,
+                d.ggp.lambda_pose,
+                d.ggp.lambda_time,
+                d.ggp.time_cost_cap,
+                d.ggp.lookahead
+            )
+        );
+        // σ_th set explicitly is the kernel's own.
+        assert_eq!(g.sigma_threshold, Some(Kernel::NegExp.sigma_threshold()));
+        let coupled = ControllerConfig {
+            coupling: true,
+            ..ControllerConfig::default()
+        };
+        assert_eq!(coupled.coupling(), Some(CouplingParams::default()));
+    }
+
+    #[test]
+    fn the_displacement_form_keeps_delta_x_whatever_the_stiffness() {
+        let c = ControllerConfig {
+            limits_from: LimitsFrom::Displacement,
+            stiffness_linear_n_per_m: 400.0,
+            ..ControllerConfig::default()
+        };
+        let (k, dx) = c.impedance().limits.linear.to_stiffness_and_displacement();
+        assert!(
+            (k - 400.0).abs() < 1e-9 && (dx - 0.05).abs() < 1e-12,
+            "{k} {dx}"
+        );
+        // The paper's form with the paper's numbers is the same bound at 600 N/m.
+        let p = ControllerConfig::default().impedance().limits.linear;
+        let (k, dx) = p.to_stiffness_and_displacement();
+        assert!(
+            (k - 600.0).abs() < 1e-9 && (dx - 0.05).abs() < 1e-12,
+            "{k} {dx}"
+        );
+    }
+}

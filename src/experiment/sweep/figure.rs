@@ -1,0 +1,137 @@
+//! A sweep's figures: per headline metric, one panel per swept axis with the metric's mean
+//! (or rate) and its 95 % interval against the axis, one line per level of a second axis,
+//! pooled over the other axes and the seeds.
+
+use std::path::Path;
+
+use super::tables::{stat, Runs};
+use super::{cell, Sweep};
+use crate::experiment::plot::{
+    Figure, FigureError, Layer, Panel, Rgb, BLACK, BLUE, GREEN, GREY, RED,
+};
+
+/// Line colours for the levels of the second axis.
+const COLORS: [Rgb; 6] = [BLUE, RED, GREEN, BLACK, GREY, (200, 120, 20)];
+
+/// Writes `<metric>.svg` and `<metric>.png` for every headline metric into `out`.
+pub fn write(
+    sweep: &Sweep,
+    runs: &Runs<'_>,
+    headline: &[&'static str],
+    out: &Path,
+) -> Result<(), FigureError> {
+    if sweep.axes.is_empty() {
+        return Ok(());
+    }
+    for metric in headline {
+        let mut panels = Vec::new();
+        for (a, axis) in sweep.axes.iter().enumerate() {
+            // The numbers of the axis, or its positions when its values are not numbers.
+            let numeric: Option<Vec<f64>> = axis
+                .values
+                .iter()
+                .map(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)))
+                .collect();
+            let xs: Vec<f64> = numeric
+                .clone()
+                .unwrap_or_else(|| (0..axis.values.len()).map(|i| i as f64).collect());
+            let second = (0..sweep.axes.len()).find(|&b| b != a);
+            let levels: Vec<Option<&toml::Value>> = match second {
+                Some(b) => sweep.axes[b].values.iter().map(Some).collect(),
+                None => vec![None],
+            };
+            let mut layers = Vec::new();
+            let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+            for (l, level) in levels.iter().enumerate() {
+                let mut mean = Vec::new();
+                let (mut band_x, mut band_lo, mut band_hi) = (Vec::new(), Vec::new(), Vec::new());
+                for (i, value) in axis.values.iter().enumerate() {
+                    let rows = runs
+                        .iter()
+                        .filter(|(v, _, _)| {
+                            v.values[a].1 == *value
+                                && level
+                                    .is_none_or(|lv| second.is_some_and(|b| v.values[b].1 == *lv))
+                        })
+                        .flat_map(|(_, _, r)| r);
+                    let Some(s) = stat(rows, metric) else {
+                        continue;
+                    };
+                    mean.push((xs[i], s.mean));
+                    lo = lo.min(s.mean);
+                    hi = hi.max(s.mean);
+                    if let Some((a_lo, a_hi)) = s.ci {
+                        band_x.push(xs[i]);
+                        band_lo.push(a_lo);
+                        band_hi.push(a_hi);
+                        lo = lo.min(a_lo);
+                        hi = hi.max(a_hi);
+                    }
+                }
+                let color = COLORS[l % COLORS.len()];
+                if band_x.len() > 1 {
+                    layers.push(Layer::Band {
+                        x: band_x,
+                        lower: band_lo,
+                        upper: band_hi,
+                        color: (
+                            (color.0 as u16 / 3 + 170) as u8,
+                            (color.1 as u16 / 3 + 170) as u8,
+                            (color.2 as u16 / 3 + 170) as u8,
+                        ),
+                    });
+                }
+                let label = match (second, level) {
+                    (Some(b), Some(lv)) => Some(format!("{} = {}", sweep.axes[b].key, cell(lv))),
+                    _ => None,
+                };
+                layers.push(Layer::Points {
+                    points: mean.clone(),
+                    color,
+                    size: 3,
+                    label: None,
+                });
+                layers.push(Layer::Line {
+                    points: mean,
+                    color,
+                    width: 2,
+                    dashed: false,
+                    label,
+                });
+            }
+            if !lo.is_finite() {
+                (lo, hi) = (0.0, 1.0);
+            }
+            let pad = ((hi - lo) * 0.1).max(1e-6);
+            let (x0, x1) = (
+                xs.iter().copied().fold(f64::INFINITY, f64::min),
+                xs.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            );
+            let xpad = ((x1 - x0) * 0.05).max(0.5 * f64::from(u8::from(x1 == x0)));
+            let names = if numeric.is_some() {
+                String::new()
+            } else {
+                format!(
+                    " (0…{}: {})",
+                    axis.values.len() - 1,
+                    axis.values.iter().map(cell).collect::<Vec<_>>().join(", ")
+                )
+            };
+            panels.push(Panel {
+                title: format!("{metric} vs {}{names}", axis.key),
+                x_label: axis.key.clone(),
+                y_label: metric.to_string(),
+                x_range: (x0 - xpad, x1 + xpad),
+                y_range: (lo - pad, hi + pad),
+                layers,
+            });
+        }
+        Figure {
+            columns: 1,
+            panel_size: (760, 300),
+            panels,
+        }
+        .write(out, metric)?;
+    }
+    Ok(())
+}

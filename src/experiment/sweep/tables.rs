@@ -1,0 +1,260 @@
+//! A sweep's tables: `runs.csv` (tidy, long: one row per execution, rollout or check, with
+//! its variant, the value of every swept key, the seed and every metric), `variants.csv` (per
+//! variant, row label and metric: n, mean, sample standard deviation and the 95 % Student-t
+//! interval of the mean; for yes/no metrics the success rate and its Wilson interval), and
+//! `README.md` (the headline metrics per variant).
+
+use std::path::Path;
+
+use super::{cell, Sweep, Variant};
+use crate::experiment::stats::{mean_std, t_interval_95, wilson_95};
+use crate::experiment::{Metric, RunRow};
+use crate::io::csv::table_bytes;
+use crate::io::number::exact;
+use crate::io::{write_atomic, IoError};
+
+/// Every run's rows, with its variant and seed.
+pub type Runs<'a> = [(&'a Variant, u64, Vec<RunRow>)];
+
+/// The statistics of one metric over some rows.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Stat {
+    /// "mean" for numbers, "rate" for yes/no.
+    pub kind: &'static str,
+    /// How many rows measured it.
+    pub n: usize,
+    /// Mean (or rate).
+    pub mean: f64,
+    /// Sample standard deviation (NaN for a rate).
+    pub sd: f64,
+    /// The 95 % interval.
+    pub ci: Option<(f64, f64)>,
+    /// "t" or "wilson".
+    pub method: &'static str,
+}
+
+/// The statistics of metric `name` over `rows`, or None if no row measured it.
+pub fn stat<'a>(rows: impl Iterator<Item = &'a RunRow>, name: &str) -> Option<Stat> {
+    let (mut numbers, mut flags) = (Vec::new(), Vec::new());
+    for r in rows {
+        match r.metrics.iter().find(|(n, _)| *n == name).map(|(_, m)| *m) {
+            Some(Metric::Number(v)) => numbers.push(v),
+            Some(Metric::Flag(b)) => flags.push(b),
+            _ => {}
+        }
+    }
+    if !flags.is_empty() {
+        let k = flags.iter().filter(|b| **b).count();
+        return Some(Stat {
+            kind: "rate",
+            n: flags.len(),
+            mean: k as f64 / flags.len() as f64,
+            sd: f64::NAN,
+            ci: wilson_95(k, flags.len()),
+            method: "wilson",
+        });
+    }
+    if numbers.is_empty() {
+        return None;
+    }
+    let (mean, sd) = mean_std(&numbers);
+    Some(Stat {
+        kind: "mean",
+        n: numbers.len(),
+        mean,
+        sd,
+        ci: t_interval_95(&numbers),
+        method: "t",
+    })
+}
+
+fn num(v: f64) -> String {
+    if v.is_nan() {
+        String::new()
+    } else {
+        exact(v)
+    }
+}
+
+fn metric_cell(m: &Metric) -> String {
+    match m {
+        Metric::Number(v) => num(*v),
+        Metric::Flag(b) => b.to_string(),
+        Metric::Missing => String::new(),
+    }
+}
+
+/// The metric names of a study's rows, in their order.
+fn metric_names(runs: &Runs<'_>) -> Vec<&'static str> {
+    runs.iter()
+        .flat_map(|(_, _, rows)| rows.first())
+        .next()
+        .map(|r| r.metrics.iter().map(|(n, _)| *n).collect())
+        .unwrap_or_default()
+}
+
+/// The labels of the rows, in order of first appearance.
+fn labels(runs: &Runs<'_>) -> Vec<String> {
+    let mut out: Vec<String> = Vec::new();
+    for (_, _, rows) in runs {
+        for r in rows {
+            if !out.contains(&r.label) {
+                out.push(r.label.clone());
+            }
+        }
+    }
+    out
+}
+
+/// Writes runs.csv, variants.csv and README.md into `out`.
+pub fn write(
+    sweep: &Sweep,
+    runs: &Runs<'_>,
+    headline: &[&'static str],
+    out: &Path,
+) -> Result<(), IoError> {
+    let keys: Vec<String> = sweep.axes.iter().map(|a| a.key.clone()).collect();
+    let metrics = metric_names(runs);
+
+    let mut header: Vec<String> = vec!["variant".into()];
+    header.extend(keys.iter().cloned());
+    header.extend(["seed", "trial", "item", "label"].map(String::from));
+    header.extend(metrics.iter().map(|m| m.to_string()));
+    let mut rows = Vec::new();
+    for (v, seed, run_rows) in runs {
+        for r in run_rows {
+            let mut row = vec![v.id.clone()];
+            row.extend(v.values.iter().map(|(_, x)| cell(x)));
+            row.push(seed.to_string());
+            row.push(r.trial.map_or(String::new(), |t| t.to_string()));
+            row.push(r.item.map_or(String::new(), |t| t.to_string()));
+            row.push(r.label.clone());
+            for m in &metrics {
+                row.push(
+                    r.metrics
+                        .iter()
+                        .find(|(n, _)| n == m)
+                        .map_or(String::new(), |(_, x)| metric_cell(x)),
+                );
+            }
+            rows.push(row);
+        }
+    }
+    write_atomic(&out.join("runs.csv"), &table_bytes(&header, &rows))?;
+
+    let mut header: Vec<String> = vec!["variant".into()];
+    header.extend(keys.iter().cloned());
+    header.extend(
+        [
+            "label",
+            "metric",
+            "kind",
+            "n",
+            "mean",
+            "sd",
+            "ci95_low",
+            "ci95_high",
+            "ci_method",
+        ]
+        .map(String::from),
+    );
+    let mut rows = Vec::new();
+    let labels = labels(runs);
+    for v in &sweep.variants {
+        for label in &labels {
+            let of = || {
+                runs.iter()
+                    .filter(|(w, _, _)| w.id == v.id)
+                    .flat_map(|(_, _, r)| r)
+                    .filter(|r| &r.label == label)
+            };
+            for m in &metrics {
+                let Some(s) = stat(of(), m) else { continue };
+                let mut row = vec![v.id.clone()];
+                row.extend(v.values.iter().map(|(_, x)| cell(x)));
+                row.extend([
+                    label.clone(),
+                    m.to_string(),
+                    s.kind.to_owned(),
+                    s.n.to_string(),
+                    num(s.mean),
+                    num(s.sd),
+                    s.ci.map_or(String::new(), |c| num(c.0)),
+                    s.ci.map_or(String::new(), |c| num(c.1)),
+                    s.method.to_owned(),
+                ]);
+                rows.push(row);
+            }
+        }
+    }
+    write_atomic(&out.join("variants.csv"), &table_bytes(&header, &rows))?;
+
+    write_atomic(
+        &out.join("README.md"),
+        readme(sweep, runs, headline, &labels).as_bytes(),
+    )
+}
+
+/// The sweep's README: what was swept, and per variant the headline metrics with their 95 %
+/// intervals.
+fn readme(sweep: &Sweep, runs: &Runs<'_>, headline: &[&'static str], labels: &[String]) -> String {
+    let mut out = format!(
+        "# Sweep of {}\n\nSpec `{}`: {} variants × {} seeds ({}). Per-row data in `runs.csv`, \
+         per-variant statistics in `variants.csv` (means with 95 % Student-t intervals, rates \
+         with 95 % Wilson intervals), the exact configuration of every run in `manifest.json`.\n\n",
+        sweep.spec.study,
+        sweep
+            .path
+            .file_name()
+            .map_or_else(String::new, |n| n.to_string_lossy().into_owned()),
+        sweep.variants.len(),
+        sweep.spec.seeds.len(),
+        sweep
+            .spec
+            .seeds
+            .iter()
+            .map(|s| s.to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    let mut header = vec!["variant".to_owned()];
+    header.extend(sweep.axes.iter().map(|a| format!("`{}`", a.key)));
+    if labels.len() > 1 {
+        header.push("label".into());
+    }
+    header.extend(headline.iter().map(|h| format!("`{h}`")));
+    out.push_str(&format!(
+        "| {} |\n|{}\n",
+        header.join(" | "),
+        "---|".repeat(header.len())
+    ));
+    for v in &sweep.variants {
+        for label in labels {
+            let of = || {
+                runs.iter()
+                    .filter(|(w, _, _)| w.id == v.id)
+                    .flat_map(|(_, _, r)| r)
+                    .filter(|r| &r.label == label)
+            };
+            if of().next().is_none() {
+                continue;
+            }
+            let mut row = vec![v.id.clone()];
+            row.extend(v.values.iter().map(|(_, x)| cell(x)));
+            if labels.len() > 1 {
+                row.push(label.clone());
+            }
+            for h in headline {
+                row.push(match stat(of(), h) {
+                    Some(s) => match s.ci {
+                        Some((lo, hi)) => format!("{:.4} [{:.4}, {:.4}]", s.mean, lo, hi),
+                        None => format!("{:.4}", s.mean),
+                    },
+                    None => "—".to_owned(),
+                });
+            }
+            out.push_str(&format!("| {} |\n", row.join(" | ")));
+        }
+    }
+    out
+}
