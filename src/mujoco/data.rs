@@ -505,6 +505,14 @@ impl<'m> Data<'m> {
         Ok(())
     }
 
+    /// The joint-space mass matrix in MuJoCo's sparse layout (`qM`, [`Model::nm`] entries;
+    /// [`Model::mass_sparse_index`] says where M\[i, j\] is), for the state of the last
+    /// `forward`/`step1`. Reading a few entries from here costs nothing, where
+    /// [`Data::full_mass_matrix`] fills all nv² of them.
+    pub fn mass_sparse(&self) -> &[f64] {
+        self.array(self.raw().qM, self.model.nm())
+    }
+
     /// Solves M x = y in place for one or more right-hand sides stored one after the other
     /// (`mj_solveM`, using the factorisation of the last `forward`/`step1`).
     pub fn solve_mass(&mut self, xy: &mut [f64]) -> Result<(), MjError> {

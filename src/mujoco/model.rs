@@ -276,6 +276,55 @@ impl Model {
         self.raw().nstack as usize
     }
 
+    /// Number of entries of the sparse joint-space mass matrix (`nM`), the length of
+    /// [`Data::mass_sparse`](super::Data::mass_sparse).
+    pub fn nm(&self) -> usize {
+        self.raw().nM as usize
+    }
+
+    /// The dof that `dof` hangs from in the kinematic tree (`dof_parentid`), or `None` for a
+    /// dof of a body attached to the world. MuJoCo numbers dofs depth-first, so the parent's
+    /// index is always the smaller. Panics if `dof` is not below nv (dof addresses come from
+    /// [`Model::joint_dof_adr`]).
+    pub fn dof_parent(&self, dof: usize) -> Option<usize> {
+        let parent = self.array(self.raw().dof_parentid, self.nv(), dof, 1)[0];
+        usize::try_from(parent).ok()
+    }
+
+    /// Where row `dof` of the sparse mass matrix starts (`dof_Madr`). Panics if `dof` is not
+    /// below nv.
+    pub fn dof_mass_adr(&self, dof: usize) -> usize {
+        self.array(self.raw().dof_Madr, self.nv(), dof, 1)[0] as usize
+    }
+
+    /// Where M\[i, j\] is kept in the sparse mass matrix
+    /// ([`Data::mass_sparse`](super::Data::mass_sparse)), or `None` if it is structurally zero
+    /// (neither dof is an ancestor of the other, so no body is moved by both) or an index is
+    /// not below nv. MuJoCo stores row i from `dof_Madr[i]` as M\[i, i\], M\[i, parent(i)\],
+    /// M\[i, parent(parent(i))\], … up the `dof_parentid` chain (the lower triangle along each
+    /// chain; M is symmetric), which is what `mj_fullM` copies into the dense matrix.
+    pub fn mass_sparse_index(&self, i: usize, j: usize) -> Option<usize> {
+        let nv = self.nv();
+        if i >= nv || j >= nv {
+            return None;
+        }
+        // The descendant has the larger index; walk from it towards the root.
+        let (row, col) = (i.max(j), i.min(j));
+        let mut dof = Some(row);
+        let mut offset = 0;
+        while let Some(k) = dof {
+            if k == col {
+                return Some(self.dof_mass_adr(row) + offset);
+            }
+            if k < col {
+                return None;
+            }
+            dof = self.dof_parent(k);
+            offset += 1;
+        }
+        None
+    }
+
     /// Simulation time step, s.
     pub fn timestep(&self) -> f64 {
         self.raw().opt.timestep
