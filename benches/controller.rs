@@ -43,7 +43,7 @@ fn bench(c: &mut Criterion) {
         .iter()
         .map(|&s| ArmHandles::resolve(&model, s).unwrap())
         .collect();
-    let mut reader = StateReader::new(arms, model.nv());
+    let mut reader = StateReader::new(arms, &model);
     let mut data = Data::new(&model).unwrap();
     data.reset_to_key(model.key("ready").unwrap()).unwrap();
     data.step1().unwrap();

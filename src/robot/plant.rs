@@ -47,7 +47,7 @@ impl<'m> Plant<'m> {
         }
         let mut plant = Plant {
             data,
-            reader: StateReader::new(arms, model.nv()),
+            reader: StateReader::new(arms, model),
             states: vec![ArmState::default(); n],
             ee_wrenches: vec![(Vector3::zeros(), Vector3::zeros()); n],
         };

@@ -4,7 +4,7 @@
 use nalgebra::{Matrix6, SMatrix, SVector, UnitQuaternion, Vector3, Vector6};
 
 use super::arm::{ArmHandles, ARM_DOF};
-use crate::mujoco::{Data, MjError};
+use crate::mujoco::{Data, MjError, Model};
 
 /// A joint-space vector of one arm (q, q̇, τ).
 pub type Vector7 = SVector<f64, ARM_DOF>;
@@ -66,6 +66,10 @@ impl Default for ArmState {
     }
 }
 
+/// Where each entry of one arm's 7×7 mass block is kept in MuJoCo's sparse `qM` (`None`: the
+/// entry is structurally zero).
+type MassBlockIndex = [[Option<usize>; ARM_DOF]; ARM_DOF];
+
 /// Reads [`ArmState`]s from a `Data`, with every buffer allocated once.
 #[derive(Debug, Clone)]
 pub struct StateReader {
@@ -73,18 +77,29 @@ pub struct StateReader {
     nv: usize,
     jacp: Vec<f64>,
     jacr: Vec<f64>,
-    full_mass: Vec<f64>,
+    /// Per arm, the positions of its mass block in `qM`, found once from the model's tree.
+    mass_index: Vec<MassBlockIndex>,
 }
 
 impl StateReader {
-    /// A reader for `arms` in a model with `nv` degrees of freedom.
-    pub fn new(arms: Vec<ArmHandles>, nv: usize) -> StateReader {
+    /// A reader for `arms` (resolved in `model`) in states of `model`.
+    pub fn new(arms: Vec<ArmHandles>, model: &Model) -> StateReader {
+        let nv = model.nv();
+        let mass_index = arms
+            .iter()
+            .map(|arm| {
+                let d = &arm.dof_adr;
+                std::array::from_fn(|r| {
+                    std::array::from_fn(|c| model.mass_sparse_index(d[r], d[c]))
+                })
+            })
+            .collect();
         StateReader {
             arms,
             nv,
             jacp: vec![0.0; 3 * nv],
             jacr: vec![0.0; 3 * nv],
-            full_mass: vec![0.0; nv * nv],
+            mass_index,
         }
     }
 
@@ -96,8 +111,16 @@ impl StateReader {
     /// Fills `states[i]` for arm i. Call after `step1` (or `forward`). No allocation.
     pub fn read(&mut self, data: &Data, states: &mut [ArmState]) -> Result<(), MjError> {
         assert_eq!(states.len(), self.arms.len(), "one state per arm");
-        data.full_mass_matrix(&mut self.full_mass)?;
-        for (arm, state) in self.arms.iter().zip(states.iter_mut()) {
+        // The arm's block straight from the sparse qM: the same numbers `mj_fullM` would copy
+        // into a dense nv × nv matrix, without filling the other nv² − 49 entries.
+        let qm = data.mass_sparse();
+        for ((arm, state), index) in self
+            .arms
+            .iter()
+            .zip(states.iter_mut())
+            .zip(&self.mass_index)
+        {
+            // The one Jacobian call per arm and step.
             data.jac_site(arm.ee, Some(&mut self.jacp), Some(&mut self.jacr))?;
             let nv = self.nv;
             for (c, &dof) in arm.dof_adr.iter().enumerate() {
@@ -108,8 +131,8 @@ impl StateReader {
                     state.jac[(r, c)] = self.jacp[r * nv + dof];
                     state.jac[(r + 3, c)] = self.jacr[r * nv + dof];
                 }
-                for (c2, &dof2) in arm.dof_adr.iter().enumerate() {
-                    state.mass[(c, c2)] = self.full_mass[dof * nv + dof2];
+                for (c2, at) in index[c].iter().enumerate() {
+                    state.mass[(c, c2)] = at.map_or(0.0, |k| qm[k]);
                 }
             }
             state.pos = Vector3::from(data.site_pos(arm.ee));
