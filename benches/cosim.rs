@@ -1,6 +1,8 @@
 //! Co-simulation throughput: one 1 kHz cycle of the dual-arm crate scene with the SIMPLe
 //! policy (GGP at 30 Hz on a real recording), the impedance controller and mj_step, against
-//! raw mj_step of exactly the same motion, both in the same run (target ≥ 0.95 of raw).
+//! raw mj_step of exactly the same motion, both in the same run (target ≥ 0.98 of raw): timed
+//! by criterion one after the other and, to cancel changes of load, alternating segment by
+//! segment.
 //!
 //! The same motion: a segment of the co-simulation is recorded once (qpos, qvel, the solver's
 //! warm start and the controls before every step). `cosim_cycle` runs that segment again and
@@ -27,6 +29,10 @@ const GROUP: &str = "cosim_vs_step";
 /// Cycles in the replayed segment (2 s of motion), after this many cycles of warm-up.
 const SEGMENT: usize = 2000;
 const WARM_UP: usize = 3000;
+/// Rounds of the interleaved comparison, each the whole segment on both sides (about 10 s).
+const ROUNDS: usize = 40;
+/// The throughput the co-simulation must reach, as a fraction of raw mj_step (issue 14).
+const TARGET: f64 = 0.98;
 
 /// The co-simulation's state outside MuJoCo: policies, commands, the rate limiters and the
 /// cycle counter.
@@ -198,19 +204,83 @@ fn bench(c: &mut Criterion) {
         })
     });
     group.finish();
+
+    // Criterion times the two one after the other, seconds apart; on a machine shared with
+    // other work a change of load in between moves their ratio by several per cent. Here they
+    // alternate in blocks of BLOCK steps of the same stretch of motion, so both halves of a
+    // pair see the same load, and each round of the whole segment gives one ratio (summed
+    // times); the median over rounds is the figure to hold against the target. Only under
+    // `cargo bench`, not in `cargo test --benches` nor when profiling (`--profile-time`).
+    if !timing() {
+        return;
+    }
+    let mut rounds: Vec<Round> = Vec::with_capacity(ROUNDS);
+    for _ in 0..ROUNDS {
+        let mut round = Round::default();
+        let mut s = rewind(&mut cycle);
+        for block in segment.chunks(BLOCK) {
+            let t0 = Instant::now();
+            for snap in block {
+                restore(&mut data, snap);
+                data.step().unwrap();
+            }
+            let t1 = Instant::now();
+            for _ in 0..block.len() {
+                step(&mut cycle, &mut s);
+            }
+            round.raw += (t1 - t0).as_secs_f64();
+            round.cosim += t1.elapsed().as_secs_f64();
+        }
+        rounds.push(round);
+    }
+    let per_step = |t: f64| t / SEGMENT as f64 * 1e6;
+    let median = |mut v: Vec<f64>, f: f64| {
+        v.sort_by(f64::total_cmp);
+        v[((v.len() - 1) as f64 * f).round() as usize]
+    };
+    let ratios: Vec<f64> = rounds.iter().map(|r| r.raw / r.cosim).collect();
+    println!(
+        "\ninterleaved, {ROUNDS} rounds of {SEGMENT} steps in blocks of {BLOCK}: mj_step {:.2} µs, \
+         co-simulation cycle {:.2} µs (medians) → throughput {:.3} of raw (median over rounds; \
+         quartiles {:.3}–{:.3}; target ≥ {TARGET})",
+        median(rounds.iter().map(|r| per_step(r.raw)).collect(), 0.5),
+        median(rounds.iter().map(|r| per_step(r.cosim)).collect(), 0.5),
+        median(ratios.clone(), 0.5),
+        median(ratios.clone(), 0.25),
+        median(ratios, 0.75),
+    );
+}
+
+/// Steps per block of the interleaved comparison (about 10 ms of each kind).
+const BLOCK: usize = 200;
+
+/// One round of the interleaved comparison: seconds spent on each side.
+#[derive(Default)]
+struct Round {
+    raw: f64,
+    cosim: f64,
 }
 
 criterion_group!(benches, bench);
 
+/// Whether this run measures (`cargo bench`), rather than test once or run for a profiler.
+fn timing() -> bool {
+    let args: Vec<String> = std::env::args().collect();
+    args.iter().any(|a| a == "--bench") && !args.iter().any(|a| a == "--profile-time")
+}
+
 fn main() {
     benches();
     Criterion::default().configure_from_args().final_summary();
+    if !timing() {
+        return;
+    }
     if let (Some(raw), Some(cosim)) = (
         common::median_ns(GROUP, "mj_step_replay"),
         common::median_ns(GROUP, "cosim_cycle"),
     ) {
         println!(
-            "\nmedians: mj_step (same motion) {:.2} µs, co-simulation cycle {:.2} µs → throughput {:.3} of raw (target ≥ 0.95)",
+            "\ncriterion medians: mj_step (same motion) {:.2} µs, co-simulation cycle {:.2} µs → throughput {:.3} of raw (target ≥ {TARGET})",
             raw / 1e3,
             cosim / 1e3,
             raw / cosim
