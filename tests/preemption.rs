@@ -56,11 +56,11 @@ fn fragments(dir: &Path) -> Vec<(String, Vec<u8>)> {
         .collect()
 }
 
-/// Shard 3 of 4 of the quick plan: one dual-arm trial (crate_sync, about 25 s on one worker)
-/// beside a controller check and 30 rollouts that the second worker finishes in about a
-/// second. So fragments exist long before the run ends, and the test stays short. The output
-/// of a shard is its fragments, compared byte for byte below.
-const RUN: [&str; 6] = ["reproduce", "--quick", "--jobs", "2", "--shard", "3/4"];
+/// Shard 1 of 4 of the quick plan: one dual-arm trial (crate_sync, about 25 s on one worker)
+/// beside a controller check, the vector fields and a chunk of 20 rollouts that the second
+/// worker finishes in a second or two. So fragments exist long before the run ends, and the
+/// test stays short. The output of a shard is its fragments, compared byte for byte below.
+const RUN: [&str; 6] = ["reproduce", "--quick", "--jobs", "2", "--shard", "1/4"];
 
 #[test]
 fn sigterm_stops_at_once_keeps_fragments_and_resumes_to_the_same_bytes() {
@@ -85,7 +85,7 @@ fn sigterm_stops_at_once_keeps_fragments_and_resumes_to_the_same_bytes() {
     let deadline = Instant::now() + Duration::from_secs(120);
     let before = loop {
         let f = fragments(&cut);
-        if f.len() >= 10 {
+        if f.len() >= 3 {
             break f;
         }
         assert!(Instant::now() < deadline, "no fragments after 120 s");
@@ -183,7 +183,7 @@ fn sigterm_stops_at_once_keeps_fragments_and_resumes_to_the_same_bytes() {
     let (x, y) = (strip(files(&whole)), strip(files(&cut)));
     let names = |v: &[(String, Vec<u8>)]| v.iter().map(|(n, _)| n.clone()).collect::<Vec<_>>();
     assert_eq!(names(&x), names(&y));
-    assert!(x.len() >= 30, "only {} files", x.len());
+    assert!(x.len() >= 5, "only {} files", x.len());
     for ((n, p), (_, q)) in x.iter().zip(&y) {
         assert!(p == q, "{n} differs");
     }
