@@ -145,13 +145,26 @@ impl SessionArgs {
 /// A waypoint as read: position (m, base frame) and optional orientation (w, x, y, z).
 pub type WaypointRow = ([f64; 3], Option<[f64; 4]>);
 
-/// Reads waypoints (x_m, y_m, z_m in the arm's base frame, optionally qw, qx, qy, qz).
-pub(super) fn read_waypoints(path: &Path) -> Result<Vec<WaypointRow>, DemoError> {
+/// Most waypoints a `--path` file may hold: at the hand's 0.15 m/s, 10 000 waypoints 5 cm
+/// apart take an hour of simulated teaching.
+pub const MAX_WAYPOINTS: usize = 10_000;
+
+/// Reads waypoints (x_m, y_m, z_m in the arm's base frame, optionally qw, qx, qy, qz): at
+/// most [`MAX_WAYPOINTS`], lines of at most 64 KiB, refused past either before more is read.
+pub fn read_waypoints(path: &Path) -> Result<Vec<WaypointRow>, DemoError> {
     let format = |line: Option<usize>, message: String| DemoError::format(path, line, message);
+    let limits = crate::io::ReadLimits {
+        max_bytes: (MAX_WAYPOINTS as u64 + 1) * crate::policy::demo::MAX_CSV_LINE_BYTES,
+        max_lines: MAX_WAYPOINTS as u64 + 1,
+        max_line_bytes: crate::policy::demo::MAX_CSV_LINE_BYTES,
+    };
+    let file = std::fs::File::open(path).map_err(|source| DemoError::Io {
+        path: path.to_owned(),
+        source,
+    })?;
     let mut r = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)
-        .from_path(path)
-        .map_err(|e| format(None, e.to_string()))?;
+        .from_reader(crate::io::LimitedRead::new(file, limits));
     let h = r
         .headers()
         .map_err(|e| format(Some(1), e.to_string()))?

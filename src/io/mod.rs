@@ -1,15 +1,17 @@
 //! Files, lowest floor: atomic writes that never leave a half-written file, CSV records whose
 //! header (with units) and cells come from one schema, number formatting, JSON, manifests,
-//! and video through ffmpeg.
+//! video through ffmpeg, and a reader with caps for text files from users.
 
 mod atomic;
 pub mod csv;
 pub mod json;
+mod limited;
 mod manifest;
 pub mod number;
 pub mod video;
 
 pub use atomic::{remove_stale_temporaries, replace_dir, stop_writes, write_atomic, IoError};
+pub use limited::{LimitedRead, ReadLimits};
 pub use manifest::{write_manifest, Manifest};
 
 /// The process's peak resident memory so far (VmHWM of /proc/self/status), bytes; None where

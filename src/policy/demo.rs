@@ -1,7 +1,44 @@
 //! Demonstrations: timestamps, positions (2-D or 3-D), and optionally orientations and gripper
 //! widths. The label of sample i is sample i + 1 (the next sample); the last is its own label.
+//! Also the caps every demonstration file is read under ([`MAX_SAMPLES`], [`CSV_LIMITS`]).
 
 use std::path::{Path, PathBuf};
+
+use crate::io::{LimitedRead, ReadLimits};
+
+/// Most samples a demonstration or recording file may hold: one hour at 1 kHz, the control
+/// rate and the highest `--rate` the tool accepts (the paper records at 30 Hz, where this is
+/// 33 hours). Longer files are refused before their samples are read, so that a file (or an
+/// `.npz` header) claiming a billion samples cannot make the loader allocate gigabytes: at
+/// the cap one arm's samples take 260 MB (9 numbers of 8 bytes each).
+pub const MAX_SAMPLES: usize = 3_600_000;
+
+/// Longest line of a CSV file, bytes: a row of ours is at most 17 numbers of 25 characters.
+pub const MAX_CSV_LINE_BYTES: u64 = 64 * 1024;
+
+/// The caps a demonstration or recording CSV is read under: [`MAX_SAMPLES`] rows and the
+/// header, lines of at most [`MAX_CSV_LINE_BYTES`], 2 GiB in all (a dual-arm recording at the
+/// sample cap is about 1.5 GB). The reader stops at the first byte past a cap, so that an
+/// endless input (`/dev/zero`, a FIFO) is refused, not read forever.
+pub const CSV_LIMITS: ReadLimits = ReadLimits {
+    max_bytes: 2 << 30,
+    max_lines: MAX_SAMPLES as u64 + 1,
+    max_line_bytes: MAX_CSV_LINE_BYTES,
+};
+
+/// A CSV reader of the file at `path` (headers on, fields trimmed) under `limits`.
+pub(crate) fn open_csv(
+    path: &Path,
+    limits: ReadLimits,
+) -> Result<csv::Reader<LimitedRead<std::fs::File>>, DemoError> {
+    let file = std::fs::File::open(path).map_err(|source| DemoError::Io {
+        path: path.to_owned(),
+        source,
+    })?;
+    Ok(csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_reader(LimitedRead::new(file, limits)))
+}
 
 /// A recorded or synthetic demonstration.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -185,19 +222,11 @@ const AXES: [&str; 3] = ["x", "y", "z"];
 impl<const D: usize> Demonstration<D> {
     /// Reads a CSV with a header naming columns `t` (or `t_s`) and `x`, `y` (and `z` for 3-D),
     /// optionally with unit suffixes (`x_m`). Other columns are ignored. Timestamps must be
-    /// finite and non-decreasing.
+    /// finite and non-decreasing. The file is read under [`CSV_LIMITS`]: at most
+    /// [`MAX_SAMPLES`] samples.
     pub fn read_csv(path: &Path) -> Result<Demonstration<D>, DemoError> {
         let format = |line: Option<usize>, problem: String| DemoError::format(path, line, problem);
-        let mut reader = csv::ReaderBuilder::new()
-            .trim(csv::Trim::All)
-            .from_path(path)
-            .map_err(|e| match e.into_kind() {
-                csv::ErrorKind::Io(source) => DemoError::Io {
-                    path: path.to_owned(),
-                    source,
-                },
-                other => format(None, format!("{other:?}")),
-            })?;
+        let mut reader = open_csv(path, CSV_LIMITS)?;
         let headers = reader
             .headers()
             .map_err(|e| format(Some(1), e.to_string()))?
