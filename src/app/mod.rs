@@ -55,12 +55,15 @@ impl From<ArgError> for CliError {
 }
 
 impl From<crate::mujoco::MjError> for CliError {
-    /// A model that does not load is bad input; a library of the wrong version or an engine
-    /// failure while running is the tool's.
+    /// A model that does not load, an unknown name or input MuJoCo cannot take (a path that
+    /// is not UTF-8) is bad input; a library of the wrong version or an engine failure while
+    /// running is the tool's.
     fn from(e: crate::mujoco::MjError) -> CliError {
         use crate::mujoco::MjError;
         match e {
-            MjError::Load { .. } | MjError::UnknownName { .. } => CliError::bad_input(e),
+            MjError::Load { .. } | MjError::UnknownName { .. } | MjError::InvalidInput(_) => {
+                CliError::bad_input(e)
+            }
             other => CliError::failure(other),
         }
     }

@@ -2,11 +2,13 @@
 //!
 //! [`Model`] owns a compiled `mjModel`; [`Data`] owns an `mjData` and borrows its model, so it
 //! cannot outlive it. MuJoCo errors, warnings and silent resets come back as [`MjError`].
-//! [`render`] draws a `Data` into RGB frames with MuJoCo's OpenGL renderer.
+//! [`render`] draws a `Data` into RGB frames with MuJoCo's OpenGL renderer. [`mjcf_limits`]
+//! caps what a model file may declare before MuJoCo compiles it.
 
 mod data;
 mod egl;
 mod error;
+pub mod mjcf_limits;
 mod model;
 pub mod render;
 #[allow(unsafe_code)]

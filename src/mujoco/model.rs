@@ -5,6 +5,7 @@ use std::path::Path;
 use std::ptr::NonNull;
 
 use super::error::{guarded, init, MjError, ObjKind};
+use super::mjcf_limits;
 use super::sys;
 
 /// Size of the buffer MuJoCo writes load errors into; its messages are one or two lines.
@@ -145,6 +146,11 @@ impl std::fmt::Debug for Model {
 impl Model {
     /// Loads and compiles an MJCF (or URDF) file. Included files and assets are resolved
     /// relative to it. On failure the error carries MuJoCo's message with the line number.
+    ///
+    /// Before MuJoCo sees it, the file (at most [`mjcf_limits::MAX_MODEL_BYTES`], UTF-8) and
+    /// its includes are scanned and refused ([`MjError::Load`]) if they declare more than the
+    /// caps of [`mjcf_limits`]: bodies, degrees of freedom, geoms, height-field and texture
+    /// sizes, asset file sizes and the allocation sizes of `<size>`.
     pub fn from_xml_file(path: impl AsRef<Path>) -> Result<Model, MjError> {
         init()?;
         let path = path.as_ref();
@@ -162,14 +168,39 @@ impl Model {
                 message: "no such file".to_owned(),
             });
         }
+        // What the model declares is checked before MuJoCo allocates it (mjcf_limits).
+        let refuse = |message: String| MjError::Load {
+            source_name: source_name.clone(),
+            message,
+        };
+        let text =
+            mjcf_limits::read_model_file(path, mjcf_limits::MAX_MODEL_BYTES).map_err(refuse)?;
+        let dir = path
+            .parent()
+            .filter(|d| !d.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        mjcf_limits::check(&text, dir).map_err(refuse)?;
         Self::load(&c_path, None, source_name)
     }
 
     /// Compiles a model from MJCF text. MuJoCo 2.2.2 has no string loader, so the text is put
     /// into a virtual file system under a fixed name and loaded from there; `<include>` and
-    /// asset files therefore cannot be resolved from disk.
+    /// asset files therefore cannot be resolved from disk. The text is checked against the
+    /// caps of [`mjcf_limits`] first, as in [`Model::from_xml_file`].
     pub fn from_xml_str(xml: &str) -> Result<Model, MjError> {
         init()?;
+        let refuse = |message: String| MjError::Load {
+            source_name: "<xml string>".to_owned(),
+            message,
+        };
+        if xml.len() as u64 > mjcf_limits::MAX_MODEL_BYTES {
+            return Err(refuse(format!(
+                "{} bytes, more than the {} a model may have",
+                xml.len(),
+                mjcf_limits::MAX_MODEL_BYTES
+            )));
+        }
+        mjcf_limits::check(xml, Path::new(".")).map_err(refuse)?;
         let vfs = Vfs::with_file(VFS_FILE_NAME, xml.as_bytes())?;
         let name = CString::new(VFS_FILE_NAME).expect("constant has no NUL");
         Self::load(&name, Some(&vfs), "<xml string>".to_owned())
