@@ -1,5 +1,8 @@
-//! Small MJCF models shared by the integration tests.
+//! Small MJCF models shared by the integration tests, and the loaders' fuzzing harness
+//! ([`fuzz`]).
 #![allow(dead_code)]
+
+pub mod fuzz;
 
 /// A 3-link pendulum with motors, and a free box that falls onto a plane and tumbles against
 /// the pendulum: enough joints, contacts and constraints to exercise a full step.
