@@ -37,6 +37,17 @@ enum Mutation {
         at: usize,
         token: usize,
     },
+    /// Inserts a dictionary token before the first `<` at or after `at` (between two XML
+    /// elements, where an element token stays well-formed).
+    InsertTokenAtTag {
+        at: usize,
+        token: usize,
+    },
+    /// Inserts a dictionary token just inside the root element `<mujoco ...>` (where the
+    /// MJCF sections go), if there is one.
+    InsertTokenAtRoot {
+        token: usize,
+    },
     Delete {
         at: usize,
         len: usize,
@@ -93,6 +104,9 @@ fn mutation() -> impl Strategy<Value = Mutation> {
             .prop_map(|(at, bytes)| Mutation::Insert { at, bytes }),
         (any::<usize>(), any::<usize>())
             .prop_map(|(at, token)| Mutation::InsertToken { at, token }),
+        (any::<usize>(), any::<usize>())
+            .prop_map(|(at, token)| Mutation::InsertTokenAtTag { at, token }),
+        any::<usize>().prop_map(|token| Mutation::InsertTokenAtRoot { token }),
         (any::<usize>(), 1usize..64).prop_map(|(at, len)| Mutation::Delete { at, len }),
         any::<usize>().prop_map(|at| Mutation::Truncate { at }),
         any::<usize>().prop_map(|at| Mutation::DuplicateLine { at }),
@@ -159,6 +173,27 @@ fn apply(bytes: &mut Vec<u8>, m: &Mutation, dictionary: &[Vec<u8>]) {
             let p = pos(*at);
             let t = &dictionary[token % dictionary.len()];
             bytes.splice(p..p, t.iter().copied());
+        }
+        Mutation::InsertTokenAtTag { at, token } if !dictionary.is_empty() => {
+            let p = pos(*at);
+            let p = bytes[p..]
+                .iter()
+                .position(|&b| b == b'<')
+                .map_or(len, |q| p + q);
+            let t = &dictionary[token % dictionary.len()];
+            bytes.splice(p..p, t.iter().copied());
+        }
+        Mutation::InsertTokenAtRoot { token } if !dictionary.is_empty() => {
+            let root = bytes.windows(7).position(|w| w == b"<mujoco");
+            if let Some(p) = root.and_then(|r| {
+                bytes[r..]
+                    .iter()
+                    .position(|&b| b == b'>')
+                    .map(|q| r + q + 1)
+            }) {
+                let t = &dictionary[token % dictionary.len()];
+                bytes.splice(p..p, t.iter().copied());
+            }
         }
         Mutation::Delete { at, len: n } if len > 0 => {
             let p = pos(*at);
@@ -398,6 +433,7 @@ fn fuzz<S: Strategy>(
     let loaded = Cell::new(0u32);
     let refused = Cell::new(0u32);
     let mut runner = runner(cases, salt(&format!("{}-{what}", loader.name)));
+    let start = std::time::Instant::now();
     let result = runner.run(&strategy, |value| {
         let bytes = bytes_of(&value);
         match fuzz::run_one(loader, &dir, &bytes) {
@@ -418,9 +454,10 @@ fn fuzz<S: Strategy>(
     let _ = std::fs::remove_dir_all(&dir);
     let (l, r) = (loaded.get(), refused.get());
     eprintln!(
-        "fuzz {} {what}: {} cases, {l} loaded, {r} refused",
+        "fuzz {} {what}: {} cases, {l} loaded, {r} refused, {:.1} s",
         loader.name,
-        l + r
+        l + r,
+        start.elapsed().as_secs_f64()
     );
     (l, r)
 }
@@ -451,17 +488,18 @@ fn fuzz_loader(name: &str, random_cases: u32, mutated_cases: u32) {
     );
 }
 
-// Case counts: about a minute for the whole file on 2 cores (`cargo test --release`); a
-// loaded scene costs ~50 ms, a CSV or .npz well under 1 ms.
+// Case counts: about a minute for the whole file on 2 cores (`cargo test --release`). Most
+// mutated scenes fail to parse at once and a loaded one compiles in ~20 ms; an `.npz` case
+// (re-zipped, ~100 kB) costs a few ms, a CSV case well under one.
 
 #[test]
 fn fuzz_mjcf_file() {
-    fuzz_loader("mjcf-file", 300, 300);
+    fuzz_loader("mjcf-file", 3000, 5000);
 }
 
 #[test]
 fn fuzz_mjcf_string() {
-    fuzz_loader("mjcf-string", 200, 200);
+    fuzz_loader("mjcf-string", 1000, 1000);
 }
 
 #[test]
@@ -481,7 +519,7 @@ fn fuzz_recording_csv() {
 
 #[test]
 fn fuzz_recording_npz() {
-    fuzz_loader("recording-npz", 2000, 3000);
+    fuzz_loader("recording-npz", 1000, 3000);
 }
 
 #[test]

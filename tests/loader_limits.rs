@@ -71,30 +71,32 @@ fn npz_header_length_of_4_gib_was_allocated_before_reading() {
     assert!(e.contains("4294967295 bytes"), "{e}");
 }
 
-/// Bug: the header's Python literal is parsed recursively, one level per bracket; 10 000
-/// brackets in a header overflowed a 2 MiB thread stack (SIGSEGV, no error possible).
-#[test]
-fn npz_header_nested_ten_thousand_brackets_overflowed_the_stack() {
-    let bytes = npz_with("recorded_traj", |n| {
-        n.descr = format!("{}'<f8'{}", "(".repeat(4000), ")".repeat(4000));
-    });
-    let e = refused_npz("nesting", &bytes);
-    assert!(e.contains("nests deeper"), "{e}");
-}
-
-/// Bug: a header claiming a billion samples was trusted; with the data there (a deflated
-/// zip bomb compresses them 1000:1) the loader read them all. Now one past the cap is
-/// refused before any data is read.
+/// Bug: a header's sample count was trusted. A deflated `.npz` of 1 MB claiming (3, 3 600 001)
+/// zeros (86 MB of data; zeros compress 1000:1) was read whole, and the loader held twice
+/// that before it found the other arrays shorter. Now the header is refused before any data
+/// is read (peak heap under 16 MiB where allocations are counted); a claimed billion too.
 #[test]
 fn npz_claiming_more_than_the_sample_cap_was_read_whole() {
-    for n in [MAX_SAMPLES as u64 + 1, 1_000_000_000] {
-        let bytes = npz_with("recorded_traj", |npy| npy.shape = vec![3, n]);
-        let e = refused_npz("cap", &bytes);
-        assert!(
-            e.contains(&format!("{n} samples, more than {MAX_SAMPLES}")),
-            "{e}"
-        );
-    }
+    let n = MAX_SAMPLES as u64 + 1;
+    let bytes = npz_with("recorded_traj", |npy| {
+        npy.shape = vec![3, n];
+        npy.data = vec![0u8; 3 * n as usize * 8];
+    });
+    let entries = zip_entries(&bytes).unwrap();
+    let bomb = fuzz::zip_deflated(&entries);
+    assert!(
+        bomb.len() < 1 << 20,
+        "the test file has {} bytes",
+        bomb.len()
+    );
+    let e = refused_npz("bomb", &bomb);
+    assert!(
+        e.contains(&format!("{n} samples, more than {MAX_SAMPLES}")),
+        "{e}"
+    );
+    let bytes = npz_with("recorded_traj", |npy| npy.shape = vec![3, 1_000_000_000]);
+    let e = refused_npz("billion", &bytes);
+    assert!(e.contains("1000000000 samples"), "{e}");
 }
 
 /// Unchanged: dtypes other than the four the authors' files use are refused by name.

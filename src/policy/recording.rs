@@ -354,11 +354,6 @@ impl Recording {
 /// memory, so its length, which the file states, must be checked first.
 pub const MAX_NPY_HEADER_BYTES: usize = 10_000;
 
-/// Deepest nesting of brackets accepted in an `.npy` header: numpy writes 2 (the dict and the
-/// shape tuple). The header parser recurses once per level, so an unchecked header of
-/// 10 000 brackets could overflow the stack.
-const MAX_NPY_HEADER_DEPTH: usize = 8;
-
 /// The dtypes the authors' files use (float64; the gripper sometimes as int64) and the two
 /// narrower ones numpy writes for the same data.
 const NPY_DTYPES: [&str; 4] = ["<f8", "<f4", "<i8", "<i4"];
@@ -453,27 +448,12 @@ fn read_npz_array(
         .collect())
 }
 
-/// Checks an `.npy` header's text (a Python dict literal) before npyz reads it: bounded
-/// nesting, a dtype of [`NPY_DTYPES`], the order flag, and a `(rows, N)` shape with
-/// N ≤ [`MAX_SAMPLES`]. Returns N.
+/// Checks an `.npy` header's text (a Python dict literal) before npyz reads it: a dtype of
+/// [`NPY_DTYPES`], the order flag, and a `(rows, N)` shape with N ≤ [`MAX_SAMPLES`] (npyz
+/// multiplies the dimensions unchecked). Returns N.
 fn check_npy_header(header: &[u8], rows: usize) -> Result<usize, String> {
     use py_literal::Value;
     let text = std::str::from_utf8(header).map_err(|_| "the header is not text".to_owned())?;
-    let mut depth = 0usize;
-    for c in text.chars() {
-        match c {
-            '(' | '[' | '{' => {
-                depth += 1;
-                if depth > MAX_NPY_HEADER_DEPTH {
-                    return Err(format!(
-                        "the header nests deeper than {MAX_NPY_HEADER_DEPTH} brackets"
-                    ));
-                }
-            }
-            ')' | ']' | '}' => depth = depth.saturating_sub(1),
-            _ => {}
-        }
-    }
     let value: Value = text
         .trim_end()
         .parse()

@@ -206,6 +206,8 @@ pub fn loaders() -> Vec<Loader> {
         b"<size nuser_geom=\"100000000\"/>",
         b"<size nuserdata=\"2000000000\"/>",
         b"<composite type=\"particle\" count=\"200 200 200\" spacing=\"0.01\"><geom size=\"0.001\"/></composite>",
+        b"<worldbody><composite type=\"particle\" count=\"200 200 200\" spacing=\"0.01\"><geom size=\"0.001\"/></composite></worldbody>",
+        b"<worldbody><body><freejoint/><composite type=\"grid\" count=\"2000 2000 1\" spacing=\"0.01\"><geom size=\"0.001\"/></composite></body></worldbody>",
         b"<asset><hfield name=\"hf\" nrow=\"100000\" ncol=\"100000\" size=\"1 1 1 1\"/></asset>",
         b"<asset><texture name=\"tx\" builtin=\"checker\" width=\"100000\" height=\"100000\"/></asset>",
         b"<include file=\"/dev/zero\"/>",
@@ -436,10 +438,18 @@ pub fn zip_entries(bytes: &[u8]) -> Option<Vec<(String, Vec<u8>)>> {
 
 /// A zip of `entries`, stored (uncompressed), as numpy's `savez` writes it.
 pub fn zip_of(entries: &[(String, Vec<u8>)]) -> Vec<u8> {
+    zip_with(entries, npyz::zip::CompressionMethod::Stored)
+}
+
+/// A zip of `entries`, deflated, as numpy's `savez_compressed` writes it.
+pub fn zip_deflated(entries: &[(String, Vec<u8>)]) -> Vec<u8> {
+    zip_with(entries, npyz::zip::CompressionMethod::Deflated)
+}
+
+fn zip_with(entries: &[(String, Vec<u8>)], method: npyz::zip::CompressionMethod) -> Vec<u8> {
     use std::io::Write;
     let mut zip = npyz::zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
-    let options = npyz::zip::write::FileOptions::default()
-        .compression_method(npyz::zip::CompressionMethod::Stored);
+    let options = npyz::zip::write::FileOptions::default().compression_method(method);
     for (name, data) in entries {
         zip.start_file(name.as_str(), options).expect("in memory");
         zip.write_all(data).expect("in memory");
