@@ -87,6 +87,179 @@ pub(crate) fn read_model_file(path: &Path, budget: u64) -> Result<String, String
     })
 }
 
+/// One element as the scan sees it.
+struct Elem {
+    tag: String,
+    /// Attributes, entity references decoded.
+    attrs: Vec<(String, String)>,
+    line: usize,
+    /// Inside a `<default>` (a default setting, not an object).
+    in_default: bool,
+    /// Inside a `<composite>` (a template of what the composite makes).
+    in_composite: bool,
+}
+
+impl Elem {
+    fn attribute(&self, name: &str) -> Option<&str> {
+        self.attrs
+            .iter()
+            .find(|(k, _)| k == name)
+            .map(|(_, v)| v.as_str())
+    }
+}
+
+/// The elements of a well-formed document, with their context.
+fn elements_strict(text: &str) -> Result<Vec<Elem>, roxmltree::Error> {
+    let options = roxmltree::ParsingOptions {
+        allow_dtd: true,
+        nodes_limit: MAX_XML_NODES,
+    };
+    let doc = roxmltree::Document::parse_with_options(text, options)?;
+    let under =
+        |node: roxmltree::Node, tag: &str| node.ancestors().skip(1).any(|a| a.has_tag_name(tag));
+    Ok(doc
+        .descendants()
+        .filter(roxmltree::Node::is_element)
+        .map(|n| Elem {
+            tag: n.tag_name().name().to_owned(),
+            attrs: n
+                .attributes()
+                .map(|a| (a.name().to_owned(), a.value().to_owned()))
+                .collect(),
+            line: doc.text_pos_at(n.range().start).row as usize,
+            in_default: under(n, "default"),
+            in_composite: under(n, "composite"),
+        })
+        .collect())
+}
+
+/// The start tags of a document that is not well-formed XML, for which MuJoCo (tinyxml2,
+/// more lenient) must still give its own message: every `<name attr="value" ...>` outside
+/// comments, CDATA and declarations, with tinyxml2's entity decoding. Without a tree every
+/// element counts as an object, which over-counts only files MuJoCo will mostly refuse.
+fn elements_lenient(text: &str) -> Vec<Elem> {
+    let b = text.as_bytes();
+    let mut out = Vec::new();
+    let mut i = 0;
+    let skip_to = |from: usize, end: &str| {
+        text[from..]
+            .find(end)
+            .map_or(b.len(), |p| from + p + end.len())
+    };
+    while let Some(p) = text[i..].find('<') {
+        let start = i + p;
+        let rest = &text[start..];
+        if rest.starts_with("<!--") {
+            i = skip_to(start, "-->");
+            continue;
+        }
+        if rest.starts_with("<![CDATA[") {
+            i = skip_to(start, "]]>");
+            continue;
+        }
+        if rest.starts_with("<?") || rest.starts_with("<!") || rest.starts_with("</") {
+            i = skip_to(start, ">");
+            continue;
+        }
+        let mut j = start + 1;
+        while j < b.len() && !b[j].is_ascii_whitespace() && !b"/>".contains(&b[j]) {
+            j += 1;
+        }
+        let tag = text[start + 1..j].to_owned();
+        let mut attrs = Vec::new();
+        loop {
+            while j < b.len() && b[j].is_ascii_whitespace() {
+                j += 1;
+            }
+            if j >= b.len() || b[j] == b'>' || b[j] == b'<' {
+                break;
+            }
+            if b[j] == b'/' {
+                j += 1;
+                continue;
+            }
+            let key_start = j;
+            while j < b.len() && !b"= \t\r\n/><".contains(&b[j]) {
+                j += 1;
+            }
+            let key = text[key_start..j].to_owned();
+            while j < b.len() && b[j].is_ascii_whitespace() {
+                j += 1;
+            }
+            if j < b.len() && b[j] == b'=' {
+                j += 1;
+                while j < b.len() && b[j].is_ascii_whitespace() {
+                    j += 1;
+                }
+                if j < b.len() && (b[j] == b'"' || b[j] == b'\'') {
+                    let quote = b[j] as char;
+                    let value_start = j + 1;
+                    let value_end = text[value_start..]
+                        .find(quote)
+                        .map_or(b.len(), |q| value_start + q);
+                    attrs.push((key, decode_entities(&text[value_start..value_end])));
+                    j = (value_end + 1).min(b.len());
+                    continue;
+                }
+            }
+            if key.is_empty() {
+                j += 1;
+            }
+        }
+        out.push(Elem {
+            tag,
+            attrs,
+            line: text[..start].matches('\n').count() + 1,
+            in_default: false,
+            in_composite: false,
+        });
+        i = j.max(start + 1);
+    }
+    out
+}
+
+/// Decodes XML's five named entities and numeric character references, as tinyxml2 does in
+/// attribute values; anything else is kept as written.
+fn decode_entities(value: &str) -> String {
+    let mut out = String::with_capacity(value.len());
+    let mut rest = value;
+    while let Some(p) = rest.find('&') {
+        out.push_str(&rest[..p]);
+        rest = &rest[p..];
+        let Some(end) = rest.find(';').filter(|&e| e <= 12) else {
+            out.push('&');
+            rest = &rest[1..];
+            continue;
+        };
+        let name = &rest[1..end];
+        let decoded = match name {
+            "lt" => Some('<'),
+            "gt" => Some('>'),
+            "amp" => Some('&'),
+            "quot" => Some('"'),
+            "apos" => Some('\''),
+            _ => name
+                .strip_prefix("#x")
+                .or_else(|| name.strip_prefix("#X"))
+                .and_then(|h| u32::from_str_radix(h, 16).ok())
+                .or_else(|| name.strip_prefix('#').and_then(|d| d.parse().ok()))
+                .and_then(char::from_u32),
+        };
+        match decoded {
+            Some(c) => {
+                out.push(c);
+                rest = &rest[end + 1..];
+            }
+            None => {
+                out.push('&');
+                rest = &rest[1..];
+            }
+        }
+    }
+    out.push_str(rest);
+    out
+}
+
 fn scan(
     text: &str,
     file: Option<&Path>,
@@ -101,114 +274,98 @@ fn scan(
         ));
     }
     let here = file.map_or_else(String::new, |f| format!("{}: ", f.display()));
-    let options = roxmltree::ParsingOptions {
-        allow_dtd: true,
-        nodes_limit: MAX_XML_NODES,
-    };
-    let doc = roxmltree::Document::parse_with_options(text, options)
-        .map_err(|e| format!("{here}XML error: {e}"))?;
-    let line = |n: roxmltree::Node| doc.text_pos_at(n.range().start).row;
-    let at = |n: roxmltree::Node| format!("{here}line {}: <{}>", line(n), n.tag_name().name());
+    // Malformed XML is scanned leniently and then left to MuJoCo, whose message (with
+    // tinyxml2's line number) is the one the user gets.
+    let elements = elements_strict(text).unwrap_or_else(|_| elements_lenient(text));
+    let at = |e: &Elem| format!("{here}line {}: <{}>", e.line, e.tag);
 
     // A joint without a type is a hinge unless a default says otherwise: count it as the
     // largest type any default gives.
-    let untyped_joint_dofs = doc
-        .descendants()
-        .filter(|n| n.has_tag_name("joint") && under(*n, "default"))
-        .filter_map(|n| n.attribute("type"))
+    let untyped_joint_dofs = elements
+        .iter()
+        .filter(|e| e.tag == "joint" && e.in_default)
+        .filter_map(|e| e.attribute("type"))
         .map(joint_dofs)
         .max()
         .unwrap_or(1)
         .max(1);
 
-    for node in doc.descendants().filter(roxmltree::Node::is_element) {
-        let in_default = under(node, "default");
-        let in_composite = under(node, "composite");
-        match node.tag_name().name() {
+    for e in &elements {
+        let object = !e.in_default && !e.in_composite;
+        match e.tag.as_str() {
             "compiler" => {
-                if let Some(d) = node.attribute("meshdir") {
+                if let Some(d) = e.attribute("meshdir") {
                     tally.meshdir = Some(d.to_owned());
                 }
-                if let Some(d) = node.attribute("texturedir") {
+                if let Some(d) = e.attribute("texturedir") {
                     tally.texturedir = Some(d.to_owned());
                 }
             }
-            "body" if !in_default => tally.bodies += 1,
-            "freejoint" if !in_default && !in_composite => tally.dofs += 6,
-            "joint" if !in_default && !in_composite => {
-                tally.dofs += node
-                    .attribute("type")
-                    .map_or(untyped_joint_dofs, joint_dofs);
+            "body" if !e.in_default => tally.bodies += 1,
+            "freejoint" if object => tally.dofs += 6,
+            "joint" if object => {
+                tally.dofs += e.attribute("type").map_or(untyped_joint_dofs, joint_dofs);
             }
-            "geom" if !in_default && !in_composite => tally.geoms += 1,
+            "geom" if object => tally.geoms += 1,
             "composite" => {
-                let count = numbers(node, "count", &at)?;
-                let bodies = count
+                let bodies = numbers(e, "count", &at)?
                     .iter()
                     .try_fold(1u64, |p, &c| p.checked_mul(c))
                     .unwrap_or(u64::MAX);
                 tally.bodies = tally.bodies.saturating_add(bodies);
                 tally.geoms = tally.geoms.saturating_add(bodies);
                 tally.dofs = tally.dofs.saturating_add(bodies.saturating_mul(6));
-                check_total(tally, &at(node))?;
             }
             "size" => {
-                for attr in node.attributes() {
-                    let name = attr.name();
+                for (name, value) in &e.attrs {
                     let cap = SIZE_CAPS
                         .iter()
-                        .find(|(n, _)| *n == name)
+                        .find(|(n, _)| n == name)
                         .map(|(_, c)| *c)
                         .or_else(|| name.starts_with("nuser_").then_some(MAX_NUSER));
                     if let Some(cap) = cap {
-                        for v in numbers(node, name, &at)? {
-                            if v > cap {
-                                return Err(format!(
-                                    "{}: {name}=\"{}\" is more than {cap}",
-                                    at(node),
-                                    attr.value()
-                                ));
-                            }
+                        if numbers(e, name, &at)?.iter().any(|&v| v > cap) {
+                            return Err(format!(
+                                "{}: {name}=\"{value}\" is more than {cap}",
+                                at(e)
+                            ));
                         }
                     }
                 }
             }
             "hfield" => {
-                let dims = [numbers(node, "nrow", &at)?, numbers(node, "ncol", &at)?];
-                let samples = dims
-                    .iter()
-                    .map(|d| d.first().copied().unwrap_or(0))
-                    .try_fold(1u64, |p, d| p.checked_mul(d.max(1)))
-                    .unwrap_or(u64::MAX);
+                let rows = numbers(e, "nrow", &at)?.first().copied().unwrap_or(0);
+                let cols = numbers(e, "ncol", &at)?.first().copied().unwrap_or(0);
+                let samples = rows.max(1).saturating_mul(cols.max(1));
                 if samples > MAX_GRID_SAMPLES {
                     return Err(format!(
                         "{}: nrow × ncol = {samples} samples, more than {MAX_GRID_SAMPLES}",
-                        at(node)
+                        at(e)
                     ));
                 }
-                check_assets(node, dir, tally.texturedir.as_deref(), &at)?;
+                check_assets(e, dir, tally.texturedir.as_deref(), &at)?;
             }
             "texture" => {
-                let w = numbers(node, "width", &at)?.first().copied().unwrap_or(0);
-                let h = numbers(node, "height", &at)?.first().copied().unwrap_or(0);
+                let w = numbers(e, "width", &at)?.first().copied().unwrap_or(0);
+                let h = numbers(e, "height", &at)?.first().copied().unwrap_or(0);
                 let pixels = w.max(1).saturating_mul(h.max(1));
                 if pixels > MAX_GRID_SAMPLES {
                     return Err(format!(
                         "{}: width × height = {pixels} pixels, more than {MAX_GRID_SAMPLES}",
-                        at(node)
+                        at(e)
                     ));
                 }
-                check_assets(node, dir, tally.texturedir.as_deref(), &at)?;
+                check_assets(e, dir, tally.texturedir.as_deref(), &at)?;
             }
-            "mesh" | "skin" => check_assets(node, dir, tally.meshdir.as_deref(), &at)?,
+            "mesh" | "skin" => check_assets(e, dir, tally.meshdir.as_deref(), &at)?,
             "include" => {
-                let Some(name) = node.attribute("file") else {
+                let Some(name) = e.attribute("file") else {
                     continue;
                 };
                 if depth + 1 > MAX_INCLUDE_DEPTH {
                     return Err(format!(
                         "{}: includes nest deeper than {MAX_INCLUDE_DEPTH}",
-                        at(node)
+                        at(e)
                     ));
                 }
                 let path = dir.join(name);
@@ -217,20 +374,14 @@ fn scan(
                     continue;
                 }
                 let budget = MAX_MODEL_BYTES.saturating_sub(tally.bytes);
-                let text =
-                    read_model_file(&path, budget).map_err(|e| format!("{}: {e}", at(node)))?;
+                let text = read_model_file(&path, budget).map_err(|m| format!("{}: {m}", at(e)))?;
                 scan(&text, Some(&path), dir, depth + 1, tally)?;
             }
             _ => {}
         }
-        check_total(tally, &at(node))?;
+        check_total(tally, &at(e))?;
     }
     Ok(())
-}
-
-/// Whether an ancestor of `node` is a `tag` element.
-fn under(node: roxmltree::Node, tag: &str) -> bool {
-    node.ancestors().skip(1).any(|a| a.has_tag_name(tag))
 }
 
 fn joint_dofs(kind: &str) -> u64 {
@@ -260,12 +411,8 @@ fn check_total(t: &Tally, at: &str) -> Result<(), String> {
 
 /// The whitespace-separated numbers of attribute `name`, as sizes (negative values, which
 /// MuJoCo uses for "automatic", count as 0); an empty list if the attribute is absent.
-fn numbers(
-    node: roxmltree::Node,
-    name: &str,
-    at: &dyn Fn(roxmltree::Node) -> String,
-) -> Result<Vec<u64>, String> {
-    let Some(value) = node.attribute(name) else {
+fn numbers(e: &Elem, name: &str, at: &dyn Fn(&Elem) -> String) -> Result<Vec<u64>, String> {
+    let Some(value) = e.attribute(name) else {
         return Ok(Vec::new());
     };
     value
@@ -277,7 +424,7 @@ fn numbers(
             Err(_) => Err(()),
         })
         .collect::<Result<_, _>>()
-        .map_err(|()| format!("{}: {name}=\"{value}\" is not a list of numbers", at(node)))
+        .map_err(|()| format!("{}: {name}=\"{value}\" is not a list of numbers", at(e)))
 }
 
 /// Checks the files an asset element names (`file`, and a texture's `fileright`, ...): each
@@ -285,13 +432,16 @@ fn numbers(
 /// declare at most [`MAX_GRID_SAMPLES`] pixels (it is decoded whole). Files that are not found
 /// are left to MuJoCo.
 fn check_assets(
-    node: roxmltree::Node,
+    e: &Elem,
     dir: &Path,
     asset_dir: Option<&str>,
-    at: &dyn Fn(roxmltree::Node) -> String,
+    at: &dyn Fn(&Elem) -> String,
 ) -> Result<(), String> {
-    for attr in node.attributes().filter(|a| a.name().starts_with("file")) {
-        let name = Path::new(attr.value());
+    for (key, value) in &e.attrs {
+        if !key.starts_with("file") {
+            continue;
+        }
+        let name = Path::new(value);
         let mut candidates: Vec<PathBuf> = Vec::new();
         if let Some(d) = asset_dir {
             candidates.push(dir.join(d).join(name));
@@ -301,7 +451,7 @@ fn check_assets(
             let Ok(meta) = std::fs::metadata(&path) else {
                 continue;
             };
-            let refuse = |why: String| format!("{}: {}: {why}", at(node), path.display());
+            let refuse = |why: String| format!("{}: {}: {why}", at(e), path.display());
             if !meta.is_file() {
                 return Err(refuse("not a regular file".to_owned()));
             }
@@ -313,7 +463,7 @@ fn check_assets(
             }
             let is_png = path
                 .extension()
-                .is_some_and(|e| e.eq_ignore_ascii_case("png"));
+                .is_some_and(|x| x.eq_ignore_ascii_case("png"));
             if is_png {
                 if let Some((w, h)) = png_size(&path) {
                     let pixels = u64::from(w) * u64::from(h);
@@ -394,6 +544,21 @@ mod tests {
             "<mujoco><default><joint type=\"free\"/></default><worldbody>{joints}</worldbody></mujoco>"
         );
         assert!(refused(&xml).contains("degrees of freedom"));
+    }
+
+    #[test]
+    fn malformed_xml_is_scanned_leniently_and_left_to_mujoco() {
+        // Not well-formed (a mismatched end tag): MuJoCo gives the message, unless a cap is
+        // passed, which the lenient scan still sees, entities decoded.
+        let bad = "<mujoco>\n<worldbody>\n<body>\n</bodyx>\n</worldbody>\n</mujoco>";
+        assert_eq!(check(bad, Path::new(".")), Ok(()));
+        let bomb =
+            "<mujoco><!-- <size nkey=\"1e9\"/> --><size nkey = '&#49;0000'/>\n<x></y></mujoco>";
+        let e = refused(bomb);
+        assert!(e.contains("line 1: <size>: nkey=\"10000\""), "{e}");
+        let e = refused("<mujoco><worldbody><composite count=\"2000 2000 1\"></mujoco>");
+        assert!(e.contains("bodies"), "{e}");
+        assert_eq!(decode_entities("a&lt;&#x41;&#66;&bogus;&"), "a<AB&bogus;&");
     }
 
     #[test]
