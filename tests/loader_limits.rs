@@ -6,7 +6,7 @@
 mod common;
 
 use std::path::Path;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 use common::fuzz::{self, zip_entries, zip_of, Npy, Verdict};
 use simple_bimanual::mujoco::{mjcf_limits, MjError, Model};
@@ -164,8 +164,9 @@ fn refused_model(xml: &str) -> String {
         Err(other) => panic!("not a load error: {other}"),
         Ok(_) => panic!("loaded"),
     };
-    // Refused by the scan, before MuJoCo compiles anything (the bound of a hang check).
-    assert!(start.elapsed() < Duration::from_secs(2), "{e}");
+    // Refused by the scan, before MuJoCo compiles anything, within the hang check's bound
+    // (before the fix these inputs took 10 s to over a minute, or aborted).
+    assert!(start.elapsed() < fuzz::DEADLINE, "{e}");
     e
 }
 
@@ -245,6 +246,23 @@ fn the_committed_scenes_load_under_the_caps() {
         assert!((model.nv() as u64) < mjcf_limits::MAX_DOFS / 10, "{m}");
         assert!((model.ngeom() as u64) < mjcf_limits::MAX_GEOMS / 10, "{m}");
     }
+}
+
+/// Bug: `Model::from_xml_str("")` panicked: MuJoCo's `mj_makeEmptyFileVFS` raises mju_error
+/// for a file of size 0, and that unwound outside the wrapper's guard (found by the fuzz
+/// suite's first arbitrary input, the empty one).
+#[test]
+fn mjcf_string_that_is_empty_panicked() {
+    let loader = fuzz::loader("mjcf-string");
+    let dir = fuzz::scratch("empty-xml");
+    let e = fuzz::assert_refused(&loader, &dir, b"");
+    assert!(e.contains("empty"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+    // An empty file goes through MuJoCo's own reader, which reports it.
+    let dir = fuzz::scratch("empty-file");
+    let e = fuzz::assert_refused(&fuzz::loader("mjcf-file"), &dir, b"");
+    assert!(e.to_lowercase().contains("empty"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// Bug: a scene path that is not UTF-8 was reported as a failure of the tool (exit code 1);

@@ -92,7 +92,8 @@ struct Elem {
     tag: String,
     /// Attributes, entity references decoded.
     attrs: Vec<(String, String)>,
-    line: usize,
+    /// Byte offset of its start tag (the line is counted from it only for a message).
+    pos: usize,
     /// Inside a `<default>` (a default setting, not an object).
     in_default: bool,
     /// Inside a `<composite>` (a template of what the composite makes).
@@ -126,7 +127,7 @@ fn elements_strict(text: &str) -> Result<Vec<Elem>, roxmltree::Error> {
                 .attributes()
                 .map(|a| (a.name().to_owned(), a.value().to_owned()))
                 .collect(),
-            line: doc.text_pos_at(n.range().start).row as usize,
+            pos: n.range().start,
             in_default: under(n, "default"),
             in_composite: under(n, "composite"),
         })
@@ -138,51 +139,50 @@ fn elements_strict(text: &str) -> Result<Vec<Elem>, roxmltree::Error> {
 /// comments, CDATA and declarations, with tinyxml2's entity decoding. Without a tree every
 /// element counts as an object, which over-counts only files MuJoCo will mostly refuse.
 fn elements_lenient(text: &str) -> Vec<Elem> {
+    // Byte offsets throughout: a mutated file can put any byte anywhere.
     let b = text.as_bytes();
+    let find = |from: usize, pat: &[u8]| {
+        b.get(from..)
+            .and_then(|rest| rest.windows(pat.len()).position(|w| w == pat))
+            .map(|p| from + p)
+    };
+    let skip_to = |from: usize, end: &[u8]| find(from, end).map_or(b.len(), |p| p + end.len());
+    let lossy = |r: std::ops::Range<usize>| String::from_utf8_lossy(&b[r]).into_owned();
     let mut out = Vec::new();
     let mut i = 0;
-    let skip_to = |from: usize, end: &str| {
-        text[from..]
-            .find(end)
-            .map_or(b.len(), |p| from + p + end.len())
-    };
-    while let Some(p) = text[i..].find('<') {
-        let start = i + p;
-        let rest = &text[start..];
-        if rest.starts_with("<!--") {
-            i = skip_to(start, "-->");
+    while let Some(start) = find(i, b"<") {
+        let rest = &b[start..];
+        if rest.starts_with(b"<!--") {
+            i = skip_to(start, b"-->");
             continue;
         }
-        if rest.starts_with("<![CDATA[") {
-            i = skip_to(start, "]]>");
+        if rest.starts_with(b"<![CDATA[") {
+            i = skip_to(start, b"]]>");
             continue;
         }
-        if rest.starts_with("<?") || rest.starts_with("<!") || rest.starts_with("</") {
-            i = skip_to(start, ">");
+        if rest.starts_with(b"<?") || rest.starts_with(b"<!") || rest.starts_with(b"</") {
+            i = skip_to(start, b">");
             continue;
         }
         let mut j = start + 1;
-        while j < b.len() && !b[j].is_ascii_whitespace() && !b"/>".contains(&b[j]) {
+        while j < b.len() && !b[j].is_ascii_whitespace() && !b"/><".contains(&b[j]) {
             j += 1;
         }
-        let tag = text[start + 1..j].to_owned();
+        let tag = lossy(start + 1..j);
         let mut attrs = Vec::new();
-        loop {
-            while j < b.len() && b[j].is_ascii_whitespace() {
-                j += 1;
-            }
-            if j >= b.len() || b[j] == b'>' || b[j] == b'<' {
-                break;
-            }
-            if b[j] == b'/' {
+        while j < b.len() {
+            if b[j].is_ascii_whitespace() || b[j] == b'/' {
                 j += 1;
                 continue;
+            }
+            if b[j] == b'>' || b[j] == b'<' {
+                break;
             }
             let key_start = j;
             while j < b.len() && !b"= \t\r\n/><".contains(&b[j]) {
                 j += 1;
             }
-            let key = text[key_start..j].to_owned();
+            let key = lossy(key_start..j);
             while j < b.len() && b[j].is_ascii_whitespace() {
                 j += 1;
             }
@@ -192,24 +192,19 @@ fn elements_lenient(text: &str) -> Vec<Elem> {
                     j += 1;
                 }
                 if j < b.len() && (b[j] == b'"' || b[j] == b'\'') {
-                    let quote = b[j] as char;
                     let value_start = j + 1;
-                    let value_end = text[value_start..]
-                        .find(quote)
-                        .map_or(b.len(), |q| value_start + q);
-                    attrs.push((key, decode_entities(&text[value_start..value_end])));
+                    let value_end = find(value_start, &[b[j]]).unwrap_or(b.len());
+                    attrs.push((key, decode_entities(&lossy(value_start..value_end))));
                     j = (value_end + 1).min(b.len());
-                    continue;
                 }
-            }
-            if key.is_empty() {
+            } else if j == key_start {
                 j += 1;
             }
         }
         out.push(Elem {
             tag,
             attrs,
-            line: text[..start].matches('\n').count() + 1,
+            pos: start,
             in_default: false,
             in_composite: false,
         });
@@ -277,7 +272,14 @@ fn scan(
     // Malformed XML is scanned leniently and then left to MuJoCo, whose message (with
     // tinyxml2's line number) is the one the user gets.
     let elements = elements_strict(text).unwrap_or_else(|_| elements_lenient(text));
-    let at = |e: &Elem| format!("{here}line {}: <{}>", e.line, e.tag);
+    let at = |e: &Elem| {
+        let line = text.as_bytes()[..e.pos.min(text.len())]
+            .iter()
+            .filter(|&&c| c == b'\n')
+            .count()
+            + 1;
+        format!("{here}line {line}: <{}>", e.tag)
+    };
 
     // A joint without a type is a hinge unless a default says otherwise: count it as the
     // largest type any default gives.
@@ -379,7 +381,7 @@ fn scan(
             }
             _ => {}
         }
-        check_total(tally, &at(e))?;
+        check_total(tally).map_err(|m| format!("{}: {m}", at(e)))?;
     }
     Ok(())
 }
@@ -393,7 +395,7 @@ fn joint_dofs(kind: &str) -> u64 {
     }
 }
 
-fn check_total(t: &Tally, at: &str) -> Result<(), String> {
+fn check_total(t: &Tally) -> Result<(), String> {
     for (what, n, cap) in [
         ("bodies", t.bodies, MAX_BODIES),
         ("degrees of freedom", t.dofs, MAX_DOFS),
@@ -401,8 +403,8 @@ fn check_total(t: &Tally, at: &str) -> Result<(), String> {
     ] {
         if n > cap {
             return Err(format!(
-                "{at}: the model declares more than {cap} {what} (MuJoCo's compile time and \
-                 memory grow faster than that)"
+                "the model declares more than {cap} {what} (MuJoCo's compile time and memory \
+                 grow faster than that)"
             ));
         }
     }
@@ -559,6 +561,23 @@ mod tests {
         let e = refused("<mujoco><worldbody><composite count=\"2000 2000 1\"></mujoco>");
         assert!(e.contains("bodies"), "{e}");
         assert_eq!(decode_entities("a&lt;&#x41;&#66;&bogus;&"), "a<AB&bogus;&");
+    }
+
+    /// Bug (found by tests/fuzz_loaders.rs in this scanner): after an `=` with no name, the
+    /// lenient scan stepped one byte into a multi-byte character and sliced the text there
+    /// (a panic: "byte index is not a char boundary").
+    #[test]
+    fn lenient_scan_stepped_into_a_multibyte_character() {
+        for xml in [
+            "<mujoco =é>",
+            "<mujoco a=é b='1'>",
+            "<é=é/><size nkey='é'>",
+            "<a b=\"é",
+        ] {
+            let _ = check(xml, Path::new("."));
+            let _ = elements_lenient(xml);
+        }
+        assert!(refused("<x =é><size nkey=\"1e9\"/></y>").contains("nkey"));
     }
 
     #[test]

@@ -193,6 +193,9 @@ impl Model {
             source_name: "<xml string>".to_owned(),
             message,
         };
+        if xml.is_empty() {
+            return Err(refuse("the XML text is empty".to_owned()));
+        }
         if xml.len() as u64 > mjcf_limits::MAX_MODEL_BYTES {
             return Err(refuse(format!(
                 "{} bytes, more than the {} a model may have",
@@ -601,8 +604,12 @@ impl Vfs {
         let size = c_int::try_from(contents.len()).map_err(|_| {
             MjError::InvalidInput(format!("XML text of {} bytes is too large", contents.len()))
         })?;
+        // MuJoCo raises mju_error (not a status) for a size of 0, which must not unwind past
+        // `guarded`: the caller refuses empty text first, this catches what else it raises.
+        let raw_vfs = vfs.raw.as_mut();
         // SAFETY: the VFS is initialised; MuJoCo allocates `size` bytes for the file.
-        let status = unsafe { sys::mj_makeEmptyFileVFS(vfs.raw.as_mut(), c_name.as_ptr(), size) };
+        let status =
+            guarded(|| unsafe { sys::mj_makeEmptyFileVFS(raw_vfs, c_name.as_ptr(), size) })?;
         if status != 0 {
             return Err(MjError::InvalidInput(format!(
                 "cannot create the in-memory file (MuJoCo status {status})"

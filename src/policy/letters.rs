@@ -86,8 +86,9 @@ pub fn letter_b() -> Demonstration<2> {
     normalise(&resample(&poly, B_SAMPLES), 1.5)
 }
 
-/// The demonstration of a 2-D study: the CSV at `path` (columns t, x, y) if given, else the
-/// built-in B; with the name the manifest records.
+/// The demonstration of a 2-D study: the CSV at `path` (columns t, x, y; read by
+/// [`Demonstration::read_csv`], under its caps) if given, else the built-in B; with the name
+/// the manifest records.
 pub fn demo_or_builtin_b(
     path: Option<&Path>,
 ) -> Result<(Demonstration<2>, String), super::DemoError> {

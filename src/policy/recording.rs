@@ -331,7 +331,8 @@ impl Recording {
         result.map_err(|e| io_err(path, e))
     }
 
-    /// Reads a file by extension: `.npz` (authors') or our CSV.
+    /// Reads a file by extension: `.npz` (authors') or our CSV, under the caps of
+    /// [`Recording::read_npz`] and [`Recording::read_csv`].
     pub fn read(path: &Path, rate_hz: f64, single_side: Side) -> Result<Recording, DemoError> {
         let mut rec = if path
             .extension()
