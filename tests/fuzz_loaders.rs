@@ -533,6 +533,17 @@ fn fuzz_waypoints_csv() {
     fuzz_loader("waypoints-csv", 2000, 2000);
 }
 
+/// Each loader of the harness has its `fuzz_loader` call in this file (a new loader is one
+/// entry in `fuzz::loaders()` and one test here).
+#[test]
+fn every_loader_is_fuzzed() {
+    let source = include_str!("fuzz_loaders.rs");
+    for loader in fuzz::loaders() {
+        let call = format!("fuzz_loader(\"{}\",", loader.name);
+        assert!(source.contains(&call), "no {call} in tests/fuzz_loaders.rs");
+    }
+}
+
 /// Each seed loads: the mutations start from valid files.
 #[test]
 fn every_seed_loads() {

@@ -2,12 +2,12 @@
 //!
 //! MuJoCo's compiler allocates what a model declares and its cost grows faster than the file:
 //! measured here, a 200-byte `<composite count="2000 2000 1">` took over a minute and 23 GB,
-//! a `<size nkey="100000000">` aborted the process (a C++ `std::bad_alloc` cannot unwind
-//! through Rust), a `<hfield nrow="100000" ncol="100000">` took 24 s and 5.5 GB before failing,
+//! a `<size nkey="100000000">` aborted the process under a 4 GB memory limit (a C++
+//! `std::bad_alloc` cannot unwind through Rust), a `<hfield nrow="100000" ncol="100000">` took 24 s and 5.5 GB before failing,
 //! and 5 000 free bodies (a 290 kB file) took 10 s. So the text is scanned first (with
 //! `roxmltree`, following `<include>`s) and a model that declares more than the caps below is
 //! refused with a message naming the element and its line. Our scenes are far below every cap
-//! (the largest, `handover`, has 26 bodies, 24 degrees of freedom and 58 geoms).
+//! (the largest, `handover`, has 24 bodies with the world, 24 degrees of freedom and 27 geoms).
 
 use std::path::{Path, PathBuf};
 

@@ -5,7 +5,9 @@
 //! loads it or refuses it with an error that the command line reports as bad input (exit
 //! code 2, [`simple_bimanual::app::EXIT_BAD_INPUT`]). Adding a loader is one more entry in
 //! [`loaders`]: a name, the file name the input is written under (the extension chooses the
-//! format where a loader dispatches on it), the load function and its valid seed files.
+//! format where a loader dispatches on it), the load function (any `Fn(&Path) -> Result<_, E>`
+//! with `E: Into<CliError>`) and its valid seed files, plus a `fuzz_loader` call with its case
+//! counts in `tests/fuzz_loaders.rs` (a test there fails if it is missing).
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
