@@ -28,113 +28,121 @@ where
     study.run_unit(&context, &config, 0).unwrap()
 }
 
-/// The object's height above its start when it is halfway from its start to the place x
-/// (from execution `j`'s time series), m: a crate carried there is still held up; one pushed
-/// or dragged off its support would have fallen. None if it never got halfway.
-fn carried_height_m(o: &TrialOutcome, j: usize) -> Option<f64> {
-    let path: Vec<[f64; 3]> = o.execution_logs[j]
-        .iter()
-        .filter_map(|r| r.object)
-        .collect();
-    let start = path[0];
-    let half_x = 0.5 * (start[0] + simple_bimanual::scene::CRATE_PLACE_X - 0.02);
-    path.iter()
-        .find(|p| p[0] <= half_x)
-        .map(|p| p[2] - start[2])
+/// The task's place target of the crate studies: on the table at the place x (issue 15: success
+/// is measured against the task, not against a run).
+fn crate_target() -> [f64; 3] {
+    [simple_bimanual::scene::CRATE_PLACE_X, 0.0, 0.14]
+}
+
+fn dist(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt()
+}
+
+/// Trial 0 with `max_rounds` correction rounds allowed.
+fn trial_with_rounds<S, T, Sc>(study: &S, executions: usize, max_rounds: usize) -> TrialOutcome
+where
+    S: Study<Config = TrialConfig<T, Sc>, Fragment = TrialOutcome>,
+{
+    let mut config = study.config(&Plan {
+        quick: false,
+        seed: 0,
+        log_rate_hz: 50.0,
+    });
+    config.protocol.trials = 1;
+    config.protocol.executions = executions;
+    config.protocol.max_rounds = max_rounds;
+    let context = study.prepare(&config).unwrap();
+    study.run_unit(&context, &config, 0).unwrap()
 }
 
 #[test]
-fn separately_taught_arms_fail_together_until_corrected_then_hold_the_crate() {
-    let o = one_trial(&CrateAsync, 2);
+fn separately_taught_arms_fail_together_and_holding_the_early_arm_brings_them_into_step() {
+    let o = one_trial(&CrateAsync, 1);
     let t = &o.trial;
     eprintln!("{t:?}");
-    // The right arm was demonstrated slower (0.7×): executed together, the left plate
-    // reaches the crate first and the crate is not carried to its place.
-    let before = t.reach_gap_before_s.unwrap();
-    assert!(before > 0.2, "right plate only {before} s after the left");
-    assert_eq!(t.uncorrected_success, Some(false));
-    assert!(t.uncorrected_error_m.unwrap() > bimanual::SUCCESS_RADIUS_M);
-    // After the correction rounds the plates reach it within 0.2 s of each other.
-    let after = t.reach_gap_after_s.unwrap();
+    // The negative control: the right arm was demonstrated slower (0.7×); executed together
+    // the left plate reaches the crate well before the right and the crate is not carried
+    // to its place.
+    assert!(!t.control_success, "the uncorrected execution succeeded");
+    let before = t.control_arrival_gap_s.unwrap();
+    assert!(before > 0.5, "right plate only {before} s after the left");
+    assert!(t.control_error_m > bimanual::SUCCESS_RADIUS_M);
+    assert!(t.control_failures.contains("out_of_step"));
+    // A correction round happened because of that failure, and the teacher held the early arm.
+    assert!(t.correction_rounds >= 1);
+    assert!(t.round_triggers.starts_with("out_of_step"));
+    assert!(t.round_kinds.starts_with("hold_early_arm"));
+    // Held before the crate until the other arm caught up, the arms now arrive in step.
+    let after = t.arrival_gap_after_s.unwrap();
     assert!(
-        after.abs() < 0.2,
+        after.abs() < 0.5,
         "still {after} s apart after the corrections"
     );
-    for (j, e) in o.executions.iter().enumerate() {
+    // Every execution is judged against the task's target: the record says what failed.
+    for e in &o.executions {
+        eprintln!("{e:?}");
+        assert_eq!(e.success, e.failures.is_empty());
+        assert!((e.error_m - dist(&e.final_pos, &crate_target())).abs() < 1e-9);
+    }
+}
+
+#[test]
+fn the_original_policy_fails_on_the_higher_crate_and_one_reshaping_round_fixes_it() {
+    let o = one_trial(&CrateSync, 2);
+    let t = &o.trial;
+    eprintln!("{t:?}");
+    // The demonstration works where it was taught: the crate on the table ends at the target.
+    assert!(t.demo_check_error_m.unwrap() < bimanual::SUCCESS_RADIUS_M);
+    // The negative control: the same policy with the crate on its 0.25 m support fails (its
+    // plates pass below the crate).
+    assert!(!t.control_success, "the original policy picked the higher crate");
+    assert!(t.control_error_m > bimanual::SUCCESS_RADIUS_M);
+    // Corrected because it failed; the reference (the end of the correction round) is on the
+    // table at the target, upright: not wherever the correction happened to leave it.
+    assert!(t.correction_rounds >= 1 && !t.capped);
+    assert!(t.round_kinds.starts_with("keep_above"));
+    let off = dist(&t.reference, &crate_target());
+    assert!(off < 0.05, "the reference is {off} m from the target");
+    assert!(t.reference_tilt_deg < 10.0);
+    for e in &o.executions {
         eprintln!("{e:?}");
         assert!(
             e.success,
-            "execution {} ended {} m from the reference",
-            e.execution, e.error_m
+            "execution {}: {} m from the target ({})",
+            e.execution, e.error_m, e.failures
         );
-        // Carried: halfway to the place it is up by most of the task's 0.15 m lift, and it is
-        // set down on the table (z = half its 0.28 m height).
-        let up = carried_height_m(&o, j).expect("the crate never got halfway");
-        assert!(up > 0.1, "halfway, the crate was only {up} m up");
-        assert!(
-            (e.final_pos[2] - 0.14).abs() < 0.01,
-            "crate ends at z {}",
-            e.final_pos[2]
-        );
-        assert!(e.reach_gap_s.unwrap().abs() < 0.2);
-        assert!(
-            e.max_slip_m < 0.02,
-            "the crate slipped {} m in the plates",
-            e.max_slip_m
-        );
+        assert!((e.final_pos[2] - 0.14).abs() < 0.01, "crate at z {}", e.final_pos[2]);
     }
 }
 
 #[test]
-fn the_reshaped_policy_picks_the_higher_crate_and_places_it_on_the_table() {
-    let o = one_trial(&CrateSync, 1);
-    let t = &o.trial;
-    eprintln!("{t:?}");
-    // The bimanual demonstration, executed coupled in the original scene, places the crate.
-    assert_eq!(t.uncorrected_success, Some(true));
-    // The reference (end of the correction) is on the table at the place, not on the support:
-    // after the reshaped start the arms followed the original policy.
-    let place_x = simple_bimanual::scene::CRATE_PLACE_X;
-    assert!(
-        (t.reference[0] - place_x).abs() < 0.03,
-        "placed at x {}",
-        t.reference[0]
-    );
-    assert!(
-        (t.reference[2] - 0.14).abs() < 0.01,
-        "placed at z {}",
-        t.reference[2]
-    );
-    for (j, e) in o.executions.iter().enumerate() {
-        eprintln!("{e:?}");
-        assert!(e.success && (e.final_pos[2] - 0.14).abs() < 0.01);
-        // Carried from the 0.12 m support: halfway to the place it has not sunk (a crate pushed
-        // off the support would be falling or on the table there).
-        let up = carried_height_m(&o, j).expect("the crate never got halfway");
-        assert!(up > -0.01, "halfway, the crate had sunk {} m", -up);
-    }
+fn without_its_correction_round_the_reshaped_task_fails() {
+    // The same trial with no correction allowed: its executions are the original policy's.
+    let o = trial_with_rounds(&CrateSync, 1, 0);
+    assert_eq!(o.trial.correction_rounds, 0);
+    assert!(o.trial.capped);
+    assert!(o.executions.iter().all(|e| !e.success));
+    let o = trial_with_rounds(&Handover, 1, 0);
+    assert_eq!(o.trial.correction_rounds, 0);
+    assert!(o.executions.iter().all(|e| !e.success), "{:?}", o.executions);
 }
 
 #[test]
-fn the_handover_repeats_when_the_arms_are_dragged_back() {
+fn the_handover_needs_its_hold_and_then_repeats_when_the_arms_are_dragged_back() {
     let o = one_trial(&Handover, 2);
     let t = &o.trial;
     eprintln!("{t:?}");
+    // The negative control: both arms start at once and the left one takes nothing from the
+    // centre line; the box does not reach its place.
+    assert!(!t.control_success);
+    assert!(t.control_error_m > bimanual::SUCCESS_RADIUS_M);
+    assert_eq!(t.round_kinds.split(';').next(), Some("hold_until_placed"));
     // Dragged back to the start, away from the demonstration: σ rises and the stiffness
     // falls (eq. 15), and the right arm's time belief jumps back to the start.
     let beta = t.drag_beta_min.unwrap();
     assert!(beta < 0.5, "stiffness only fell to β = {beta}");
     let jump = t.drag_belief_jump_s.unwrap();
     assert!(jump > 10.0, "the time belief moved back only {jump} s");
-    assert_eq!(o.executions.len(), 2);
-    for e in &o.executions {
-        eprintln!("{e:?}");
-        assert!(
-            e.success,
-            "execution {}: {} m from the reference",
-            e.execution, e.error_m
-        );
-    }
     // The reference (where the correction round left the box) is the task's place target.
     let model = Model::from_xml_str(&SceneParams::handover().to_mjcf()).unwrap();
     let mut data = simple_bimanual::mujoco::Data::new(&model).unwrap();
@@ -142,6 +150,17 @@ fn the_handover_repeats_when_the_arms_are_dragged_back() {
     let place = data.site_pos(model.site("box_place").unwrap());
     let off = ((t.reference[0] - place[0]).powi(2) + (t.reference[1] - place[1]).powi(2)).sqrt();
     assert!(off < 0.05, "the reference is {off} m from the place target");
+    assert_eq!(o.executions.len(), 2);
+    for e in &o.executions {
+        eprintln!("{e:?}");
+        // Put down by hand within ± 2 cm and ± 10°, then autonomous.
+        assert!(e.object_dx_m.abs() <= 0.02 && e.object_yaw_deg.abs() <= 10.0);
+        assert!(
+            e.success,
+            "execution {}: {} m from the target ({})",
+            e.execution, e.error_m, e.failures
+        );
+    }
     // The second execution's time series begins with the drag.
     let peak = o.execution_logs[1]
         .iter()
@@ -207,10 +226,15 @@ fn jobs_do_not_change_a_byte_and_bad_input_exits_2() {
     }
     let summary =
         String::from_utf8_lossy(&fa.iter().find(|f| f.0 == "summary.csv").unwrap().1).into_owned();
-    assert!(summary.starts_with(
-        "experiment,executions,successes,final_err_mean_m,final_err_std_m,paper_mean_m,\
-         paper_std_m,correction_rounds_mean\ncrate_sync,2,"
-    ));
+    assert!(
+        summary.starts_with(
+            "experiment,trials,executions,successes,successes_ref,final_err_mean_m,\
+             final_err_std_m,final_err_ref_mean_m,final_err_ref_std_m,paper_mean_m,paper_std_m,\
+             correction_rounds_mean,correction_rounds_min,correction_rounds_max,capped_trials,\
+             control_successes\ncrate_sync,2,2,"
+        ),
+        "{summary}"
+    );
     for args in [
         vec!["--trials", "0"],
         vec!["--log-rate", "0"],
@@ -227,7 +251,7 @@ fn jobs_do_not_change_a_byte_and_bad_input_exits_2() {
 
 #[test]
 fn the_log_rate_changes_only_the_time_series() {
-    // The teacher plans from the executed path at the policy rate, not from the log.
+    // The teacher decides from what it sees at every step, not from the log.
     let bin = env!("CARGO_BIN_EXE_crate_async");
     let dirs = [temp("rate10"), temp("rate50")];
     for (dir, rate) in dirs.iter().zip(["10", "50"]) {

@@ -296,7 +296,7 @@ fn teach_execute_and_correct_from_the_command_line() {
         .args(["correct"])
         .arg(scene_path("dual_panda"))
         .arg(format!("--demo=right={}", demo.display()))
-        .args(["--push", "right:0.5:2:0,0.04,0", "--out"])
+        .args(["--push", "right:0.5:2:0,18,0", "--out"])
         .arg(&corrected)
         .output()
         .unwrap();
@@ -307,9 +307,8 @@ fn teach_execute_and_correct_from_the_command_line() {
         String::from_utf8_lossy(&out.stderr)
     );
     // The corrected demonstration is the executed one pushed +y between 0.5 s and 2 s: the
-    // hand (3000 N/m towards 4 cm beyond the attractor) against the arm's 600 N/m holds it
-    // about 3000/3600 × 4 cm = 3.3 cm aside once the 0.5 s ramp is in; before the push the
-    // two runs are the same motion.
+    // hand's 18 N against the arm's 600 N/m holds it about 3 cm aside once the 0.5 s ramp is
+    // in; before the push the two runs are the same motion.
     let read = |p: &std::path::Path| {
         let side = simple_bimanual::robot::Side::Right;
         simple_bimanual::policy::Recording::read(p, 30.0, side)

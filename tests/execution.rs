@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use simple_bimanual::execution::{Session, SessionParams, SessionResult};
 use simple_bimanual::mujoco::Model;
+use simple_bimanual::policy::BeliefUpdate;
 use simple_bimanual::policy::{ArmDemo, Recording};
 use simple_bimanual::rng::Rng;
 use simple_bimanual::robot::Side;
@@ -106,8 +107,9 @@ fn teacher(script: Vec<Action>) -> Teacher {
 
 const RIGHT: usize = 1;
 
-#[test]
-fn a_held_arm_waits_and_then_continues() {
+/// How far arm RIGHT's time belief advances while the teacher holds it for 3 s (from 0.3 s
+/// into the hold, when the hand has stopped the arm, to its end), and whether it finished.
+fn held_belief_advance(update: BeliefUpdate) -> (f64, bool) {
     let model = model();
     let demo = right_demo();
     let hold = Action {
@@ -116,7 +118,17 @@ fn a_held_arm_waits_and_then_continues() {
         end_s: 9.0,
         kind: ActionKind::Hold,
     };
-    let result = run(&model, vec![None, Some(demo)], teacher(vec![hold]));
+    let mut params = SessionParams::default();
+    params.ggp.belief_update = update;
+    let mut s = Session::new(
+        &model,
+        &Side::BOTH,
+        vec![None, Some(demo)],
+        teacher(vec![hold]),
+        params,
+    )
+    .unwrap();
+    let result = s.run().unwrap();
     let tb = &result.time_beliefs[RIGHT];
     let at = |t: f64| {
         tb.iter()
@@ -125,17 +137,24 @@ fn a_held_arm_waits_and_then_continues() {
             .map(|(_, b)| *b)
             .unwrap()
     };
-    // Measured from 0.3 s into the hold (the hand takes a moment to stop the arm) to its end.
-    let advance = at(9.0) - at(6.3);
-    eprintln!("time belief advanced {advance:.3} s during the 3 s hold");
-    assert!(
-        advance < 0.3,
-        "the time belief advanced {advance} s while held"
-    );
-    assert!(
-        result.finished[RIGHT],
-        "the arm did not finish after the hold"
-    );
+    (at(9.0) - at(6.3), result.finished[RIGHT])
+}
+
+#[test]
+fn a_held_arm_waits_and_then_continues_with_either_belief_update() {
+    // The paper's rule (t_b ← time of the selected goal, λ_t = 0.05 s, our time-cost cap 2)
+    // and the authors' (one sample per step while σ is below its threshold): held still, the
+    // arm's pose matches the node where it was stopped better than any later node, so the
+    // belief "virtually stops" (paper §V-A).
+    for update in [BeliefUpdate::GoalTime, BeliefUpdate::OneSample] {
+        let (advance, finished) = held_belief_advance(update);
+        eprintln!("{update:?}: time belief advanced {advance:.3} s during the 3 s hold");
+        assert!(
+            advance < 0.3,
+            "{update:?}: the time belief advanced {advance} s while held"
+        );
+        assert!(finished, "{update:?}: the arm did not finish after the hold");
+    }
 }
 
 #[test]
@@ -192,13 +211,15 @@ fn temp_dir(name: &str) -> PathBuf {
 fn a_local_correction_is_followed_and_the_rest_of_the_path_kept() {
     let model = model();
     let demo = right_demo();
-    // Push 5 cm sideways (world y) between 6 s and 10 s of the execution.
+    // Push sideways (world y) between 6 s and 10 s of the execution.
     let push = Action {
         arm: RIGHT,
         start_s: 6.0,
         end_s: 10.0,
-        kind: ActionKind::Push {
-            offset: Vector3::new(0.0, 0.05, 0.0),
+        // A person's push of 18 N: about 3 cm against the arm's 600 N/m (a stronger
+        // constant push runs away once σ lowers the stiffness, eq. 15).
+        kind: ActionKind::Press {
+            force: Vector3::new(0.0, 18.0, 0.0),
             ramp_s: 0.8,
         },
     };

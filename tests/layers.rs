@@ -21,11 +21,18 @@ const FLOORS: [(&str, u8); 12] = [
     ("bin", 7),
 ];
 
-/// Same-floor imports that are not allowed (from, to).
-const INDEPENDENT: [(&str, &str); 3] = [
+/// Imports that are not allowed although they point down or sideways (from, to): the two
+/// halves of floor 3 are independent, robot does not know scenes, and the simulated teacher
+/// knows only what a person would: it is given an `Observation`, and never reads the policy
+/// (goal, time belief, σ, β), the simulator or the robot's state (issue 15).
+const INDEPENDENT: [(&str, &str); 7] = [
     ("policy", "control"),
     ("control", "policy"),
     ("robot", "scene"),
+    ("teacher", "policy"),
+    ("teacher", "mujoco"),
+    ("teacher", "robot"),
+    ("teacher", "scene"),
 ];
 
 fn floor(module: &str) -> Option<u8> {
@@ -101,4 +108,8 @@ fn the_checker_sees_an_upward_import() {
     );
     assert_eq!(crate_paths("$crate::io::csv::Record"), Vec::<&str>::new());
     assert!(floor("experiment") > floor("execution"));
+    assert_eq!(
+        crate_paths("use crate::policy::ArmPolicy; // the teacher must not"),
+        ["policy"]
+    );
 }

@@ -179,8 +179,10 @@ pub enum Command {
         /// ARM=FILE, once per arm.
         #[arg(long = "demo", required = true)]
         demos: Vec<DemoArg>,
-        /// ARM:START:END:DX,DY,DZ — push the arm by this offset (m, world frame) relative to
-        /// its attractor between START and END (s of execution).
+        /// ARM:START:END:FX,FY,FZ — push the arm between START and END (s of execution) with
+        /// this force (N, world frame; at most the hand's 50 N), ramped in and out over up to
+        /// 0.5 s. Against the arm's 600 N/m, 18 N moves it about 3 cm; a much stronger steady
+        /// push runs away once σ lowers the stiffness (eq. 15).
         #[arg(long = "push")]
         pushes: Vec<ActionArg>,
         /// ARM:START:END — hold the arm still between START and END (s).

@@ -1,5 +1,5 @@
 //! The flags of `simple teach`, `simple execute` and `simple correct` and their validation:
-//! `ARM=FILE` and `ARM:START:END[:DX,DY,DZ]` arguments, the scene and rate every session
+//! `ARM=FILE` and `ARM:START:END[:FX,FY,FZ]` arguments, the scene and rate every session
 //! command shares, and the demonstration and waypoint files, loaded before any work starts.
 
 use std::path::{Path, PathBuf};
@@ -34,8 +34,8 @@ impl std::str::FromStr for DemoArg {
     }
 }
 
-/// A `--push arm:start:end:dx,dy,dz` or `--hold arm:start:end` argument (times in s of the
-/// execution, offsets in m in the world frame).
+/// A `--push arm:start:end:fx,fy,fz` or `--hold arm:start:end` argument (times in s of the
+/// execution, the push's force in N in the world frame).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ActionArg {
     /// The arm.
@@ -44,7 +44,7 @@ pub struct ActionArg {
     pub start_s: f64,
     /// End, s.
     pub end_s: f64,
-    /// The push's offset, m.
+    /// The push's force, N.
     pub offset: Option<Vector3<f64>>,
     pub(super) text: String,
 }

@@ -244,8 +244,8 @@ impl CorrectInputs {
                 arm: p.side.index(),
                 start_s: p.start_s,
                 end_s: p.end_s,
-                kind: ActionKind::Push {
-                    offset,
+                kind: ActionKind::Press {
+                    force: offset,
                     ramp_s: 0.5_f64.min(0.5 * (p.end_s - p.start_s)),
                 },
             });

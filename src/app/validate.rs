@@ -23,8 +23,8 @@ pub enum ArgError {
     /// `ARM=FILE` without the `=`.
     #[error("{0:?}: expected ARM=FILE, e.g. right=demo.csv")]
     DemoSpec(String),
-    /// A `--push`/`--hold` that is not `ARM:START:END[:DX,DY,DZ]`.
-    #[error("{0:?}: expected ARM:START:END[:DX,DY,DZ] with 0 ≤ START < END (s)")]
+    /// A `--push`/`--hold` that is not `ARM:START:END[:FX,FY,FZ]`.
+    #[error("{0:?}: expected ARM:START:END[:FX,FY,FZ] with 0 ≤ START < END (s) and a force in N")]
     ActionSpec(String),
     /// Joint angles that are not seven finite numbers.
     #[error("--q {0:?}: expected seven finite joint angles in rad, comma-separated")]
@@ -58,8 +58,8 @@ pub enum ArgError {
         /// The arm.
         side: Side,
     },
-    /// A `--push` without its offset.
-    #[error("--push {0}: needs an offset DX,DY,DZ in m")]
+    /// A `--push` without its force.
+    #[error("--push {0}: needs a force FX,FY,FZ in N")]
     PushOffset(String),
     /// A folder that cannot be written.
     #[error("cannot write into {dir}: {source}")]

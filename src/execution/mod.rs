@@ -14,4 +14,4 @@ pub use cycle::Cycle;
 pub use log::{LogRow, Phase};
 pub use params::{Flow, SessionError, SessionParams, SessionResult, GRASP_BELOW_M};
 pub use policy::{ArmPolicy, PolicyOut};
-pub use session::Session;
+pub use session::{Session, World};

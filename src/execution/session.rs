@@ -20,7 +20,31 @@ use crate::control::{ArmCommand, Controller, CouplingCommand, CouplingParams, Mo
 use crate::mujoco::{BodyId, MjError, Model};
 use crate::policy::{ArmDemo, Demonstration, Recording};
 use crate::robot::{panda, quat_wxyz, Plant, Side};
-use crate::teacher::{Grasped, Teacher};
+use crate::teacher::{HandView, ObjectView, Observation, Teacher};
+
+/// The object a session follows: its body, its free joint's addresses and its half-sizes.
+#[derive(Debug, Clone, Copy)]
+struct Followed {
+    body: BodyId,
+    /// qpos and qvel addresses of its free joint, if it has one.
+    free: Option<(usize, usize)>,
+    half: [f64; 3],
+}
+
+/// What the experimenter does to the scene between control steps (from a session's hook):
+/// put the followed object down somewhere. The teacher's hand acts through [`Teacher`].
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct World {
+    place: Option<(Vector3<f64>, f64)>,
+}
+
+impl World {
+    /// Puts the followed object at `pos` (world, m), upright, turned by `yaw` rad about z, at
+    /// rest, before the next step.
+    pub fn place_object(&mut self, pos: Vector3<f64>, yaw: f64) {
+        self.place = Some((pos, yaw));
+    }
+}
 
 /// One simulated scene with its arms, their policies and the teacher.
 pub struct Session<'m> {
@@ -29,7 +53,11 @@ pub struct Session<'m> {
     /// The simulated person.
     pub teacher: Teacher,
     params: SessionParams,
-    object: Option<BodyId>,
+    object: Option<Followed>,
+    /// Per body of the model: the arm (session index) it belongs to, if any.
+    body_arm: Vec<Option<usize>>,
+    /// What the person sees now (updated every step, allocated once).
+    obs: Observation,
     log: Logger,
 }
 
@@ -71,21 +99,27 @@ impl<'m> Session<'m> {
         let object = params
             .object
             .as_deref()
-            .map(|name| {
-                model.body(name).map_err(|_| SessionError::NoObject {
-                    name: name.to_owned(),
-                })
-            })
+            .map(|name| follow(model, name))
             .transpose()?;
+        let body_arm = (0..model.nbody())
+            .map(|b| {
+                let name = model.name(crate::mujoco::ObjKind::Body, b).unwrap_or("");
+                sides.iter().position(|s| name.starts_with(s.prefix()))
+            })
+            .collect();
         let log = Logger::new(params.log_rate_hz, model.timestep());
-        Ok(Session {
+        let mut session = Session {
             cycle,
             arms,
             teacher,
             params,
             object,
+            body_arm,
+            obs: Observation::for_arms(sides.len()),
             log,
-        })
+        };
+        session.observe(0.0);
+        Ok(session)
     }
 
     /// Holding `pos`, `rot` with the session's nominal stiffness, nullspace at the arm's
@@ -163,15 +197,15 @@ impl<'m> Session<'m> {
     /// Runs the session: the approach (if any arm has a policy), then the execution with the
     /// teacher's script, until every policy has finished and the script is over.
     pub fn run(&mut self) -> Result<SessionResult, MjError> {
-        self.run_with(|_, _| Flow::Default)
+        self.run_with(|_, _, _| Flow::Default)
     }
 
-    /// [`Session::run`] with a hook called after every control step with the session time:
-    /// it may watch the scene, move objects, add to the teacher's script, and decide when the
-    /// session ends.
+    /// [`Session::run`] with a hook called after every control step with what the person
+    /// sees then: it may add to the teacher's script or let go ([`Teacher::release`]), have
+    /// the experimenter put the object down ([`World`]), and decide when the session ends.
     pub fn run_with(
         &mut self,
-        mut hook: impl FnMut(&mut Session<'m>, f64) -> Flow,
+        mut hook: impl FnMut(&Observation, &mut Teacher, &mut World) -> Flow,
     ) -> Result<SessionResult, MjError> {
         self.log = Logger::new(self.params.log_rate_hz, self.cycle.dt());
         for arm in &mut self.arms {
@@ -212,7 +246,14 @@ impl<'m> Session<'m> {
             step += 1;
             t = step as f64 * dt;
             self.log_step(Phase::Execute);
-            match hook(self, t) {
+            self.observe(t);
+            let mut world = World::default();
+            let flow = hook(&self.obs, &mut self.teacher, &mut world);
+            if let Some((pos, yaw)) = world.place {
+                self.place_object(pos, yaw)?;
+                self.observe(t);
+            }
+            match flow {
                 Flow::Stop => break,
                 Flow::Continue if t < 10.0 * limit => {}
                 _ => {
@@ -300,21 +341,88 @@ impl<'m> Session<'m> {
         }
     }
 
-    /// The teacher's hand on every arm for the next step.
+    /// The teacher's hand on every arm for the next step, from what the person sees.
     fn apply_hands(&mut self, t: f64) {
+        self.observe(t);
         for i in 0..self.arms.len() {
-            let s = &self.cycle.states()[i];
-            let grasped = Grasped {
+            let (f, tau) = self.teacher.wrench(i, &self.obs);
+            self.cycle.set_ee_wrench(i, f, tau);
+            self.arms[i].hand_force = f;
+        }
+    }
+
+    /// Updates what the person sees at session time `t`: the hands, the object, the
+    /// contacts between them, and the force the person's hand exerts on each arm.
+    fn observe(&mut self, t: f64) {
+        let plant = self.cycle.plant();
+        self.obs.t_s = t;
+        for (i, s) in plant.states().iter().enumerate() {
+            self.obs.hands[i] = HandView {
                 pos: s.pos,
                 rot: s.rot,
                 vel: s.twist.fixed_rows::<3>(0).into_owned(),
                 omega: s.twist.fixed_rows::<3>(3).into_owned(),
-                goal: self.cycle.command(i).goal_pos,
             };
-            let (f, tau) = self.teacher.wrench(i, t, &grasped);
-            self.cycle.set_ee_wrench(i, f, tau);
-            self.arms[i].hand_force = f;
+            self.obs.felt[i] = self.arms[i].hand_force;
+            self.obs.touching[i] = false;
         }
+        self.obs.object = self.object.map(|o| {
+            let q = plant.data.body_quat(o.body);
+            let v = plant.data.body_cvel(o.body);
+            ObjectView {
+                pos: Vector3::from(plant.data.body_pos(o.body)),
+                rot: UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+                    q[0], q[1], q[2], q[3],
+                )),
+                // cvel is [rotation; translation] at the subtree's centre of mass.
+                vel: Vector3::new(v[3], v[4], v[5]),
+                half: o.half,
+            }
+        });
+        if let Some(o) = self.object {
+            let model = plant.data.model();
+            for c in plant.data.contacts() {
+                let (g1, g2) = c.geoms();
+                let (b1, b2) = (model.geom_body(g1), model.geom_body(g2));
+                let other = if b1 == o.body {
+                    b2
+                } else if b2 == o.body {
+                    b1
+                } else {
+                    continue;
+                };
+                if let Some(Some(arm)) = self.body_arm.get(other.index()) {
+                    self.obs.touching[*arm] = true;
+                }
+            }
+        }
+    }
+
+    /// What the person sees now.
+    pub fn observation(&self) -> &Observation {
+        &self.obs
+    }
+
+    /// Puts the followed object at `pos` (world, m), upright, turned by `yaw` rad about z, at
+    /// rest (the experimenter's hand), and refreshes the arm states.
+    pub fn place_object(&mut self, pos: Vector3<f64>, yaw: f64) -> Result<(), MjError> {
+        let Some(Followed {
+            free: Some((qa, va)),
+            ..
+        }) = self.object
+        else {
+            return Ok(());
+        };
+        let plant = self.cycle.plant_mut();
+        let q = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw);
+        let qpos = plant.data.qpos_mut();
+        qpos[qa..qa + 3].copy_from_slice(pos.as_slice());
+        qpos[qa + 3..qa + 7].copy_from_slice(&[q.w, q.i, q.j, q.k]);
+        plant.data.qvel_mut()[va..va + 6].fill(0.0);
+        plant.refresh()?;
+        let t = self.obs.t_s;
+        self.observe(t);
+        Ok(())
     }
 
     /// Whether every arm has finished.
@@ -376,7 +484,7 @@ impl<'m> Session<'m> {
         }
         let t = self.cycle.time();
         let plant = self.cycle.plant();
-        let object = self.object.map(|b| plant.data.body_pos(b));
+        let object = self.object.map(|o| plant.data.body_pos(o.body));
         for (i, arm) in self.arms.iter().enumerate() {
             let s = &plant.states()[i];
             let command = self.cycle.command(i);
@@ -437,4 +545,25 @@ impl<'m> Session<'m> {
     pub fn cycle(&self) -> &Cycle<'m> {
         &self.cycle
     }
+}
+
+/// The object named `name` in `model`: its body, its free joint and its box's half-sizes.
+fn follow(model: &Model, name: &str) -> Result<Followed, SessionError> {
+    let missing = || SessionError::NoObject {
+        name: name.to_owned(),
+    };
+    let body = model.body(name).map_err(|_| missing())?;
+    let free = model
+        .names(crate::mujoco::ObjKind::Joint)
+        .into_iter()
+        .filter_map(|(_, n)| model.joint(n).ok())
+        .find(|&j| {
+            model.joint_body(j) == body && model.joint_type(j) == crate::mujoco::JointType::Free
+        })
+        .map(|j| (model.joint_qpos_adr(j), model.joint_dof_adr(j)));
+    let half = model
+        .geom(&format!("{name}_geom"))
+        .map(|g| model.geom_size(g))
+        .unwrap_or([0.0; 3]);
+    Ok(Followed { body, free, half })
 }

@@ -43,6 +43,11 @@ pub struct PolicyConfig {
     pub goal_lookahead: usize,
     /// Policy and recording rate, Hz (the authors' bimanual set-up: 30 Hz).
     pub rate_hz: f64,
+    /// How the time belief moves: "goal_time" (the paper's t_b ← time of the selected goal)
+    /// or "one_sample" (the authors' code: at most one sample per step while σ is below
+    /// its threshold).
+    #[serde(default)]
+    pub belief_update: crate::policy::BeliefUpdate,
 }
 
 impl Default for PolicyConfig {
@@ -58,6 +63,7 @@ impl Default for PolicyConfig {
             sigma_threshold: g.kernel_pose.sigma_threshold(),
             goal_lookahead: g.lookahead,
             rate_hz: 30.0,
+            belief_update: g.belief_update,
         }
     }
 }
@@ -74,6 +80,7 @@ impl PolicyConfig {
             time_cost_cap: self.time_cost_capped.then_some(self.time_cost_cap),
             sigma_threshold: Some(self.sigma_threshold),
             lookahead: self.goal_lookahead,
+            belief_update: self.belief_update,
         }
     }
 }
@@ -283,9 +290,19 @@ pub struct Protocol {
     pub executions: usize,
     /// Seed: trial k draws its teacher and object poses from (seed, k).
     pub seed: u64,
-    /// An execution succeeds when the object ends within this distance of the reference, m
-    /// (5 cm, our choice: the paper reports placements, not a radius).
+    /// An execution succeeds when the object ends within this distance of the task's target,
+    /// m (5 cm, our choice: the paper reports placements, not a radius).
     pub success_radius_m: f64,
+    /// ... and tilted less than this from upright, degrees (10°, our choice).
+    #[serde(default = "default_tilt")]
+    pub success_tilt_deg: f64,
+    /// ... and slipped less than this in the grasp, m (1 cm, our choice).
+    #[serde(default = "default_slip")]
+    pub slip_max_m: f64,
+    /// Most correction rounds per trial; reaching it with the policy still failing is a
+    /// failed trial (5, our choice; 0 runs the uncorrected policy: a negative control).
+    #[serde(default = "default_rounds")]
+    pub max_rounds: usize,
     /// Rate of the logged time series, Hz (the control loop runs at 1 kHz).
     pub log_rate_hz: f64,
     /// Whether each execution's time series is written (off in sweeps, to keep them small).
@@ -299,10 +316,25 @@ impl Default for Protocol {
             executions: 5,
             seed: 0,
             success_radius_m: super::bimanual::SUCCESS_RADIUS_M,
+            success_tilt_deg: default_tilt(),
+            slip_max_m: default_slip(),
+            max_rounds: default_rounds(),
             log_rate_hz: 50.0,
             time_series: true,
         }
     }
+}
+
+fn default_tilt() -> f64 {
+    10.0
+}
+
+fn default_slip() -> f64 {
+    0.01
+}
+
+fn default_rounds() -> usize {
+    5
 }
 
 /// The session parameters of these sections, following `object` (a body name) if given.

@@ -43,6 +43,35 @@ impl std::str::FromStr for StateKind {
     }
 }
 
+/// How the time belief moves after a query.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BeliefUpdate {
+    /// The paper's rule (§III-D): t_b ← the time of the selected goal, however far that is.
+    #[default]
+    GoalTime,
+    /// The authors' code (SIMPLe `ggp.py`): while σ is below its threshold the belief moves
+    /// by at most one sample per policy step towards the most correlated node; above it, it
+    /// jumps there. A held arm's belief then advances by at most a sample per step and only
+    /// as far as pose and time agree.
+    OneSample,
+}
+
+impl std::str::FromStr for BeliefUpdate {
+    type Err = super::kernel::UnknownChoice;
+    fn from_str(s: &str) -> Result<BeliefUpdate, Self::Err> {
+        match s {
+            "goal_time" => Ok(BeliefUpdate::GoalTime),
+            "one_sample" => Ok(BeliefUpdate::OneSample),
+            other => Err(super::kernel::UnknownChoice {
+                what: "belief update",
+                name: other.to_owned(),
+                expected: "goal_time or one_sample",
+            }),
+        }
+    }
+}
+
 /// GGP hyper-parameters.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct GgpParams {
@@ -74,6 +103,10 @@ pub struct GgpParams {
     /// the last. 1 is the paper's next sample (§III); the authors' code looks 3 ahead.
     #[serde(default = "default_lookahead")]
     pub lookahead: usize,
+    /// How the time belief moves (the paper's jump to the goal's time, or the authors' one
+    /// sample per step).
+    #[serde(default)]
+    pub belief_update: BeliefUpdate,
 }
 
 fn default_lookahead() -> usize {
@@ -91,6 +124,7 @@ impl Default for GgpParams {
             time_cost_cap: Some(2.0),
             sigma_threshold: None,
             lookahead: 1,
+            belief_update: BeliefUpdate::GoalTime,
         }
     }
 }
@@ -410,10 +444,55 @@ impl<const D: usize> Ggp<D> {
     /// state (x, t_b), take its label as the goal, and move the time belief to the goal's
     /// time (t_b ← t of the selected label). The one place the time belief advances, for the
     /// robot's arm policies and the 2-D rollouts alike.
+    ///
+    /// With [`BeliefUpdate::OneSample`] (the authors' code) the belief instead moves one
+    /// sample towards the selected node while σ is below its threshold, and jumps to the
+    /// node's time when σ is above it.
     pub fn step(&self, x: &[f64; D], time_belief: &mut f64) -> Selection {
-        let sel = self.query(x, *time_belief);
-        *time_belief = self.label_time(&sel);
-        sel
+        match self.params.belief_update {
+            BeliefUpdate::GoalTime => {
+                let sel = self.query(x, *time_belief);
+                *time_belief = self.label_time(&sel);
+                sel
+            }
+            BeliefUpdate::OneSample => {
+                // The authors' kernel is centred `lookahead` samples after the belief μ; μ then
+                // moves one sample towards the most correlated node, or jumps there when σ is
+                // above its threshold.
+                let here = self.nearest_index(*time_belief);
+                let centre = (here + self.params.lookahead).min(self.times.len() - 1);
+                let sel = self.query(x, self.times[centre]);
+                let th = self
+                    .params
+                    .sigma_threshold
+                    .unwrap_or_else(|| self.params.kernel_pose.sigma_threshold());
+                let next = if sel.sigma > th {
+                    sel.node
+                } else {
+                    match sel.node.cmp(&here) {
+                        std::cmp::Ordering::Greater => here + 1,
+                        std::cmp::Ordering::Less => here - 1,
+                        std::cmp::Ordering::Equal => here,
+                    }
+                };
+                *time_belief = self.times[next];
+                sel
+            }
+        }
+    }
+
+    /// The node whose time is nearest to `t` (the earlier on a tie).
+    fn nearest_index(&self, t: f64) -> usize {
+        let k = self.times.partition_point(|&ti| ti < t);
+        if k == 0 {
+            0
+        } else if k >= self.times.len() {
+            self.times.len() - 1
+        } else if (self.times[k] - t) < (t - self.times[k - 1]) {
+            k
+        } else {
+            k - 1
+        }
     }
 
     /// The time of a selection's label: the new time belief (t_b ← time of the selected goal).

@@ -10,6 +10,6 @@ pub mod letters;
 pub mod recording;
 
 pub use demo::{DemoError, Demonstration};
-pub use ggp::{Ggp, GgpError, GgpParams, Selection, StateKind};
+pub use ggp::{BeliefUpdate, Ggp, GgpError, GgpParams, Selection, StateKind};
 pub use kernel::Kernel;
 pub use recording::{ArmDemo, Recording};

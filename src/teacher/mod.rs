@@ -1,80 +1,29 @@
-//! The simulated teacher: a human hand that grasps an end-effector and applies a bounded
-//! spring–damper force (and a small torque that keeps the orientation it holds), following an
-//! intended path with human-like minimum-jerk timing and a slight tremor.
+//! The simulated teacher, fourth floor: a person's hand that grasps an end-effector and applies
+//! a bounded spring–damper force (and a small torque that keeps the orientation it holds),
+//! following an intended path with human-like minimum-jerk timing and a slight tremor.
 //!
-//! What the hand does is a script of [`Action`]s at given times; [`Teacher::wrench`] turns the
-//! script and the arm's state into the wrench to apply at that instant.
+//! The teacher knows only what a person would: every decision it makes and every force it
+//! applies is computed from an [`Observation`] (the hands and the object as seen, contacts,
+//! the force its own hand exerts, the time) and from its own intent (its script: where it
+//! wants the hand to go). It never sees the policy's goal, time belief, σ or β, nor a
+//! recording of a run: nothing else is passed to it.
+
+pub mod corrections;
+mod hand;
+pub mod judge;
+mod observation;
+mod path;
+
+pub use corrections::{Correction, HoldEarlyArm, HoldUntilPlaced, KeepAbove, PressInward};
+pub use hand::HandParams;
+pub use judge::{failure_names, Criteria, Failure, TaskJudge, Verdict};
+pub use observation::{HandView, Observation, ObjectView};
+pub use path::{min_jerk, TimedPath, Waypoint};
 
 use nalgebra::{UnitQuaternion, Vector3};
 
 use crate::control::orientation_error;
 use crate::rng::Rng;
-
-/// How a person's hand holds an end-effector (the `teacher` section of a study's
-/// configuration; the keys carry their units).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct HandParams {
-    /// Grip stiffness, N/m: a firm grasp (our choice).
-    #[serde(rename = "hand_stiffness_n_per_m")]
-    pub stiffness: f64,
-    /// Grip damping, N·s/m (our choice).
-    #[serde(rename = "hand_damping_ns_per_m")]
-    pub damping: f64,
-    /// The largest force a person applies comfortably when guiding a robot, N (about 50 N).
-    #[serde(rename = "force_max_n")]
-    pub force_max: f64,
-    /// Rotational grip stiffness, Nm/rad.
-    #[serde(rename = "hand_rot_stiffness_nm_per_rad")]
-    pub rot_stiffness: f64,
-    /// Rotational grip damping, Nm·s/rad.
-    #[serde(rename = "hand_rot_damping_nms_per_rad")]
-    pub rot_damping: f64,
-    /// Bound on the torque the hand applies, Nm.
-    #[serde(rename = "torque_max_nm")]
-    pub torque_max: f64,
-    /// Tremor amplitude per axis, m (physiological tremor is well under a millimetre at the
-    /// hand).
-    #[serde(rename = "tremor_m")]
-    pub tremor_m: f64,
-    /// Tremor frequency, Hz (physiological tremor is 8–12 Hz).
-    #[serde(rename = "tremor_hz")]
-    pub tremor_hz: f64,
-    /// Speed along a demonstrated path, m/s.
-    #[serde(rename = "speed_m_per_s")]
-    pub speed: f64,
-    /// Spread of the speed between trials: each trial's teacher moves at a factor drawn
-    /// uniformly from [1 − spread, 1 + spread] (people are never equally fast twice; ±10 %,
-    /// our choice).
-    #[serde(rename = "speed_spread")]
-    pub speed_spread: f64,
-}
-
-impl Default for HandParams {
-    fn default() -> HandParams {
-        HandParams {
-            stiffness: 3000.0,
-            damping: 100.0,
-            force_max: 50.0,
-            rot_stiffness: 20.0,
-            rot_damping: 1.0,
-            torque_max: 5.0,
-            tremor_m: 0.0005,
-            tremor_hz: 9.0,
-            speed: 0.15,
-            speed_spread: 0.1,
-        }
-    }
-}
-
-/// A point of an intended path, in the world frame.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Waypoint {
-    /// Position, m.
-    pub pos: Vector3<f64>,
-    /// The orientation the hand holds there (None: keep the current one).
-    pub rot: Option<UnitQuaternion<f64>>,
-}
 
 /// What the hand does during an action.
 #[derive(Debug, Clone, PartialEq)]
@@ -84,20 +33,24 @@ pub enum ActionKind {
         /// Where the hand goes, in order, from wherever it grasped.
         waypoints: Vec<Waypoint>,
     },
-    /// Hold the end-effector where it is when the action starts.
+    /// Hold the end-effector where it is when the action starts (until the action ends or the
+    /// teacher lets go, [`Teacher::release`]).
     Hold,
-    /// Push it by `offset` (world frame) relative to where the policy wants it, ramping in and
-    /// out over `ramp_s` (forward or aside).
-    Push {
-        /// Displacement from the attractor at full strength, m.
-        offset: Vector3<f64>,
+    /// Press it with a force, world frame, N, that ramps in and out over `ramp_s` (a push
+    /// aside, or a squeeze of the plates onto an object): the hand moves along with the arm.
+    Press {
+        /// The force at full strength, N.
+        force: Vector3<f64>,
         /// Duration of the ramp in and of the ramp out, s.
         ramp_s: f64,
     },
-    /// Press with an extra constant force, N (world frame).
-    Press {
-        /// The force, N, world frame.
-        force: Vector3<f64>,
+    /// Keep the end-effector at least at height `z`, m (world): the hand lifts it when it is
+    /// lower and lets it be otherwise; ramps in and out over `ramp_s`.
+    KeepAbove {
+        /// The lowest height the hand allows, m.
+        z: f64,
+        /// Duration of the ramps, s.
+        ramp_s: f64,
     },
     /// Drag it to `to` along a minimum-jerk path over the action's first `travel_s`, then hold.
     DragTo {
@@ -111,49 +64,10 @@ pub enum ActionKind {
         /// Commanded opening between the fingers, m.
         width: f64,
     },
-    /// Reshape the motion relative to where the policy pulls it: keep the end-effector at
-    /// least at height `floor_z` (world, m) until `floor_until_s` (session time), and press
-    /// it by `press` (world, m, relative to the attractor) from `press_from_s` on; both ramp
-    /// in and out over `ramp_s`.
-    Reshape {
-        /// Lowest height the hand allows, m.
-        floor_z: f64,
-        /// Session time at which the floor is released, s.
-        floor_until_s: f64,
-        /// Displacement from the attractor at full strength, m.
-        press: Vector3<f64>,
-        /// Session time at which the press starts, s.
-        press_from_s: f64,
-        /// Duration of each ramp in and out, s.
-        ramp_s: f64,
-    },
-    /// Guide the end-effector along a timed path: (session time, s; world position, m),
-    /// linearly interpolated and held at its ends, keeping the orientation it was grasped in.
-    Guide {
-        /// (session time, s; position, m), in increasing time.
-        path: Vec<(f64, Vector3<f64>)>,
-    },
 }
 
-/// The position on a timed path at time `t` (linear, clamped to the ends).
-pub fn path_at(path: &[(f64, Vector3<f64>)], t: f64) -> Option<Vector3<f64>> {
-    let first = path.first()?;
-    let last = path.last()?;
-    if t <= first.0 {
-        return Some(first.1);
-    }
-    if t >= last.0 {
-        return Some(last.1);
-    }
-    let k = path.partition_point(|p| p.0 <= t).saturating_sub(1);
-    let (a, b) = (path[k], path[(k + 1).min(path.len() - 1)]);
-    let u = if b.0 > a.0 {
-        (t - a.0) / (b.0 - a.0)
-    } else {
-        0.0
-    };
-    Some(a.1 + (b.1 - a.1) * u)
-}
+/// The end time of an action that lasts until the teacher lets go ([`Teacher::release`]), s.
+pub const UNTIL_RELEASED: f64 = 1e9;
 
 /// One scripted action on one arm.
 #[derive(Debug, Clone, PartialEq)]
@@ -168,84 +82,6 @@ pub struct Action {
     pub kind: ActionKind,
 }
 
-/// The minimum-jerk profile s(u) = 10u³ − 15u⁴ + 6u⁵ on u ∈ [0, 1] (Flash & Hogan 1985).
-pub fn min_jerk(u: f64) -> f64 {
-    let u = u.clamp(0.0, 1.0);
-    u * u * u * (10.0 - 15.0 * u + 6.0 * u * u)
-}
-
-/// A waypoint path timed by minimum jerk on every segment at the hand's speed.
-#[derive(Debug, Clone, PartialEq)]
-pub struct TimedPath {
-    points: Vec<Waypoint>,
-    /// Cumulative arrival time at each waypoint, s.
-    arrival: Vec<f64>,
-}
-
-impl TimedPath {
-    /// Segment durations are distance / speed, with at least `min_segment_s`.
-    pub fn new(points: Vec<Waypoint>, speed: f64, min_segment_s: f64) -> TimedPath {
-        let mut arrival = vec![0.0];
-        for w in points.windows(2) {
-            // A minimum-jerk segment peaks at 1.875× its mean speed; keep the mean at `speed`.
-            let d = (w[1].pos - w[0].pos).norm();
-            let t = (d / speed.max(1e-6)).max(min_segment_s);
-            arrival.push(arrival.last().copied().unwrap_or(0.0) + t);
-        }
-        TimedPath { points, arrival }
-    }
-
-    /// Arrival time at the last waypoint, s.
-    pub fn duration(&self) -> f64 {
-        self.arrival.last().copied().unwrap_or(0.0)
-    }
-
-    /// The hand's target at time `t` since the path started.
-    pub fn at(&self, t: f64) -> Waypoint {
-        let n = self.points.len();
-        if n == 0 {
-            return Waypoint {
-                pos: Vector3::zeros(),
-                rot: None,
-            };
-        }
-        if t >= self.duration() || n == 1 {
-            return self.points[n - 1];
-        }
-        let k = self
-            .arrival
-            .partition_point(|&a| a <= t)
-            .saturating_sub(1)
-            .min(n - 2);
-        let (a, b) = (self.points[k], self.points[k + 1]);
-        let span = (self.arrival[k + 1] - self.arrival[k]).max(1e-9);
-        let s = min_jerk((t - self.arrival[k]) / span);
-        let rot = match (a.rot, b.rot) {
-            (Some(ra), Some(rb)) => Some(ra.slerp(&rb, s)),
-            (r, None) | (None, r) => r,
-        };
-        Waypoint {
-            pos: a.pos + (b.pos - a.pos) * s,
-            rot,
-        }
-    }
-}
-
-/// The state of an arm that the hand reacts to.
-#[derive(Debug, Clone, Copy)]
-pub struct Grasped {
-    /// End-effector position, m.
-    pub pos: Vector3<f64>,
-    /// End-effector orientation (w, x, y, z).
-    pub rot: UnitQuaternion<f64>,
-    /// Linear velocity, m/s.
-    pub vel: Vector3<f64>,
-    /// Angular velocity, rad/s.
-    pub omega: Vector3<f64>,
-    /// Where the policy currently pulls it (for pushes relative to the path).
-    pub goal: Vector3<f64>,
-}
-
 /// Where the hand took hold for an action, and the path it follows from there.
 type Grasp = (Vector3<f64>, UnitQuaternion<f64>, Option<TimedPath>);
 
@@ -254,9 +90,8 @@ type Grasp = (Vector3<f64>, UnitQuaternion<f64>, Option<TimedPath>);
 pub struct Teacher {
     /// How the hand holds.
     pub hand: HandParams,
-    /// What the hand does; overlapping actions on one arm add. Extend it with
-    /// [`Teacher::push`], which keeps the per-action grasp state the same length.
-    pub script: Vec<Action>,
+    /// What the hand does; overlapping actions on one arm add.
+    script: Vec<Action>,
     /// Speed factor of this trial (people are never equally fast twice).
     pub speed_factor: f64,
     tremor_phase: [f64; 3],
@@ -265,7 +100,8 @@ pub struct Teacher {
 }
 
 impl Teacher {
-    /// A teacher for `script`, with speed ±10 % and tremor phase drawn from `rng`.
+    /// A teacher for `script`, with speed within the hand's spread and tremor phase drawn
+    /// from `rng`.
     pub fn new(hand: HandParams, script: Vec<Action>, rng: &mut Rng) -> Teacher {
         let s = hand.speed_spread;
         let speed_factor = rng.uniform_in(1.0 - s, 1.0 + s);
@@ -295,6 +131,41 @@ impl Teacher {
     pub fn push(&mut self, action: Action) {
         self.script.push(action);
         self.grasp.push(None);
+    }
+
+    /// The script so far.
+    pub fn script(&self) -> &[Action] {
+        &self.script
+    }
+
+    /// Lets go of arm `arm` at time `t`: every action of the hand on it that is under way
+    /// ends now (the gripper button keeps its command).
+    pub fn release(&mut self, arm: usize, t: f64) {
+        self.release_over(arm, t, 0.0);
+    }
+
+    /// Lets go of arm `arm` over `ramp_s` from time `t`: every action of the hand on it that
+    /// is under way ends then (a press or a lift ramps out over that time).
+    pub fn release_over(&mut self, arm: usize, t: f64, ramp_s: f64) {
+        for a in &mut self.script {
+            if a.arm == arm
+                && a.start_s <= t
+                && t < a.end_s
+                && !matches!(a.kind, ActionKind::Gripper { .. })
+            {
+                a.end_s = a.end_s.min(t + ramp_s);
+            }
+        }
+    }
+
+    /// Whether any action other than the gripper button holds arm `arm` at time `t`.
+    pub fn touching(&self, arm: usize, t: f64) -> bool {
+        self.script.iter().any(|a| {
+            a.arm == arm
+                && t >= a.start_s
+                && t < a.end_s
+                && !matches!(a.kind, ActionKind::Gripper { .. })
+        })
     }
 
     /// How long this teacher takes to drag an end-effector from `from` along `waypoints`.
@@ -334,16 +205,6 @@ impl Teacher {
             .map(|(_, w)| w)
     }
 
-    /// Whether any action touches arm `arm` at time `t`.
-    pub fn touching(&self, arm: usize, t: f64) -> bool {
-        self.script.iter().any(|a| {
-            a.arm == arm
-                && t >= a.start_s
-                && t < a.end_s
-                && !matches!(a.kind, ActionKind::Gripper { .. })
-        })
-    }
-
     /// The end time of the script, s.
     pub fn end(&self) -> f64 {
         self.script.iter().map(|a| a.end_s).fold(0.0, f64::max)
@@ -354,8 +215,11 @@ impl Teacher {
         Vector3::from_fn(|k, _| self.hand.tremor_m * (w * t + self.tremor_phase[k]).sin())
     }
 
-    /// The force (N) and torque (Nm) the hand applies on arm `arm` at time `t`, world frame.
-    pub fn wrench(&mut self, arm: usize, t: f64, s: &Grasped) -> (Vector3<f64>, Vector3<f64>) {
+    /// The force (N) and torque (Nm) the hand applies on arm `arm` now, world frame, from what
+    /// the person sees of that hand.
+    pub fn wrench(&mut self, arm: usize, obs: &Observation) -> (Vector3<f64>, Vector3<f64>) {
+        let t = obs.t_s;
+        let s = obs.hands[arm];
         let mut force = Vector3::zeros();
         let mut torque = Vector3::zeros();
         for i in 0..self.script.len() {
@@ -397,36 +261,31 @@ impl Teacher {
                 self.grasp[i] = Some((s.pos, s.rot, path));
             }
             let (grab_pos, grab_rot, path) = self.grasp[i].as_ref().expect("set above");
+            let ramp = |ramp_s: f64| {
+                let r = ramp_s.max(1e-9);
+                min_jerk(local / r).min(min_jerk((a.end_s - t) / r))
+            };
             let (target, target_rot) = match &a.kind {
                 ActionKind::Demonstrate { .. } | ActionKind::DragTo { .. } => {
                     let w = path.as_ref().expect("paths are set for these").at(local);
                     (w.pos, w.rot.unwrap_or(*grab_rot))
                 }
                 ActionKind::Hold => (*grab_pos, *grab_rot),
-                ActionKind::Reshape {
-                    floor_z,
-                    floor_until_s,
-                    press,
-                    press_from_s,
-                    ramp_s,
-                } => {
-                    let r = ramp_s.max(1e-9);
-                    let ramp =
-                        |from: f64, to: f64| min_jerk((t - from) / r).min(min_jerk((to - t) / r));
-                    let mut target = s.goal + press * ramp(*press_from_s, a.end_s);
-                    let lift = (floor_z - target.z).max(0.0);
-                    target.z += lift * ramp(a.start_s, *floor_until_s);
-                    (target, s.rot)
+                ActionKind::KeepAbove { z, ramp_s } => {
+                    // Lift only: the spring acts on the height, when the hand is below z.
+                    let below = z - s.pos.z;
+                    if below > 0.0 {
+                        force += Vector3::new(
+                            0.0,
+                            0.0,
+                            (below * self.hand.stiffness - s.vel.z * self.hand.damping)
+                                * ramp(*ramp_s),
+                        );
+                    }
+                    continue;
                 }
-                ActionKind::Guide { path } => (path_at(path, t).unwrap_or(*grab_pos), *grab_rot),
-                ActionKind::Push { offset, ramp_s } => {
-                    let r = *ramp_s;
-                    let up = min_jerk(local / r.max(1e-9));
-                    let down = min_jerk((a.end_s - t) / r.max(1e-9));
-                    (s.goal + offset * up.min(down), s.rot)
-                }
-                ActionKind::Press { force: f } => {
-                    force += f;
+                ActionKind::Press { force: f, ramp_s } => {
+                    force += f * ramp(*ramp_s);
                     continue;
                 }
                 ActionKind::Gripper { .. } => continue,
@@ -459,6 +318,13 @@ mod tests {
         assert!((min_jerk(1.0) - min_jerk(1.0 - h)) / h < 1e-6);
     }
 
+    fn seen(t: f64) -> Observation {
+        Observation {
+            t_s: t,
+            ..Observation::for_arms(2)
+        }
+    }
+
     #[test]
     fn hand_force_is_bounded_by_what_a_person_applies() {
         let mut rng = Rng::for_unit(0, "t", 0);
@@ -472,17 +338,42 @@ mod tests {
             },
         }];
         let mut t = Teacher::new(HandParams::default(), script, &mut rng);
-        let s = Grasped {
-            pos: Vector3::zeros(),
-            rot: UnitQuaternion::identity(),
-            vel: Vector3::zeros(),
-            omega: Vector3::zeros(),
-            goal: Vector3::zeros(),
-        };
-        let _ = t.wrench(0, 0.0, &s);
-        let (f, _) = t.wrench(0, 5.0, &s);
+        let _ = t.wrench(0, &seen(0.0));
+        let (f, _) = t.wrench(0, &seen(5.0));
         assert!((f.norm() - 50.0).abs() < 1e-9);
         assert!(f.x > 49.9);
-        assert_eq!(t.wrench(1, 5.0, &s).0, Vector3::zeros());
+        assert_eq!(t.wrench(1, &seen(5.0)).0, Vector3::zeros());
+    }
+
+    #[test]
+    fn a_released_hold_stops_pulling_and_keep_above_only_lifts() {
+        let mut t = Teacher::idle();
+        t.push(Action {
+            arm: 0,
+            start_s: 0.0,
+            end_s: 10.0,
+            kind: ActionKind::Hold,
+        });
+        let _ = t.wrench(0, &seen(0.0));
+        let mut moved = seen(1.0);
+        moved.hands[0].pos.x = 0.01;
+        assert!(t.wrench(0, &moved).0.x < -29.0);
+        t.release(0, 2.0);
+        moved.t_s = 2.5;
+        assert_eq!(t.wrench(0, &moved).0, Vector3::zeros());
+        assert!(!t.touching(0, 2.5));
+        let mut t = Teacher::idle();
+        t.push(Action {
+            arm: 1,
+            start_s: 0.0,
+            end_s: 10.0,
+            kind: ActionKind::KeepAbove { z: 0.3, ramp_s: 0.1 },
+        });
+        let mut low = seen(5.0);
+        low.hands[1].pos.z = 0.25;
+        let f = t.wrench(1, &low).0;
+        assert!(f.z > 0.0 && f.x == 0.0 && f.y == 0.0);
+        low.hands[1].pos.z = 0.35;
+        assert_eq!(t.wrench(1, &low).0, Vector3::zeros());
     }
 }

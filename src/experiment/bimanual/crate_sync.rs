@@ -1,28 +1,29 @@
 //! Synchronous crate picking (paper §V-B, Fig. 8): one bimanual demonstration (the teacher
-//! moves both plates at once and squeezes the crate), executed with the arms coupled
-//! (eq. 16–17). Then the crate stands higher (`crate_high`, on a support): during a coupled
-//! execution the teacher pushes both arms up while they approach it, so that they reach the
-//! crate where it is, and lets go when the plates reach it; the recording replaces the
-//! policy, which afterwards follows the original motion: lift, carry, place on the table,
-//! rest. Another round follows if an execution then misses the crate's height.
-
-use nalgebra::Vector3;
+//! moves both plates at once and squeezes the crate) on the table, executed with the arms
+//! coupled (eq. 16–17). Then the crate stands higher, on a support: the original policy runs
+//! there first (the negative control: its plates arrive low on the crate). When an execution
+//! fails and the teacher saw the plates arrive well below the crate's centre, they keep both
+//! hands up at the centre's height while the arms approach, until the crate is off the support
+//! ([`KeepAbove`]); when the grasp failed, they also press the plates on ([`PressInward`]). The
+//! recording replaces the policy, which afterwards follows the original motion: lift, carry,
+//! place on the table. Rounds repeat while executions fail, up to the protocol's cap.
 
 use std::path::Path;
 
+use super::crate_async::{self, grasp_failed};
 use super::crate_task::{
-    both, executed_path, run_crate, CrateExecutions, CRATE_BODY, CRATE_LIFT_M,
+    crate_criteria, crate_target, run_crate, CrateExecutions, CRATE_BODY,
 };
 use super::objects::{jitter, place_free_body};
 use super::report::{TrialOutcome, TrialRecord};
+use super::rounds::correct_until_success;
 use super::teaching::{teach, teacher, Stroke};
-use super::{crate_async, CrateScene, Presentation, TaskError, TrialConfig};
+use super::{CrateScene, Presentation, TaskError, TrialConfig};
 use crate::experiment::study::{Plan, Study, StudyError, StudySummary};
 use crate::mujoco::Model;
 use crate::rng::Rng;
 use crate::robot::Side;
-use crate::scene::{CRATE_PICK_X, CRATE_PLACE_X};
-use crate::teacher::{Action, ActionKind, Teacher};
+use crate::teacher::{Correction, Criteria, KeepAbove, PressInward, Teacher};
 
 /// The study's own parameters (the `task` section of its configuration).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -31,29 +32,31 @@ pub struct SyncTask {
     /// In the bimanual demonstration the hands aim this far inside the crate's faces, m: each
     /// squeezes with the hand's force limit, which the foam records as a squeeze.
     pub demo_squeeze_m: f64,
-    /// While the plates hold the crate the teacher also presses them inwards, aiming this far
-    /// inside the attractor, m.
-    pub press_offset_m: f64,
-    /// The reshaping starts after this fraction of the time the plates took to reach the crate
-    /// in the last execution.
-    pub push_start_fraction: f64,
-    /// Duration of each ramp in and out of the teacher's push and press, s.
-    pub push_ramp_s: f64,
-    /// Another round when the plates reach the crate more than this below its centre, m.
-    pub height_tolerance_m: f64,
-    /// Most reshaping rounds per trial.
-    pub max_rounds: usize,
+    /// How high the demonstration lifts the crate, m (0.25, our choice: above the centre of
+    /// the crate on its support, so that a reshaped grasp there joins the original lift).
+    pub demo_lift_m: f64,
+    /// The teacher keeps the hands up when they arrived more than this below the crate's
+    /// centre, m (our choice).
+    pub low_arrival_m: f64,
+    /// The teacher presses each plate onto the crate with this force, N (when the grasp
+    /// failed).
+    pub press_force_n: f64,
+    /// Duration of each ramp in and out of the teacher's lift, s.
+    pub keep_ramp_s: f64,
+    /// The plates must arrive within this time of each other, s (0.5: what a person sees as
+    /// out of step; our choice).
+    pub sync_tolerance_s: f64,
 }
 
 impl Default for SyncTask {
     fn default() -> SyncTask {
         SyncTask {
             demo_squeeze_m: 0.05,
-            press_offset_m: 0.05,
-            push_start_fraction: 0.3,
-            push_ramp_s: 0.5,
-            height_tolerance_m: 0.02,
-            max_rounds: 3,
+            demo_lift_m: 0.30,
+            low_arrival_m: 0.03,
+            press_force_n: 40.0,
+            keep_ramp_s: 0.5,
+            sync_tolerance_s: 0.5,
         }
     }
 }
@@ -87,8 +90,9 @@ pub struct OwnedScenes {
     pub high: Model,
 }
 
-/// One trial: the bimanual demonstration, its execution, the reshaping rounds for the higher
-/// crate and `size.executions` executions there.
+/// One trial: the bimanual demonstration, its execution on the table, the original policy on
+/// the higher crate, correction rounds while executions there fail, and `size.executions`
+/// executions there.
 pub fn run_trial(
     scenes: &Scenes,
     config: &SyncConfig,
@@ -103,13 +107,21 @@ pub fn run_trial(
     let high = crate_async::crate_center(scenes.high)?;
     let offset = jitter(&mut rng, config.scene.start_jitter_m);
     let c = low + offset;
+    let target = crate_target(crate_size[2]);
+    // Lifted: off the support (the crate ends lower, on the table).
+    let criteria = Criteria {
+        lift_min_m: 0.02,
+        ..crate_criteria(target, size, p.sync_tolerance_s)
+    };
     let mut out = TrialOutcome::new(trial);
 
     // One bimanual demonstration, squeezing the crate.
     let t = teacher(&mut rng, hand, 1.0);
     let strokes: Vec<Vec<Stroke>> = Side::BOTH
         .iter()
-        .map(|&s| crate_async::crate_strokes(s, c, crate_size[1], p.demo_squeeze_m, CRATE_LIFT_M))
+        .map(|&s| {
+            crate_async::crate_strokes(s, c, crate_size[1], p.demo_squeeze_m, p.demo_lift_m, target)
+        })
         .collect();
     let home = Side::BOTH.map(|s| Some(crate_async::crate_home(s, low)));
     let (rec, res) = teach(
@@ -122,95 +134,67 @@ pub fn run_trial(
     )?;
     out.series("demo_both", &res.log);
     out.recording("demo_both", &rec);
-    let demo_place = c + Vector3::new(CRATE_PLACE_X - CRATE_PICK_X, 0.0, 0.0);
-    let mut policy = both(&rec)?;
+    let policy = super::crate_task::both(&rec)?;
 
-    // Coupled execution of the demonstration, crate on the table.
-    let first = run_crate(scenes.low, &session, &policy, Teacher::idle(), c)?;
-    let first_err = (first.seen.object_end - demo_place).norm();
+    // The demonstration executed where it was taught (the crate on the table).
+    let idle = || (Teacher::idle(), Vec::new());
+    let check = run_crate(scenes.low, &session, &policy, idle(), c, criteria)?;
 
-    // Reshaping rounds for the higher crate.
+    // The higher crate: the original policy (the negative control), then corrections.
     let ch = high + offset;
-    let mut rounds = 0;
-    let mut reference = ch;
-    let mut last = first;
-    let mut lift_by = high.z - low.z;
-    let mut reach_height = low.z + offset.z;
-    while rounds < p.max_rounds && lift_by > p.height_tolerance_m {
-        // From the last execution: when the plates reached the crate, when the original lift
-        // came up to the new crate height, and when they let go.
-        let reach = last.seen.reach_s();
-        let mut t = Teacher::new(hand, Vec::new(), &mut rng);
-        for (i, side) in Side::BOTH.iter().enumerate() {
-            let r = reach[i].unwrap_or(0.3 * last.seen.duration_s);
-            let path = executed_path(&last.result, *side);
-            let join = path
-                .iter()
-                .find(|(t, x)| *t > r && x.z >= ch.z)
-                .map_or(r + 2.0, |(t, _)| *t);
-            let leave = last.seen.leave_s()[i].unwrap_or(join + 3.0);
-            // Once the plates hold the higher crate, the time belief jumps to where the
-            // original lift passes that height: the rest comes (join − r) earlier, and the
-            // teacher stops pressing before the plates let go.
-            let release = (leave - (join - r) - 0.3).max(r + 2.0 * p.push_ramp_s);
-            t.push(Action {
-                arm: i,
-                start_s: r * p.push_start_fraction,
-                end_s: release,
-                kind: ActionKind::Reshape {
-                    floor_z: ch.z.min(reach_height + lift_by),
-                    floor_until_s: (join + p.push_ramp_s).min(release),
-                    press: Vector3::new(0.0, -side.y_sign() * p.press_offset_m, 0.0),
-                    press_from_s: r - 0.3,
-                    ramp_s: p.push_ramp_s,
-                },
-            });
-        }
-        let corr = run_crate(scenes.high, &session, &policy, t, ch)?;
-        rounds += 1;
-        reference = corr.seen.object_end;
-        policy = both(&corr.result.recording)?;
-        out.recording(
-            &format!("correction_{rounds}_reshape"),
-            &corr.result.recording,
-        );
-        if rounds == 1 {
-            out.series("correction_1", &corr.result.log);
-        }
-        // Check: where do the plates reach the crate now?
-        last = run_crate(scenes.high, &session, &policy, Teacher::idle(), ch)?;
-        (lift_by, reach_height) = match last.seen.reach_z {
-            [Some(l), Some(r)] => (ch.z - 0.5 * (l + r), 0.5 * (l + r)),
-            _ => (high.z - low.z, low.z),
-        };
-    }
+    let rounds = correct_until_success(
+        size.max_rounds,
+        policy,
+        &mut out,
+        |pol| run_crate(scenes.high, &session, pol, idle(), ch, criteria),
+        |pol, last| {
+            let mut behaviours: Vec<Box<dyn Correction>> = Vec::new();
+            // Plates that arrived low (or not at all): the person brings them up to the
+            // crate and presses them onto it.
+            let low = last.arrival_below_m.is_none_or(|b| b > p.low_arrival_m)
+                || last.arrived_s.iter().any(Option::is_none);
+            if low {
+                let mut keep = KeepAbove::default();
+                keep.ramp_s = p.keep_ramp_s;
+                behaviours.push(Box::new(keep));
+            }
+            if low || grasp_failed(last) {
+                let mut press = PressInward::new(p.press_force_n);
+                press.near_m = 0.15;
+                press.level = true;
+                behaviours.push(Box::new(press));
+            }
+            if behaviours.is_empty() {
+                return Ok(None);
+            }
+            let kinds = behaviours.iter().map(|b| b.name()).collect();
+            let t = Teacher::new(hand, Vec::new(), &mut rng);
+            let a = run_crate(scenes.high, &session, pol, (t, behaviours), ch, criteria)?;
+            Ok(Some((a, kinds)))
+        },
+    )?;
+    let reference = rounds.reference.as_ref().unwrap_or(&rounds.control).final_pos;
 
     CrateExecutions {
         study: "crate_sync",
         model: scenes.high,
         params: &session,
-        policy: &policy,
+        policy: &rounds.policy,
         nominal: high,
         jitter_m: config.scene.start_jitter_m,
+        criteria,
         reference,
-        radius_m: size.success_radius_m,
     }
     .run(&mut out, size)?;
     out.trial = TrialRecord {
-        trial,
-        object_dx_m: offset.x,
-        object_dy_m: offset.y,
-        correction_rounds: rounds,
-        uncorrected_error_m: Some(first_err),
-        uncorrected_success: Some(first_err < size.success_radius_m),
-        reference: reference.into(),
-        ..TrialRecord::default()
+        demo_check_error_m: Some(check.verdict.error_m),
+        ..TrialRecord::of_rounds(trial, offset, &rounds)
     };
     Ok(out)
 }
 
 /// The study's one-line description (its binary's `--help`).
-pub const ABOUT: &str = "Synchronous crate picking (paper §V-B, Fig. 8): one bimanual demonstration, coupled execution, then reshaping the start of the motion for a higher crate.";
+pub const ABOUT: &str = "Synchronous crate picking (paper §V-B, Fig. 8): one bimanual demonstration, coupled execution, the original policy on a higher crate (the negative control), then reshaping rounds while executions there fail.";
 
 /// How the study is presented.
 const PRESENTATION: Presentation = Presentation {
@@ -220,6 +204,7 @@ const PRESENTATION: Presentation = Presentation {
     figure_solid: "correction_1",
     paper_ref: "§V-B, Fig. 8",
     paper_error_m: PAPER_ERROR_M,
+    paper_note: "successful; two correction rounds in the first two trials, one in the last three (§V-B)",
 };
 
 /// The study: one unit per trial.
@@ -272,7 +257,13 @@ impl Study for CrateSync {
         outcomes: Vec<TrialOutcome>,
         dir: &Path,
     ) -> Result<StudySummary, StudyError> {
-        super::finish_trials(&PRESENTATION, config, outcomes, dir, |_| String::new())
+        super::finish_trials(&PRESENTATION, config, outcomes, dir, |outcomes| {
+            let worst = outcomes
+                .iter()
+                .filter_map(|o| o.trial.demo_check_error_m)
+                .fold(0.0f64, f64::max);
+            format!("; the demonstration on the table ends within {worst:.3} m of its target")
+        })
     }
 
     fn runs(

@@ -4,10 +4,12 @@
 //! with drag-to-restart). Each is a [`Study`](super::study::Study) whose unit is one trial.
 //!
 //! Protocol (paper §V: 5 trials, the final policy executed 5 times in each): per trial, its own
-//! teaching and corrections from a seed (teacher speed and tremor, object start pose ± 1 cm,
-//! our choice), then the executions of the final policy, each with the object put back by hand
-//! (± 1 cm). The metric is the final object position against the final correction round's
-//! (paper §V-A); an execution succeeds when the object ends within [`SUCCESS_RADIUS_M`] of it.
+//! teaching from a seed (teacher speed and tremor, object start pose ± 1 cm, our choice); the
+//! uncorrected policy (the negative control); correction rounds only while an execution fails
+//! as a person judges it ([`rounds`]); then the executions of the final policy, each with the
+//! object put back by hand. An execution succeeds when the object ends upright within
+//! [`SUCCESS_RADIUS_M`] of the task's target and nothing else failed; the paper's metric (the
+//! final object position against the final correction round's, §V-A) is reported beside it.
 
 pub mod crate_async;
 pub mod crate_sync;
@@ -15,6 +17,7 @@ pub mod crate_task;
 pub mod handover;
 pub mod objects;
 pub mod report;
+pub mod rounds;
 pub mod teaching;
 
 use std::path::Path;
@@ -176,8 +179,11 @@ pub struct BoxScene {
     pub box_friction: f64,
     /// The box starts within ± this of its spot on x and y, m (1 cm).
     pub start_jitter_m: f64,
-    /// Between executions the experimenter puts it back within ± this, m.
+    /// The experimenter puts the box down for each execution within ± this of its spot, m
+    /// (2 cm: a person's hand).
     pub replace_jitter_m: f64,
+    /// ... turned within ± this about z, degrees (10°).
+    pub replace_yaw_deg: f64,
 }
 
 impl Default for BoxScene {
@@ -186,7 +192,8 @@ impl Default for BoxScene {
             box_mass_kg: 0.1,
             box_friction: 1.0,
             start_jitter_m: 0.01,
-            replace_jitter_m: 0.005,
+            replace_jitter_m: 0.02,
+            replace_yaw_deg: 10.0,
         }
     }
 }
@@ -222,6 +229,8 @@ pub struct Presentation {
     pub paper_ref: &'static str,
     /// The paper's final object error, mean and std, m.
     pub paper_error_m: (f64, f64),
+    /// What else the paper reports (successes, correction rounds).
+    pub paper_note: &'static str,
 }
 
 /// Writes a dual-arm study's files from its trials and returns its README row and figure,
@@ -250,10 +259,29 @@ pub fn finish_trials(
         rows: vec![ResultRow {
             what: p.name.to_owned(),
             ours: format!(
-                "{} of {} executions succeed, final error {:.4} ± {:.4} m, {:.1} correction rounds per trial{extra}",
-                h.successes, h.executions, h.error_mean_m, h.error_std_m, h.rounds_mean
+                "{} of {} executions succeed against the task's target ({} by the paper's \
+                 definition); final error {:.4} ± {:.4} m from the target, {:.4} ± {:.4} m from \
+                 the final correction round; correction rounds per trial {:.1} (min {}, max {}), \
+                 {} of {} trials capped; negative control succeeded in {} of {} trials{extra}",
+                h.successes,
+                h.executions,
+                h.successes_ref,
+                h.error_mean_m,
+                h.error_std_m,
+                h.error_ref_mean_m,
+                h.error_ref_std_m,
+                h.rounds_mean,
+                h.rounds_min,
+                h.rounds_max,
+                h.capped,
+                h.trials,
+                h.control_successes,
+                h.trials,
             ),
-            paper: format!("{} ± {} m", p.paper_error_m.0, p.paper_error_m.1),
+            paper: format!(
+                "{} ± {} m from the final correction round; {}",
+                p.paper_error_m.0, p.paper_error_m.1, p.paper_note
+            ),
         }],
         figures: vec![FigureLink {
             heading: format!("{} (paper {})", p.name, p.paper_ref),
@@ -279,22 +307,20 @@ pub fn trial_runs(name: &str, outcomes: &[TrialOutcome]) -> Vec<RunRow> {
                 label: name.to_owned(),
                 metrics: vec![
                     ("success", Metric::Flag(e.success)),
+                    ("success_ref", Metric::Flag(e.success_ref)),
                     ("error_m", Metric::from(e.error_m)),
+                    ("error_ref_m", Metric::from(e.error_ref_m)),
+                    ("tilt_deg", Metric::from(e.tilt_deg)),
                     ("max_slip_m", Metric::from(e.max_slip_m)),
-                    ("reach_gap_s", Metric::from(e.reach_gap_s)),
+                    ("arrival_gap_s", Metric::from(e.arrival_gap_s)),
                     ("duration_s", Metric::from(e.duration_s)),
                     (
                         "correction_rounds",
                         Metric::from(o.trial.correction_rounds as f64),
                     ),
-                    (
-                        "uncorrected_success",
-                        Metric::from(o.trial.uncorrected_success),
-                    ),
-                    (
-                        "uncorrected_error_m",
-                        Metric::from(o.trial.uncorrected_error_m),
-                    ),
+                    ("capped", Metric::Flag(o.trial.capped)),
+                    ("control_success", Metric::Flag(o.trial.control_success)),
+                    ("control_error_m", Metric::from(o.trial.control_error_m)),
                 ],
             })
         })

@@ -8,7 +8,8 @@ use std::path::Path;
 
 use nalgebra::Vector3;
 
-use super::crate_task::Observed;
+use super::rounds::Rounds;
+use crate::teacher::{failure_names, Verdict};
 use crate::execution::log::series_csv;
 use crate::execution::LogRow;
 use crate::experiment::plot::{Figure, FigureError, Layer, Panel, Rgb, BLUE, RED};
@@ -26,26 +27,69 @@ pub struct TrialRecord {
     pub object_dx_m: f64,
     /// See `object_dx_m`.
     pub object_dy_m: f64,
-    /// Correction rounds the teacher needed.
+    /// Correction rounds the teacher gave (an outcome: one per failed execution).
     pub correction_rounds: usize,
-    /// Of which synchronisation rounds (crate_async).
-    pub sync_rounds: Option<usize>,
-    /// Of which pressing rounds (crate_async).
-    pub press_rounds: Option<usize>,
-    /// The uncorrected execution: its final object error from the task's target, m.
-    pub uncorrected_error_m: Option<f64>,
-    /// Whether the uncorrected execution succeeded.
-    pub uncorrected_success: Option<bool>,
-    /// Right minus left time of reaching the object, before the corrections, s.
-    pub reach_gap_before_s: Option<f64>,
-    /// ... and after them, s.
-    pub reach_gap_after_s: Option<f64>,
-    /// The final correction round's final object position, world frame, m.
+    /// Per round, what failed before it (`+` between failures, `;` between rounds).
+    pub round_triggers: String,
+    /// Per round, the behaviours the teacher used.
+    pub round_kinds: String,
+    /// Per round, what failed in the correction run itself (the object handled with the
+    /// teacher's help).
+    pub round_failures: String,
+    /// Whether the last execution before the trial's executions still failed (the round cap
+    /// reached, or no correction for what failed): a failed trial.
+    pub capped: bool,
+    /// The negative control (the uncorrected execution): did it succeed?
+    pub control_success: bool,
+    /// ... its final object error from the task's target, m.
+    pub control_error_m: f64,
+    /// ... what failed.
+    pub control_failures: String,
+    /// ... right minus left arrival time at the object, s.
+    pub control_arrival_gap_s: Option<f64>,
+    /// The last check execution's arrival gap, s.
+    pub arrival_gap_after_s: Option<f64>,
+    /// The final correction round's final object position (the paper's reference; the
+    /// uncorrected execution's when there was no round), world frame, m.
     pub reference: [f64; 3],
+    /// That reference's distance from the task's target, m.
+    pub reference_error_m: f64,
+    /// Its tilt from upright, degrees.
+    pub reference_tilt_deg: f64,
+    /// The demonstration executed in its own scene (crate_sync: the crate on the table):
+    /// final object error from that scene's target, m.
+    pub demo_check_error_m: Option<f64>,
     /// Smallest stiffness factor β while an arm was dragged back to the start.
     pub drag_beta_min: Option<f64>,
     /// How far the time belief jumped back when an arm was dragged to the start, s.
     pub drag_belief_jump_s: Option<f64>,
+}
+
+impl TrialRecord {
+    /// The record of trial `trial` (the object put down at `offset` from nominal for the
+    /// teaching) from its correction rounds.
+    pub fn of_rounds(trial: usize, offset: Vector3<f64>, r: &Rounds) -> TrialRecord {
+        let reference = r.reference.as_ref().unwrap_or(&r.control);
+        TrialRecord {
+            trial,
+            object_dx_m: offset.x,
+            object_dy_m: offset.y,
+            correction_rounds: r.rounds.len(),
+            round_triggers: r.triggers(),
+            round_kinds: r.kinds(),
+            round_failures: r.during(),
+            capped: r.capped,
+            control_success: r.control.success(),
+            control_error_m: r.control.error_m,
+            control_failures: failure_names(&r.control.failures),
+            control_arrival_gap_s: r.control.arrival_gap_s,
+            arrival_gap_after_s: r.last.arrival_gap_s,
+            reference: reference.final_pos.into(),
+            reference_error_m: reference.error_m,
+            reference_tilt_deg: reference.tilt_rad.to_degrees(),
+            ..TrialRecord::default()
+        }
+    }
 }
 
 /// One row of executions.csv.
@@ -59,16 +103,28 @@ pub struct ExecutionRecord {
     pub object_dx_m: f64,
     /// See `object_dx_m`.
     pub object_dy_m: f64,
+    /// Turn of the object about z from its nominal pose, degrees.
+    pub object_yaw_deg: f64,
     /// Final object position, world frame, m.
     pub final_pos: [f64; 3],
-    /// Distance of the final object position from the trial's reference, m.
+    /// Distance of the final object position from the task's target, m.
     pub error_m: f64,
-    /// Whether it ended within the success radius.
+    /// ... from the trial's reference (the final correction round's, the paper's), m.
+    pub error_ref_m: f64,
+    /// Success: within the radius of the target, upright, nothing else failed.
     pub success: bool,
-    /// Right minus left time of reaching the object, s.
-    pub reach_gap_s: Option<f64>,
+    /// The paper's definition: within the radius of the reference and upright.
+    pub success_ref: bool,
+    /// Final tilt from upright, degrees.
+    pub tilt_deg: f64,
+    /// What failed (`+` between failures).
+    pub failures: String,
+    /// Right minus left arrival time at the object, s.
+    pub arrival_gap_s: Option<f64>,
     /// Largest slip of the object in the grasp, m.
     pub max_slip_m: f64,
+    /// Highest lift of the object, m.
+    pub max_lift_m: f64,
     /// The execution's duration, s.
     pub duration_s: f64,
 }
@@ -78,39 +134,51 @@ crate::csv_record!(ExecutionRecord as e {
     "execution" => e.execution,
     "object_dx_m" => e.object_dx_m,
     "object_dy_m" => e.object_dy_m,
+    "object_yaw_deg" => e.object_yaw_deg,
     "final_x_m" => e.final_pos[0],
     "final_y_m" => e.final_pos[1],
     "final_z_m" => e.final_pos[2],
     "error_m" => e.error_m,
+    "error_ref_m" => e.error_ref_m,
     "success" => e.success,
-    "reach_gap_s" => e.reach_gap_s,
+    "success_ref" => e.success_ref,
+    "tilt_deg" => e.tilt_deg,
+    "failures" => e.failures.as_str(),
+    "arrival_gap_s" => e.arrival_gap_s,
     "max_slip_m" => e.max_slip_m,
+    "max_lift_m" => e.max_lift_m,
     "duration_s" => e.duration_s,
 });
 
 impl ExecutionRecord {
-    /// The record of execution `execution` of trial `trial`, against `reference` with the
-    /// success radius `radius_m`.
+    /// The record of execution `execution` of trial `trial`, the object put down at
+    /// `offset` (m) and `yaw` (rad) from nominal, judged in `verdict`, measured also against
+    /// `reference` with the verdict's radius and tilt limit.
     pub fn new(
         (trial, execution): (usize, usize),
-        offset: Vector3<f64>,
-        seen: &Observed,
+        (offset, yaw): (Vector3<f64>, f64),
+        verdict: &Verdict,
         reference: [f64; 3],
-        radius_m: f64,
-        reach_gap_s: Option<f64>,
+        (radius_m, tilt_max_rad): (f64, f64),
     ) -> ExecutionRecord {
-        let error_m = (seen.object_end - Vector3::from(reference)).norm();
+        let error_ref_m = (verdict.final_pos - Vector3::from(reference)).norm();
         ExecutionRecord {
             trial,
             execution,
             object_dx_m: offset.x,
             object_dy_m: offset.y,
-            final_pos: seen.object_end.into(),
-            error_m,
-            success: error_m < radius_m,
-            reach_gap_s,
-            max_slip_m: seen.max_slip_m,
-            duration_s: seen.duration_s,
+            object_yaw_deg: yaw.to_degrees(),
+            final_pos: verdict.final_pos.into(),
+            error_m: verdict.error_m,
+            error_ref_m,
+            success: verdict.success(),
+            success_ref: verdict.near(&Vector3::from(reference), radius_m, tilt_max_rad),
+            tilt_deg: verdict.tilt_rad.to_degrees(),
+            failures: failure_names(&verdict.failures),
+            arrival_gap_s: verdict.arrival_gap_s,
+            max_slip_m: verdict.max_slip_m,
+            max_lift_m: verdict.max_lift_m,
+            duration_s: verdict.duration_s,
         }
     }
 }
@@ -189,34 +257,70 @@ crate::csv_record!(TrialRow<'_> as o {
     "object_dx_m" => o.0.trial.object_dx_m,
     "object_dy_m" => o.0.trial.object_dy_m,
     "correction_rounds" => o.0.trial.correction_rounds,
-    "sync_rounds" => o.0.trial.sync_rounds,
-    "press_rounds" => o.0.trial.press_rounds,
-    "uncorrected_error_m" => o.0.trial.uncorrected_error_m,
-    "uncorrected_success" => o.0.trial.uncorrected_success,
-    "reach_gap_before_s" => o.0.trial.reach_gap_before_s,
-    "reach_gap_after_s" => o.0.trial.reach_gap_after_s,
+    "round_triggers" => o.0.trial.round_triggers.as_str(),
+    "round_kinds" => o.0.trial.round_kinds.as_str(),
+    "round_failures" => o.0.trial.round_failures.as_str(),
+    "capped" => o.0.trial.capped,
+    "control_success" => o.0.trial.control_success,
+    "control_error_m" => o.0.trial.control_error_m,
+    "control_failures" => o.0.trial.control_failures.as_str(),
+    "control_arrival_gap_s" => o.0.trial.control_arrival_gap_s,
+    "arrival_gap_after_s" => o.0.trial.arrival_gap_after_s,
     "reference_x_m" => o.0.trial.reference[0],
     "reference_y_m" => o.0.trial.reference[1],
     "reference_z_m" => o.0.trial.reference[2],
+    "reference_error_m" => o.0.trial.reference_error_m,
+    "reference_tilt_deg" => o.0.trial.reference_tilt_deg,
+    "demo_check_error_m" => o.0.trial.demo_check_error_m,
     "drag_beta_min" => o.0.trial.drag_beta_min,
     "drag_belief_jump_s" => o.0.trial.drag_belief_jump_s,
     "executions" => o.0.executions.len(),
     "successes" => o.0.executions.iter().filter(|e| e.success).count(),
+    "successes_ref" => o.0.executions.iter().filter(|e| e.success_ref).count(),
+});
+
+/// One row of rounds.csv: how many trials needed this many correction rounds.
+struct RoundsRow {
+    rounds: usize,
+    trials: usize,
+    capped: usize,
+}
+
+crate::csv_record!(RoundsRow as r {
+    "correction_rounds" => r.rounds,
+    "trials" => r.trials,
+    "of_which_capped" => r.capped,
 });
 
 /// The headline of a study over its trials.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Headline {
+    /// Trials run.
+    pub trials: usize,
     /// Executions run.
     pub executions: usize,
-    /// Executions that succeeded.
+    /// Executions that succeeded (against the task's target).
     pub successes: usize,
-    /// Final object error, mean and sample standard deviation, m.
+    /// ... by the paper's definition (against the final correction round).
+    pub successes_ref: usize,
+    /// Final object error from the target, mean and sample standard deviation, m.
     pub error_mean_m: f64,
     /// See `error_mean_m`.
     pub error_std_m: f64,
-    /// Mean correction rounds per trial.
+    /// Final object error from the reference, mean and std, m.
+    pub error_ref_mean_m: f64,
+    /// See `error_ref_mean_m`.
+    pub error_ref_std_m: f64,
+    /// Correction rounds per trial: mean, least, most.
     pub rounds_mean: f64,
+    /// See `rounds_mean`.
+    pub rounds_min: usize,
+    /// See `rounds_mean`.
+    pub rounds_max: usize,
+    /// Trials whose corrections never gave a succeeding execution.
+    pub capped: usize,
+    /// Trials whose negative control (the uncorrected execution) succeeded.
+    pub control_successes: usize,
 }
 
 /// One row of summary.csv: ours beside the paper's.
@@ -228,13 +332,21 @@ struct SummaryRow<'a> {
 
 crate::csv_record!(SummaryRow<'_> as r {
     "experiment" => r.name,
+    "trials" => r.headline.trials,
     "executions" => r.headline.executions,
     "successes" => r.headline.successes,
+    "successes_ref" => r.headline.successes_ref,
     "final_err_mean_m" => r.headline.error_mean_m,
     "final_err_std_m" => r.headline.error_std_m,
+    "final_err_ref_mean_m" => r.headline.error_ref_mean_m,
+    "final_err_ref_std_m" => r.headline.error_ref_std_m,
     "paper_mean_m" => r.paper.0,
     "paper_std_m" => r.paper.1,
     "correction_rounds_mean" => r.headline.rounds_mean,
+    "correction_rounds_min" => r.headline.rounds_min,
+    "correction_rounds_max" => r.headline.rounds_max,
+    "capped_trials" => r.headline.capped,
+    "control_successes" => r.headline.control_successes,
 });
 
 /// A whole study: its trials, the paper's numbers, the parameters.
@@ -257,18 +369,25 @@ impl ExperimentReport<'_> {
     pub fn headline(&self) -> Headline {
         let all = || self.outcomes.iter().flat_map(|o| &o.executions);
         let errs: Vec<f64> = all().map(|e| e.error_m).collect();
+        let refs: Vec<f64> = all().map(|e| e.error_ref_m).collect();
         let (m, s) = mean_std(&errs);
-        let rounds: Vec<f64> = self
-            .outcomes
-            .iter()
-            .map(|o| o.trial.correction_rounds as f64)
-            .collect();
+        let (mr, sr) = mean_std(&refs);
+        let trials = || self.outcomes.iter().map(|o| &o.trial);
+        let rounds: Vec<f64> = trials().map(|t| t.correction_rounds as f64).collect();
         Headline {
+            trials: self.outcomes.len(),
             executions: errs.len(),
             successes: all().filter(|e| e.success).count(),
+            successes_ref: all().filter(|e| e.success_ref).count(),
             error_mean_m: m,
             error_std_m: s,
+            error_ref_mean_m: mr,
+            error_ref_std_m: sr,
             rounds_mean: mean_std(&rounds).0,
+            rounds_min: trials().map(|t| t.correction_rounds).min().unwrap_or(0),
+            rounds_max: trials().map(|t| t.correction_rounds).max().unwrap_or(0),
+            capped: trials().filter(|t| t.capped).count(),
+            control_successes: trials().filter(|t| t.control_success).count(),
         }
     }
 
@@ -375,6 +494,18 @@ impl ExperimentReport<'_> {
             paper: self.paper,
         }];
         csv::write(&dir.join("summary.csv"), &summary)?;
+        let most = self.outcomes.iter().map(|o| o.trial.correction_rounds).max().unwrap_or(0);
+        let rounds: Vec<RoundsRow> = (0..=most)
+            .map(|k| {
+                let with = || self.outcomes.iter().filter(move |o| o.trial.correction_rounds == k);
+                RoundsRow {
+                    rounds: k,
+                    trials: with().count(),
+                    capped: with().filter(|o| o.trial.capped).count(),
+                }
+            })
+            .collect();
+        csv::write(&dir.join("rounds.csv"), &rounds)?;
         self.figure().write(dir, self.name)?;
         crate::io::write_manifest(dir, self.name, parameters)?;
         Ok(())

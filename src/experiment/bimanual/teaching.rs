@@ -132,8 +132,8 @@ pub fn teach(
     }
     // The recording stops when the demonstration ends; the session a moment later.
     session.teacher = teacher;
-    let result = session.run_with(|_, t| {
-        if t >= end + 0.3 {
+    let result = session.run_with(|obs, _, _| {
+        if obs.t_s >= end + 0.3 {
             Flow::Stop
         } else {
             Flow::Continue

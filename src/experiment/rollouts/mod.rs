@@ -72,6 +72,10 @@ pub struct Ggp2d {
     pub time_cost_cap: f64,
     /// Goal look-ahead, nodes (paper: 1).
     pub goal_lookahead: usize,
+    /// How the time belief moves: "goal_time" (the paper's) or "one_sample" (the authors'
+    /// code).
+    #[serde(default)]
+    pub belief_update: crate::policy::BeliefUpdate,
 }
 
 impl Default for Ggp2d {
@@ -84,6 +88,7 @@ impl Default for Ggp2d {
             time_cost_capped: g.time_cost_cap.is_some(),
             time_cost_cap: g.time_cost_cap.unwrap_or(2.0),
             goal_lookahead: g.lookahead,
+            belief_update: g.belief_update,
         }
     }
 }
@@ -100,6 +105,7 @@ impl Ggp2d {
             time_cost_cap: self.time_cost_capped.then_some(self.time_cost_cap),
             sigma_threshold: None,
             lookahead: self.goal_lookahead,
+            belief_update: self.belief_update,
         }
     }
 }

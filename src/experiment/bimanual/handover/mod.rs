@@ -1,12 +1,14 @@
 //! Object hand-over (paper §V-C, Fig. 9): the right arm picks the box and places it on the
 //! centre line; the left arm picks it there and places it in front of itself. Each arm is
-//! demonstrated alone, with the gripper. In the correction round the teacher holds the left
-//! arm at its start until the right arm has placed the box and moved away; the recording of
-//! both arms (the left one now waits) replaces the policy. Then the task is executed several
-//! times in one session: whenever both arms have finished, the experimenter puts the box back
-//! and the teacher drags both arms back to the start (the stiffness drops while they are
-//! dragged away from the demonstration; the time belief re-localises) and holds the left arm
-//! until the right one has placed the box.
+//! demonstrated alone, with the gripper. Executed together uncorrected (the negative control)
+//! the left arm reaches the centre line before the box. When an execution fails, the teacher
+//! holds the left arm at its start until they see the box put down on the centre line and the
+//! right hand clear of it ([`HoldUntilPlaced`]); the recording of both arms (the left one now
+//! waits) replaces the policy. Then the task is executed several times in one session,
+//! autonomously: whenever the robot has come to rest, the experimenter puts the box back by hand
+//! (± 2 cm, ± 10° about z) and the teacher drags both arms back to where they started (the
+//! stiffness drops while they are dragged away from the demonstration; the time belief
+//! re-localises).
 
 use nalgebra::{UnitQuaternion, Vector3};
 
@@ -16,9 +18,9 @@ mod repeat;
 
 use repeat::Repeat;
 
-use super::crate_task::{both, Observed};
 use super::objects::{jitter, place_free_body};
 use super::report::{ExecutionRecord, TrialOutcome, TrialRecord};
+use super::rounds::{attempt, correct_until_success};
 use super::teaching::{teach, teacher, Stroke};
 use super::{BoxScene, Presentation, TaskError, TrialConfig};
 use crate::execution::{Session, SessionParams};
@@ -27,7 +29,9 @@ use crate::mujoco::Model;
 use crate::policy::ArmDemo;
 use crate::rng::Rng;
 use crate::robot::{panda, Side};
-use crate::teacher::{Action, ActionKind, HandParams, Teacher, Waypoint};
+use crate::teacher::{
+    Correction, Criteria, Failure, HandParams, HoldUntilPlaced, Teacher, Waypoint,
+};
 
 /// The study's own parameters (the `task` section of its configuration).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -39,10 +43,9 @@ pub struct HandoverTask {
     pub drag_s: f64,
     /// How long the teacher keeps holding an arm at the start after dragging it there, s.
     pub drag_hold_s: f64,
-    /// After the right arm opens its gripper at the centre line, the left arm is released
-    /// this much later, s.
-    pub release_after_s: f64,
-    /// An execution that has not finished after this long is abandoned, s.
+    /// An execution has ended when the hands and the box have been at rest this long, s.
+    pub rest_s: f64,
+    /// An execution that has not ended after this long is abandoned, s.
     pub execution_timeout_s: f64,
 }
 
@@ -52,7 +55,7 @@ impl Default for HandoverTask {
             carry_z_m: 0.15,
             drag_s: 2.0,
             drag_hold_s: 1.0,
-            release_after_s: 1.0,
+            rest_s: 3.0,
             execution_timeout_s: 90.0,
         }
     }
@@ -80,15 +83,17 @@ pub struct HandoverParams {
     pub object_jitter_m: f64,
     /// Between executions the experimenter puts the box back within ± this, m.
     pub replace_jitter_m: f64,
+    /// ... turned within ± this about z, rad.
+    pub replace_yaw_rad: f64,
     /// Height of the hand above the table when carrying, m.
     pub carry_z: f64,
     /// The teacher drags an arm back to the start over this time, s.
     pub drag_s: f64,
     /// How long the teacher keeps holding an arm at the start after dragging it, s.
     pub drag_hold_s: f64,
-    /// The left arm is released this long after the right one opens its gripper, s.
-    pub release_after_s: f64,
-    /// An execution that has not finished after this long is abandoned, s.
+    /// An execution has ended when the hands and the box have been at rest this long, s.
+    pub rest_s: f64,
+    /// An execution that has not ended after this long is abandoned, s.
     pub execution_timeout_s: f64,
 }
 
@@ -100,10 +105,11 @@ impl HandoverParams {
             hand: c.teacher,
             object_jitter_m: c.scene.start_jitter_m,
             replace_jitter_m: c.scene.replace_jitter_m,
+            replace_yaw_rad: c.scene.replace_yaw_deg.to_radians(),
             carry_z: c.task.carry_z_m,
             drag_s: c.task.drag_s,
             drag_hold_s: c.task.drag_hold_s,
-            release_after_s: c.task.release_after_s,
+            rest_s: c.task.rest_s,
             execution_timeout_s: c.task.execution_timeout_s,
         }
     }
@@ -204,15 +210,6 @@ pub fn rest(side: Side) -> Vector3<f64> {
     ready(side) + Vector3::new(-0.1, side.y_sign() * 0.1, 0.1)
 }
 
-/// When the right arm's demonstration opens the gripper again after grasping (it has placed
-/// the box), s of demonstration time.
-fn reopen_time(demo: &ArmDemo) -> Option<f64> {
-    let g = demo.gripper.as_ref()?;
-    let closed = g.iter().position(|&w| w < 0.07)?;
-    let k = closed + g[closed..].iter().position(|&w| w >= 0.07)?;
-    Some(demo.times[k] - demo.times[0])
-}
-
 /// One trial: the two demonstrations, the correction round and the executions.
 pub fn run_trial(
     model: &Model,
@@ -253,63 +250,52 @@ pub fn run_trial(
         rec.arm(side).cloned().ok_or(TaskError::MissingArm { side })
     };
     let policy = [get(&rec_l, Side::Left)?, get(&rec_r, Side::Right)?];
-    let reopen = reopen_time(&policy[1]).ok_or(TaskError::NeverReleased { side: Side::Right })?;
 
-    // Correction: hold the left arm until the right one has placed the box.
-    let mut t = Teacher::new(p.hand, Vec::new(), &mut rng);
-    t.push(Action {
-        arm: 0,
-        start_s: 0.0,
-        end_s: reopen + p.release_after_s,
-        kind: ActionKind::Hold,
-    });
-    let mut s = Session::new(
-        model,
-        &Side::BOTH,
-        policy.iter().cloned().map(Some).collect(),
-        t,
-        session.clone(),
+    // Executed together: the negative control; then a correction round per failed execution.
+    let criteria = Criteria {
+        target: Vector3::new(spots.place.x, spots.place.y, spots.start.z),
+        radius_m: size.success_radius_m,
+        tilt_max_rad: size.success_tilt_deg.to_radians(),
+        lift_min_m: 0.5 * (p.carry_z - GRASP_Z),
+        slip_max_m: size.slip_max_m,
+        step_tolerance_s: None,
+        arrive_m: 0.01,
+    };
+    let run = |pol: &[ArmDemo; 2], t: Teacher, c: Vec<Box<dyn Correction>>| {
+        attempt(model, &session, pol, t, c, (start, 0.0), criteria)
+    };
+    let rounds = correct_until_success(
+        size.max_rounds,
+        policy,
+        &mut out,
+        |pol| run(pol, Teacher::idle(), Vec::new()),
+        |pol, last| {
+            if !last.failed(Failure::OffTarget) {
+                return Ok(None);
+            }
+            let hold = HoldUntilPlaced::new(0, spots.handover);
+            let kinds = vec![hold.name()];
+            let t = Teacher::new(p.hand, Vec::new(), &mut rng);
+            Ok(Some((run(pol, t, vec![Box::new(hold)])?, kinds)))
+        },
     )?;
-    place_free_body(&mut s, BOX_BODY.1, start)?;
-    let box_body = model.body(BOX_BODY.0)?;
-    let corr = s.run()?;
-    let reference = Vector3::from(s.plant().data.body_pos(box_body));
-    out.recording("correction_1_hold", &corr.recording);
-    let policy = both(&corr.recording)?;
-    let reopen = reopen_time(&policy[1]).unwrap_or(reopen);
-    // The teacher drags both arms back to their starts: a pose each demonstration passes
-    // only once (above the box is passed twice, before and after the grasp).
+    let reference = rounds.reference.as_ref().unwrap_or(&rounds.control).final_pos;
 
-    // Executions, repeated by dragging the arms back.
+    // Executions, repeated in one session by dragging the arms back.
     let mut session_exec = Session::new(
         model,
         &Side::BOTH,
-        policy.iter().cloned().map(Some).collect(),
+        rounds.policy.iter().cloned().map(Some).collect(),
         Teacher::new(p.hand, Vec::new(), &mut rng),
         session.clone(),
     )?;
-    place_free_body(&mut session_exec, BOX_BODY.1, start)?;
-    let starts = [0, 1].map(|i| {
-        session_exec
-            .policy(i)
-            .map(|pl| pl.start_pose_world().0)
-            .unwrap_or_default()
-    });
-    let mut state = Repeat {
-        execution: 0,
-        started_s: 0.0,
-        settle_from: None,
-        offsets: vec![Vector3::zeros()],
-        finals: Vec::new(),
-        windows: Vec::new(),
-        beta_min: f64::INFINITY,
-        dragging_until: None,
-        belief_before: None,
-        belief_jump: None,
-    };
-    let n = size.executions;
-    let result =
-        session_exec.run_with(|s, t| state.step(s, t, n, p, &mut rng, start, starts, reopen))?;
+    let mut put_back = Rng::for_unit(size.seed, "handover/put_back", trial as u64);
+    let first = repeat::put_down(&mut put_back, p);
+    session_exec.place_object(spots.start + first.0, first.1)?;
+    let mut state = Repeat::new(criteria, size.executions, p, spots.start, first);
+    let result = session_exec.run_with(|obs, teacher, world| {
+        state.step(obs, teacher, world, &mut put_back)
+    })?;
     out.series("executions", &result.log);
     let t0 = result.start_time;
     for (j, (a, b)) in state.windows.iter().enumerate() {
@@ -322,36 +308,26 @@ pub fn run_trial(
             .collect();
         out.execution_log(j, &part, size.time_series);
     }
-    for (j, fin) in state.finals.iter().enumerate() {
-        let seen = Observed {
-            object_end: *fin,
-            duration_s: state.windows.get(j).map_or(0.0, |w| w.1 - w.0),
-            ..Observed::at_rest(start)
-        };
+    for (j, v) in state.verdicts.iter().enumerate() {
         out.executions.push(ExecutionRecord::new(
             (trial, j),
             state.offsets[j],
-            &seen,
+            v,
             reference.into(),
-            size.success_radius_m,
-            None,
+            (criteria.radius_m, criteria.tilt_max_rad),
         ));
     }
+    let (beta_min, belief_jump) = repeat::drag_effects(&result, &state.drags);
     out.trial = TrialRecord {
-        trial,
-        object_dx_m: offset.x,
-        object_dy_m: offset.y,
-        correction_rounds: 1,
-        reference: reference.into(),
-        drag_beta_min: state.beta_min.is_finite().then_some(state.beta_min),
-        drag_belief_jump_s: state.belief_jump,
-        ..TrialRecord::default()
+        drag_beta_min: beta_min,
+        drag_belief_jump_s: belief_jump,
+        ..TrialRecord::of_rounds(trial, offset, &rounds)
     };
     Ok(out)
 }
 
 /// The study's one-line description (its binary's `--help`).
-pub const ABOUT: &str = "Object hand-over (paper §V-C, Fig. 9): each arm demonstrated alone with the gripper, the left arm held until the right has placed the box, and repetitions by dragging the arms back to the start.";
+pub const ABOUT: &str = "Object hand-over (paper §V-C, Fig. 9): each arm demonstrated alone with the gripper, the uncorrected execution (the negative control), the left arm held until the box is on the centre line while executions fail, and autonomous repetitions by dragging the arms back to the start.";
 
 /// How the study is presented.
 const PRESENTATION: Presentation = Presentation {
@@ -361,6 +337,7 @@ const PRESENTATION: Presentation = Presentation {
     figure_solid: "executions",
     paper_ref: "§V-C, Fig. 9",
     paper_error_m: PAPER_ERROR_M,
+    paper_note: "one correction: the left arm held until the box is on the centre line (§V-C)",
 };
 
 /// The study: one unit per trial.

@@ -1,109 +1,147 @@
-//! The hand-over's repeated executions in one session: whenever both arms have finished, the
-//! experimenter records where the box ended, puts it back, and the teacher drags both arms
-//! back to the start (holding the left one until the right arm has placed the box).
+//! The hand-over's repeated executions in one session, autonomous but for what the paper
+//! describes between them: when the robot has come to rest (both hands and the box still,
+//! nothing touching it, for `rest_s`), the person judges where the box ended, the experimenter
+//! puts it back by hand, and the teacher drags both arms back to where they stood at the start
+//! of the session (as seen then, not from the policy).
 
 use nalgebra::Vector3;
 
-use super::{HandoverParams, BOX_BODY};
-use crate::execution::{Flow, Session};
-use crate::experiment::bimanual::objects::{jitter, place_free_body};
+use super::HandoverParams;
+use crate::execution::{Flow, SessionResult, World};
+use crate::experiment::bimanual::objects::jitter;
 use crate::rng::Rng;
-use crate::teacher::{Action, ActionKind};
+use crate::teacher::{Action, ActionKind, Criteria, Observation, TaskJudge, Teacher, Verdict};
 
-/// The hook's state while the task is repeated.
-pub(super) struct Repeat {
-    pub(super) execution: usize,
-    pub(super) started_s: f64,
-    /// Both arms finished at this time; the box is recorded a moment later.
-    pub(super) settle_from: Option<f64>,
-    pub(super) offsets: Vec<Vector3<f64>>,
-    pub(super) finals: Vec<Vector3<f64>>,
-    /// Session time windows of the executions, s.
-    pub(super) windows: Vec<(f64, f64)>,
-    pub(super) beta_min: f64,
-    pub(super) dragging_until: Option<f64>,
-    pub(super) belief_before: Option<f64>,
-    pub(super) belief_jump: Option<f64>,
+/// Where the experimenter puts the box down: offset from its spot (m) and turn about z (rad).
+pub(super) fn put_down(rng: &mut Rng, p: &HandoverParams) -> (Vector3<f64>, f64) {
+    let off = jitter(rng, p.replace_jitter_m);
+    let yaw = rng.uniform_in(-p.replace_yaw_rad, p.replace_yaw_rad);
+    (off, yaw)
 }
 
-impl Repeat {
-    #[allow(clippy::too_many_arguments)]
+/// The hook's state while the task is repeated.
+pub(super) struct Repeat<'p> {
+    criteria: Criteria,
+    executions: usize,
+    p: &'p HandoverParams,
+    spot: Vector3<f64>,
+    judge: TaskJudge,
+    started_s: f64,
+    rest_since: Option<f64>,
+    /// Where the hands were when the session started (the drag targets).
+    starts: Option<[Vector3<f64>; 2]>,
+    /// Per execution: how the box was put down.
+    pub(super) offsets: Vec<(Vector3<f64>, f64)>,
+    /// Per execution: the person's judgement.
+    pub(super) verdicts: Vec<Verdict>,
+    /// Session time windows of the executions, s.
+    pub(super) windows: Vec<(f64, f64)>,
+    /// Session time windows of the drags back to the start, s.
+    pub(super) drags: Vec<(f64, f64)>,
+}
+
+impl<'p> Repeat<'p> {
+    /// `executions` executions judged by `criteria`, the box put back around `spot`; the
+    /// first was put down at `first`.
+    pub(super) fn new(
+        criteria: Criteria,
+        executions: usize,
+        p: &'p HandoverParams,
+        spot: Vector3<f64>,
+        first: (Vector3<f64>, f64),
+    ) -> Repeat<'p> {
+        Repeat {
+            criteria,
+            executions,
+            p,
+            spot,
+            judge: TaskJudge::new(criteria, 2),
+            started_s: 0.0,
+            rest_since: None,
+            starts: None,
+            offsets: vec![first],
+            verdicts: Vec::new(),
+            windows: Vec::new(),
+            drags: Vec::new(),
+        }
+    }
+
+    /// Called after every control step.
     pub(super) fn step(
         &mut self,
-        s: &mut Session,
-        t: f64,
-        n: usize,
-        p: &HandoverParams,
+        obs: &Observation,
+        teacher: &mut Teacher,
+        world: &mut World,
         rng: &mut Rng,
-        spot: Vector3<f64>,
-        starts: [Vector3<f64>; 2],
-        reopen: f64,
     ) -> Flow {
-        if let Some(until) = self.dragging_until {
-            for i in 0..2 {
-                if let Some(pl) = s.policy(i) {
-                    self.beta_min = self.beta_min.min(pl.last().beta);
-                }
-            }
-            if t >= until {
-                self.dragging_until = None;
-                if let (Some(b), Some(pl)) = (self.belief_before, s.policy(1)) {
-                    self.belief_jump.get_or_insert(b - pl.last().time_belief);
-                }
-            }
+        let t = obs.t_s;
+        let starts = *self
+            .starts
+            .get_or_insert([obs.hands[0].pos, obs.hands[1].pos]);
+        self.judge.observe(obs);
+        let dragging = teacher.end() > t;
+        let still = !dragging
+            && obs.hands_at_rest(0.01)
+            && obs.object.is_some_and(|o| o.vel.norm() < 0.01)
+            && !obs.touching.iter().any(|&c| c);
+        self.rest_since = if still {
+            Some(self.rest_since.unwrap_or(t))
+        } else {
+            None
+        };
+        let rested = self.rest_since.is_some_and(|s| t - s >= self.p.rest_s);
+        if !rested && t - self.started_s < self.p.execution_timeout_s {
+            return Flow::Continue;
         }
-        let done = s.finished(0) && s.finished(1) && s.teacher.end() <= t;
-        let timed_out = t - self.started_s > p.execution_timeout_s;
-        match self.settle_from {
-            None if done || timed_out => self.settle_from = Some(t),
-            Some(from) if t - from >= 0.5 => {
-                let data = &s.plant().data;
-                let pos = data
-                    .model()
-                    .body(BOX_BODY.0)
-                    .map(|b| Vector3::from(data.body_pos(b)))
-                    .unwrap_or_default();
-                self.finals.push(pos);
-                self.windows.push((self.started_s, t));
-                self.execution += 1;
-                self.settle_from = None;
-                if self.execution >= n {
-                    return Flow::Stop;
-                }
-                // Put the box back and drag the arms to the start.
-                let off = jitter(rng, p.replace_jitter_m);
-                self.offsets.push(off);
-                if place_free_body(s, BOX_BODY.1, spot + off).is_err() {
-                    return Flow::Stop;
-                }
-                let drag_end = t + p.drag_s + p.drag_hold_s;
-                self.belief_before = s.policy(1).map(|pl| pl.last().time_belief);
-                s.teacher.push(Action {
-                    arm: 1,
-                    start_s: t,
-                    end_s: drag_end,
-                    kind: ActionKind::DragTo {
-                        to: starts[1],
-                        travel_s: p.drag_s,
-                    },
-                });
-                // The left arm: dragged to its start and held there until the right one has
-                // placed the box (the right needs `reopen` from its start, less the part
-                // before it is above the box).
-                s.teacher.push(Action {
-                    arm: 0,
-                    start_s: t,
-                    end_s: drag_end + reopen + p.release_after_s,
-                    kind: ActionKind::DragTo {
-                        to: starts[0],
-                        travel_s: p.drag_s,
-                    },
-                });
-                self.dragging_until = Some(drag_end);
-                self.started_s = t;
-            }
-            _ => {}
+        self.verdicts.push(self.judge.verdict());
+        self.windows.push((self.started_s, t));
+        if self.verdicts.len() >= self.executions {
+            return Flow::Stop;
         }
+        // The box put back by hand, the arms dragged back to where they started.
+        let (off, yaw) = put_down(rng, self.p);
+        self.offsets.push((off, yaw));
+        world.place_object(self.spot + off, yaw);
+        let end = t + self.p.drag_s + self.p.drag_hold_s;
+        for (arm, to) in starts.into_iter().enumerate() {
+            teacher.push(Action {
+                arm,
+                start_s: t,
+                end_s: end,
+                kind: ActionKind::DragTo {
+                    to,
+                    travel_s: self.p.drag_s,
+                },
+            });
+        }
+        self.drags.push((t, end));
+        self.judge = TaskJudge::new(self.criteria, 2);
+        self.started_s = t;
+        self.rest_since = None;
         Flow::Continue
     }
+}
+
+/// The smallest stiffness factor β of either arm while it was dragged, and how far the right
+/// arm's time belief moved back over the first drag, s (from the session's policy records,
+/// after the run: the teacher never sees them).
+pub(super) fn drag_effects(
+    result: &SessionResult,
+    drags: &[(f64, f64)],
+) -> (Option<f64>, Option<f64>) {
+    let inside = |t: f64| drags.iter().any(|&(a, b)| t >= a && t <= b);
+    let beta_min = result
+        .betas
+        .iter()
+        .flatten()
+        .filter(|(t, _)| inside(*t))
+        .map(|&(_, b)| b)
+        .fold(None, |m: Option<f64>, b| Some(m.map_or(b, |m| m.min(b))));
+    let jump = drags.first().and_then(|&(a, b)| {
+        let beliefs = result.time_beliefs.get(1)?;
+        let before = beliefs.iter().rev().find(|(t, _)| *t <= a)?.1;
+        let after = beliefs.iter().find(|(t, _)| *t >= b)?.1;
+        Some(before - after)
+    });
+    (beta_min, jump)
 }

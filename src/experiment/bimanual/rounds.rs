@@ -1,0 +1,158 @@
+//! Executions judged as a person judges them, and correction rounds that happen because one
+//! failed: the current policy runs on its own; if the teacher sees it fail, they correct it in
+//! the next run (their behaviours chosen from what failed), and that run's recording of both
+//! arms becomes the policy; until an execution succeeds or the round cap is reached (a failed
+//! trial). The first, uncorrected execution is the study's negative control.
+
+use nalgebra::Vector3;
+
+use super::crate_task::both;
+use super::report::TrialOutcome;
+use super::TaskError;
+use crate::execution::{Flow, Session, SessionParams, SessionResult};
+use crate::mujoco::Model;
+use crate::policy::ArmDemo;
+use crate::robot::Side;
+use crate::teacher::{failure_names, Correction, Criteria, TaskJudge, Teacher, Verdict};
+
+/// One run of a policy, judged.
+pub struct Attempt {
+    /// The session's result.
+    pub result: SessionResult,
+    /// The person's judgement.
+    pub verdict: Verdict,
+}
+
+/// Where the experimenter puts the object before a run: position (world, m) and yaw (rad).
+pub type Placement = (Vector3<f64>, f64);
+
+/// How long the robot must stand still, with nobody's hand on it, for a person to call the run
+/// over, s.
+pub const REST_S: f64 = 3.0;
+
+/// Runs `policy` (left, right) in `model` with the object put at `placement`, the teacher's
+/// `corrections` acting on what they see, judged by `criteria`. The run ends when both policies
+/// have finished, at the session's time limit, or when the person sees the robot stand still
+/// for [`REST_S`] with their hands off it (a stalled execution).
+pub fn attempt(
+    model: &Model,
+    params: &SessionParams,
+    policy: &[ArmDemo; 2],
+    teacher: Teacher,
+    mut corrections: Vec<Box<dyn Correction>>,
+    placement: Placement,
+    criteria: Criteria,
+) -> Result<Attempt, TaskError> {
+    let [l, r] = policy.clone();
+    let mut session = Session::new(model, &Side::BOTH, vec![Some(l), Some(r)], teacher, params.clone())?;
+    session.place_object(placement.0, placement.1)?;
+    let mut judge = TaskJudge::new(criteria, 2);
+    let mut rest_since: Option<f64> = None;
+    let result = session.run_with(|obs, teacher, _| {
+        judge.observe(obs);
+        for c in &mut corrections {
+            c.step(obs, teacher);
+        }
+        let t = obs.t_s;
+        rest_since = if obs.hands_at_rest(0.005) && teacher.end() <= t {
+            Some(rest_since.unwrap_or(t))
+        } else {
+            None
+        };
+        if rest_since.is_some_and(|s| t - s >= REST_S) {
+            Flow::Stop
+        } else {
+            Flow::Default
+        }
+    })?;
+    Ok(Attempt {
+        result,
+        verdict: judge.verdict(),
+    })
+}
+
+/// What the correction rounds of a trial gave.
+pub struct Rounds {
+    /// The final policy, left and right.
+    pub policy: [ArmDemo; 2],
+    /// The negative control: the first, uncorrected execution.
+    pub control: Verdict,
+    /// Per round: the failures that caused it, the behaviours the teacher used, and what
+    /// failed in the correction run itself.
+    pub rounds: Vec<(String, String, String)>,
+    /// The last correction round's judgement (None: no round).
+    pub reference: Option<Verdict>,
+    /// The last check execution's judgement.
+    pub last: Verdict,
+    /// Whether the cap was reached with the policy still failing (or the teacher had no
+    /// correction for what failed).
+    pub capped: bool,
+}
+
+impl Rounds {
+    /// The rounds' behaviours, `;` between rounds.
+    pub fn kinds(&self) -> String {
+        self.rounds.iter().map(|(_, k, _)| k.as_str()).collect::<Vec<_>>().join(";")
+    }
+
+    /// What failed before each round, `;` between rounds.
+    pub fn triggers(&self) -> String {
+        self.rounds.iter().map(|(f, _, _)| f.as_str()).collect::<Vec<_>>().join(";")
+    }
+
+    /// What failed in each correction run itself, `;` between rounds.
+    pub fn during(&self) -> String {
+        self.rounds.iter().map(|(_, _, d)| d.as_str()).collect::<Vec<_>>().join(";")
+    }
+}
+
+/// Runs the correction rounds from `policy`: `execute` runs a policy on its own, `correct`
+/// runs a correction of it given the last execution's verdict (None: the teacher has nothing
+/// to offer for these failures). At most `max_rounds` rounds. The recordings of the rounds go
+/// into `out` (`correction_K_<behaviours>`), and the first round's log into its series.
+pub fn correct_until_success(
+    max_rounds: usize,
+    mut policy: [ArmDemo; 2],
+    out: &mut TrialOutcome,
+    mut execute: impl FnMut(&[ArmDemo; 2]) -> Result<Attempt, TaskError>,
+    mut correct: impl FnMut(
+        &[ArmDemo; 2],
+        &Verdict,
+    ) -> Result<Option<(Attempt, Vec<&'static str>)>, TaskError>,
+) -> Result<Rounds, TaskError> {
+    let first = execute(&policy)?;
+    out.series("uncorrected", &first.result.log);
+    let control = first.verdict;
+    let mut last = control.clone();
+    let mut rounds = Vec::new();
+    let mut reference = None;
+    let mut gave_up = false;
+    while !last.success() && rounds.len() < max_rounds {
+        let Some((corr, kinds)) = correct(&policy, &last)? else {
+            gave_up = true;
+            break;
+        };
+        let k = rounds.len() + 1;
+        let kinds = kinds.join("+");
+        policy = both(&corr.result.recording)?;
+        out.recording(&format!("correction_{k}_{kinds}"), &corr.result.recording);
+        if k == 1 {
+            out.series("correction_1", &corr.result.log);
+        }
+        rounds.push((
+            failure_names(&last.failures),
+            kinds,
+            failure_names(&corr.verdict.failures),
+        ));
+        reference = Some(corr.verdict);
+        last = execute(&policy)?.verdict;
+    }
+    Ok(Rounds {
+        policy,
+        control,
+        rounds,
+        reference,
+        capped: gave_up || !last.success(),
+        last,
+    })
+}
