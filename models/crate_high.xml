@@ -36,7 +36,7 @@
     <light pos="0.5 0 2.5" dir="0 0 -1" directional="true"/>
     <geom name="floor" type="plane" size="3 3 0.1" pos="0 0 -0.8" material="floor"/>
     <geom name="table" type="box" size="0.65 1.2 0.4" pos="0.35 0 -0.4" material="table"/>
-    <geom name="crate_support" type="box" size="0.06 0.14 0.06" pos="0.55 0 0.06" material="table"/>
+    <geom name="crate_support" type="box" size="0.06 0.14 0.125" pos="0.55 0 0.125" material="table"/>
     <site name="crate_place" class="marker" size="0.15 0.2 0.002" pos="0.25 0 0.14"/>
     <body name="left_link0" childclass="panda" pos="0 -0.625 0">
       <inertial pos="-0.041018 -0.00014 0.049974" mass="0.629769" fullinertia="0.00315 0.00388 0.004285 0.00000082904 0.00015 0.0000082299"/>
@@ -134,7 +134,7 @@
         </body>
       </body>
     </body>
-    <body name="crate" pos="0.55 0 0.26">
+    <body name="crate" pos="0.55 0 0.39">
       <freejoint name="crate_free"/>
       <geom name="crate_geom" type="box" size="0.15 0.2 0.14" mass="1.5" friction="1 0.005 0.0001" rgba="0.15 0.45 0.25 1"/>
       <site name="crate_center" class="marker"/>
@@ -162,6 +162,6 @@
     <motor name="right_motor7" joint="right_joint7" gear="1" ctrllimited="true" ctrlrange="-12 12"/>
   </actuator>
   <keyframe>
-    <key name="ready" qpos="0 -0.7853981633974483 0 -2.356194490192345 0 1.5707963267948966 0.7853981633974483 0 -0.7853981633974483 0 -2.356194490192345 0 1.5707963267948966 0.7853981633974483 0.55 0 0.26 1 0 0 0"/>
+    <key name="ready" qpos="0 -0.7853981633974483 0 -2.356194490192345 0 1.5707963267948966 0.7853981633974483 0 -0.7853981633974483 0 -2.356194490192345 0 1.5707963267948966 0.7853981633974483 0.55 0 0.39 1 0 0 0"/>
   </keyframe>
 </mujoco>
