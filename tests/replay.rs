@@ -93,10 +93,13 @@ fn a_run_replays_where_it_logged_and_renders_the_frames_asked_for() {
     // the right arm's tool centre point where trajectory.csv logged it. A logged pose is the
     // state the controller read at the start of the last control step, 1 ms before the row's
     // time, while the frame is the state at that time: so the logged pose is carried 1 ms
-    // forward at the velocity between this row and the next (50 ms later; what acceleration
-    // adds over that is below 1e-6 m at the arm's few m/s²). Tolerance: the log's rounding
-    // (0.05 mm, and 2 % of it through the extrapolation) plus what the qpos rounding (1e-6
-    // rad on 7 joints, levers under 1.2 m) can move the TCP, 0.01 mm.
+    // forward at the velocity between the rows before and after it (50 ms each way; the
+    // central difference is the velocity at the row to within jerk × (50 ms)² / 6, which over
+    // 1 ms is far below 1e-6 m, while the one-sided difference to the next row would be off by
+    // the acceleration × 25 ms, 2.5e-5 m per m/s² over 1 ms). Tolerance, per coordinate (the
+    // log rounds each coordinate on its own, so the distance could reach √3 times this): the
+    // log's rounding (0.05 mm, and 2 % of it through the extrapolation) plus what the qpos
+    // rounding (1e-6 rad on 7 joints, levers under 1.2 m) can move the TCP, 0.01 mm.
     let frames = read_qpos_csv(&run.join("qpos.csv"), &model).unwrap();
     let log = read_trajectory_csv(&run.join("trajectory.csv")).unwrap();
     let right: Vec<_> = log.iter().filter(|r| r.arm == Side::Right).collect();
@@ -114,14 +117,18 @@ fn a_run_replays_where_it_logged_and_renders_the_frames_asked_for() {
         data.qpos_mut().copy_from_slice(&f.qpos);
         data.forward().unwrap();
         let p = data.site_pos(ee);
-        let w = dt / (next.t_s - r.t_s);
+        let prev = if k > 0 { right[k - 1] } else { r };
+        let w = dt / (next.t_s - prev.t_s);
+        // Per coordinate: the log rounds each to 0.1 mm on its own.
         let d = (0..3)
-            .map(|i| (p[i] - (r.pos[i] + w * (next.pos[i] - r.pos[i]))).powi(2))
-            .sum::<f64>()
-            .sqrt();
+            .map(|i| (p[i] - (r.pos[i] + w * (next.pos[i] - prev.pos[i]))).abs())
+            .fold(0.0f64, f64::max);
         worst = worst.max(d);
     }
-    assert!(worst < 6e-5, "replayed TCP up to {worst} m from the log");
+    assert!(
+        worst < 6e-5,
+        "replayed TCP up to {worst} m from the log in a coordinate"
+    );
     // The arm moved, so the check above was not of a still scene.
     let travel = (0..3)
         .map(|k| (right[0].pos[k] - right.last().unwrap().pos[k]).powi(2))

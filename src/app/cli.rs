@@ -7,6 +7,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 use super::reproduce_cmd::ReproduceInputs;
+use super::run_cmd::{ConfigArgs, RunInputs};
 use super::session_cmd::{
     ActionArg, CorrectInputs, DemoArg, ExecuteInputs, SessionArgs, TeachInputs,
 };
@@ -65,8 +66,56 @@ pub enum Command {
         #[arg(long, value_parser = validate::shard)]
         shard: Option<Shard>,
     },
-    /// Join the fragments of shard folders into OUT and write every experiment's files, byte
-    /// for byte those of the full run.
+    /// Run one study with its whole configuration open: the paper's defaults (or --quick
+    /// sizes), then configuration files (--config: TOML, or the manifest.json of an earlier
+    /// run, which reruns it byte for byte), then --set KEY.PATH=VALUE overrides, later winning.
+    /// An unknown key or a value of the wrong type exits 2 naming the key, where it was given
+    /// and the nearest valid key. --print-config shows every key with its value. Writes
+    /// OUT (default results/STUDY) as a whole: the study's CSV, figures and manifest.json.
+    /// Studies: controller_checks, vector_fields, rollouts, crate_async, crate_sync, handover.
+    Run {
+        /// The study.
+        study: String,
+        /// Start from the reduced sizes of `simple reproduce --quick`.
+        #[arg(long)]
+        quick: bool,
+        /// Output folder [default: results/STUDY].
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Worker threads (results do not depend on it).
+        #[arg(long, default_value_t = default_jobs() as u64, value_parser = clap::value_parser!(u64).range(1..))]
+        jobs: u64,
+        /// --config, --set, --print-config.
+        #[command(flatten)]
+        config: ConfigArgs,
+    },
+    /// Run a study over a grid of configuration values × seeds as one deterministic batch
+    /// (the engine of `simple reproduce`: bytes independent of --jobs and of sharding,
+    /// --resume after a kill, --shard K/N with `simple merge`). The spec (TOML) names the
+    /// study, its seeds, a [base] configuration, [grid] axes (Cartesian product) and [zip]
+    /// axes (paired lists) over any configuration keys. Writes OUT/runs.csv (one row per
+    /// execution, rollout or check: variant, every swept key, seed, trial, metrics),
+    /// variants.csv (n, mean, sd and a 95 % Student-t interval per metric; rates with Wilson
+    /// intervals), a figure per headline metric, manifest.json (the spec and every run's
+    /// resolved configuration) and README.md. A bad spec exits 2 and writes nothing.
+    Sweep {
+        /// The spec file, e.g. experiments/sweeps/ablation_2d.toml.
+        spec: PathBuf,
+        /// Output folder [default: results/sweeps/<spec name>].
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Worker threads (results do not depend on it).
+        #[arg(long, default_value_t = default_jobs() as u64, value_parser = clap::value_parser!(u64).range(1..))]
+        jobs: u64,
+        /// Run only the units whose fragments are missing (after an interrupted run).
+        #[arg(long)]
+        resume: bool,
+        /// Run only shard K of N; join with `simple merge`.
+        #[arg(long, value_parser = validate::shard)]
+        shard: Option<Shard>,
+    },
+    /// Join the fragments of shard folders (of `simple reproduce` or of `simple sweep`) into
+    /// OUT and write every file, byte for byte those of the full run.
     Merge {
         /// Shard output folders.
         #[arg(required = true)]
@@ -131,8 +180,10 @@ pub enum Command {
         /// ARM=FILE, once per arm.
         #[arg(long = "demo", required = true)]
         demos: Vec<DemoArg>,
-        /// ARM:START:END:DX,DY,DZ — push the arm by this offset (m, world frame) relative to
-        /// its attractor between START and END (s of execution).
+        /// ARM:START:END:FX,FY,FZ — push the arm between START and END (s of execution) with
+        /// this force (N, world frame; at most the hand's 50 N), ramped in and out over up to
+        /// 0.5 s. Against the arm's 600 N/m, 18 N moves it about 3 cm; a much stronger steady
+        /// push runs away once σ lowers the stiffness (eq. 15).
         #[arg(long = "push")]
         pushes: Vec<ActionArg>,
         /// ARM:START:END — hold the arm still between START and END (s).
@@ -154,7 +205,7 @@ pub enum Command {
     /// Render a logged run into an MP4 (H.264 through Debian's ffmpeg) and/or PNG frames: the
     /// run's joint positions replayed in its scene from a named camera, with an overlay of the
     /// time, the phase and, per arm, the stiffness and σ as bars and the external force. RUN_DIR
-    /// is a `simple execute` output folder or a dual-arm study's trial_0/runs/<run> folder
+    /// is a `simple execute` output folder or a dual-arm study's `trial_0/runs/RUN` folder
     /// (trajectory.csv, qpos.csv and manifest.json, which names the scene). Renders headless
     /// (EGL); without ffmpeg it stops before rendering and names the package to install.
     Render(super::render_cmd::RenderArgs),
@@ -236,6 +287,37 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
             resume,
             shard,
         }),
+        Command::Run {
+            study,
+            quick,
+            out,
+            jobs,
+            config,
+        } => super::run_cmd::run(RunInputs {
+            study: super::run_cmd::find_study(&study)?,
+            plan: Plan {
+                quick,
+                seed: 0,
+                log_rate_hz: if quick { 10.0 } else { 50.0 },
+            },
+            layers: config.layers(&[])?,
+            out: out.unwrap_or_else(|| PathBuf::from("results").join(&study)),
+            jobs: jobs as usize,
+            print_config: config.print_config,
+        }),
+        Command::Sweep {
+            spec,
+            out,
+            jobs,
+            resume,
+            shard,
+        } => super::sweep_cmd::run(super::sweep_cmd::SweepInputs::new(
+            &spec,
+            out,
+            jobs as usize,
+            resume,
+            shard,
+        )?),
         Command::Merge { dirs, out } => super::reproduce_cmd::merge(&dirs, &out),
         Command::Studio(args) => super::studio::studio(args),
         Command::Render(args) => {

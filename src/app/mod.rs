@@ -8,9 +8,11 @@ pub mod cli;
 pub mod model_cmd;
 pub mod render_cmd;
 pub mod reproduce_cmd;
+pub mod run_cmd;
 pub mod session_args;
 pub mod session_cmd;
 pub mod studio;
+pub mod sweep_cmd;
 pub mod validate;
 
 use std::fmt;
@@ -57,12 +59,15 @@ impl From<ArgError> for CliError {
 }
 
 impl From<crate::mujoco::MjError> for CliError {
-    /// A model that does not load is bad input; a library of the wrong version or an engine
-    /// failure while running is the tool's.
+    /// A model that does not load, an unknown name or input MuJoCo cannot take (a path that
+    /// is not UTF-8) is bad input; a library of the wrong version or an engine failure while
+    /// running is the tool's.
     fn from(e: crate::mujoco::MjError) -> CliError {
         use crate::mujoco::MjError;
         match e {
-            MjError::Load { .. } | MjError::UnknownName { .. } => CliError::bad_input(e),
+            MjError::Load { .. } | MjError::UnknownName { .. } | MjError::InvalidInput(_) => {
+                CliError::bad_input(e)
+            }
             other => CliError::failure(other),
         }
     }
@@ -89,11 +94,11 @@ impl From<crate::policy::DemoError> for CliError {
 
 impl From<crate::experiment::engine::EngineError> for CliError {
     /// A folder of another plan, missing shards or an unwritable folder are the user's; a
-    /// study that fails to finish is the tool's.
+    /// study or unit that fails is the tool's.
     fn from(e: crate::experiment::engine::EngineError) -> CliError {
         use crate::experiment::engine::EngineError;
         match e {
-            EngineError::Finish { .. } => CliError::failure(e),
+            EngineError::Finish { .. } | EngineError::Unit { .. } => CliError::failure(e),
             other => CliError::bad_input(other),
         }
     }

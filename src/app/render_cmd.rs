@@ -2,7 +2,8 @@
 //! positions. A run folder is what `simple execute` writes, or one of a dual-arm study's
 //! `trial_0/runs/<run>/` folders: `trajectory.csv` (the overlay's phase, stiffness, σ and
 //! force), `qpos.csv` (the scene's joint positions at the log rate) and `manifest.json`
-//! (which names the scene: a generated preset, or the MJCF file).
+//! (which names the scene: the MJCF file, which a study's run folder holds as `scene.xml`, or
+//! a generated preset).
 
 use std::path::{Path, PathBuf};
 
@@ -18,7 +19,7 @@ use crate::scene::SceneParams;
 /// The flags of `simple render`, as parsed.
 #[derive(Args, Debug)]
 pub struct RenderArgs {
-    /// The run folder: written by `simple execute`, or a study's trial_0/runs/<run>.
+    /// The run folder: written by `simple execute`, or a study's `trial_0/runs/RUN`.
     pub run_dir: PathBuf,
     /// The MP4 to write (H.264 through Debian's ffmpeg).
     #[arg(long)]

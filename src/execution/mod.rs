@@ -17,4 +17,4 @@ pub use log::{LogRow, Phase};
 pub use params::{Flow, SessionError, SessionParams, SessionResult, GRASP_BELOW_M};
 pub use policy::{ArmPolicy, PolicyOut};
 pub use replay::{QposFrame, RunScene};
-pub use session::Session;
+pub use session::{Session, World};

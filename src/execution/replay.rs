@@ -262,7 +262,8 @@ impl QposTrack {
 }
 
 /// The scene a run was made in: a generated preset (`scene::SceneParams` by name, as the
-/// studies use) or a file (`simple execute`).
+/// studies' run folders named it before they kept their scene) or a file (`simple execute`,
+/// and the studies' `scene.xml`).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum RunScene {
@@ -288,9 +289,11 @@ pub fn write_run_files(
     crate::io::write_atomic(&dir.join("qpos.csv"), &qpos_csv(model, frames))
 }
 
-/// The scene named by a run folder's `manifest.json`: `parameters.scene_preset` (the
-/// studies' runs) or `parameters.scene` (a file, `simple execute`; relative paths are taken
-/// from the working directory, as given, and else from the run folder).
+/// The scene named by a run folder's `manifest.json` (its `config`, or `parameters` in a
+/// folder written before manifests had `config`): `scene_preset`, or `scene`, a file (the
+/// studies' runs keep theirs in the folder as `scene.xml`; `simple execute` names the file
+/// given on its command line). A relative path is taken from the run folder when the file is
+/// there, and else from the working directory, as given.
 pub fn read_run_scene(dir: &Path) -> Result<RunScene, ReplayError> {
     let path = dir.join("manifest.json");
     let text = std::fs::read_to_string(&path).map_err(|source| ReplayError::Io {
@@ -299,13 +302,17 @@ pub fn read_run_scene(dir: &Path) -> Result<RunScene, ReplayError> {
     })?;
     let json: serde_json::Value = serde_json::from_str(&text)
         .map_err(|e| ReplayError::format(&path, Some(e.line()), e.to_string()))?;
-    let params = &json["parameters"];
+    let params = if json["config"].is_object() {
+        &json["config"]
+    } else {
+        &json["parameters"]
+    };
     if let Some(name) = params["scene_preset"].as_str() {
         return Ok(RunScene::Preset(name.to_owned()));
     }
     if let Some(file) = params["scene"].as_str() {
         let p = PathBuf::from(file);
-        let p = if p.is_relative() && !p.exists() && dir.join(&p).exists() {
+        let p = if p.is_relative() && dir.join(&p).is_file() {
             dir.join(p)
         } else {
             p
@@ -315,7 +322,7 @@ pub fn read_run_scene(dir: &Path) -> Result<RunScene, ReplayError> {
     Err(ReplayError::format(
         &path,
         None,
-        "names no scene (parameters.scene_preset or parameters.scene): not a run folder of \
+        "names no scene (config.scene_preset or config.scene): not a run folder of \
          `simple execute` or of a study",
     ))
 }

@@ -5,6 +5,7 @@
 //! of replayed runs by [`movie`].
 
 pub mod bimanual;
+pub mod config;
 pub mod controller_checks;
 pub mod engine;
 pub mod fragments;
@@ -17,6 +18,7 @@ pub mod results_readme;
 pub mod rollouts;
 pub mod stats;
 pub mod study;
+pub mod sweep;
 pub mod vector_fields;
 
-pub use study::{BoundStudy, DynStudy, Plan, Study, StudyError, StudySummary};
+pub use study::{BoundStudy, DynStudy, Metric, Plan, RunRow, Study, StudyError, StudySummary};

@@ -2,7 +2,7 @@
 //! output instant, with an overlay of what the run was doing (time, phase, and per arm the
 //! stiffness and σ as bars and the external force), encoded through Debian's `ffmpeg` or
 //! written as PNG frames. `simple render` draws one run folder; the dual-arm studies draw the
-//! runs of their trial 0 in sequence (see [`crate::experiment::bimanual::VideoSpec`]).
+//! runs of their trial 0 in sequence (see [`crate::experiment::bimanual::VideoConfig`]).
 //!
 //! A run is replayed, not re-simulated: the frames are the scene's full `qpos` at the log rate
 //! ([`QposTrack`] interpolates between them), so a replay is exactly what was logged and costs

@@ -5,6 +5,7 @@ use std::path::Path;
 use std::ptr::NonNull;
 
 use super::error::{guarded, init, MjError, ObjKind};
+use super::mjcf_limits;
 use super::sys;
 
 /// Size of the buffer MuJoCo writes load errors into; its messages are one or two lines.
@@ -145,6 +146,11 @@ impl std::fmt::Debug for Model {
 impl Model {
     /// Loads and compiles an MJCF (or URDF) file. Included files and assets are resolved
     /// relative to it. On failure the error carries MuJoCo's message with the line number.
+    ///
+    /// Before MuJoCo sees it, the file (at most [`mjcf_limits::MAX_MODEL_BYTES`], UTF-8) and
+    /// its includes are scanned and refused ([`MjError::Load`]) if they declare more than the
+    /// caps of [`mjcf_limits`]: bodies, degrees of freedom, geoms, height-field and texture
+    /// sizes, asset file sizes and the allocation sizes of `<size>`.
     pub fn from_xml_file(path: impl AsRef<Path>) -> Result<Model, MjError> {
         init()?;
         let path = path.as_ref();
@@ -162,14 +168,42 @@ impl Model {
                 message: "no such file".to_owned(),
             });
         }
+        // What the model declares is checked before MuJoCo allocates it (mjcf_limits).
+        let refuse = |message: String| MjError::Load {
+            source_name: source_name.clone(),
+            message,
+        };
+        let text =
+            mjcf_limits::read_model_file(path, mjcf_limits::MAX_MODEL_BYTES).map_err(refuse)?;
+        let dir = path
+            .parent()
+            .filter(|d| !d.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        mjcf_limits::check(&text, dir).map_err(refuse)?;
         Self::load(&c_path, None, source_name)
     }
 
     /// Compiles a model from MJCF text. MuJoCo 2.2.2 has no string loader, so the text is put
     /// into a virtual file system under a fixed name and loaded from there; `<include>` and
-    /// asset files therefore cannot be resolved from disk.
+    /// asset files therefore cannot be resolved from disk. The text is checked against the
+    /// caps of [`mjcf_limits`] first, as in [`Model::from_xml_file`].
     pub fn from_xml_str(xml: &str) -> Result<Model, MjError> {
         init()?;
+        let refuse = |message: String| MjError::Load {
+            source_name: "<xml string>".to_owned(),
+            message,
+        };
+        if xml.is_empty() {
+            return Err(refuse("the XML text is empty".to_owned()));
+        }
+        if xml.len() as u64 > mjcf_limits::MAX_MODEL_BYTES {
+            return Err(refuse(format!(
+                "{} bytes, more than the {} a model may have",
+                xml.len(),
+                mjcf_limits::MAX_MODEL_BYTES
+            )));
+        }
+        mjcf_limits::check(xml, Path::new(".")).map_err(refuse)?;
         let vfs = Vfs::with_file(VFS_FILE_NAME, xml.as_bytes())?;
         let name = CString::new(VFS_FILE_NAME).expect("constant has no NUL");
         Self::load(&name, Some(&vfs), "<xml string>".to_owned())
@@ -274,6 +308,55 @@ impl Model {
     /// Size of the data stack, in mjtNum.
     pub fn nstack(&self) -> usize {
         self.raw().nstack as usize
+    }
+
+    /// Number of entries of the sparse joint-space mass matrix (`nM`), the length of
+    /// [`Data::mass_sparse`](super::Data::mass_sparse).
+    pub fn nm(&self) -> usize {
+        self.raw().nM as usize
+    }
+
+    /// The dof that `dof` hangs from in the kinematic tree (`dof_parentid`), or `None` for a
+    /// dof of a body attached to the world. MuJoCo numbers dofs depth-first, so the parent's
+    /// index is always the smaller. Panics if `dof` is not below nv (dof addresses come from
+    /// [`Model::joint_dof_adr`]).
+    pub fn dof_parent(&self, dof: usize) -> Option<usize> {
+        let parent = self.array(self.raw().dof_parentid, self.nv(), dof, 1)[0];
+        usize::try_from(parent).ok()
+    }
+
+    /// Where row `dof` of the sparse mass matrix starts (`dof_Madr`). Panics if `dof` is not
+    /// below nv.
+    pub fn dof_mass_adr(&self, dof: usize) -> usize {
+        self.array(self.raw().dof_Madr, self.nv(), dof, 1)[0] as usize
+    }
+
+    /// Where M\[i, j\] is kept in the sparse mass matrix
+    /// ([`Data::mass_sparse`](super::Data::mass_sparse)), or `None` if it is structurally zero
+    /// (neither dof is an ancestor of the other, so no body is moved by both) or an index is
+    /// not below nv. MuJoCo stores row i from `dof_Madr[i]` as M\[i, i\], M\[i, parent(i)\],
+    /// M\[i, parent(parent(i))\], … up the `dof_parentid` chain (the lower triangle along each
+    /// chain; M is symmetric), which is what `mj_fullM` copies into the dense matrix.
+    pub fn mass_sparse_index(&self, i: usize, j: usize) -> Option<usize> {
+        let nv = self.nv();
+        if i >= nv || j >= nv {
+            return None;
+        }
+        // The descendant has the larger index; walk from it towards the root.
+        let (row, col) = (i.max(j), i.min(j));
+        let mut dof = Some(row);
+        let mut offset = 0;
+        while let Some(k) = dof {
+            if k == col {
+                return Some(self.dof_mass_adr(row) + offset);
+            }
+            if k < col {
+                return None;
+            }
+            dof = self.dof_parent(k);
+            offset += 1;
+        }
+        None
     }
 
     /// Simulation time step, s.
@@ -522,6 +605,13 @@ impl Model {
         BodyId(self.array(self.raw().geom_bodyid, self.ngeom(), g, 1)[0] as usize)
     }
 
+    /// A geom's size parameters (`geom_size`): half-sizes for a box, m.
+    pub fn geom_size(&self, geom: GeomId) -> [f64; 3] {
+        let g = self.id_in(ObjKind::Geom, geom.0);
+        let v = self.array(self.raw().geom_size, 3 * self.ngeom(), 3 * g, 3);
+        [v[0], v[1], v[2]]
+    }
+
     /// A geom of this model by index, checked.
     pub fn geom_at(&self, index: usize) -> Result<GeomId, MjError> {
         self.check_id(ObjKind::Geom, index).map(|()| GeomId(index))
@@ -588,8 +678,12 @@ impl Vfs {
         let size = c_int::try_from(contents.len()).map_err(|_| {
             MjError::InvalidInput(format!("XML text of {} bytes is too large", contents.len()))
         })?;
+        // MuJoCo raises mju_error (not a status) for a size of 0, which must not unwind past
+        // `guarded`: the caller refuses empty text first, this catches what else it raises.
+        let raw_vfs = vfs.raw.as_mut();
         // SAFETY: the VFS is initialised; MuJoCo allocates `size` bytes for the file.
-        let status = unsafe { sys::mj_makeEmptyFileVFS(vfs.raw.as_mut(), c_name.as_ptr(), size) };
+        let status =
+            guarded(|| unsafe { sys::mj_makeEmptyFileVFS(raw_vfs, c_name.as_ptr(), size) })?;
         if status != 0 {
             return Err(MjError::InvalidInput(format!(
                 "cannot create the in-memory file (MuJoCo status {status})"

@@ -17,10 +17,13 @@ use super::kernel::Kernel;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum StateKind {
     /// Pose only: a reactive "feedback" policy.
+    #[serde(rename = "pose_only")]
     Pose,
     /// Time only: a "feed-forward" policy.
+    #[serde(rename = "time_only")]
     Time,
     /// Pose and time belief, with the product kernel (SIMPLe's choice).
+    #[serde(rename = "pose_time")]
     PoseTime,
 }
 
@@ -35,6 +38,35 @@ impl std::str::FromStr for StateKind {
                 what: "state",
                 name: other.to_owned(),
                 expected: "pose_only, time_only or pose_time",
+            }),
+        }
+    }
+}
+
+/// How the time belief moves after a query.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BeliefUpdate {
+    /// The paper's rule (§III-D): t_b ← the time of the selected goal, however far that is.
+    #[default]
+    GoalTime,
+    /// The authors' code (SIMPLe `ggp.py`): while σ is below its threshold the belief moves
+    /// by at most one sample per policy step towards the most correlated node; above it, it
+    /// jumps there. A held arm's belief then advances by at most a sample per step and only
+    /// as far as pose and time agree.
+    OneSample,
+}
+
+impl std::str::FromStr for BeliefUpdate {
+    type Err = super::kernel::UnknownChoice;
+    fn from_str(s: &str) -> Result<BeliefUpdate, Self::Err> {
+        match s {
+            "goal_time" => Ok(BeliefUpdate::GoalTime),
+            "one_sample" => Ok(BeliefUpdate::OneSample),
+            other => Err(super::kernel::UnknownChoice {
+                what: "belief update",
+                name: other.to_owned(),
+                expected: "goal_time or one_sample",
             }),
         }
     }
@@ -63,6 +95,22 @@ pub struct GgpParams {
     /// and loop (seen in coupled execution of the dual recording); with 3 or more a held arm's
     /// belief runs ahead as without a cap (tests/execution.rs).
     pub time_cost_cap: Option<f64>,
+    /// σ_th of eq. 15; None: σ at distance λ for the kernel (1 − e⁻¹ for the negative
+    /// exponential, paper §III; the authors' code uses 1 − e⁻²).
+    #[serde(default)]
+    pub sigma_threshold: Option<f64>,
+    /// Goal look-ahead, nodes: the label (the attractor) of node i is node i + this, capped at
+    /// the last. 1 is the paper's next sample (§III); the authors' code looks 3 ahead.
+    #[serde(default = "default_lookahead")]
+    pub lookahead: usize,
+    /// How the time belief moves (the paper's jump to the goal's time, or the authors' one
+    /// sample per step).
+    #[serde(default)]
+    pub belief_update: BeliefUpdate,
+}
+
+fn default_lookahead() -> usize {
+    1
 }
 
 impl Default for GgpParams {
@@ -74,6 +122,9 @@ impl Default for GgpParams {
             lambda_pose: 0.05,
             lambda_time: 0.05,
             time_cost_cap: Some(2.0),
+            sigma_threshold: None,
+            lookahead: 1,
+            belief_update: BeliefUpdate::GoalTime,
         }
     }
 }
@@ -208,16 +259,24 @@ impl<const D: usize> Ggp<D> {
         &self.times
     }
 
-    /// σ_th: σ at distance λ (eq. 15's threshold).
+    /// σ_th, eq. 15's threshold: as set, or σ at distance λ for the kernel.
     pub fn sigma_threshold(&self) -> f64 {
-        match self.params.state {
-            StateKind::Time => self.params.kernel_time.sigma_threshold(),
-            _ => self.params.kernel_pose.sigma_threshold(),
-        }
+        self.params
+            .sigma_threshold
+            .unwrap_or_else(|| match self.params.state {
+                StateKind::Time => self.params.kernel_time.sigma_threshold(),
+                _ => self.params.kernel_pose.sigma_threshold(),
+            })
     }
 
+    /// The label (goal) of a node: `lookahead` nodes on, at most the last.
     fn label(&self, node: usize) -> usize {
-        (node + 1).min(self.points.len() - 1)
+        (node + self.params.lookahead.max(1)).min(self.points.len() - 1)
+    }
+
+    /// Whether a selection's label is the last node (the demonstration's end).
+    pub fn at_end(&self, sel: &Selection) -> bool {
+        sel.label + 1 >= self.points.len()
     }
 
     fn selection(&self, node: usize, cost: f64) -> Selection {
@@ -385,10 +444,55 @@ impl<const D: usize> Ggp<D> {
     /// state (x, t_b), take its label as the goal, and move the time belief to the goal's
     /// time (t_b ← t of the selected label). The one place the time belief advances, for the
     /// robot's arm policies and the 2-D rollouts alike.
+    ///
+    /// With [`BeliefUpdate::OneSample`] (the authors' code) the belief instead moves one
+    /// sample towards the selected node while σ is below its threshold, and jumps to the
+    /// node's time when σ is above it.
     pub fn step(&self, x: &[f64; D], time_belief: &mut f64) -> Selection {
-        let sel = self.query(x, *time_belief);
-        *time_belief = self.label_time(&sel);
-        sel
+        match self.params.belief_update {
+            BeliefUpdate::GoalTime => {
+                let sel = self.query(x, *time_belief);
+                *time_belief = self.label_time(&sel);
+                sel
+            }
+            BeliefUpdate::OneSample => {
+                // The authors' kernel is centred `lookahead` samples after the belief μ; μ then
+                // moves one sample towards the most correlated node, or jumps there when σ is
+                // above its threshold.
+                let here = self.nearest_index(*time_belief);
+                let centre = (here + self.params.lookahead).min(self.times.len() - 1);
+                let sel = self.query(x, self.times[centre]);
+                let th = self
+                    .params
+                    .sigma_threshold
+                    .unwrap_or_else(|| self.params.kernel_pose.sigma_threshold());
+                let next = if sel.sigma > th {
+                    sel.node
+                } else {
+                    match sel.node.cmp(&here) {
+                        std::cmp::Ordering::Greater => here + 1,
+                        std::cmp::Ordering::Less => here - 1,
+                        std::cmp::Ordering::Equal => here,
+                    }
+                };
+                *time_belief = self.times[next];
+                sel
+            }
+        }
+    }
+
+    /// The node whose time is nearest to `t` (the earlier on a tie).
+    fn nearest_index(&self, t: f64) -> usize {
+        let k = self.times.partition_point(|&ti| ti < t);
+        if k == 0 {
+            0
+        } else if k >= self.times.len() {
+            self.times.len() - 1
+        } else if (self.times[k] - t) < (t - self.times[k - 1]) {
+            k
+        } else {
+            k - 1
+        }
     }
 
     /// The time of a selection's label: the new time belief (t_b ← time of the selected goal).

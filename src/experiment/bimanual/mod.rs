@@ -4,10 +4,19 @@
 //! with drag-to-restart). Each is a [`Study`](super::study::Study) whose unit is one trial.
 //!
 //! Protocol (paper §V: 5 trials, the final policy executed 5 times in each): per trial, its own
-//! teaching and corrections from a seed (teacher speed and tremor, object start pose ± 1 cm,
-//! our choice), then the executions of the final policy, each with the object put back by hand
-//! (± 1 cm). The metric is the final object position against the final correction round's
-//! (paper §V-A); an execution succeeds when the object ends within [`SUCCESS_RADIUS_M`] of it.
+//! teaching from a seed (teacher speed and tremor, object start pose ± 1 cm, our choice); the
+//! uncorrected policy (the negative control); correction rounds only while an execution fails
+//! as a person judges it ([`rounds`]); then the executions of the final policy, each with the
+//! object put back by hand. An execution succeeds when the object ends upright within
+//! [`SUCCESS_RADIUS_M`] of the task's target and nothing else failed; the paper's metric (the
+//! final object position against the final correction round's, §V-A) is reported beside it.
+//!
+//! Trial 0 also keeps the runs a person would want to watch (the uncorrected execution, the
+//! first correction round, the first execution of the final policy) with the scene's full
+//! `qpos` at every logged instant; [`finish_trials`] writes them as run folders for
+//! `simple render` and, as the `video` section asks ([`VideoConfig`]), renders them in
+//! sequence into the study's video. Keeping them draws nothing from any random stream, so the
+//! CSV results do not depend on the video.
 
 pub mod crate_async;
 pub mod crate_sync;
@@ -15,6 +24,7 @@ pub mod crate_task;
 pub mod handover;
 pub mod objects;
 pub mod report;
+pub mod rounds;
 pub mod teaching;
 
 use std::path::Path;
@@ -23,54 +33,13 @@ pub use report::{
     ExecutionRecord, ExperimentReport, Headline, ReplayRun, TrialOutcome, TrialRecord,
 };
 
-use super::study::{FigureLink, Plan, ResultRow, StudyError, StudySummary};
+use super::config::{self, ControllerConfig, ExecutionConfig, PolicyConfig, Protocol};
+use super::study::{FigureLink, Metric, Plan, ResultRow, RunRow, StudyError, StudySummary};
 use crate::execution::{SessionError, SessionParams};
 use crate::mujoco::{MjError, Model};
 use crate::robot::Side;
-
-/// Sizes, seed and logging of a run of one study (paper: 5 trials × 5 executions).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct RunSize {
-    /// Trials, each with its own teaching and corrections.
-    pub trials: usize,
-    /// Executions of each trial's final policy.
-    pub executions: usize,
-    /// Seed: trial k draws its teacher and object poses from (seed, k).
-    pub seed: u64,
-    /// Rate of the per-execution time series, Hz.
-    pub log_rate_hz: f64,
-}
-
-impl RunSize {
-    /// `base` with this run's log rate.
-    pub fn session(&self, base: &SessionParams) -> SessionParams {
-        SessionParams {
-            log_rate_hz: self.log_rate_hz,
-            ..base.clone()
-        }
-    }
-
-    /// The paper's sizes (5 × 5) or quick ones (1 × 2), with the plan's seed and log rate.
-    pub fn of_plan(plan: &Plan) -> RunSize {
-        RunSize {
-            trials: if plan.quick { 1 } else { 5 },
-            executions: if plan.quick { 2 } else { 5 },
-            seed: plan.seed,
-            log_rate_hz: plan.log_rate_hz,
-        }
-    }
-}
-
-impl Default for RunSize {
-    fn default() -> RunSize {
-        RunSize {
-            trials: 5,
-            executions: 5,
-            seed: 0,
-            log_rate_hz: 50.0,
-        }
-    }
-}
+use crate::scene::{CrateSpec, SceneParams};
+use crate::teacher::HandParams;
 
 /// Problems of a dual-arm task.
 #[derive(Debug, thiserror::Error)]
@@ -95,58 +64,115 @@ pub enum TaskError {
     },
 }
 
-/// The success radius around the reference object position, m: 5 cm, our choice (the paper
-/// states no radius, only that every placement was correct, §V-A).
+/// The success radius around the reference object position, m (5 cm, our choice: the
+/// paper reports the placements, not a radius): the default of `protocol.success_radius_m`.
 pub const SUCCESS_RADIUS_M: f64 = 0.05;
 
-/// The complete configuration of a dual-arm study: its sizes, the success radius, the video
-/// and the study's own parameters.
-#[derive(Debug, Clone, serde::Serialize)]
-pub struct TrialConfig<P> {
-    /// Trials, executions, seed, log rate.
-    pub size: RunSize,
-    /// An execution succeeds within this distance of the reference, m.
-    pub success_radius_m: f64,
-    /// The video of trial 0 written beside the figure (None: no video).
-    pub video: Option<VideoSpec>,
-    /// The study's parameters.
-    pub study: P,
+/// The complete configuration of a dual-arm study: the shared sections, the video and the
+/// study's own scene and task parameters.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrialConfig<T, S> {
+    /// Trials, executions, seed, success radius, logging.
+    pub protocol: Protocol,
+    /// Each arm's GGP.
+    pub policy: PolicyConfig,
+    /// The impedance controller and the coupling.
+    pub controller: ControllerConfig,
+    /// How sessions start and end.
+    pub execution: ExecutionConfig,
+    /// The simulated person's hand.
+    pub teacher: HandParams,
+    /// The scene: the object and what it rests on.
+    pub scene: S,
+    /// The study's own parameters.
+    pub task: T,
+    /// The video of trial 0 (a configuration without this section, such as the manifest of a
+    /// run from before videos, gets the full one).
+    #[serde(default)]
+    pub video: VideoConfig,
 }
 
-impl<P: Default> TrialConfig<P> {
-    /// The plan's sizes with the study's default parameters, and the plan's video.
-    pub fn of_plan(plan: &Plan) -> TrialConfig<P> {
+impl<T: Default, S: Default> TrialConfig<T, S> {
+    /// The paper's sizes (5 × 5) or quick ones (1 × 2), with the plan's seed and log rate,
+    /// and the sections' defaults.
+    pub fn of_plan(plan: &Plan) -> TrialConfig<T, S> {
         TrialConfig {
-            size: RunSize::of_plan(plan),
-            success_radius_m: SUCCESS_RADIUS_M,
-            video: Some(if plan.quick {
-                VideoSpec::QUICK
+            protocol: Protocol {
+                trials: if plan.quick { 1 } else { 5 },
+                executions: if plan.quick { 2 } else { 5 },
+                seed: plan.seed,
+                log_rate_hz: plan.log_rate_hz,
+                ..Protocol::default()
+            },
+            policy: PolicyConfig::default(),
+            controller: ControllerConfig::default(),
+            execution: ExecutionConfig::default(),
+            teacher: HandParams::default(),
+            scene: S::default(),
+            task: T::default(),
+            video: if plan.quick {
+                VideoConfig::quick()
             } else {
-                VideoSpec::FULL
-            }),
-            study: P::default(),
+                VideoConfig::full()
+            },
         }
     }
 }
 
-/// The video of a study's trial 0: its runs in sequence (the failing uncorrected execution,
-/// the correction rounds, the first execution of the final policy), replayed from the logged
-/// joint positions and rendered headless (EGL) without anti-aliasing or shadows, the fast
-/// settings of a software renderer; encoded with libx264 through ffmpeg.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-pub struct VideoSpec {
-    /// Frame size, pixels.
-    pub width: u32,
-    /// See `width`.
-    pub height: u32,
-    /// Frames per second.
+/// The video of a study's trial 0 (the `video` section): its kept runs in sequence, replayed
+/// from the logged joint positions and rendered headless (EGL) without anti-aliasing or
+/// shadows, the fast settings of a software renderer; encoded with libx264 through ffmpeg.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, try_from = "VideoFields")]
+pub struct VideoConfig {
+    /// Whether the study renders the video (false: trial 0's run folders only).
+    pub enabled: bool,
+    /// Frame width, pixels (even, for H.264 in yuv420p).
+    pub width_px: u32,
+    /// Frame height, pixels (even).
+    pub height_px: u32,
+    /// Frames per second (1–240).
     pub fps: u32,
-    /// Simulated seconds per second of video.
+    /// Simulated seconds per second of video (2: twice real time).
     pub speed: f64,
-    /// The camera, as `experiment::movie::camera` reads it.
-    pub camera: &'static str,
-    /// libx264's constant rate factor (higher: smaller and blurrier).
+    /// The camera: one of the scene's (`front`, `top`, `side`, `left`, `right`), `free` or
+    /// `free:LX,LY,LZ,DISTANCE,AZIMUTH,ELEVATION` (m and degrees, as
+    /// `experiment::movie::camera` reads it).
+    pub camera: String,
+    /// libx264's constant rate factor, 0–51 (higher: smaller and blurrier).
     pub crf: u8,
+}
+
+/// The `video` section as read, checked into a [`VideoConfig`].
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct VideoFields {
+    enabled: bool,
+    width_px: u32,
+    height_px: u32,
+    fps: u32,
+    speed: f64,
+    camera: String,
+    crf: u8,
+}
+
+impl TryFrom<VideoFields> for VideoConfig {
+    type Error = String;
+
+    fn try_from(f: VideoFields) -> Result<VideoConfig, String> {
+        let v = VideoConfig {
+            enabled: f.enabled,
+            width_px: f.width_px,
+            height_px: f.height_px,
+            fps: f.fps,
+            speed: f.speed,
+            camera: f.camera,
+            crf: f.crf,
+        };
+        v.check()?;
+        Ok(v)
+    }
 }
 
 /// The view of the videos: a free camera from the front, 30° above the table, looking at a point
@@ -155,43 +181,235 @@ pub struct VideoSpec {
 /// the 5 cm box of the hand-over only a few pixels wide at 640×360.
 pub const VIDEO_CAMERA: &str = "free:0.3,0,0.25,1.9,180,-30";
 
-impl VideoSpec {
+impl Default for VideoConfig {
+    fn default() -> VideoConfig {
+        VideoConfig::full()
+    }
+}
+
+impl VideoConfig {
     /// `simple reproduce`: 640×360 at 30 fps, twice real time.
-    pub const FULL: VideoSpec = VideoSpec {
-        width: 640,
-        height: 360,
-        fps: 30,
-        speed: 2.0,
-        camera: VIDEO_CAMERA,
-        crf: 18,
-    };
+    pub fn full() -> VideoConfig {
+        VideoConfig {
+            enabled: true,
+            width_px: 640,
+            height_px: 360,
+            fps: 30,
+            speed: 2.0,
+            camera: VIDEO_CAMERA.to_owned(),
+            crf: 18,
+        }
+    }
+
     /// `simple reproduce --quick`: a small, fast one (320×180 at 15 fps, four times real
     /// time), so that CI also renders and encodes a video.
-    pub const QUICK: VideoSpec = VideoSpec {
-        width: 320,
-        height: 180,
-        fps: 15,
-        speed: 4.0,
-        camera: VIDEO_CAMERA,
-        crf: 28,
-    };
+    pub fn quick() -> VideoConfig {
+        VideoConfig {
+            width_px: 320,
+            height_px: 180,
+            fps: 15,
+            speed: 4.0,
+            crf: 28,
+            ..VideoConfig::full()
+        }
+    }
+
+    /// The keys (`video.KEY=VALUE`) that select the full, quick or no video, for flags that
+    /// stand for them ("full", "quick", "none"); None for another name.
+    pub fn preset_keys(name: &str) -> Option<Vec<String>> {
+        let v = match name {
+            "full" => VideoConfig::full(),
+            "quick" => VideoConfig::quick(),
+            "none" => {
+                return Some(vec!["video.enabled=false".to_owned()]);
+            }
+            _ => return None,
+        };
+        Some(vec![
+            "video.enabled=true".to_owned(),
+            format!("video.width_px={}", v.width_px),
+            format!("video.height_px={}", v.height_px),
+            format!("video.fps={}", v.fps),
+            format!("video.speed={:?}", v.speed),
+            format!("video.crf={}", v.crf),
+        ])
+    }
+
+    /// Whether an encoder can take these settings and the camera is one the generated scenes
+    /// have (checked again against the scene when the study prepares it).
+    fn check(&self) -> Result<(), String> {
+        let (w, h) = (self.width_px, self.height_px);
+        if !(2..=3840).contains(&w) || !(2..=2160).contains(&h) || w % 2 == 1 || h % 2 == 1 {
+            return Err(format!(
+                "video: width_px × height_px must be even, at least 2 and at most 3840 × 2160 \
+                 (H.264 in yuv420p), not {w} × {h}"
+            ));
+        }
+        if !(1..=240).contains(&self.fps) {
+            return Err(format!("video: fps must be in 1–240, not {}", self.fps));
+        }
+        if !(self.speed.is_finite() && self.speed > 0.0) {
+            return Err(format!("video: speed must be positive, not {}", self.speed));
+        }
+        if self.crf > 51 {
+            return Err(format!("video: crf must be in libx264's 0–51, not {}", self.crf));
+        }
+        let named = crate::scene::cameras::names();
+        let camera_ok = match self.camera.strip_prefix("free:") {
+            Some(spec) => {
+                let v: Vec<f64> = spec
+                    .split(',')
+                    .map(|t| t.trim().parse::<f64>().unwrap_or(f64::NAN))
+                    .collect();
+                v.len() == 6 && v.iter().all(|x| x.is_finite()) && v[3] > 0.0
+            }
+            None => self.camera == "free" || named.contains(&self.camera.as_str()),
+        };
+        if !camera_ok {
+            return Err(format!(
+                "video: camera {:?} is none of {}, free or free:LX,LY,LZ,DISTANCE,AZIMUTH,\
+                 ELEVATION (six numbers, a positive distance)",
+                self.camera,
+                named.join(", ")
+            ));
+        }
+        Ok(())
+    }
+
+    /// Checks the camera against `model` (one of the study's scenes), if the video is on.
+    pub fn check_camera(&self, model: &Model) -> Result<(), StudyError> {
+        if self.enabled {
+            crate::experiment::movie::camera(model, &self.camera)?;
+        }
+        Ok(())
+    }
 
     fn settings(&self) -> crate::experiment::movie::MovieSettings {
         crate::experiment::movie::MovieSettings {
-            width: self.width,
-            height: self.height,
+            width: self.width_px,
+            height: self.height_px,
             fps: self.fps,
             speed: self.speed,
-            camera: self.camera.to_owned(),
+            camera: self.camera.clone(),
             crf: self.crf,
             samples: 0,
         }
     }
 }
 
+impl<T, S> TrialConfig<T, S> {
+    /// The session parameters, following body `object`.
+    pub fn session(&self, object: &str) -> SessionParams {
+        config::session_params(
+            &self.policy,
+            &self.controller,
+            &self.execution,
+            self.protocol.log_rate_hz,
+            Some(object),
+        )
+    }
+}
+
+/// The crate scenes (crate_async; crate_sync, whose corrections and executions have the crate
+/// on a support).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CrateScene {
+    /// The crate.
+    #[serde(rename = "crate")]
+    pub crate_box: CrateSpec,
+    /// Sliding friction of the plates' pads (1.5, our choice: a high-grip foam).
+    pub pad_friction: f64,
+    /// Time constant of the foam's contact, s (MuJoCo solref; 0.2, measured to compress by
+    /// about 3 cm under a 50 N squeeze, tests/crate_grasp.rs).
+    pub foam_time_constant_s: f64,
+    /// Height of the support the crate stands on in crate_sync's corrections and
+    /// executions, m (0.12, our choice).
+    pub support_height_m: f64,
+    /// The crate is put down within ± this of its nominal position on x and y, m (1 cm).
+    pub start_jitter_m: f64,
+}
+
+impl Default for CrateScene {
+    fn default() -> CrateScene {
+        let d = SceneParams::dual_panda();
+        CrateScene {
+            crate_box: CrateSpec::default(),
+            pad_friction: d.pad_friction,
+            foam_time_constant_s: d.foam_solref[0],
+            support_height_m: crate::scene::CRATE_SUPPORT_HEIGHT,
+            start_jitter_m: 0.01,
+        }
+    }
+}
+
+impl CrateScene {
+    /// The scene with the crate on the table.
+    pub fn low(&self) -> SceneParams {
+        self.soften(SceneParams::crate_scene_with(&self.crate_box))
+    }
+
+    /// The scene with the crate on its support.
+    pub fn high(&self) -> SceneParams {
+        self.soften(SceneParams::crate_high_with(
+            &self.crate_box,
+            self.support_height_m,
+        ))
+    }
+
+    fn soften(&self, mut p: SceneParams) -> SceneParams {
+        p.pad_friction = self.pad_friction;
+        p.foam_solref[0] = self.foam_time_constant_s;
+        p
+    }
+}
+
+/// The hand-over box.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoxScene {
+    /// Mass, kg (0.1).
+    pub box_mass_kg: f64,
+    /// Sliding friction (1.0).
+    pub box_friction: f64,
+    /// The box starts within ± this of its spot on x and y, m (1 cm).
+    pub start_jitter_m: f64,
+    /// The experimenter puts the box down for each execution within ± this of its spot, m
+    /// (2 cm: a person's hand).
+    pub replace_jitter_m: f64,
+    /// ... turned within ± this about z, degrees (10°).
+    pub replace_yaw_deg: f64,
+}
+
+impl Default for BoxScene {
+    fn default() -> BoxScene {
+        BoxScene {
+            box_mass_kg: 0.1,
+            box_friction: 1.0,
+            start_jitter_m: 0.01,
+            replace_jitter_m: 0.02,
+            replace_yaw_deg: 10.0,
+        }
+    }
+}
+
+impl BoxScene {
+    /// The hand-over scene with this box.
+    pub fn scene(&self) -> SceneParams {
+        let mut p = SceneParams::handover();
+        if let Some(b) = p.objects.first_mut() {
+            b.mass = self.box_mass_kg;
+            b.friction = self.box_friction;
+        }
+        p
+    }
+}
+
 /// The unit ids of a dual-arm study: one per trial.
-pub fn trial_units(size: &RunSize) -> Vec<String> {
-    (0..size.trials).map(|k| format!("trial-{k:02}")).collect()
+pub fn trial_units(protocol: &Protocol) -> Vec<String> {
+    (0..protocol.trials)
+        .map(|k| format!("trial-{k:02}"))
+        .collect()
 }
 
 /// A dual-arm study as the README and its figure present it.
@@ -206,16 +424,20 @@ pub struct Presentation {
     pub paper_ref: &'static str,
     /// The paper's final object error, mean and std, m.
     pub paper_error_m: (f64, f64),
+    /// What else the paper reports (successes, correction rounds).
+    pub paper_note: &'static str,
 }
 
 /// Writes a dual-arm study's files from its trials and returns its README row and figures,
 /// with `extra` appended to the row (study-specific findings): the CSV files and figure, then
-/// trial 0's runs (`trial_0/runs/NAME/`: trajectory.csv, qpos.csv, manifest.json, each a
-/// folder `simple render` takes) and, if the configuration asks for it, their video
-/// `NAME.mp4` with a still `NAME_video.png`.
-pub fn finish_trials<P: serde::Serialize>(
+/// trial 0's kept runs (`trial_0/runs/NAME/`: trajectory.csv, qpos.csv, the scene as
+/// scene.xml and manifest.json, each a folder `simple render` takes) and, if the `video`
+/// section asks for it, their video `NAME.mp4` with a still `NAME_video.png`. `scenes` are the
+/// study's scenes as configured, which the runs name.
+pub fn finish_trials<T: serde::Serialize, S: serde::Serialize>(
     p: &Presentation,
-    parameters: &TrialConfig<P>,
+    parameters: &TrialConfig<T, S>,
+    scenes: &[SceneParams],
     outcomes: Vec<TrialOutcome>,
     dir: &Path,
     extra: impl FnOnce(&[TrialOutcome]) -> String,
@@ -242,14 +464,15 @@ pub fn finish_trials<P: serde::Serialize>(
         alt: p.name.to_owned(),
         path: format!("{0}/{0}.png", p.name),
     }];
-    let models = replay_models(&replays)?;
+    let models = replay_models(&replays, scenes)?;
     write_replays(dir, p.name, &replays, &models)?;
-    if let (Some(spec), false) = (parameters.video, replays.is_empty()) {
-        let (video, still) = (format!("{}.mp4", p.name), format!("{}_video.png", p.name));
+    let video = &parameters.video;
+    if video.enabled && !replays.is_empty() {
+        let (file, still) = (format!("{}.mp4", p.name), format!("{}_video.png", p.name));
         let segments = replays
             .iter()
             .zip(&models)
-            .map(|(r, model)| crate::experiment::movie::Segment {
+            .map(|(r, (model, _))| crate::experiment::movie::Segment {
                 model,
                 track: crate::execution::replay::QposTrack::new(model, r.frames.clone()),
                 log: r.log.clone(),
@@ -257,22 +480,22 @@ pub fn finish_trials<P: serde::Serialize>(
             })
             .collect::<Vec<_>>();
         let outputs = crate::experiment::movie::Outputs {
-            video: Some(dir.join(&video)),
+            video: Some(dir.join(&file)),
             frames_dir: None,
             still: Some(dir.join(&still)),
         };
-        crate::experiment::movie::render_headless(&segments, &spec.settings(), &outputs)?;
+        crate::experiment::movie::render_headless(&segments, &video.settings(), &outputs)?;
         let shown: Vec<&str> = replays.iter().map(|r| r.title.as_str()).collect();
-        extra.push_str(&format!("; [video of trial 0]({0}/{video})", p.name));
+        extra.push_str(&format!("; [video of trial 0]({0}/{file})", p.name));
         figures.push(FigureLink {
             heading: format!(
-                "{} on video: trial 0, {} ([MP4]({}/{video}), {}×{}, {}× real time)",
+                "{} on video: trial 0, {} ([MP4]({}/{file}), {}×{}, {}× real time)",
                 p.name,
                 shown.join("; "),
                 p.name,
-                spec.width,
-                spec.height,
-                spec.speed
+                video.width_px,
+                video.height_px,
+                video.speed
             ),
             alt: format!("{}: a frame of the video", p.name),
             path: format!("{}/{still}", p.name),
@@ -282,47 +505,68 @@ pub fn finish_trials<P: serde::Serialize>(
         rows: vec![ResultRow {
             what: p.name.to_owned(),
             ours: format!(
-                "{} of {} executions succeed, final error {:.4} ± {:.4} m, {:.1} correction rounds per trial{extra}",
-                h.successes, h.executions, h.error_mean_m, h.error_std_m, h.rounds_mean
+                "{} of {} executions succeed against the task's target ({} by the paper's \
+                 definition); final error {:.4} ± {:.4} m from the target, {:.4} ± {:.4} m from \
+                 the final correction round; correction rounds per trial {:.1} (min {}, max {}), \
+                 {} of {} trials capped; negative control succeeded in {} of {} trials{extra}",
+                h.successes,
+                h.executions,
+                h.successes_ref,
+                h.error_mean_m,
+                h.error_std_m,
+                h.error_ref_mean_m,
+                h.error_ref_std_m,
+                h.rounds_mean,
+                h.rounds_min,
+                h.rounds_max,
+                h.capped,
+                h.trials,
+                h.control_successes,
+                h.trials,
             ),
-            paper: format!("{} ± {} m", p.paper_error_m.0, p.paper_error_m.1),
+            paper: format!(
+                "{} ± {} m from the final correction round; {}",
+                p.paper_error_m.0, p.paper_error_m.1, p.paper_note
+            ),
         }],
         figures,
     })
 }
 
-/// The compiled scene of each replayed run (presets compiled once each).
-fn replay_models(replays: &[ReplayRun]) -> Result<Vec<Model>, StudyError> {
-    let presets = crate::scene::SceneParams::all();
+/// The compiled scene of each kept run, with its MJCF: the study's scene of the name the run
+/// gives.
+fn replay_models(
+    replays: &[ReplayRun],
+    scenes: &[SceneParams],
+) -> Result<Vec<(Model, String)>, StudyError> {
     replays
         .iter()
         .map(|r| {
-            let params = presets
-                .iter()
-                .find(|p| p.name == r.scene)
-                .cloned()
-                .ok_or_else(|| {
-                    MjError::InvalidInput(format!("no scene preset named {:?}", r.scene))
-                })?;
-            compile(params)
+            let scene = scenes.iter().find(|s| s.name == r.scene).ok_or_else(|| {
+                MjError::InvalidInput(format!("the study has no scene named {:?}", r.scene))
+            })?;
+            let xml = scene.to_mjcf();
+            Ok((Model::from_xml_str(&xml)?, xml))
         })
         .collect()
 }
 
-/// Writes each replayed run into `dir/trial_0/runs/NAME/`: trajectory.csv, qpos.csv and a
-/// manifest naming the scene preset.
+/// Writes each kept run into `dir/trial_0/runs/NAME/`: trajectory.csv, qpos.csv, the scene it
+/// ran in (scene.xml, as configured) and a manifest naming it.
 fn write_replays(
     dir: &Path,
     study: &str,
     replays: &[ReplayRun],
-    models: &[Model],
+    models: &[(Model, String)],
 ) -> Result<(), StudyError> {
-    for (r, model) in replays.iter().zip(models) {
+    for (r, (model, xml)) in replays.iter().zip(models) {
         let run_dir = dir.join("trial_0").join("runs").join(&r.name);
         std::fs::create_dir_all(&run_dir).map_err(|e| crate::io::IoError::new(&run_dir, e))?;
         crate::execution::replay::write_run_files(&run_dir, model, &r.log, &r.frames)?;
+        crate::io::write_atomic(&run_dir.join(RUN_SCENE_FILE), xml.as_bytes())?;
         let parameters = serde_json::json!({
-            "scene_preset": r.scene,
+            "scene": RUN_SCENE_FILE,
+            "scene_name": r.scene,
             "trial": 0,
             "run": r.name,
             "title": r.title,
@@ -336,7 +580,44 @@ fn write_replays(
     Ok(())
 }
 
+/// The scene of a kept run, in its folder.
+pub const RUN_SCENE_FILE: &str = "scene.xml";
+
 /// The compiled scene of a study, built once per process.
-pub fn compile(scene: crate::scene::SceneParams) -> Result<Model, StudyError> {
+pub fn compile(scene: SceneParams) -> Result<Model, StudyError> {
     Ok(Model::from_xml_str(&scene.to_mjcf())?)
 }
+
+/// A dual-arm study's sweep rows: one per execution, with its trial's corrections.
+pub fn trial_runs(name: &str, outcomes: &[TrialOutcome]) -> Vec<RunRow> {
+    outcomes
+        .iter()
+        .flat_map(|o| {
+            o.executions.iter().map(move |e| RunRow {
+                trial: Some(e.trial),
+                item: Some(e.execution),
+                label: name.to_owned(),
+                metrics: vec![
+                    ("success", Metric::Flag(e.success)),
+                    ("success_ref", Metric::Flag(e.success_ref)),
+                    ("error_m", Metric::from(e.error_m)),
+                    ("error_ref_m", Metric::from(e.error_ref_m)),
+                    ("tilt_deg", Metric::from(e.tilt_deg)),
+                    ("max_slip_m", Metric::from(e.max_slip_m)),
+                    ("arrival_gap_s", Metric::from(e.arrival_gap_s)),
+                    ("duration_s", Metric::from(e.duration_s)),
+                    (
+                        "correction_rounds",
+                        Metric::from(o.trial.correction_rounds as f64),
+                    ),
+                    ("capped", Metric::Flag(o.trial.capped)),
+                    ("control_success", Metric::Flag(o.trial.control_success)),
+                    ("control_error_m", Metric::from(o.trial.control_error_m)),
+                ],
+            })
+        })
+        .collect()
+}
+
+/// The metrics a sweep of a dual-arm study plots first.
+pub const TRIAL_HEADLINE: &[&str] = &["success", "error_m", "correction_rounds"];
