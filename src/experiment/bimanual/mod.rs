@@ -140,7 +140,8 @@ pub struct VideoConfig {
     /// `free:LX,LY,LZ,DISTANCE,AZIMUTH,ELEVATION` (m and degrees, as
     /// `experiment::movie::camera` reads it).
     pub camera: String,
-    /// libx264's constant rate factor, 0–51 (higher: smaller and blurrier).
+    /// libx264's constant rate factor, 0–51 (higher: smaller and blurrier; 26 keeps the three
+    /// committed videos near 0.4 MB each, so that results/ stays under 20 MB).
     pub crf: u8,
 }
 
@@ -197,7 +198,7 @@ impl VideoConfig {
             fps: 30,
             speed: 2.0,
             camera: VIDEO_CAMERA.to_owned(),
-            crf: 18,
+            crf: 26,
         }
     }
 
