@@ -17,15 +17,7 @@ fn one_trial<S, T, Sc>(study: &S, executions: usize) -> TrialOutcome
 where
     S: Study<Config = TrialConfig<T, Sc>, Fragment = TrialOutcome>,
 {
-    let mut config = study.config(&Plan {
-        quick: false,
-        seed: 0,
-        log_rate_hz: 50.0,
-    });
-    config.protocol.trials = 1;
-    config.protocol.executions = executions;
-    let context = study.prepare(&config).unwrap();
-    study.run_unit(&context, &config, 0).unwrap()
+    trial_with(study, executions, None)
 }
 
 /// The task's place target of the crate studies: on the table at the place x (issue 15: success
@@ -35,11 +27,23 @@ fn crate_target() -> [f64; 3] {
 }
 
 fn dist(a: &[f64; 3], b: &[f64; 3]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt()
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).powi(2))
+        .sum::<f64>()
+        .sqrt()
 }
 
 /// Trial 0 with `max_rounds` correction rounds allowed.
 fn trial_with_rounds<S, T, Sc>(study: &S, executions: usize, max_rounds: usize) -> TrialOutcome
+where
+    S: Study<Config = TrialConfig<T, Sc>, Fragment = TrialOutcome>,
+{
+    trial_with(study, executions, Some(max_rounds))
+}
+
+/// Trial 0 with `executions` executions and, if given, `max_rounds` (else the default).
+fn trial_with<S, T, Sc>(study: &S, executions: usize, max_rounds: Option<usize>) -> TrialOutcome
 where
     S: Study<Config = TrialConfig<T, Sc>, Fragment = TrialOutcome>,
 {
@@ -50,7 +54,9 @@ where
     });
     config.protocol.trials = 1;
     config.protocol.executions = executions;
-    config.protocol.max_rounds = max_rounds;
+    if let Some(r) = max_rounds {
+        config.protocol.max_rounds = r;
+    }
     let context = study.prepare(&config).unwrap();
     study.run_unit(&context, &config, 0).unwrap()
 }
@@ -62,7 +68,13 @@ where
 fn assert_replays(o: &TrialOutcome) {
     let got: Vec<&str> = o.replays.iter().map(|r| r.name.as_str()).collect();
     let mut want = vec!["uncorrected".to_owned()];
-    if let Some(kinds) = o.trial.round_kinds.split(';').next().filter(|k| !k.is_empty()) {
+    if let Some(kinds) = o
+        .trial
+        .round_kinds
+        .split(';')
+        .next()
+        .filter(|k| !k.is_empty())
+    {
         want.push(format!("correction_1_{kinds}"));
     }
     want.push("execution_0".to_owned());
@@ -124,7 +136,10 @@ fn the_original_policy_fails_on_the_higher_crate_and_one_reshaping_round_fixes_i
     assert!(t.demo_check_error_m.unwrap() < bimanual::SUCCESS_RADIUS_M);
     // The negative control: the same policy with the crate on its 0.25 m support fails (its
     // plates pass below the crate).
-    assert!(!t.control_success, "the original policy picked the higher crate");
+    assert!(
+        !t.control_success,
+        "the original policy picked the higher crate"
+    );
     assert!(t.control_error_m > bimanual::SUCCESS_RADIUS_M);
     // Corrected because it failed; the reference (the end of the correction round) is on the
     // table at the target, upright: not wherever the correction happened to leave it.
@@ -140,7 +155,11 @@ fn the_original_policy_fails_on_the_higher_crate_and_one_reshaping_round_fixes_i
             "execution {}: {} m from the target ({})",
             e.execution, e.error_m, e.failures
         );
-        assert!((e.final_pos[2] - 0.14).abs() < 0.01, "crate at z {}", e.final_pos[2]);
+        assert!(
+            (e.final_pos[2] - 0.14).abs() < 0.01,
+            "crate at z {}",
+            e.final_pos[2]
+        );
     }
 }
 
@@ -154,7 +173,11 @@ fn without_its_correction_round_the_reshaped_task_fails() {
     assert!(o.executions.iter().all(|e| !e.success));
     let o = trial_with_rounds(&Handover, 1, 0);
     assert_eq!(o.trial.correction_rounds, 0);
-    assert!(o.executions.iter().all(|e| !e.success), "{:?}", o.executions);
+    assert!(
+        o.executions.iter().all(|e| !e.success),
+        "{:?}",
+        o.executions
+    );
 }
 
 #[test]

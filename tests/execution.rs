@@ -153,7 +153,10 @@ fn a_held_arm_waits_and_then_continues_with_either_belief_update() {
             advance < 0.3,
             "{update:?}: the time belief advanced {advance} s while held"
         );
-        assert!(finished, "{update:?}: the arm did not finish after the hold");
+        assert!(
+            finished,
+            "{update:?}: the arm did not finish after the hold"
+        );
     }
 }
 

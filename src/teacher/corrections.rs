@@ -73,7 +73,7 @@ impl Correction for HoldEarlyArm {
                 kind: ActionKind::Hold,
             });
         };
-        let d: Vec<f64> = obs.hands.iter().map(|h| surface_distance(&o, &h.pos)).collect();
+        let d = [0, 1].map(|i| surface_distance(&o, &obs.hands[i].pos));
         let both = d.iter().all(|&x| x < AT_OBJECT_M);
         let r = obs.hands[0].pos - obs.hands[1].pos;
         if both {
@@ -105,7 +105,8 @@ impl Correction for HoldEarlyArm {
             }
             Some((i, since)) => {
                 let caught_up = if self.arrived {
-                    self.pair.is_some_and(|r0| pair_drift(&r, &r0) < 0.25 * self.drift_m)
+                    self.pair
+                        .is_some_and(|r0| pair_drift(&r, &r0) < 0.25 * self.drift_m)
                 } else {
                     // As close, give or take what a person can tell apart.
                     d[1 - i] <= d[i] + 0.005
@@ -159,6 +160,16 @@ const LOST_S: f64 = 0.05;
 pub const AT_OBJECT_M: f64 = 0.015;
 
 impl PressInward {
+    /// Squeezes with `force_n` per hand once both are within `near_m` of the object and level
+    /// with its centre (a person sees the plates beside it).
+    pub fn beside(force_n: f64, near_m: f64) -> PressInward {
+        PressInward {
+            near_m,
+            level: true,
+            ..PressInward::new(force_n)
+        }
+    }
+
     /// Squeezes with `force_n` per hand.
     pub fn new(force_n: f64) -> PressInward {
         PressInward {
@@ -402,7 +413,10 @@ mod tests {
         c.step(&scene(1.0, -0.15, 0.25), &mut t);
         assert!(!t.touching(0, 1.0), "both far: nobody is held");
         c.step(&scene(2.0, -0.12, 0.2), &mut t);
-        assert!(t.touching(0, 2.0) && !t.touching(1, 2.0), "left 2 cm away, right 10 cm");
+        assert!(
+            t.touching(0, 2.0) && !t.touching(1, 2.0),
+            "left 2 cm away, right 10 cm"
+        );
         c.step(&scene(3.0, -0.12, 0.13), &mut t);
         assert!(t.touching(0, 3.0), "right 3 cm away, left 2 cm: still held");
         c.step(&scene(4.0, -0.12, 0.12), &mut t);
@@ -415,7 +429,10 @@ mod tests {
         let mut c = PressInward::new(40.0);
         let mut o = scene(1.0, -0.1, 0.15);
         c.step(&o, &mut t);
-        assert!(!t.touching(0, 1.0), "one plate 5 cm away: nobody is pressed");
+        assert!(
+            !t.touching(0, 1.0),
+            "one plate 5 cm away: nobody is pressed"
+        );
         o.hands[1].pos.y = 0.1;
         c.step(&o, &mut t);
         let (f, _) = t.wrench(0, &o);

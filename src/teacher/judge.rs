@@ -193,9 +193,16 @@ impl TaskJudge {
                 self.below[i] = Some(o.pos.z - h.pos.z);
             }
         }
-        let holding: Vec<usize> = (0..obs.hands.len()).filter(|&i| obs.touching[i]).collect();
-        if lift > LIFTED_M && !holding.is_empty() {
-            let hz = holding.iter().map(|&i| obs.hands[i].pos.z).sum::<f64>() / holding.len() as f64;
+        // The hands holding it: how many, and the sum of their heights (no allocation: this
+        // runs every control step).
+        let (holding, z_sum) = obs
+            .hands
+            .iter()
+            .zip(&obs.touching)
+            .filter(|(_, &t)| t)
+            .fold((0usize, 0.0), |(n, z), (h, _)| (n + 1, z + h.pos.z));
+        if lift > LIFTED_M && holding > 0 {
+            let hz = z_sum / holding as f64;
             let offset = o.pos.z - hz;
             match &self.grip {
                 Some((set, o0)) if *set == obs.touching => {
@@ -206,14 +213,14 @@ impl TaskJudge {
         } else if lift <= LIFTED_M {
             self.grip = None;
         }
-        if obs.hands.len() == 2 && holding.len() == 2 {
+        if obs.hands.len() == 2 && holding == 2 {
             let r = obs.hands[0].pos - obs.hands[1].pos;
             let r0 = *self.pair.get_or_insert(r);
             if lift > LIFTED_M {
                 self.max_drift = self.max_drift.max(pair_drift(&r, &r0));
             }
         }
-        if lift > LIFTED_M && holding.is_empty() && o.vel.z < -FALLING_M_PER_S {
+        if lift > LIFTED_M && holding == 0 && o.vel.z < -FALLING_M_PER_S {
             self.dropped = true;
         }
     }
@@ -315,21 +322,57 @@ mod tests {
     fn a_lift_and_place_together_succeeds_and_a_late_hand_is_out_of_step() {
         let y = |s: f64| Vector3::new(0.0, s * 0.1, 0.1);
         let mut j = TaskJudge::new(criteria(), 2);
-        j.observe(&seen(0.0, Vector3::new(0.0, 0.0, 0.1), [y(-3.0), y(3.0)], false));
-        j.observe(&seen(1.0, Vector3::new(0.0, 0.0, 0.1), [y(-1.0), y(1.0)], true));
+        j.observe(&seen(
+            0.0,
+            Vector3::new(0.0, 0.0, 0.1),
+            [y(-3.0), y(3.0)],
+            false,
+        ));
+        j.observe(&seen(
+            1.0,
+            Vector3::new(0.0, 0.0, 0.1),
+            [y(-1.0), y(1.0)],
+            true,
+        ));
         let up = Vector3::new(0.0, 0.0, 0.25);
-        j.observe(&seen(2.0, up, [up - Vector3::new(0.0, 0.1, 0.0), up + Vector3::new(0.0, 0.1, 0.0)], true));
-        j.observe(&seen(3.0, Vector3::new(0.5, 0.0, 0.11), [y(-3.0), y(3.0)], false));
+        j.observe(&seen(
+            2.0,
+            up,
+            [
+                up - Vector3::new(0.0, 0.1, 0.0),
+                up + Vector3::new(0.0, 0.1, 0.0),
+            ],
+            true,
+        ));
+        j.observe(&seen(
+            3.0,
+            Vector3::new(0.5, 0.0, 0.11),
+            [y(-3.0), y(3.0)],
+            false,
+        ));
         let v = j.verdict();
         assert!(v.success(), "{:?}", v.failures);
         assert_eq!(v.arrival_gap_s, Some(0.0));
 
         let mut j = TaskJudge::new(criteria(), 2);
-        j.observe(&seen(1.0, Vector3::new(0.0, 0.0, 0.1), [y(-1.0), y(3.0)], false));
-        j.observe(&seen(1.5, Vector3::new(0.0, 0.0, 0.1), [y(-1.0), y(1.0)], false));
+        j.observe(&seen(
+            1.0,
+            Vector3::new(0.0, 0.0, 0.1),
+            [y(-1.0), y(3.0)],
+            false,
+        ));
+        j.observe(&seen(
+            1.5,
+            Vector3::new(0.0, 0.0, 0.1),
+            [y(-1.0), y(1.0)],
+            false,
+        ));
         let v = j.verdict();
         assert_eq!(v.arrival_gap_s, Some(0.5));
-        assert_eq!(v.failures, vec![Failure::OutOfStep, Failure::NotLifted, Failure::OffTarget]);
+        assert_eq!(
+            v.failures,
+            vec![Failure::OutOfStep, Failure::NotLifted, Failure::OffTarget]
+        );
     }
 
     #[test]

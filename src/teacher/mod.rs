@@ -17,7 +17,7 @@ mod path;
 pub use corrections::{Correction, HoldEarlyArm, HoldUntilPlaced, KeepAbove, PressInward};
 pub use hand::HandParams;
 pub use judge::{failure_names, Criteria, Failure, TaskJudge, Verdict};
-pub use observation::{HandView, Observation, ObjectView};
+pub use observation::{HandView, ObjectView, Observation};
 pub use path::{min_jerk, TimedPath, Waypoint};
 
 use nalgebra::{UnitQuaternion, Vector3};
@@ -367,7 +367,10 @@ mod tests {
             arm: 1,
             start_s: 0.0,
             end_s: 10.0,
-            kind: ActionKind::KeepAbove { z: 0.3, ramp_s: 0.1 },
+            kind: ActionKind::KeepAbove {
+                z: 0.3,
+                ramp_s: 0.1,
+            },
         });
         let mut low = seen(5.0);
         low.hands[1].pos.z = 0.25;

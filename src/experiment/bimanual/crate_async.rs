@@ -169,7 +169,6 @@ pub fn run_trial(
     let left = demos.remove(0);
 
     // Executed together: the negative control; then a correction round per failed execution.
-    let idle = || (Teacher::idle(), Vec::new());
     let scene = config.scene.low().name;
     let rounds = correct_until_success(
         size.max_rounds,
@@ -179,8 +178,9 @@ pub fn run_trial(
             scene: &scene,
             uncorrected: "uncorrected, the arms taught separately",
         },
-        |pol| run_crate(model, &session, pol, idle(), c, criteria),
-        |pol, last| {
+        |pol, t, behaviours| run_crate(model, &session, pol, (t, behaviours), c, criteria),
+        || Teacher::new(hand, Vec::new(), &mut rng),
+        |last| {
             let mut behaviours: Vec<Box<dyn Correction>> = Vec::new();
             if last.failed(Failure::OutOfStep) {
                 let mut hold = HoldEarlyArm::default();
@@ -189,21 +189,19 @@ pub fn run_trial(
             }
             if grasp_failed(last) {
                 // Once both plates are beside the crate, the person presses them onto it.
-                let mut press = PressInward::new(p.press_force_n);
-                press.near_m = p.hold_near_m;
-                press.level = true;
-                behaviours.push(Box::new(press));
+                behaviours.push(Box::new(PressInward::beside(
+                    p.press_force_n,
+                    p.hold_near_m,
+                )));
             }
-            if behaviours.is_empty() {
-                return Ok(None);
-            }
-            let kinds = behaviours.iter().map(|b| b.name()).collect();
-            let t = Teacher::new(hand, Vec::new(), &mut rng);
-            let a = run_crate(model, &session, pol, (t, behaviours), c, criteria)?;
-            Ok(Some((a, kinds)))
+            behaviours
         },
     )?;
-    let reference = rounds.reference.as_ref().unwrap_or(&rounds.control).final_pos;
+    let reference = rounds
+        .reference
+        .as_ref()
+        .unwrap_or(&rounds.control)
+        .final_pos;
 
     // Executions of the final policy, the crate put back by hand each time.
     CrateExecutions {

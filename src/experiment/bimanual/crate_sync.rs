@@ -11,9 +11,7 @@
 use std::path::Path;
 
 use super::crate_async::{self, grasp_failed};
-use super::crate_task::{
-    crate_criteria, crate_target, run_crate, CrateExecutions, CRATE_BODY,
-};
+use super::crate_task::{crate_criteria, crate_target, run_crate, CrateExecutions, CRATE_BODY};
 use super::objects::{jitter, place_free_body};
 use super::report::{TrialOutcome, TrialRecord};
 use super::rounds::{correct_until_success, Replays};
@@ -32,7 +30,7 @@ pub struct SyncTask {
     /// In the bimanual demonstration the hands aim this far inside the crate's faces, m: each
     /// squeezes with the hand's force limit, which the foam records as a squeeze.
     pub demo_squeeze_m: f64,
-    /// How high the demonstration lifts the crate, m (0.25, our choice: above the centre of
+    /// How high the demonstration lifts the crate, m (0.30, our choice: above the centre of
     /// the crate on its support, so that a reshaped grasp there joins the original lift).
     pub demo_lift_m: f64,
     /// The teacher keeps the hands up when they arrived more than this below the crate's
@@ -137,8 +135,8 @@ pub fn run_trial(
     let policy = super::crate_task::both(&rec)?;
 
     // The demonstration executed where it was taught (the crate on the table).
-    let idle = || (Teacher::idle(), Vec::new());
-    let check = run_crate(scenes.low, &session, &policy, idle(), c, criteria)?;
+    let idle = (Teacher::idle(), Vec::new());
+    let check = run_crate(scenes.low, &session, &policy, idle, c, criteria)?;
 
     // The higher crate: the original policy (the negative control), then corrections.
     let ch = high + offset;
@@ -151,8 +149,9 @@ pub fn run_trial(
             scene: &scene,
             uncorrected: "uncorrected, the crate on its support",
         },
-        |pol| run_crate(scenes.high, &session, pol, idle(), ch, criteria),
-        |pol, last| {
+        |pol, t, behaviours| run_crate(scenes.high, &session, pol, (t, behaviours), ch, criteria),
+        || Teacher::new(hand, Vec::new(), &mut rng),
+        |last| {
             let mut behaviours: Vec<Box<dyn Correction>> = Vec::new();
             // Plates that arrived low (or not at all): the person brings them up to the
             // crate and presses them onto it.
@@ -164,21 +163,17 @@ pub fn run_trial(
                 behaviours.push(Box::new(keep));
             }
             if low || grasp_failed(last) {
-                let mut press = PressInward::new(p.press_force_n);
-                press.near_m = 0.15;
-                press.level = true;
-                behaviours.push(Box::new(press));
+                // Beside the crate: within 15 cm of its faces, level with its centre.
+                behaviours.push(Box::new(PressInward::beside(p.press_force_n, 0.15)));
             }
-            if behaviours.is_empty() {
-                return Ok(None);
-            }
-            let kinds = behaviours.iter().map(|b| b.name()).collect();
-            let t = Teacher::new(hand, Vec::new(), &mut rng);
-            let a = run_crate(scenes.high, &session, pol, (t, behaviours), ch, criteria)?;
-            Ok(Some((a, kinds)))
+            behaviours
         },
     )?;
-    let reference = rounds.reference.as_ref().unwrap_or(&rounds.control).final_pos;
+    let reference = rounds
+        .reference
+        .as_ref()
+        .unwrap_or(&rounds.control)
+        .final_pos;
 
     CrateExecutions {
         study: "crate_sync",
@@ -210,7 +205,8 @@ const PRESENTATION: Presentation = Presentation {
     figure_solid: "correction_1",
     paper_ref: "§V-B, Fig. 8",
     paper_error_m: PAPER_ERROR_M,
-    paper_note: "successful; two correction rounds in the first two trials, one in the last three (§V-B)",
+    paper_note:
+        "successful; two correction rounds in the first two trials, one in the last three (§V-B)",
 };
 
 /// The study: one unit per trial.

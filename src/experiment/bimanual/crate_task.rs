@@ -31,7 +31,11 @@ pub fn crate_target(height_m: f64) -> Vector3<f64> {
 
 /// How a person judges a crate execution against `target`: both plates needed together
 /// (within `step_tolerance_s`), the crate lifted at least half the task's lift.
-pub fn crate_criteria(target: Vector3<f64>, protocol: &Protocol, step_tolerance_s: f64) -> Criteria {
+pub fn crate_criteria(
+    target: Vector3<f64>,
+    protocol: &Protocol,
+    step_tolerance_s: f64,
+) -> Criteria {
     Criteria {
         target,
         radius_m: protocol.success_radius_m,
@@ -58,7 +62,15 @@ pub fn run_crate(
     crate_pos: Vector3<f64>,
     criteria: Criteria,
 ) -> Result<Attempt, TaskError> {
-    attempt(model, params, policy, teacher, corrections, (crate_pos, 0.0), criteria)
+    attempt(
+        model,
+        params,
+        policy,
+        teacher,
+        corrections,
+        (crate_pos, 0.0),
+        criteria,
+    )
 }
 
 /// The executions of a crate trial's final policy: for each, the crate put back by hand at
@@ -103,7 +115,12 @@ impl CrateExecutions<'_> {
             )?;
             out.execution_log(j, &r.result.log, size.time_series);
             if j == 0 {
-                out.replay("execution_0", "final policy, execution 0", self.scene, &r.result);
+                out.replay(
+                    "execution_0",
+                    "final policy, execution 0",
+                    self.scene,
+                    &r.result,
+                );
             }
             out.executions.push(ExecutionRecord::new(
                 (trial, j),

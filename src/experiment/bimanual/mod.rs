@@ -253,7 +253,10 @@ impl VideoConfig {
             return Err(format!("video: speed must be positive, not {}", self.speed));
         }
         if self.crf > 51 {
-            return Err(format!("video: crf must be in libx264's 0–51, not {}", self.crf));
+            return Err(format!(
+                "video: crf must be in libx264's 0–51, not {}",
+                self.crf
+            ));
         }
         let named = crate::scene::cameras::names();
         let camera_ok = match self.camera.strip_prefix("free:") {

@@ -9,7 +9,6 @@ use std::path::Path;
 use nalgebra::Vector3;
 
 use super::rounds::Rounds;
-use crate::teacher::{failure_names, Verdict};
 use crate::execution::log::series_csv;
 use crate::execution::{LogRow, QposFrame, SessionResult};
 use crate::experiment::plot::{Figure, FigureError, Layer, Panel, Rgb, BLUE, RED};
@@ -17,6 +16,7 @@ use crate::experiment::stats::mean_std;
 use crate::io::{csv, write_atomic, IoError};
 use crate::policy::Recording;
 use crate::robot::Side;
+use crate::teacher::{failure_names, Verdict};
 
 /// One row of trials.csv. Fields a study does not have stay empty.
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -558,10 +558,19 @@ impl ExperimentReport<'_> {
             paper: self.paper,
         }];
         csv::write(&dir.join("summary.csv"), &summary)?;
-        let most = self.outcomes.iter().map(|o| o.trial.correction_rounds).max().unwrap_or(0);
+        let most = self
+            .outcomes
+            .iter()
+            .map(|o| o.trial.correction_rounds)
+            .max()
+            .unwrap_or(0);
         let rounds: Vec<RoundsRow> = (0..=most)
             .map(|k| {
-                let with = || self.outcomes.iter().filter(move |o| o.trial.correction_rounds == k);
+                let with = || {
+                    self.outcomes
+                        .iter()
+                        .filter(move |o| o.trial.correction_rounds == k)
+                };
                 RoundsRow {
                     rounds: k,
                     trials: with().count(),

@@ -45,7 +45,13 @@ pub fn attempt(
     criteria: Criteria,
 ) -> Result<Attempt, TaskError> {
     let [l, r] = policy.clone();
-    let mut session = Session::new(model, &Side::BOTH, vec![Some(l), Some(r)], teacher, params.clone())?;
+    let mut session = Session::new(
+        model,
+        &Side::BOTH,
+        vec![Some(l), Some(r)],
+        teacher,
+        params.clone(),
+    )?;
     session.place_object(placement.0, placement.1)?;
     let mut judge = TaskJudge::new(criteria, 2);
     let mut rest_since: Option<f64> = None;
@@ -93,17 +99,22 @@ pub struct Rounds {
 impl Rounds {
     /// The rounds' behaviours, `;` between rounds.
     pub fn kinds(&self) -> String {
-        self.rounds.iter().map(|(_, k, _)| k.as_str()).collect::<Vec<_>>().join(";")
+        self.joined(|(_, k, _)| k)
     }
 
     /// What failed before each round, `;` between rounds.
     pub fn triggers(&self) -> String {
-        self.rounds.iter().map(|(f, _, _)| f.as_str()).collect::<Vec<_>>().join(";")
+        self.joined(|(f, _, _)| f)
     }
 
     /// What failed in each correction run itself, `;` between rounds.
     pub fn during(&self) -> String {
-        self.rounds.iter().map(|(_, _, d)| d.as_str()).collect::<Vec<_>>().join(";")
+        self.joined(|(_, _, d)| d)
+    }
+
+    fn joined(&self, field: fn(&(String, String, String)) -> &String) -> String {
+        let parts: Vec<&str> = self.rounds.iter().map(|r| field(r).as_str()).collect();
+        parts.join(";")
     }
 }
 
@@ -118,9 +129,10 @@ pub struct Replays<'a> {
     pub uncorrected: &'a str,
 }
 
-/// Runs the correction rounds from `policy`: `execute` runs a policy on its own, `correct`
-/// runs a correction of it given the last execution's verdict (None: the teacher has nothing
-/// to offer for these failures). At most `max_rounds` rounds. The recordings of the rounds go
+/// Runs the correction rounds from `policy`. `run` runs a policy with a teacher and their
+/// behaviours (idle and none: an autonomous execution); `teacher` makes the person of a
+/// correction round; `choose` is what they do about the last execution's failures (nothing:
+/// they have no correction for them, and the trial is capped). At most `max_rounds` rounds. The recordings of the rounds go
 /// into `out` (`correction_K_<behaviours>`), the first round's log into its series, and in
 /// trial 0 the uncorrected execution and the first round into its replays (`replays`).
 pub fn correct_until_success(
@@ -128,34 +140,46 @@ pub fn correct_until_success(
     mut policy: [ArmDemo; 2],
     out: &mut TrialOutcome,
     replays: Replays<'_>,
-    mut execute: impl FnMut(&[ArmDemo; 2]) -> Result<Attempt, TaskError>,
-    mut correct: impl FnMut(
-        &[ArmDemo; 2],
-        &Verdict,
-    ) -> Result<Option<(Attempt, Vec<&'static str>)>, TaskError>,
+    mut run: impl FnMut(&[ArmDemo; 2], Teacher, Vec<Box<dyn Correction>>) -> Result<Attempt, TaskError>,
+    mut teacher: impl FnMut() -> Teacher,
+    mut choose: impl FnMut(&Verdict) -> Vec<Box<dyn Correction>>,
 ) -> Result<Rounds, TaskError> {
-    let first = execute(&policy)?;
+    let first = run(&policy, Teacher::idle(), Vec::new())?;
     out.series("uncorrected", &first.result.log);
-    out.replay("uncorrected", replays.uncorrected, replays.scene, &first.result);
+    out.replay(
+        "uncorrected",
+        replays.uncorrected,
+        replays.scene,
+        &first.result,
+    );
     let control = first.verdict;
     let mut last = control.clone();
     let mut rounds = Vec::new();
     let mut reference = None;
     let mut gave_up = false;
     while !last.success() && rounds.len() < max_rounds {
-        let Some((corr, kinds)) = correct(&policy, &last)? else {
+        let behaviours = choose(&last);
+        if behaviours.is_empty() {
             gave_up = true;
             break;
-        };
+        }
+        let kinds = behaviours
+            .iter()
+            .map(|b| b.name())
+            .collect::<Vec<_>>()
+            .join("+");
+        let corr = run(&policy, teacher(), behaviours)?;
         let k = rounds.len() + 1;
-        let kinds = kinds.join("+");
         policy = both(&corr.result.recording)?;
         out.recording(&format!("correction_{k}_{kinds}"), &corr.result.recording);
         if k == 1 {
             out.series("correction_1", &corr.result.log);
             out.replay(
                 &format!("correction_1_{kinds}"),
-                &format!("correction 1: {}", kinds.replace('+', " + ").replace('_', " ")),
+                &format!(
+                    "correction 1: {}",
+                    kinds.replace('+', " + ").replace('_', " ")
+                ),
                 replays.scene,
                 &corr.result,
             );
@@ -166,7 +190,7 @@ pub fn correct_until_success(
             failure_names(&corr.verdict.failures),
         ));
         reference = Some(corr.verdict);
-        last = execute(&policy)?.verdict;
+        last = run(&policy, Teacher::idle(), Vec::new())?.verdict;
     }
     Ok(Rounds {
         policy,

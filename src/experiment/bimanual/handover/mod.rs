@@ -273,18 +273,21 @@ pub fn run_trial(
             scene: &scene,
             uncorrected: "uncorrected, the arms taught separately",
         },
-        |pol| run(pol, Teacher::idle(), Vec::new()),
-        |pol, last| {
-            if !last.failed(Failure::OffTarget) {
-                return Ok(None);
+        run,
+        || Teacher::new(p.hand, Vec::new(), &mut rng),
+        |last| {
+            let mut behaviours: Vec<Box<dyn Correction>> = Vec::new();
+            if last.failed(Failure::OffTarget) {
+                behaviours.push(Box::new(HoldUntilPlaced::new(0, spots.handover)));
             }
-            let hold = HoldUntilPlaced::new(0, spots.handover);
-            let kinds = vec![hold.name()];
-            let t = Teacher::new(p.hand, Vec::new(), &mut rng);
-            Ok(Some((run(pol, t, vec![Box::new(hold)])?, kinds)))
+            behaviours
         },
     )?;
-    let reference = rounds.reference.as_ref().unwrap_or(&rounds.control).final_pos;
+    let reference = rounds
+        .reference
+        .as_ref()
+        .unwrap_or(&rounds.control)
+        .final_pos;
 
     // Executions, repeated in one session by dragging the arms back.
     let mut session_exec = Session::new(
@@ -298,9 +301,8 @@ pub fn run_trial(
     let first = repeat::put_down(&mut put_back, p);
     session_exec.place_object(spots.start + first.0, first.1)?;
     let mut state = Repeat::new(criteria, size.executions, p, spots.start, first);
-    let result = session_exec.run_with(|obs, teacher, world| {
-        state.step(obs, teacher, world, &mut put_back)
-    })?;
+    let result = session_exec
+        .run_with(|obs, teacher, world| state.step(obs, teacher, world, &mut put_back))?;
     out.series("executions", &result.log);
     let t0 = result.start_time;
     // Trial 0's replay of execution 0: the session up to the end of its first window.
