@@ -20,7 +20,10 @@ use crate::robot::Side;
 /// SIMPLe (Safe Interactive Movement Primitives Learning) for dual-arm Panda robots, simulated
 /// in MuJoCo 2.2.2.
 ///
-/// Exit codes: 0 on success, 2 for bad input (arguments, files, models), 1 for other failures.
+/// Exit codes: 0 on success, 2 for bad input (arguments, files, models), 3 when a batch
+/// (`reproduce`, `sweep`) finished with some units failed (listed in OUT/failures.csv; the
+/// rest is written; `--resume` reruns only the failed ones), 130 when interrupted, 1 for
+/// other failures (a full disk among them).
 #[derive(Parser, Debug)]
 #[command(name = "simple", version, propagate_version = true)]
 pub struct Cli {

@@ -22,13 +22,18 @@ pub use validate::ArgError;
 
 /// Exit code for bad input: a malformed file, an unknown name, an invalid argument.
 pub const EXIT_BAD_INPUT: u8 = 2;
-/// Exit code for an internal failure (a bug or an unexpected engine error).
+/// Exit code for an internal failure (a bug or an unexpected engine error, a full disk).
 pub const EXIT_FAILURE: u8 = 1;
+/// Exit code for a batch that finished with some units failed (a diverging simulation, a
+/// task error): every other unit's results are written, `failures.csv` lists the failed
+/// ones, and `--resume` reruns only them.
+pub const EXIT_INCOMPLETE: u8 = 3;
 
 /// A failed command: the error to print (with its chain of causes) and the exit code.
 #[derive(Debug)]
 pub struct CliError {
-    /// 2 for bad input (arguments, files, models), 1 for a failure of the tool itself.
+    /// 2 for bad input (arguments, files, models), 1 for a failure of the tool itself, 3 for
+    /// a batch with failed units.
     pub code: u8,
     /// What went wrong.
     pub error: Box<dyn std::error::Error + Send + Sync>,
@@ -39,6 +44,14 @@ impl CliError {
     pub fn bad_input(error: impl Into<Box<dyn std::error::Error + Send + Sync>>) -> CliError {
         CliError {
             code: EXIT_BAD_INPUT,
+            error: error.into(),
+        }
+    }
+
+    /// A batch with failed units: exit code 3.
+    pub fn incomplete(error: impl Into<Box<dyn std::error::Error + Send + Sync>>) -> CliError {
+        CliError {
+            code: EXIT_INCOMPLETE,
             error: error.into(),
         }
     }
@@ -98,7 +111,9 @@ impl From<crate::experiment::engine::EngineError> for CliError {
     fn from(e: crate::experiment::engine::EngineError) -> CliError {
         use crate::experiment::engine::EngineError;
         match e {
-            EngineError::Finish { .. } | EngineError::Unit { .. } => CliError::failure(e),
+            EngineError::Finish { .. }
+            | EngineError::Unit { .. }
+            | EngineError::DiskFull { .. } => CliError::failure(e),
             other => CliError::bad_input(other),
         }
     }

@@ -16,7 +16,7 @@ pub const EXIT_INTERRUPTED: i32 = 130;
 /// exits with [`EXIT_INTERRUPTED`] at once, abandoning the units in progress; the fragments
 /// already written stay, for `--resume`. (A SIGKILL cannot be caught: the next run removes
 /// what it left.)
-fn clean_up_on_interrupt(out: &Path) {
+pub(super) fn clean_up_on_interrupt(out: &Path) {
     let out = out.to_owned();
     let _ = ctrlc::set_handler(move || {
         // Held until exit: no worker starts a new temporary file after the sweep below.
@@ -74,7 +74,11 @@ pub fn reproduce(inputs: ReproduceInputs) -> Result<String, CliError> {
                 )
             })
             .collect();
-        return Err(CliError::failure(Incomplete { done: text, failed }));
+        return Err(CliError::incomplete(Incomplete {
+            done: text,
+            failed,
+            out: inputs.out.clone(),
+        }));
     }
     text.push_str(&format!("wrote {}\n", inputs.out.display()));
     Ok(text)
@@ -82,12 +86,20 @@ pub fn reproduce(inputs: ReproduceInputs) -> Result<String, CliError> {
 
 /// A batch with failed units.
 #[derive(Debug, thiserror::Error)]
-#[error("{done}{} units failed:\n{}", failed.len(), failed.join("\n"))]
+#[error(
+    "{done}incomplete: {} units failed (listed in {}; the rest is written; rerun with --resume \
+     to retry only them):\n{}",
+    failed.len(),
+    out.join("failures.csv").display(),
+    failed.join("\n")
+)]
 pub struct Incomplete {
     /// What the run did.
     pub done: String,
     /// One line per failed unit.
     pub failed: Vec<String>,
+    /// The output folder.
+    pub out: PathBuf,
 }
 
 /// `simple merge`.

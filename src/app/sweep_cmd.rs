@@ -57,6 +57,7 @@ impl SweepInputs {
 pub fn run(inputs: SweepInputs) -> Result<String, CliError> {
     check_writable(&inputs.out)?;
     crate::experiment::plot::check_figure_font().map_err(CliError::failure)?;
+    super::reproduce_cmd::clean_up_on_interrupt(&inputs.out);
     let s = &inputs.sweep;
     eprintln!(
         "sweep of {}: {} variants × {} seeds",
@@ -79,12 +80,15 @@ pub fn run(inputs: SweepInputs) -> Result<String, CliError> {
             .iter()
             .map(|f| format!("  {}/{}: {}", f.study, f.unit, f.error))
             .collect();
-        return Err(CliError::failure(super::reproduce_cmd::Incomplete {
+        return Err(CliError::incomplete(super::reproduce_cmd::Incomplete {
             done: format!(
-                "ran {} units ({} already done)\n",
-                report.ran, report.skipped
+                "ran {} units ({} already done); {}\n",
+                report.ran,
+                report.skipped,
+                report.finished.join(", ")
             ),
             failed,
+            out: inputs.out.clone(),
         }));
     }
     Ok(format!(

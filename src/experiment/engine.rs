@@ -11,9 +11,13 @@
 //!   joins the shards' fragments into exactly the files of the full run.
 
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-use super::fragments::{fragment_ok, fragment_path, read_fragment, units_dir, write_fragment};
+use super::fragments::{
+    clear_failure, fragment_ok, fragment_path, read_failure, read_fragment, units_dir,
+    write_failure, write_fragment, FailureRecord,
+};
 use super::parallel::map_indexed;
 use super::progress::Progress;
 use super::registry;
@@ -163,6 +167,151 @@ pub enum EngineError {
     /// A sweep's plan could not be rebuilt.
     #[error(transparent)]
     Sweep(#[from] Box<sweep::SweepError>),
+    /// The output's filesystem is full (or over quota): the run stopped starting units.
+    #[error(
+        "{dir}: no space left on its filesystem; the batch stopped, every finished unit is kept \
+         whole and no partial file is left: free space, then rerun with --resume"
+    )]
+    DiskFull {
+        /// The output folder.
+        dir: PathBuf,
+        /// The write that failed.
+        #[source]
+        source: IoError,
+    },
+}
+
+impl EngineError {
+    /// This error, or [`EngineError::DiskFull`] for `out` if it comes from a full filesystem.
+    pub fn or_disk_full(self, out: &Path) -> EngineError {
+        let full = match &self {
+            EngineError::Io(e) => storage_full(e),
+            EngineError::Finish {
+                source: StudyError::Io(e),
+                ..
+            } => storage_full(e),
+            _ => false,
+        };
+        if !full {
+            return self;
+        }
+        match self {
+            EngineError::Io(source)
+            | EngineError::Finish {
+                source: StudyError::Io(source),
+                ..
+            } => EngineError::DiskFull {
+                dir: out.to_owned(),
+                source,
+            },
+            other => other,
+        }
+    }
+}
+
+/// Whether a write failed because the filesystem is full or the quota is used up.
+pub fn storage_full(e: &IoError) -> bool {
+    use std::io::ErrorKind;
+    // ENOSPC and EDQUOT on Linux, for kernels or wrappers that do not map them.
+    matches!(
+        e.source.kind(),
+        ErrorKind::StorageFull | ErrorKind::QuotaExceeded
+    ) || matches!(e.source.raw_os_error(), Some(28 | 122))
+}
+
+/// Whether a unit failed because its simulation diverged (MuJoCo reported instability).
+pub fn diverged(e: &StudyError) -> bool {
+    use super::bimanual::TaskError;
+    use crate::execution::SessionError;
+    use crate::mujoco::MjError;
+    use crate::robot::RobotError;
+    let unstable = |m: &MjError| matches!(m, MjError::Unstable { .. });
+    match e {
+        StudyError::Engine(m)
+        | StudyError::Task(TaskError::Engine(m))
+        | StudyError::Session(SessionError::Robot(RobotError::Engine(m)))
+        | StudyError::Task(TaskError::Session(SessionError::Robot(RobotError::Engine(m)))) => {
+            unstable(m)
+        }
+        _ => false,
+    }
+}
+
+/// An error and the causes it does not already say, joined by ": ".
+fn error_chain(e: &dyn std::error::Error) -> String {
+    let mut text = e.to_string();
+    let mut source = e.source();
+    while let Some(s) = source {
+        let t = s.to_string();
+        if !text.contains(&t) {
+            text.push_str(": ");
+            text.push_str(&t);
+        }
+        source = s.source();
+    }
+    text
+}
+
+/// What became of one pending unit of a batch run.
+enum Outcome {
+    /// Its fragment is written.
+    Done,
+    /// It failed (recorded in `failures.csv`).
+    Failed(StudyError),
+    /// It ran, but the disk was full when its fragment was written.
+    DiskFull(IoError),
+    /// Not started: the disk was full.
+    NotRun,
+}
+
+/// One row of `failures.csv`.
+struct FailureRow<'a> {
+    job: &'a str,
+    unit: &'a str,
+    record: FailureRecord,
+}
+
+crate::csv_record!(FailureRow<'_> as r {
+    "job" => r.job,
+    "unit" => r.unit,
+    "kind" => r.record.kind.as_str(),
+    "run_time_s" => crate::io::csv::Fixed(r.record.run_time_s, 3),
+    "error" => r.record.error.as_str(),
+});
+
+/// The units of `job` that failed and have not succeeded since, with why.
+pub fn failed_units(out: &Path, job: &Job<'_>) -> Vec<(String, FailureRecord)> {
+    job.bound
+        .units()
+        .iter()
+        .filter_map(|u| read_failure(out, &job.label, u).map(|r| (u.clone(), r)))
+        .collect()
+}
+
+/// Writes `OUT/failures.csv` (every unit of the plan that failed and has not succeeded since:
+/// job, unit, kind, run time, error), or removes it when there is none.
+fn write_failures_csv(out: &Path, batch: &Batch<'_>) -> Result<(), IoError> {
+    let mut rows = Vec::new();
+    for job in &batch.jobs {
+        for (unit, record) in failed_units(out, job) {
+            let unit = job.bound.units().iter().find(|u| **u == unit);
+            if let Some(unit) = unit {
+                rows.push(FailureRow {
+                    job: &job.label,
+                    unit,
+                    record,
+                });
+            }
+        }
+    }
+    let path = out.join("failures.csv");
+    if rows.is_empty() {
+        return match std::fs::remove_file(&path) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(IoError::new(&path, e)),
+            _ => Ok(()),
+        };
+    }
+    write_atomic(&path, &crate::io::csv::to_bytes(&rows))
 }
 
 /// One job of a batch: a bound study and the label of its fragments' folder.
@@ -291,40 +440,88 @@ pub fn run_batch(
     }
     let progress = Progress::new(&totals);
     let log_start = Instant::now();
+    // Set when the disk is full: the units not yet started are left for `--resume`.
+    let stop = AtomicBool::new(false);
     let results = map_indexed(pending.len(), jobs, |i| {
+        if stop.load(Ordering::Relaxed) {
+            return (Outcome::NotRun, 0.0);
+        }
         let u = pending[i];
         let (label, unit) = id(&u);
         let name = batch.jobs[u.job].bound.name();
         progress.start(name);
         let t0 = Instant::now();
-        let r = batch.jobs[u.job]
-            .bound
-            .run_unit(u.unit)
-            .and_then(|bytes| Ok(write_fragment(out, label, unit, &bytes)?));
+        let outcome = match batch.jobs[u.job].bound.run_unit(u.unit) {
+            Ok(bytes) => match write_fragment(out, label, unit, &bytes) {
+                Ok(()) => Outcome::Done,
+                Err(e) if storage_full(&e) => Outcome::DiskFull(e),
+                Err(e) => Outcome::Failed(e.into()),
+            },
+            Err(StudyError::Io(e)) if storage_full(&e) => Outcome::DiskFull(e),
+            Err(e) => Outcome::Failed(e),
+        };
+        if matches!(outcome, Outcome::DiskFull(_)) {
+            stop.store(true, Ordering::Relaxed);
+        }
         progress.tick(name);
-        (r, t0.elapsed().as_secs_f64())
+        (outcome, t0.elapsed().as_secs_f64())
     });
     let mut failed = Vec::new();
+    let mut disk_full = None;
+    let (mut ran, mut not_run) = (0, 0);
     let mut log = String::new();
-    for (u, (r, secs)) in pending.iter().zip(results) {
+    for (u, (outcome, secs)) in pending.iter().zip(results) {
         let (label, unit) = id(u);
-        log.push_str(&format!(
-            "{label} {unit} {secs:.3} s{}\n",
-            if r.is_ok() { "" } else { " FAILED" }
-        ));
-        if let Err(error) = r {
-            failed.push(FailedUnit {
-                study: label.to_owned(),
-                unit: unit.clone(),
-                error,
-            });
+        let status = match &outcome {
+            Outcome::Done => "",
+            Outcome::Failed(e) if diverged(e) => " FAILED (diverged)",
+            Outcome::Failed(_) => " FAILED",
+            Outcome::DiskFull(_) => " NOT WRITTEN (disk full)",
+            Outcome::NotRun => {
+                not_run += 1;
+                continue;
+            }
+        };
+        ran += 1;
+        log.push_str(&format!("{label} {unit} {secs:.3} s{status}\n"));
+        match outcome {
+            Outcome::Done => clear_failure(out, label, unit),
+            Outcome::Failed(error) => {
+                let record = FailureRecord {
+                    kind: if diverged(&error) {
+                        "diverged"
+                    } else {
+                        "error"
+                    }
+                    .to_owned(),
+                    error: error_chain(&error),
+                    run_time_s: secs,
+                };
+                if let Err(e) = write_failure(out, label, unit, &record) {
+                    if storage_full(&e) {
+                        disk_full.get_or_insert(e);
+                    }
+                }
+                failed.push(FailedUnit {
+                    study: label.to_owned(),
+                    unit: unit.clone(),
+                    error,
+                });
+            }
+            Outcome::DiskFull(e) => {
+                disk_full.get_or_insert(e);
+            }
+            Outcome::NotRun => {}
         }
     }
     log.push_str(&format!(
-        "units run {} in {:.1} s with {} jobs\n",
-        pending.len(),
+        "units run {ran} in {:.1} s with {jobs} jobs{}\n",
         log_start.elapsed().as_secs_f64(),
-        jobs
+        if not_run > 0 {
+            format!("; {not_run} not started (disk full)")
+        } else {
+            String::new()
+        }
     ));
     if let Some(peak) = crate::io::peak_resident_bytes() {
         log.push_str(&format!(
@@ -333,8 +530,21 @@ pub fn run_batch(
         ));
     }
     let _ = write_atomic(&out.join("run.log"), log.as_bytes());
+    match write_failures_csv(out, batch) {
+        Err(e) if storage_full(&e) => {
+            disk_full.get_or_insert(e);
+        }
+        Err(e) => return Err(e.into()),
+        Ok(()) => {}
+    }
+    if let Some(source) = disk_full {
+        return Err(EngineError::DiskFull {
+            dir: out.to_owned(),
+            source,
+        });
+    }
     Ok(BatchReport {
-        ran: pending.len(),
+        ran,
         skipped,
         failed,
     })
@@ -368,7 +578,8 @@ pub fn reproduce_batch(plan: &Plan) -> Batch<'static> {
 pub fn run(opts: &RunOptions) -> Result<RunReport, EngineError> {
     let batch = reproduce_batch(&opts.plan);
     let r = run_batch(&opts.out, &batch, opts.jobs, opts.resume, opts.shard, true)?;
-    let finished = finish_reproduce(&opts.out, &opts.plan, &batch)?;
+    let finished =
+        finish_reproduce(&opts.out, &opts.plan, &batch).map_err(|e| e.or_disk_full(&opts.out))?;
     Ok(RunReport {
         ran: r.ran,
         skipped: r.skipped,
@@ -377,8 +588,10 @@ pub fn run(opts: &RunOptions) -> Result<RunReport, EngineError> {
     })
 }
 
-/// Writes the files of every study whose fragments are all present, and the results README
-/// when all are.
+/// Writes the files of every study whose fragments are all present; a study some of whose
+/// units failed gets a folder holding only `missing_units.csv` (unit, kind, error), and its
+/// row in the results README says so. The README is written when every study is one or the
+/// other.
 fn finish_reproduce(
     out: &Path,
     plan: &Plan,
@@ -387,10 +600,24 @@ fn finish_reproduce(
     let mut finished = Vec::new();
     let mut summaries: Vec<(&'static str, StudySummary)> = Vec::new();
     for job in &batch.jobs {
+        let b = &job.bound;
         let Some(fragments) = job_fragments(out, job) else {
+            let failed = failed_units(out, job);
+            if failed.is_empty() {
+                continue;
+            }
+            crate::io::replace_dir(&out.join(&job.label), |dir| {
+                write_missing_units(dir, &failed)
+            })?;
+            finished.push(format!(
+                "{} (incomplete: {} of {} units failed)",
+                job.label,
+                failed.len(),
+                b.units().len()
+            ));
+            summaries.push((b.name(), incomplete_summary(job, &failed)));
             continue;
         };
-        let b = &job.bound;
         // The study's folder is replaced as a whole: no file of an earlier run stays beside
         // the new ones, and a failure leaves the earlier folder as it was.
         let mut summary = StudySummary::default();
@@ -406,10 +633,54 @@ fn finish_reproduce(
         finished.push(job.label.clone());
         summaries.push((b.name(), summary));
     }
-    if finished.len() == batch.jobs.len() {
+    if summaries.len() == batch.jobs.len() {
         results_readme::write(out, plan, &summaries)?;
     }
     Ok(finished)
+}
+
+/// One row of a study's `missing_units.csv`.
+struct MissingRow<'a> {
+    unit: &'a str,
+    record: &'a FailureRecord,
+}
+
+crate::csv_record!(MissingRow<'_> as r {
+    "unit" => r.unit,
+    "kind" => r.record.kind.as_str(),
+    "error" => r.record.error.as_str(),
+});
+
+/// Writes `missing_units.csv` into `dir`: the units of a study that failed.
+pub fn write_missing_units(dir: &Path, failed: &[(String, FailureRecord)]) -> Result<(), IoError> {
+    let rows: Vec<MissingRow<'_>> = failed
+        .iter()
+        .map(|(unit, record)| MissingRow { unit, record })
+        .collect();
+    write_atomic(
+        &dir.join("missing_units.csv"),
+        &crate::io::csv::to_bytes(&rows),
+    )
+}
+
+/// The results-README row of a study some of whose units failed.
+fn incomplete_summary(job: &Job<'_>, failed: &[(String, FailureRecord)]) -> StudySummary {
+    let units: Vec<&str> = failed.iter().map(|(u, _)| u.as_str()).collect();
+    StudySummary {
+        rows: vec![super::study::ResultRow {
+            what: job.label.clone(),
+            ours: format!(
+                "**incomplete**: {} of {} units failed ({}); see `failures.csv` and \
+                 `{}/missing_units.csv`, rerun with --resume",
+                failed.len(),
+                job.bound.units().len(),
+                units.join(", "),
+                job.label
+            ),
+            paper: String::new(),
+        }],
+        figures: Vec::new(),
+    }
 }
 
 /// Copies the fragments of `batch` from several shard folders into `out` (made with the same

@@ -68,7 +68,7 @@ pub enum MjError {
     /// MuJoCo found NaN, Inf or a huge value in the state or the controls. In 2.2.2 it then
     /// resets the data (or zeroes the controls) and carries on silently; we stop the run instead.
     #[error(
-        "simulation became unstable at t = {time} s: {warning} (index {index}); MuJoCo reset the \
+        "simulation became unstable at t = {time:.3} s: {warning} (index {index}); MuJoCo reset the \
          data, so this run is abandoned"
     )]
     Unstable {

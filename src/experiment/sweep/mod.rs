@@ -423,7 +423,7 @@ pub struct SweepOptions {
 pub fn run(sweep: &Sweep, opts: &SweepOptions) -> Result<RunReport, EngineError> {
     let batch = sweep.batch().map_err(Box::new)?;
     let r = engine::run_batch(&opts.out, &batch, opts.jobs, opts.resume, opts.shard, false)?;
-    let finished = finish(sweep, &batch, &opts.out)?;
+    let finished = finish(sweep, &batch, &opts.out).map_err(|e| e.or_disk_full(&opts.out))?;
     Ok(RunReport {
         ran: r.ran,
         skipped: r.skipped,
@@ -449,14 +449,27 @@ pub fn merge(
 /// Writes the sweep's tables, figures, manifest and README when every fragment is there.
 fn finish(sweep: &Sweep, batch: &Batch<'_>, out: &Path) -> Result<Vec<String>, EngineError> {
     let mut runs = Vec::new();
+    let mut missing = Vec::new();
     for (k, job) in batch.jobs.iter().enumerate() {
-        let Some(fragments) = engine::job_fragments(out, job) else {
-            return Ok(Vec::new());
-        };
         let (v, seed) = (
             &sweep.variants[k / sweep.spec.seeds.len()],
             sweep.spec.seeds[k % sweep.spec.seeds.len()],
         );
+        let Some(fragments) = engine::job_fragments(out, job) else {
+            let failed = engine::failed_units(out, job);
+            if failed.is_empty() {
+                // Not run here (another shard's): nothing to write yet.
+                return Ok(Vec::new());
+            }
+            missing.extend(failed.into_iter().map(|(unit, r)| tables::Missing {
+                variant: v,
+                seed,
+                unit,
+                kind: r.kind,
+                error: r.error,
+            }));
+            continue;
+        };
         let rows = job
             .bound
             .runs(&fragments)
@@ -479,7 +492,7 @@ fn finish(sweep: &Sweep, batch: &Batch<'_>, out: &Path) -> Result<Vec<String>, E
         }
     }
     let headline = batch.jobs.first().map_or(&[][..], |j| j.bound.headline());
-    tables::write(sweep, &runs, headline, out).map_err(EngineError::Io)?;
+    tables::write(sweep, &runs, &missing, headline, out).map_err(EngineError::Io)?;
     figure::write(sweep, &runs, headline, out).map_err(|e| EngineError::Finish {
         study: sweep.spec.study.clone(),
         source: e.into(),
@@ -497,5 +510,13 @@ fn finish(sweep: &Sweep, batch: &Batch<'_>, out: &Path) -> Result<Vec<String>, E
         Some(serde_json::json!({"runs": configs})),
     )
     .map_err(EngineError::Io)?;
-    Ok(vec![format!("sweep of {}", sweep.spec.study)])
+    Ok(vec![if missing.is_empty() {
+        format!("sweep of {}", sweep.spec.study)
+    } else {
+        format!(
+            "sweep of {} (incomplete: {} units failed, see missing_units.csv)",
+            sweep.spec.study,
+            missing.len()
+        )
+    }])
 }

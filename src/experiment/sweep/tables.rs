@@ -106,13 +106,57 @@ fn labels(runs: &Runs<'_>) -> Vec<String> {
     out
 }
 
-/// Writes runs.csv, variants.csv and README.md into `out`.
+/// A unit of the sweep that failed: its variant, seed, unit id and why.
+pub struct Missing<'a> {
+    /// The variant.
+    pub variant: &'a Variant,
+    /// The seed.
+    pub seed: u64,
+    /// The unit's id in its study.
+    pub unit: String,
+    /// `diverged` or `error`.
+    pub kind: String,
+    /// The error.
+    pub error: String,
+}
+
+/// Writes runs.csv, variants.csv and README.md into `out`, and `missing_units.csv` when some
+/// units failed (their variants' statistics are then over the seeds that finished).
 pub fn write(
     sweep: &Sweep,
     runs: &Runs<'_>,
+    missing: &[Missing<'_>],
     headline: &[&'static str],
     out: &Path,
 ) -> Result<(), IoError> {
+    let path = out.join("missing_units.csv");
+    if missing.is_empty() {
+        match std::fs::remove_file(&path) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                return Err(IoError::new(&path, e))
+            }
+            _ => {}
+        }
+    } else {
+        let mut header: Vec<String> = vec!["variant".into()];
+        header.extend(sweep.axes.iter().map(|a| a.key.clone()));
+        header.extend(["seed", "unit", "kind", "error"].map(String::from));
+        let rows: Vec<Vec<String>> = missing
+            .iter()
+            .map(|m| {
+                let mut row = vec![m.variant.id.clone()];
+                row.extend(m.variant.values.iter().map(|(_, x)| cell(x)));
+                row.extend([
+                    m.seed.to_string(),
+                    m.unit.clone(),
+                    m.kind.clone(),
+                    m.error.clone(),
+                ]);
+                row
+            })
+            .collect();
+        write_atomic(&path, &table_bytes(&header, &rows))?;
+    }
     let keys: Vec<String> = sweep.axes.iter().map(|a| a.key.clone()).collect();
     let metrics = metric_names(runs);
 
@@ -191,13 +235,19 @@ pub fn write(
 
     write_atomic(
         &out.join("README.md"),
-        readme(sweep, runs, headline, &labels).as_bytes(),
+        readme(sweep, runs, missing, headline, &labels).as_bytes(),
     )
 }
 
 /// The sweep's README: what was swept, and per variant the headline metrics with their 95 %
 /// intervals.
-fn readme(sweep: &Sweep, runs: &Runs<'_>, headline: &[&'static str], labels: &[String]) -> String {
+fn readme(
+    sweep: &Sweep,
+    runs: &Runs<'_>,
+    missing: &[Missing<'_>],
+    headline: &[&'static str],
+    labels: &[String],
+) -> String {
     let mut out = format!(
         "# Sweep of {}\n\nSpec `{}`: {} variants × {} seeds ({}). Per-row data in `runs.csv`, \
          per-variant statistics in `variants.csv` (means with 95 % Student-t intervals, rates \
@@ -254,6 +304,28 @@ fn readme(sweep: &Sweep, runs: &Runs<'_>, headline: &[&'static str], labels: &[S
                 });
             }
             out.push_str(&format!("| {} |\n", row.join(" | ")));
+        }
+        if !runs.iter().any(|(w, _, _)| w.id == v.id) {
+            let mut row = vec![v.id.clone()];
+            row.extend(v.values.iter().map(|(_, x)| cell(x)));
+            if labels.len() > 1 {
+                row.push(String::new());
+            }
+            row.extend(headline.iter().map(|_| "failed".to_owned()));
+            out.push_str(&format!("| {} |\n", row.join(" | ")));
+        }
+    }
+    if !missing.is_empty() {
+        out.push_str(&format!(
+            "\n**Incomplete**: {} units failed and are left out of the statistics above (listed \
+             with their errors in `missing_units.csv`; `--resume` reruns only them):\n\n",
+            missing.len()
+        ));
+        for m in missing {
+            out.push_str(&format!(
+                "- {} seed {} unit {}: {}\n",
+                m.variant.id, m.seed, m.unit, m.kind
+            ));
         }
     }
     out
