@@ -127,6 +127,18 @@ pub enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Check the safety bounds of every logged run below the folders (default: results/):
+    /// reads every safety.csv (the peaks of each run and arm over every 1 kHz control
+    /// cycle, written by the studies and `simple execute`) and checks commanded torques within
+    /// the Panda's limits, torque rate ≤ 1 Nm/ms, end-effector speed ≤ 1.1 v_max and the
+    /// impedance law's force ≤ 1.1 F_max outside the teacher's pushes. Prints the worst value
+    /// of each and every run over a bound; exits 1 if any is, 2 if a file is malformed or
+    /// there is none.
+    CheckSafety {
+        /// Result or run folders.
+        #[arg(default_value = "results")]
+        dirs: Vec<PathBuf>,
+    },
     /// Kinesthetic teaching: the simulated teacher drags one arm (in teaching mode) along
     /// waypoints; the recording at --rate is written as the demonstration (our CSV, or the
     /// authors' .npz if OUT ends in .npz). Positions are in the arm's base frame.
@@ -322,6 +334,7 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
             shard,
         )?),
         Command::Merge { dirs, out } => super::reproduce_cmd::merge(&dirs, &out),
+        Command::CheckSafety { dirs } => super::run_cmd::check_safety(&dirs),
         Command::Studio(args) => super::studio::studio(args),
         Command::Render(args) => {
             super::render_cmd::render(super::render_cmd::RenderInputs::new(args)?)

@@ -115,3 +115,46 @@ pub fn run(inputs: RunInputs) -> Result<String, CliError> {
     text.push_str(&format!("written to {}\n", inputs.out.display()));
     Ok(text)
 }
+
+/// Over a bound: some run of the checked folders broke a safety bound.
+#[derive(Debug, thiserror::Error)]
+#[error("{report}{} runs over a safety bound", count)]
+pub struct OverBound {
+    /// The check's report.
+    pub report: String,
+    /// How many rows.
+    pub count: usize,
+}
+
+/// `simple check-safety`.
+pub fn check_safety(dirs: &[std::path::PathBuf]) -> Result<String, CliError> {
+    use crate::experiment::safety;
+    let c = safety::check(dirs).map_err(CliError::bad_input)?;
+    let line = |what: &str, w: &Option<safety::Worst>, unit: &str| match w {
+        Some(w) => format!(
+            "  {what}: worst {:.4}{unit} (bound {}{unit}) at {}\n",
+            w.value, w.bound, w.at
+        ),
+        None => String::new(),
+    };
+    let mut report = format!(
+        "checked {} runs × arms in {} safety.csv files\n",
+        c.rows,
+        c.files.len()
+    );
+    report.push_str(&line("|τ|/τ_max", &c.torque_ratio, ""));
+    report.push_str(&line("torque rate", &c.torque_rate, " Nm/ms"));
+    report.push_str(&line("end-effector speed / v_max", &c.speed, ""));
+    report.push_str(&line("policy force / F_max", &c.force, ""));
+    if c.violations.is_empty() {
+        report.push_str("every run within every bound\n");
+        return Ok(report);
+    }
+    for v in &c.violations {
+        report.push_str(&format!("  over: {v}\n"));
+    }
+    Err(CliError::failure(OverBound {
+        report,
+        count: c.violations.len(),
+    }))
+}

@@ -74,8 +74,8 @@ impl ExecuteInputs {
 }
 
 /// `simple execute`: runs the demonstrations from their start poses and writes
-/// DIR/trajectory.csv, DIR/qpos.csv (for `simple render`), DIR/executed.csv and
-/// DIR/manifest.json.
+/// DIR/trajectory.csv, DIR/qpos.csv (for `simple render`), DIR/executed.csv, DIR/safety.csv
+/// (the run's safety peaks, for `simple check-safety`) and DIR/manifest.json.
 pub fn execute(inputs: ExecuteInputs) -> Result<String, CliError> {
     let ExecuteInputs {
         session,
@@ -100,6 +100,8 @@ pub fn execute(inputs: ExecuteInputs) -> Result<String, CliError> {
     )
     .map_err(io)?;
     write_recording(&result.recording, &out.join("executed.csv"))?;
+    let safety = crate::experiment::safety::session_rows(None, "execute", &result);
+    crate::experiment::safety::write(&out, &safety).map_err(io)?;
     let manifest = serde_json::json!({
         "scene": session.scene.display().to_string(),
         "demos": demo_files.iter().map(|d| serde_json::json!({"arm": d.side.name(), "file": d.path.display().to_string()})).collect::<Vec<_>>(),

@@ -6,6 +6,7 @@
 
 use nalgebra::Vector3;
 
+use super::safety::{CycleSample, SafetyPeaks};
 use crate::control::{ArmCommand, ArmTorque, Controller, CouplingCommand};
 use crate::mujoco::{MjError, Model};
 use crate::robot::{ArmHandles, ArmState, Plant, RobotError, Side, Vector7};
@@ -17,6 +18,11 @@ pub struct Cycle<'m> {
     commands: Vec<ArmCommand>,
     coupling: Option<CouplingCommand>,
     torques: Vec<ArmTorque>,
+    /// Per arm: the safety peaks since the last [`Cycle::take_safety`], the torque sent the
+    /// cycle before, and whether the hand pushes now.
+    safety: Vec<SafetyPeaks>,
+    previous_tau: Vec<Option<Vector7>>,
+    pushed: Vec<bool>,
 }
 
 impl<'m> Cycle<'m> {
@@ -36,6 +42,9 @@ impl<'m> Cycle<'m> {
             .collect();
         Ok(Cycle {
             torques: vec![ArmTorque::default(); sides.len()],
+            safety: vec![SafetyPeaks::default(); sides.len()],
+            previous_tau: vec![None; sides.len()],
+            pushed: vec![false; sides.len()],
             plant,
             controller,
             commands,
@@ -52,7 +61,35 @@ impl<'m> Cycle<'m> {
             self.coupling.as_ref(),
             &mut self.torques,
         );
+        let (t_s, dt_s) = (self.time(), self.dt());
+        let params = &self.controller.params;
+        let (torque_max, linear) = (&params.joints.torque_max, &params.limits.linear);
+        for (i, t) in self.torques.iter().enumerate() {
+            self.safety[i].observe(&CycleSample {
+                t_s,
+                dt_s,
+                tau: &t.tau,
+                previous_tau: self.previous_tau[i].as_ref(),
+                torque_max,
+                wrench: &t.law.wrench,
+                twist: &self.plant.states()[i].twist,
+                pushed: self.pushed[i],
+                v_max_m_per_s: linear.v_max,
+                f_max_n: linear.f_max,
+            });
+            self.previous_tau[i] = Some(t.tau);
+        }
         self.plant.actuate(self.torques.iter().map(|t| &t.tau))
+    }
+
+    /// Every arm's safety peaks since the last call (or the start), in session order; starts
+    /// afresh.
+    pub fn take_safety(&mut self) -> Vec<SafetyPeaks> {
+        let out = self.safety.clone();
+        self.safety
+            .iter_mut()
+            .for_each(|p| *p = SafetyPeaks::default());
+        out
     }
 
     /// Runs `duration` seconds of cycles (rounded to whole steps).
@@ -132,6 +169,7 @@ impl<'m> Cycle<'m> {
     /// Sets the hand's force (N) and torque (Nm) on arm `i`'s end-effector for the next
     /// cycles, world frame.
     pub fn set_ee_wrench(&mut self, i: usize, force: Vector3<f64>, torque: Vector3<f64>) {
+        self.pushed[i] = force != Vector3::zeros() || torque != Vector3::zeros();
         self.plant.set_ee_wrench(i, force, torque);
     }
 

@@ -9,6 +9,7 @@ pub mod log;
 mod params;
 mod policy;
 pub mod replay;
+pub mod safety;
 mod session;
 
 pub use arm::SessionArm;
@@ -17,4 +18,5 @@ pub use log::{LogRow, Phase};
 pub use params::{Flow, SessionError, SessionParams, SessionResult, GRASP_BELOW_M};
 pub use policy::{ArmPolicy, PolicyOut};
 pub use replay::{QposFrame, RunScene};
+pub use safety::SafetyPeaks;
 pub use session::{Session, World};

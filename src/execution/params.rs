@@ -117,6 +117,9 @@ pub struct SessionResult {
     pub recording: Recording,
     /// The time series (trajectory.csv), approach included.
     pub log: Vec<LogRow>,
+    /// Per arm: the worst torque, torque step, speed and force of every control cycle of
+    /// the session, approach included ([`super::safety`]).
+    pub safety: Vec<(Side, super::safety::SafetyPeaks)>,
     /// The scene's full `qpos` at the instants of `log` (qpos.csv: what a replay needs).
     pub frames: Vec<super::replay::QposFrame>,
     /// Per arm: did its policy finish (last node reached, within tolerance of the end)?

@@ -443,8 +443,15 @@ impl<'m> Session<'m> {
             betas.push(std::mem::take(&mut arm.betas));
             paths.push(std::mem::take(&mut arm.path));
         }
+        let safety = self
+            .arms
+            .iter()
+            .map(|a| a.side)
+            .zip(self.cycle.take_safety())
+            .collect();
         SessionResult {
             recording,
+            safety,
             log: std::mem::take(&mut self.log.rows),
             frames: std::mem::take(&mut self.log.frames),
             finished,

@@ -16,6 +16,7 @@ pub mod progress;
 pub mod registry;
 pub mod results_readme;
 pub mod rollouts;
+pub mod safety;
 pub mod stats;
 pub mod study;
 pub mod sweep;

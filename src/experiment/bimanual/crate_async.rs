@@ -158,6 +158,7 @@ pub fn run_trial(
             Ok(place_free_body(s, CRATE_BODY.1, c)?)
         })?;
         out.series(&format!("demo_{}", side.name()), &res.log);
+        out.safety(&format!("demo_{}", side.name()), &res);
         let d = rec
             .arm(side)
             .cloned()

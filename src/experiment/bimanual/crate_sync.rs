@@ -131,12 +131,14 @@ pub fn run_trial(
         |s| Ok(place_free_body(s, CRATE_BODY.1, c)?),
     )?;
     out.series("demo_both", &res.log);
+    out.safety("demo_both", &res);
     out.recording("demo_both", &rec);
     let policy = super::crate_task::both(&rec)?;
 
     // The demonstration executed where it was taught (the crate on the table).
     let idle = (Teacher::idle(), Vec::new());
     let check = run_crate(scenes.low, &session, &policy, idle, c, criteria)?;
+    out.safety("demo_check", &check.result);
 
     // The higher crate: the original policy (the negative control), then corrections.
     let ch = high + offset;

@@ -114,6 +114,7 @@ impl CrateExecutions<'_> {
                 self.criteria,
             )?;
             out.execution_log(j, &r.result.log, size.time_series);
+            out.safety(&format!("execution_{j}"), &r.result);
             if j == 0 {
                 out.replay(
                     "execution_0",

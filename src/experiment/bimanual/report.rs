@@ -12,6 +12,7 @@ use super::rounds::Rounds;
 use crate::execution::log::series_csv;
 use crate::execution::{LogRow, QposFrame, SessionResult};
 use crate::experiment::plot::{Figure, FigureError, Layer, Panel, Rgb, BLUE, RED};
+use crate::experiment::safety::SafetyRow;
 use crate::experiment::stats::mean_std;
 use crate::io::{csv, write_atomic, IoError};
 use crate::policy::Recording;
@@ -200,6 +201,9 @@ pub struct TrialOutcome {
     /// Fragments written before replays existed read as empty.
     #[serde(default)]
     pub replays: Vec<ReplayRun>,
+    /// The safety peaks of every session of the trial, per arm (safety.csv).
+    #[serde(default)]
+    pub safety: Vec<SafetyRow>,
 }
 
 /// A run of trial 0 kept for the study's video and for `simple render`: the scene preset it
@@ -240,7 +244,17 @@ impl TrialOutcome {
             execution_logs: Vec::new(),
             series: Vec::new(),
             replays: Vec::new(),
+            safety: Vec::new(),
         }
+    }
+
+    /// Keeps the safety peaks of a session of this trial (every trial: safety.csv).
+    pub fn safety(&mut self, run: &str, result: &SessionResult) {
+        self.safety.extend(crate::experiment::safety::session_rows(
+            Some(self.trial.trial),
+            run,
+            result,
+        ));
     }
 
     /// Whether this trial keeps runs for the video (trial 0 only), so that a study can run a
@@ -579,6 +593,12 @@ impl ExperimentReport<'_> {
             })
             .collect();
         csv::write(&dir.join("rounds.csv"), &rounds)?;
+        let safety: Vec<SafetyRow> = self
+            .outcomes
+            .iter()
+            .flat_map(|o| o.safety.iter().cloned())
+            .collect();
+        crate::experiment::safety::write(dir, &safety)?;
         self.figure().write(dir, self.name)?;
         crate::io::write_manifest(dir, self.name, parameters)?;
         Ok(())

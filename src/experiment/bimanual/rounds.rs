@@ -146,6 +146,7 @@ pub fn correct_until_success(
 ) -> Result<Rounds, TaskError> {
     let first = run(&policy, Teacher::idle(), Vec::new())?;
     out.series("uncorrected", &first.result.log);
+    out.safety("uncorrected", &first.result);
     out.replay(
         "uncorrected",
         replays.uncorrected,
@@ -171,6 +172,7 @@ pub fn correct_until_success(
         let corr = run(&policy, teacher(), behaviours)?;
         let k = rounds.len() + 1;
         policy = both(&corr.result.recording)?;
+        out.safety(&format!("correction_{k}"), &corr.result);
         out.recording(&format!("correction_{k}_{kinds}"), &corr.result.recording);
         if k == 1 {
             out.series("correction_1", &corr.result.log);
@@ -190,7 +192,9 @@ pub fn correct_until_success(
             failure_names(&corr.verdict.failures),
         ));
         reference = Some(corr.verdict);
-        last = run(&policy, Teacher::idle(), Vec::new())?.verdict;
+        let after = run(&policy, Teacher::idle(), Vec::new())?;
+        out.safety(&format!("after_correction_{k}"), &after.result);
+        last = after.verdict;
     }
     Ok(Rounds {
         policy,

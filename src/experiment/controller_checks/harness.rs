@@ -72,6 +72,7 @@ pub(super) struct Counted {
     pub torque_violations: usize,
     pub rate_violations: usize,
     pub steps: usize,
+    pub safety: Vec<crate::execution::SafetyPeaks>,
 }
 
 impl<'m> Harness<'m> {
@@ -165,8 +166,9 @@ impl<'m> Harness<'m> {
     }
 
     /// What was logged and counted.
-    pub(super) fn finish(self) -> Counted {
+    pub(super) fn finish(mut self) -> Counted {
         Counted {
+            safety: self.cycle.take_safety(),
             series: self.series,
             torque_violations: self.torque_violations,
             rate_violations: self.rate_violations,

@@ -170,6 +170,9 @@ pub struct CheckRun {
     pub rate_violations: usize,
     /// Control steps run.
     pub steps: usize,
+    /// Per arm, the safety peaks over every cycle of the check (safety.csv).
+    #[serde(default)]
+    pub safety: Vec<crate::experiment::safety::SafetyRow>,
 }
 
 impl CheckRun {
@@ -181,6 +184,16 @@ impl CheckRun {
             torque_violations: counted.torque_violations,
             rate_violations: counted.rate_violations,
             steps: counted.steps,
+            safety: crate::robot::Side::BOTH
+                .iter()
+                .zip(counted.safety)
+                .map(|(arm, peaks)| crate::experiment::safety::SafetyRow {
+                    trial: None,
+                    run: name.to_owned(),
+                    arm: *arm,
+                    peaks,
+                })
+                .collect(),
         }
     }
 }
@@ -286,6 +299,8 @@ impl Study for ControllerChecks {
     ) -> Result<StudySummary, StudyError> {
         let runs: Vec<CheckRun> = fragments.into_iter().flatten().collect();
         let rows = write_runs(dir, config, &runs)?;
+        let safety: Vec<_> = runs.iter().flat_map(|r| r.safety.iter().cloned()).collect();
+        crate::experiment::safety::write(dir, &safety)?;
         let passed = rows.iter().filter(|r| r.pass).count();
         Ok(StudySummary {
             rows: vec![ResultRow {

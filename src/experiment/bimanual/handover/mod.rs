@@ -237,6 +237,7 @@ pub fn run_trial(
         |s| Ok(place_free_body(s, BOX_BODY.1, start)?),
     )?;
     out.series("demo_right", &res.log);
+    out.safety("demo_right", &res);
     out.recording("demo_right", &rec_r);
     // The left arm: the box put on the centre line for it.
     let left_strokes = pick_place_strokes(spots.handover, spots.place, rest(Side::Left), p.carry_z);
@@ -245,6 +246,7 @@ pub fn run_trial(
         Ok(place_free_body(s, BOX_BODY.1, spots.handover)?)
     })?;
     out.series("demo_left", &res.log);
+    out.safety("demo_left", &res);
     out.recording("demo_left", &rec_l);
     let get = |rec: &crate::policy::Recording, side| {
         rec.arm(side).cloned().ok_or(TaskError::MissingArm { side })
@@ -304,6 +306,7 @@ pub fn run_trial(
     let result = session_exec
         .run_with(|obs, teacher, world| state.step(obs, teacher, world, &mut put_back))?;
     out.series("executions", &result.log);
+    out.safety("executions", &result);
     let t0 = result.start_time;
     // Trial 0's replay of execution 0: the session up to the end of its first window.
     if let Some(&(_, end)) = state.windows.first() {
