@@ -326,3 +326,61 @@ fn a_full_disk_stops_the_run_cleanly_and_resume_after_freeing_space_gives_the_sa
     drop(_mount);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Sizes no run needs are refused before anything is allocated for them: a billion trials
+/// once asked for 24 GB of unit names and aborted; a 1e300 s execution would never end; a
+/// sweep of 160,000 variants is over the cap of 100,000 runs.
+#[test]
+fn absurd_sizes_are_refused_as_bad_input_naming_the_key() {
+    let dir = temp("sizes");
+    for (set, key) in [
+        ("protocol.trials=1000000000", "protocol.trials"),
+        ("protocol.executions=5000", "protocol.executions"),
+        ("execution.extra_time_s=1e300", "execution.extra_time_s"),
+        (
+            "execution.max_duration_factor=-1",
+            "execution.max_duration_factor",
+        ),
+    ] {
+        let o = simple()
+            .args(["run", "crate_sync", "--set", set, "--out"])
+            .arg(dir.join("out"))
+            .output()
+            .unwrap();
+        let said = text(&o);
+        assert_eq!(o.status.code(), Some(2), "{set}: {said}");
+        assert!(said.contains(&format!("`{key}`")), "{set}: {said}");
+    }
+    let o = simple()
+        .args(["run", "rollouts", "--set", "rollouts=1000000000", "--out"])
+        .arg(dir.join("out"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let values = (1..=400)
+        .map(|k| k.to_string())
+        .collect::<Vec<_>>()
+        .join(",");
+    let spec = dir.join("big.toml");
+    std::fs::write(
+        &spec,
+        format!(
+            "study = \"rollouts\"\nseeds = [0]\n[grid]\nnoise_std = [{values}]\n\
+             \"policy.lambda_time_s\" = [{values}]\n"
+        ),
+    )
+    .unwrap();
+    let o = simple()
+        .args(["sweep", spec.to_str().unwrap(), "--out"])
+        .arg(dir.join("sw"))
+        .output()
+        .unwrap();
+    let said = text(&o);
+    assert_eq!(o.status.code(), Some(2), "{said}");
+    assert!(said.contains("more than 100000 runs"), "{said}");
+    assert!(
+        !dir.join("out").exists() && !dir.join("sw").exists(),
+        "nothing written"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -529,6 +529,22 @@ fn fuzz_recording_read_by_extension() {
 }
 
 #[test]
+fn fuzz_sweep_spec() {
+    fuzz_loader("sweep-spec", 1000, 2000);
+}
+
+#[test]
+fn fuzz_config_toml() {
+    fuzz_loader("config-crate-sync", 1000, 2000);
+    fuzz_loader("config-rollouts", 500, 1000);
+}
+
+#[test]
+fn fuzz_safety_csv() {
+    fuzz_loader("safety-csv", 1000, 1000);
+}
+
+#[test]
 fn fuzz_waypoints_csv() {
     fuzz_loader("waypoints-csv", 2000, 2000);
 }

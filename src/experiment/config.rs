@@ -40,6 +40,7 @@ pub struct PolicyConfig {
     pub sigma_threshold: f64,
     /// Goal look-ahead, nodes: the attractor is the node this many samples after the
     /// selected one (paper: the next sample, 1; the authors' code: 3).
+    #[serde(deserialize_with = "bounded::count::<_, 1000>")]
     pub goal_lookahead: usize,
     /// Policy and recording rate, Hz (the authors' bimanual set-up: 30 Hz).
     pub rate_hz: f64,
@@ -246,15 +247,19 @@ impl ControllerConfig {
 pub struct ExecutionConfig {
     /// The arms have reached their start within this distance, m (our choice).
     pub approach_tolerance_m: f64,
-    /// The longest approach, s.
+    /// The longest approach, s (at most 600).
+    #[serde(deserialize_with = "bounded::up_to::<_, 600>")]
     pub approach_timeout_s: f64,
     /// An arm has finished within this distance of its demonstration's end, m.
     pub finish_tolerance_m: f64,
     /// ... and within this angle of its end orientation, rad.
     pub finish_tolerance_rad: f64,
-    /// An execution ends at the latest after this many times the demonstration's duration...
+    /// An execution ends at the latest after this many times the demonstration's duration
+    /// (at most 100)...
+    #[serde(deserialize_with = "bounded::up_to::<_, 100>")]
     pub max_duration_factor: f64,
-    /// ... plus this, s.
+    /// ... plus this, s (at most 600).
+    #[serde(deserialize_with = "bounded::up_to::<_, 600>")]
     pub extra_time_s: f64,
     /// Binary grasp as the authors' gripper interface: a recorded width below
     /// `grasp_below_m` closes the gripper with its force limit; otherwise the recorded width
@@ -284,9 +289,11 @@ impl Default for ExecutionConfig {
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Protocol {
-    /// Trials, each with its own teaching and corrections (paper §V: 5).
+    /// Trials, each with its own teaching and corrections (paper §V: 5; at most 1000).
+    #[serde(deserialize_with = "bounded::count::<_, 1000>")]
     pub trials: usize,
-    /// Executions of each trial's final policy (paper §V: 5).
+    /// Executions of each trial's final policy (paper §V: 5; at most 1000).
+    #[serde(deserialize_with = "bounded::count::<_, 1000>")]
     pub executions: usize,
     /// Seed: trial k draws its teacher and object poses from (seed, k).
     pub seed: u64,
@@ -301,7 +308,10 @@ pub struct Protocol {
     pub slip_max_m: f64,
     /// Most correction rounds per trial; reaching it with the policy still failing is a
     /// failed trial (5, our choice; 0 runs the uncorrected policy: a negative control).
-    #[serde(default = "default_rounds")]
+    #[serde(
+        default = "default_rounds",
+        deserialize_with = "bounded::count::<_, 100>"
+    )]
     pub max_rounds: usize,
     /// Rate of the logged time series, Hz (the control loop runs at 1 kHz).
     pub log_rate_hz: f64,
@@ -431,5 +441,35 @@ mod tests {
             (k - 600.0).abs() < 1e-9 && (dx - 0.05).abs() < 1e-12,
             "{k} {dx}"
         );
+    }
+}
+
+/// Deserialisers that refuse sizes no run needs before anything is allocated for them (a
+/// billion trials would otherwise ask for gigabytes of unit names, or a day-long execution
+/// hang a batch): the caps are our choice, far above the paper's sizes.
+pub mod bounded {
+    use serde::de::Error;
+    use serde::{Deserialize, Deserializer};
+
+    /// A count of at most `MAX`.
+    pub fn count<'de, D: Deserializer<'de>, const MAX: usize>(d: D) -> Result<usize, D::Error> {
+        let v = usize::deserialize(d)?;
+        if v > MAX {
+            return Err(D::Error::custom(format!(
+                "{v} is more than this tool runs (at most {MAX})"
+            )));
+        }
+        Ok(v)
+    }
+
+    /// A finite, non-negative number of at most `MAX` (seconds, or a factor).
+    pub fn up_to<'de, D: Deserializer<'de>, const MAX: u32>(d: D) -> Result<f64, D::Error> {
+        let v = f64::deserialize(d)?;
+        if !(v.is_finite() && (0.0..=f64::from(MAX)).contains(&v)) {
+            return Err(D::Error::custom(format!(
+                "{v:e} is not a number from 0 to {MAX}"
+            )));
+        }
+        Ok(v)
     }
 }

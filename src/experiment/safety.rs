@@ -69,6 +69,19 @@ pub const TORQUE_RATE_MAX_NM_PER_MS: f64 = 1.0;
 /// Round-off allowed on the clamped quantities (torque ratio and rate).
 const SLACK: f64 = 1e-9;
 
+/// The columns the check reads.
+const REQUIRED: [&str; 9] = [
+    "trial",
+    "run",
+    "arm",
+    "torque_ratio_max",
+    "torque_rate_max_nm_per_ms",
+    "ee_speed_max_m_per_s",
+    "v_max_m_per_s",
+    "policy_force_max_n",
+    "f_max_n",
+];
+
 /// One row of a `safety.csv` as read back by the check.
 #[derive(Debug, Clone, serde::Deserialize)]
 struct ReadRow {
@@ -128,6 +141,14 @@ pub enum SafetyError {
         #[source]
         source: csv::Error,
     },
+    /// A header without a column the check needs.
+    #[error("{path}: no column {column:?} in the header; is it a safety.csv of this tool?")]
+    Header {
+        /// The file.
+        path: PathBuf,
+        /// The first missing column.
+        column: &'static str,
+    },
     /// No `safety.csv` below the folders.
     #[error("no safety.csv below {dirs}")]
     Nothing {
@@ -185,6 +206,16 @@ pub fn check(dirs: &[PathBuf]) -> Result<SafetyCheck, SafetyError> {
             path: path.clone(),
             source,
         })?;
+        let headers = reader.headers().map_err(|source| SafetyError::Csv {
+            path: path.clone(),
+            source,
+        })?;
+        if let Some(missing) = REQUIRED.iter().find(|c| !headers.iter().any(|h| h == **c)) {
+            return Err(SafetyError::Header {
+                path: path.clone(),
+                column: missing,
+            });
+        }
         for row in reader.deserialize::<ReadRow>() {
             let r = row.map_err(|source| SafetyError::Csv {
                 path: path.clone(),

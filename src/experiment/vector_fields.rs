@@ -23,6 +23,7 @@ pub struct FieldParams {
     /// The GP baseline of Fig. 3.
     pub gp: GpParams,
     /// Grid points per axis.
+    #[serde(deserialize_with = "crate::experiment::config::bounded::count::<_, 2000>")]
     pub grid: usize,
     /// Margin around the demonstration's bounding box, demonstration units.
     pub margin: f64,

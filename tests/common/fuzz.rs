@@ -164,6 +164,9 @@ pub fn scratch(test: &str) -> PathBuf {
 
 /// Every loader of a user file, with its valid seeds.
 pub fn loaders() -> Vec<Loader> {
+    use simple_bimanual::experiment::sweep::Sweep;
+    use simple_bimanual::experiment::{registry, Plan};
+    use simple_bimanual::io::layered::Layers;
     use simple_bimanual::mujoco::Model;
     use simple_bimanual::policy::{letters, Demonstration, Recording};
     use simple_bimanual::robot::Side;
@@ -239,6 +242,70 @@ pub fn loaders() -> Vec<Loader> {
         b"left_x_m",
         b"x_m",
     ];
+    let toml_tokens: &[&[u8]] = &[
+        b"=",
+        b"[",
+        b"]",
+        b"[[",
+        b"\"",
+        b"\n",
+        b".",
+        b"[grid]",
+        b"[zip]",
+        b"[base]",
+        b"seeds = [",
+        b"nan",
+        b"inf",
+        b"-inf",
+        b"1e308",
+        b"-1",
+        b"1000000000",
+        b"18446744073709551615",
+        b"99999999999999999999",
+        b"protocol.trials = 1000000000\n",
+        b"execution.extra_time_s = 1e300\n",
+        b"rollouts = 1000000000\n",
+        b"study = \"crate_sync\"\n",
+        b"true",
+        b"{}",
+        b"\xff",
+    ];
+    let plan = || Plan {
+        quick: false,
+        seed: 0,
+        log_rate_hz: 10.0,
+    };
+    let sweeps: Vec<Vec<u8>> = std::fs::read_dir(super::repo_path("experiments/sweeps"))
+        .expect("experiments/sweeps")
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .map(|p| std::fs::read(p).expect("sweep spec"))
+        .collect();
+    let config_of = |study: &str| -> Vec<Vec<u8>> {
+        let s = registry::find(study).expect("a study of the registry");
+        vec![s
+            .config_toml(&plan(), &Layers::new())
+            .expect("the defaults print")
+            .into_bytes()]
+    };
+    let bind = |study: &'static str| {
+        move |p: &Path| -> Result<(), CliError> {
+            let mut layers = Layers::new();
+            layers.file(p)?;
+            let s = registry::find(study).expect("a study of the registry");
+            s.bind_with(&plan(), &layers)?;
+            Ok(())
+        }
+    };
+    let safety_csv = vec![format!(
+        "{}\n0,execution_0,left,1000,0,0.9,1.0,0.6,1.0,0.6,30,1.0,30,0.001\n\
+         ,speed,right,3100,12,0.41,1.0,0.40,0.43,0.61,30,0.1,30,0.001\n",
+        "trial,run,arm,cycles,pushed_cycles,torque_ratio_max,torque_rate_max_nm_per_ms,\
+         ee_speed_max_m_per_s,ee_speed_max_t_s,v_max_m_per_s,policy_force_max_n,\
+         policy_force_max_t_s,f_max_n,dt_s"
+    )
+    .into_bytes()];
     let npz_tokens: &[&[u8]] = &[
         b"\x93NUMPY\x01\x00",
         b"\x93NUMPY\x02\x00\xff\xff\xff\xff",
@@ -311,6 +378,39 @@ pub fn loaders() -> Vec<Loader> {
             "any.csv",
             |p: &Path| Recording::read(p, 30.0, Side::Left),
             recording_csv,
+        )
+        .with_dictionary(csv_tokens),
+        Loader::new(
+            "sweep-spec",
+            "sweep.toml",
+            |p: &Path| Sweep::read(p).and_then(|s| s.batch().map(drop)),
+            sweeps,
+        )
+        .with_dictionary(toml_tokens),
+        Loader::new(
+            "config-crate-sync",
+            "config.toml",
+            bind("crate_sync"),
+            config_of("crate_sync"),
+        )
+        .with_dictionary(toml_tokens),
+        Loader::new(
+            "config-rollouts",
+            "config.toml",
+            bind("rollouts"),
+            config_of("rollouts"),
+        )
+        .with_dictionary(toml_tokens),
+        Loader::new(
+            "safety-csv",
+            "safety.csv",
+            |p: &Path| {
+                let dir = p.parent().expect("in the scratch folder").to_owned();
+                simple_bimanual::experiment::safety::check(&[dir])
+                    .map(drop)
+                    .map_err(CliError::bad_input)
+            },
+            safety_csv,
         )
         .with_dictionary(csv_tokens),
         Loader::new(

@@ -71,6 +71,7 @@ pub struct Ggp2d {
     /// The cap on −ln k_t (ours 2).
     pub time_cost_cap: f64,
     /// Goal look-ahead, nodes (paper: 1).
+    #[serde(deserialize_with = "crate::experiment::config::bounded::count::<_, 1000>")]
     pub goal_lookahead: usize,
     /// How the time belief moves: "goal_time" (the paper's) or "one_sample" (the authors'
     /// code).
@@ -131,8 +132,10 @@ pub struct Perturbation {
     /// What is done.
     pub kind: PerturbationKind,
     /// The step it starts at (mid-letter: 60 of the B's 190 samples, our choice).
+    #[serde(deserialize_with = "crate::experiment::config::bounded::count::<_, 100000>")]
     pub at_step: usize,
     /// How many steps a hold lasts (30: 1 s of the demonstration at 30 Hz).
+    #[serde(deserialize_with = "crate::experiment::config::bounded::count::<_, 100000>")]
     pub hold_steps: usize,
     /// A push's displacement, demonstration units (0.2 to the right: 4 λ_x, well off the
     /// letter).
@@ -171,8 +174,10 @@ pub struct RolloutParams {
     /// The policies rolled out (all three by default).
     pub variants: Vec<Variant>,
     /// Rollouts per variant: 200 (paper §III-E).
+    #[serde(deserialize_with = "crate::experiment::config::bounded::count::<_, 100000>")]
     pub rollouts: usize,
     /// Steps per rollout: 200 (paper §III-E).
+    #[serde(deserialize_with = "crate::experiment::config::bounded::count::<_, 100000>")]
     pub steps: usize,
     /// Std of the noise added to the attractor, demonstration units.
     pub noise_std: f64,

@@ -115,6 +115,12 @@ pub enum SweepError {
         /// The first axis's length.
         first: usize,
     },
+    /// More variants × seeds than [`MAX_RUNS`].
+    #[error("{path}: the sweep asks for more than {MAX_RUNS} runs (variants × seeds)")]
+    TooLarge {
+        /// The spec.
+        path: PathBuf,
+    },
     /// No seed.
     #[error("{path}: give at least one seed")]
     NoSeeds {
@@ -185,6 +191,10 @@ pub fn cell(v: &toml::Value) -> String {
         other => other.to_string(),
     }
 }
+
+/// The most runs (variants × seeds) one sweep may ask for (our choice: a week of the
+/// dual-arm studies on a large cluster).
+pub const MAX_RUNS: usize = 100_000;
 
 impl Sweep {
     /// Reads and checks a spec file: the study, the axes, every variant's configuration.
@@ -267,6 +277,19 @@ impl Sweep {
             }
         }
         axes.extend(zipped);
+        // The runs it asks for, counted before they are made.
+        let runs = axes[..grid_axes]
+            .iter()
+            .map(|a| a.values.len())
+            .chain(axes.get(grid_axes).map(|a| a.values.len()))
+            .chain([spec.seeds.len()])
+            .try_fold(1usize, |n, k| n.checked_mul(k))
+            .filter(|n| *n <= MAX_RUNS);
+        if runs.is_none() {
+            return Err(SweepError::TooLarge {
+                path: path.to_owned(),
+            });
+        }
         let variants = expand(&axes, grid_axes);
         let sweep = Sweep {
             path: path.to_owned(),
