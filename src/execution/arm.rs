@@ -4,6 +4,7 @@
 
 use nalgebra::{Isometry3, Vector3};
 
+use super::params::HandEffort;
 use super::policy::ArmPolicy;
 use crate::policy::{ArmDemo, Demonstration};
 use crate::robot::{quat_wxyz, ArmState, Side};
@@ -15,6 +16,10 @@ pub struct SessionArm {
     pub(super) policy: Option<ArmPolicy>,
     /// The teacher's force on it at the last step, N (for the log).
     pub(super) hand_force: Vector3<f64>,
+    /// Whether the teacher's hand held it at the last step.
+    pub(super) engaged: bool,
+    /// What the hand did on it in this run.
+    pub(super) effort: HandEffort,
     pub(super) recorded: ArmDemo,
     pub(super) time_beliefs: Vec<(f64, f64)>,
     pub(super) betas: Vec<(f64, f64)>,
@@ -31,6 +36,8 @@ impl SessionArm {
             base,
             policy,
             hand_force: Vector3::zeros(),
+            engaged: false,
+            effort: HandEffort::default(),
             recorded,
             time_beliefs: Vec::new(),
             betas: Vec::new(),

@@ -14,7 +14,7 @@ mod session;
 pub use arm::SessionArm;
 pub use cycle::Cycle;
 pub use log::{LogRow, Phase};
-pub use params::{Flow, SessionError, SessionParams, SessionResult, GRASP_BELOW_M};
+pub use params::{Flow, HandEffort, SessionError, SessionParams, SessionResult, GRASP_BELOW_M};
 pub use policy::{ArmPolicy, PolicyOut};
 pub use replay::{QposFrame, RunScene};
 pub use session::{Session, World};

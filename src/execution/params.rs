@@ -133,4 +133,51 @@ pub struct SessionResult {
     /// Simulation time when the execution phase started (after the approach), s: the log's
     /// `t_s` minus this is session time.
     pub start_time: f64,
+    /// Per arm: what the teacher's hand did on it during the execution phase.
+    pub effort: Vec<HandEffort>,
+}
+
+/// What the teacher's hand did on one arm during a session's execution phase, integrated at
+/// the control rate (every 1 ms step, with the force applied over the step and the
+/// end-effector's velocity at its start, the state the force was computed from).
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct HandEffort {
+    /// How long the hand held the arm (any action but the gripper button), s.
+    pub engaged_s: f64,
+    /// Mechanical work of the hand's force on the end-effector, ∫|F·v| dt, J (both signs
+    /// count: braking an arm tires a person as pushing it does).
+    pub work_j: f64,
+    /// The largest force the hand applied, N.
+    pub peak_force_n: f64,
+    /// The force–time integral ∫|F| dt, N·s: what holding a force costs a person's muscles
+    /// even where the arm does not move along it (and so no work is done).
+    pub impulse_ns: f64,
+    /// Length of the end-effector's path while the hand held it, m.
+    pub path_m: f64,
+}
+
+impl HandEffort {
+    /// Adds one control step of `dt` s: force `force` (N) applied while the end-effector moved
+    /// at `vel` (m/s), `engaged` if the hand held the arm.
+    pub fn add_step(&mut self, force: &Vector3<f64>, vel: &Vector3<f64>, engaged: bool, dt: f64) {
+        self.work_j += force.dot(vel).abs() * dt;
+        self.peak_force_n = self.peak_force_n.max(force.norm());
+        self.impulse_ns += force.norm() * dt;
+        if engaged {
+            self.engaged_s += dt;
+            self.path_m += vel.norm() * dt;
+        }
+    }
+
+    /// The sum of two arms' (or two sessions') efforts: times, work and paths add, the peak is
+    /// the larger.
+    pub fn plus(&self, other: &HandEffort) -> HandEffort {
+        HandEffort {
+            engaged_s: self.engaged_s + other.engaged_s,
+            work_j: self.work_j + other.work_j,
+            peak_force_n: self.peak_force_n.max(other.peak_force_n),
+            impulse_ns: self.impulse_ns + other.impulse_ns,
+            path_m: self.path_m + other.path_m,
+        }
+    }
 }

@@ -248,6 +248,7 @@ impl<'m> Session<'m> {
             t = step as f64 * dt;
             self.log_step(Phase::Execute);
             self.observe(t);
+            self.add_effort(dt);
             let mut world = World::default();
             let flow = hook(&self.obs, &mut self.teacher, &mut world);
             if let Some((pos, yaw)) = world.place {
@@ -349,6 +350,16 @@ impl<'m> Session<'m> {
             let (f, tau) = self.teacher.wrench(i, &self.obs);
             self.cycle.set_ee_wrench(i, f, tau);
             self.arms[i].hand_force = f;
+            self.arms[i].engaged = self.teacher.touching(i, t);
+        }
+    }
+
+    /// Adds the last control step to each arm's hand effort: the force applied over it, and
+    /// the velocity at its start (the state just sensed, which the force was computed from).
+    fn add_effort(&mut self, dt: f64) {
+        for (arm, hand) in self.arms.iter_mut().zip(&self.obs.hands) {
+            let (f, engaged) = (arm.hand_force, arm.engaged);
+            arm.effort.add_step(&f, &hand.vel, engaged, dt);
         }
     }
 
@@ -436,7 +447,9 @@ impl<'m> Session<'m> {
         let finished = (0..self.arms.len()).map(|i| self.finished(i)).collect();
         let mut recording = Recording { arms: Vec::new() };
         let (mut time_beliefs, mut betas, mut paths) = (Vec::new(), Vec::new(), Vec::new());
+        let mut effort = Vec::new();
         for arm in &mut self.arms {
+            effort.push(std::mem::take(&mut arm.effort));
             let recorded = std::mem::replace(&mut arm.recorded, Demonstration::new(vec![], vec![]));
             recording.arms.push((arm.side, recorded));
             time_beliefs.push(std::mem::take(&mut arm.time_beliefs));
@@ -453,6 +466,7 @@ impl<'m> Session<'m> {
             duration,
             paths,
             start_time,
+            effort,
         }
     }
 

@@ -102,6 +102,10 @@ pub struct Verdict {
     pub arrival_gap_s: Option<f64>,
     /// How far below the object's centre the hands arrived, mean over the arms that did, m.
     pub arrival_below_m: Option<f64>,
+    /// Where the object's centre was, horizontally, from the middle of the hands where they
+    /// met it (world x, y, m; the mean over the arms that arrived of centre minus hand): the
+    /// offset along the plates that a person sees when the plates close off the centre.
+    pub arrival_offset_m: Option<[f64; 2]>,
     /// Largest drift of one hand ahead of the other while both held the lifted object, m.
     pub max_drift_m: f64,
     /// What failed (empty: success).
@@ -142,6 +146,8 @@ pub struct TaskJudge {
     arrived: Vec<Option<f64>>,
     /// Per arm: the object's centre height minus the hand's when it arrived, m.
     below: Vec<Option<f64>>,
+    /// Per arm: the object's centre minus the hand's position, horizontally, when it arrived.
+    offset: Vec<Option<[f64; 2]>>,
     /// Left minus right hand position when both first held the object, m.
     pair: Option<Vector3<f64>>,
     max_drift: f64,
@@ -166,6 +172,7 @@ impl TaskJudge {
             dropped: false,
             arrived: vec![None; arms],
             below: vec![None; arms],
+            offset: vec![None; arms],
             pair: None,
             max_drift: 0.0,
             t: 0.0,
@@ -191,6 +198,7 @@ impl TaskJudge {
             if self.arrived[i].is_none() && surface_distance(&o, &h.pos) < self.criteria.arrive_m {
                 self.arrived[i] = Some(obs.t_s);
                 self.below[i] = Some(o.pos.z - h.pos.z);
+                self.offset[i] = Some([o.pos.x - h.pos.x, o.pos.y - h.pos.y]);
             }
         }
         // The hands holding it: how many, and the sum of their heights (no allocation: this
@@ -238,6 +246,11 @@ impl TaskJudge {
         let below: Vec<f64> = self.below.iter().flatten().copied().collect();
         let arrival_below_m =
             (!below.is_empty()).then(|| below.iter().sum::<f64>() / below.len() as f64);
+        let offsets: Vec<[f64; 2]> = self.offset.iter().flatten().copied().collect();
+        let arrival_offset_m = (!offsets.is_empty()).then(|| {
+            let n = offsets.len() as f64;
+            [0, 1].map(|k| offsets.iter().map(|o| o[k]).sum::<f64>() / n)
+        });
         let mut failures = Vec::new();
         if let Some(tol) = c.step_tolerance_s {
             if arrival_gap_s.is_none_or(|g| g.abs() > tol) || self.max_drift > DRIFT_MAX_M {
@@ -268,6 +281,7 @@ impl TaskJudge {
             arrived_s: self.arrived.clone(),
             arrival_gap_s,
             arrival_below_m,
+            arrival_offset_m,
             max_drift_m: self.max_drift,
             failures,
             duration_s: self.t,

@@ -9,12 +9,14 @@
 //! recording of a run: nothing else is passed to it.
 
 pub mod corrections;
+pub mod guide;
 mod hand;
 pub mod judge;
 mod observation;
 mod path;
 
 pub use corrections::{Correction, HoldEarlyArm, HoldUntilPlaced, KeepAbove, PressInward};
+pub use guide::AlignWithObject;
 pub use hand::HandParams;
 pub use judge::{failure_names, Criteria, Failure, TaskJudge, Verdict};
 pub use observation::{HandView, ObjectView, Observation};
@@ -49,6 +51,17 @@ pub enum ActionKind {
     KeepAbove {
         /// The lowest height the hand allows, m.
         z: f64,
+        /// Duration of the ramps, s.
+        ramp_s: f64,
+    },
+    /// Pull the end-effector onto the plane `axis · p = value` (world, m): a spring along the
+    /// unit `axis` only, both ways, that lets the arm move freely across it; ramps in and out
+    /// over `ramp_s` (a person steering both plates sideways onto an object they see).
+    Align {
+        /// Unit normal of the plane, world frame.
+        axis: Vector3<f64>,
+        /// The plane's offset along `axis`, m.
+        value: f64,
         /// Duration of the ramps, s.
         ramp_s: f64,
     },
@@ -282,6 +295,17 @@ impl Teacher {
                                 * ramp(*ramp_s),
                         );
                     }
+                    continue;
+                }
+                ActionKind::Align {
+                    axis,
+                    value,
+                    ramp_s,
+                } => {
+                    let off = value - axis.dot(&s.pos);
+                    let v = axis.dot(&s.vel);
+                    force +=
+                        axis * (off * self.hand.stiffness - v * self.hand.damping) * ramp(*ramp_s);
                     continue;
                 }
                 ActionKind::Press { force: f, ramp_s } => {

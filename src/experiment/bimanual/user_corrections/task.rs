@@ -1,0 +1,381 @@
+//! One (teacher, task) pair of the corrections study: the box squeezed between the plates and
+//! put on the crate, demonstrated from the box's nominal start; the box then starts offset; the
+//! original policy there (the negative control); then both ways of teaching the new start,
+//! each from the original policy and the same person: correction rounds while an execution
+//! visibly fails ([`correct_until_success`]), or new demonstrations from the new start while
+//! an execution visibly fails; each way's final policy executed with the box put back by hand.
+
+use nalgebra::Vector3;
+
+use super::{Abilities, CorrConfig, Method, MethodOutcome, PairOutcome};
+use crate::execution::{HandEffort, SessionParams, SessionResult};
+use crate::experiment::bimanual::crate_async::grasp_failed;
+use crate::experiment::bimanual::crate_task::{both, plate_facing, run_crate};
+use crate::experiment::bimanual::objects::{jitter, place_free_body};
+use crate::experiment::bimanual::report::TrialOutcome;
+use crate::experiment::bimanual::rounds::{correct_until_success, Attempt, Replays};
+use crate::experiment::bimanual::teaching::{teach, teacher, Pose, Stroke};
+use crate::experiment::bimanual::TaskError;
+use crate::mujoco::Model;
+use crate::policy::ArmDemo;
+use crate::rng::Rng;
+use crate::robot::Side;
+use crate::teacher::{
+    failure_names, AlignWithObject, Correction, Criteria, HandParams, PressInward, Teacher,
+    Verdict, Waypoint,
+};
+
+/// The box's body and its free joint.
+pub const BOX_BODY: (&str, &str) = ("box", "box_free");
+
+/// The plates aim this far outside the box's faces before closing in on it, m.
+const APPROACH_GAP_M: f64 = 0.08;
+
+/// The sum of both arms' efforts in one session: engaged time is the longer of the two
+/// hands' (the person holds both at once), work and touched paths add, the peak is the larger.
+pub fn session_effort(result: &SessionResult) -> HandEffort {
+    result
+        .effort
+        .iter()
+        .fold(HandEffort::default(), |a, e| HandEffort {
+            engaged_s: a.engaged_s.max(e.engaged_s),
+            ..a.plus(e)
+        })
+}
+
+/// The strokes of one arm's demonstration: from beside the box at `c` (its centre, world),
+/// close the plate `squeeze` m inside its face, lift it to `carry_z`, pass the box through
+/// `via` (its centre's x, y at the carrying height, in order), lower it onto the crate at
+/// `place` (where its centre should end), open, and back away.
+pub fn box_strokes(
+    side: Side,
+    (c, width): (Vector3<f64>, f64),
+    squeeze: f64,
+    carry_z: f64,
+    via: &[[f64; 2]],
+    place: Vector3<f64>,
+) -> Vec<Stroke> {
+    let sy = side.y_sign();
+    let half = width / 2.0;
+    let rot = Some(plate_facing(side));
+    let at = |x: f64, y0: f64, gap: f64, z: f64| {
+        Stroke::Move(Waypoint {
+            pos: Vector3::new(x, y0 + sy * (half + gap), z),
+            rot,
+        })
+    };
+    let mut s = vec![
+        at(c.x, c.y, 0.12, c.z + 0.08),
+        at(c.x, c.y, APPROACH_GAP_M, c.z),
+        at(c.x, c.y, -squeeze, c.z),
+        Stroke::Dwell(0.6),
+        at(c.x, c.y, -squeeze, carry_z),
+    ];
+    for w in via {
+        s.push(at(w[0], w[1], -squeeze, carry_z));
+    }
+    s.extend([
+        at(place.x, place.y, -squeeze, carry_z),
+        at(place.x, place.y, -squeeze, place.z + 0.003),
+        Stroke::Dwell(0.6),
+        at(place.x, place.y, 0.10, place.z),
+        at(place.x + 0.08, place.y, 0.16, place.z + 0.12),
+    ]);
+    s
+}
+
+/// Where the plates wait before a demonstration, near the box's nominal start.
+fn home(side: Side, nominal: Vector3<f64>) -> Pose {
+    (
+        Vector3::new(nominal.x - 0.1, side.y_sign() * 0.42, nominal.z + 0.2),
+        plate_facing(side),
+    )
+}
+
+/// What one pair needs besides its configuration.
+pub struct PairSetup<'a> {
+    /// The scene.
+    pub model: &'a Model,
+    /// The box's nominal centre.
+    pub nominal: Vector3<f64>,
+    /// The teacher's index (names its random streams).
+    pub teacher: usize,
+    /// The task: how many via points.
+    pub waypoints: usize,
+}
+
+/// A kinesthetic demonstration of the task by `hand` with the box at `c`: the recording's
+/// two arms, and the session's result.
+fn demonstrate(
+    setup: &PairSetup,
+    config: &CorrConfig,
+    session: &SessionParams,
+    hand: HandParams,
+    rng: &mut Rng,
+    c: Vector3<f64>,
+) -> Result<([ArmDemo; 2], SessionResult), TaskError> {
+    let task = &config.task;
+    let size = config.scene.box_size_m;
+    let place = config.place_target();
+    let via = &task.via_m[..setup.waypoints.min(task.via_m.len())];
+    let strokes: Vec<Vec<Stroke>> = Side::BOTH
+        .iter()
+        .map(|&s| {
+            box_strokes(
+                s,
+                (c, size[1]),
+                task.demo_squeeze_m,
+                place.z + task.carry_clearance_m,
+                via,
+                place,
+            )
+        })
+        .collect();
+    let t = teacher(rng, hand, 1.0);
+    let home = Side::BOTH.map(|s| Some(home(s, setup.nominal)));
+    let (rec, res) = teach(
+        setup.model,
+        session,
+        t,
+        home,
+        [Some(&strokes[0]), Some(&strokes[1])],
+        |s| Ok(place_free_body(s, BOX_BODY.1, c)?),
+    )?;
+    Ok((both(&rec)?, res))
+}
+
+/// What a person does about a failed execution of the box task: plates that met the box off
+/// its centre (along the plates, by more than `align_min_m`) are steered onto it; a grasp that
+/// failed also gets a press. Nothing for other failures.
+fn choose(config: &CorrConfig, last: &Verdict) -> Vec<Box<dyn Correction>> {
+    let mut out: Vec<Box<dyn Correction>> = Vec::new();
+    if let Some(off) = last.arrival_offset_m {
+        if off[0].hypot(off[1]) > config.task.align_min_m {
+            if let Some(mut a) = AlignWithObject::along(off) {
+                a.ramp_s = config.task.ramp_s;
+                out.push(Box::new(a));
+            }
+        }
+    }
+    if grasp_failed(last) || last.arrived_s.iter().any(Option::is_none) {
+        out.push(Box::new(PressInward::beside(
+            config.task.press_force_n,
+            0.15,
+        )));
+    }
+    out
+}
+
+/// A pair's random streams: `user_corrections/<part>` at the pair's index.
+fn stream(config: &CorrConfig, setup: &PairSetup, part: &str) -> Rng {
+    let unit = (setup.teacher * 100 + setup.waypoints) as u64;
+    Rng::for_unit(
+        config.protocol.seed,
+        &format!("user_corrections/{part}"),
+        unit,
+    )
+}
+
+/// Where the box starts after the first demonstration, world, m.
+pub fn moved_start(setup: &PairSetup, config: &CorrConfig) -> Vector3<f64> {
+    setup.nominal + Vector3::new(config.task.offset_m[0], config.task.offset_m[1], 0.0)
+}
+
+/// The first demonstration by `hand`, from the box's nominal start: the policy and the
+/// hands' effort.
+pub fn first_demonstration(
+    setup: &PairSetup,
+    config: &CorrConfig,
+    hand: HandParams,
+) -> Result<([ArmDemo; 2], HandEffort), TaskError> {
+    let mut rng = stream(config, setup, "demo");
+    let (policy, res) = demonstrate(
+        setup,
+        config,
+        &config.session(),
+        hand,
+        &mut rng,
+        setup.nominal,
+    )?;
+    Ok((policy, session_effort(&res)))
+}
+
+/// One run of `policy` with the box at `at`, `teacher` and their behaviours acting.
+fn run_at(
+    setup: &PairSetup,
+    config: &CorrConfig,
+    policy: &[ArmDemo; 2],
+    (teacher, behaviours): (Teacher, Vec<Box<dyn Correction>>),
+    at: Vector3<f64>,
+) -> Result<Attempt, TaskError> {
+    run_crate(
+        setup.model,
+        &config.session(),
+        policy,
+        (teacher, behaviours),
+        at,
+        config.criteria(),
+    )
+}
+
+/// What teaching the new start one way gave: the outcome, the final policy, and the
+/// uncorrected execution it started from (the negative control).
+pub struct Taught {
+    /// The method's outcome (its executions: the teacher's last check only).
+    pub outcome: MethodOutcome,
+    /// The final policy.
+    pub policy: [ArmDemo; 2],
+    /// The original policy at the new start.
+    pub control: Verdict,
+}
+
+/// Correcting `original` at the new start with `hand`: rounds while the execution visibly
+/// fails, up to `protocol.max_rounds`.
+pub fn correct(
+    setup: &PairSetup,
+    config: &CorrConfig,
+    original: &[ArmDemo; 2],
+    hand: HandParams,
+) -> Result<Taught, TaskError> {
+    let moved = moved_start(setup, config);
+    let mut effort = HandEffort::default();
+    let mut scratch = TrialOutcome::new(usize::MAX);
+    let mut rng = stream(config, setup, "correct");
+    let rounds = correct_until_success(
+        config.protocol.max_rounds,
+        original.clone(),
+        &mut scratch,
+        Replays {
+            scene: "user_corrections",
+            uncorrected: "uncorrected, the box moved",
+        },
+        |pol, t, b| {
+            let teaching = !b.is_empty();
+            let a = run_at(setup, config, pol, (t, b), moved)?;
+            if teaching {
+                effort = effort.plus(&session_effort(&a.result));
+            }
+            Ok(a)
+        },
+        || Teacher::new(hand, Vec::new(), &mut rng),
+        |last| choose(config, last),
+    )?;
+    let outcome = MethodOutcome {
+        method: Method::Correct,
+        rounds: rounds.rounds.len(),
+        capped: rounds.capped,
+        behaviours: rounds.kinds(),
+        effort,
+        accepted: rounds.last.success(),
+        last_failures: failure_names(&rounds.last.failures),
+        executions: vec![(rounds.last.success(), rounds.last.error_m)],
+    };
+    Ok(Taught {
+        outcome,
+        policy: rounds.policy,
+        control: rounds.control,
+    })
+}
+
+/// Re-demonstrating the whole task from the new start with `hand`, while the execution of
+/// the latest policy visibly fails (`control`: the original policy's, which starts it), up to
+/// `protocol.max_rounds` demonstrations.
+pub fn redemonstrate(
+    setup: &PairSetup,
+    config: &CorrConfig,
+    (original, control): (&[ArmDemo; 2], &Verdict),
+    hand: HandParams,
+) -> Result<Taught, TaskError> {
+    let moved = moved_start(setup, config);
+    let mut rng = stream(config, setup, "redemo");
+    let mut policy = original.clone();
+    let mut last = control.clone();
+    let mut effort = HandEffort::default();
+    let mut demos = 0usize;
+    let session = config.session();
+    while !last.success() && demos < config.protocol.max_rounds.max(1) {
+        let (pol, res) = demonstrate(setup, config, &session, hand, &mut rng, moved)?;
+        effort = effort.plus(&session_effort(&res));
+        demos += 1;
+        policy = pol;
+        last = run_at(setup, config, &policy, (Teacher::idle(), Vec::new()), moved)?.verdict;
+    }
+    let names: Vec<&str> = (0..demos).map(|_| "demonstrate").collect();
+    let outcome = MethodOutcome {
+        method: Method::Redemonstrate,
+        rounds: demos,
+        capped: !last.success(),
+        behaviours: names.join(";"),
+        effort,
+        accepted: last.success(),
+        last_failures: failure_names(&last.failures),
+        executions: vec![(last.success(), last.error_m)],
+    };
+    Ok(Taught {
+        outcome,
+        policy,
+        control: control.clone(),
+    })
+}
+
+/// `protocol.executions` further executions of a method's final policy into its outcome, the
+/// box put back by hand within `scene.replace_jitter_m` of the new start each time.
+fn execute(setup: &PairSetup, config: &CorrConfig, taught: &mut Taught) -> Result<(), TaskError> {
+    let moved = moved_start(setup, config);
+    let name = taught.outcome.method.name();
+    for j in 0..config.protocol.executions {
+        let mut rng = stream(config, setup, &format!("execution/{name}/{j}"));
+        let at = moved + jitter(&mut rng, config.scene.replace_jitter_m);
+        let v = run_at(
+            setup,
+            config,
+            &taught.policy,
+            (Teacher::idle(), Vec::new()),
+            at,
+        )?
+        .verdict;
+        taught.outcome.executions.push((v.success(), v.error_m));
+    }
+    Ok(())
+}
+
+/// Runs one pair: the demonstration, the negative control, both methods and their executions.
+pub fn run_pair(setup: &PairSetup, config: &CorrConfig) -> Result<PairOutcome, TaskError> {
+    let abilities = Abilities::draw(config, setup.teacher);
+    let hand = abilities.hand(&config.teacher);
+    let (original, demo_effort) = first_demonstration(setup, config, hand)?;
+    let mut corrected = correct(setup, config, &original, hand)?;
+    let control = corrected.control.clone();
+    let mut redone = redemonstrate(setup, config, (&original, &control), hand)?;
+    execute(setup, config, &mut corrected)?;
+    execute(setup, config, &mut redone)?;
+    Ok(PairOutcome {
+        teacher: setup.teacher,
+        waypoints: setup.waypoints,
+        abilities,
+        demo_effort,
+        control_success: control.success(),
+        control_error_m: control.error_m,
+        control_failures: failure_names(&control.failures),
+        methods: vec![corrected.outcome, redone.outcome],
+    })
+}
+
+/// The criteria of the box task, from its parts.
+pub fn box_criteria(
+    target: Vector3<f64>,
+    radius_m: f64,
+    tilt_deg: f64,
+    slip_m: f64,
+    sync_s: f64,
+) -> Criteria {
+    Criteria {
+        target,
+        radius_m,
+        tilt_max_rad: tilt_deg.to_radians(),
+        lift_min_m: 0.05,
+        slip_max_m: slip_m,
+        step_tolerance_s: Some(sync_s),
+        arrive_m: 0.01,
+    }
+}
