@@ -72,7 +72,8 @@ pub enum Command {
     /// An unknown key or a value of the wrong type exits 2 naming the key, where it was given
     /// and the nearest valid key. --print-config shows every key with its value. Writes
     /// OUT (default results/STUDY) as a whole: the study's CSV, figures and manifest.json.
-    /// Studies: controller_checks, vector_fields, rollouts, crate_async, crate_sync, handover.
+    /// Studies: controller_checks, vector_fields, rollouts, crate_async, crate_sync, handover,
+    /// user_corrections.
     Run {
         /// The study.
         study: String,
