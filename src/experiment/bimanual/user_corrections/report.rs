@@ -1,15 +1,10 @@
-//! The corrections study's files: `methods.csv` (one row per teacher × task × method, with the
-//! teacher's abilities), `strength.csv` (how the teachers' force limit relates to what
-//! correcting took them: Pearson and Spearman correlations with p-values, and the weaker and
-//! stronger halves), the figure (teaching time and work by method against each teacher's force
-//! limit), and the README row.
+//! The corrections study's tables: `methods.csv` (one row per teacher × task × method, with the
+//! teacher's abilities) and `strength.csv` (how the teachers' force limit relates to what
+//! correcting took them: Pearson and Spearman correlations with p-values and Pearson's 95 %
+//! interval, and the weaker and stronger halves), with the statistics behind them.
 
-use std::path::Path;
-
-use super::{CorrConfig, Method, MethodOutcome, PairOutcome, PAPER};
-use crate::experiment::plot::{Figure, Layer, Panel, BLUE, RED};
+use super::{Method, MethodOutcome, PairOutcome};
 use crate::experiment::stats::{self, t_cdf, Z_975};
-use crate::experiment::study::{FigureLink, ResultRow, StudyError, StudySummary};
 
 /// One row of `methods.csv`.
 #[derive(Debug, Clone, PartialEq)]
@@ -51,7 +46,7 @@ crate::csv_record!(MethodRow as r {
     "final_error_mean_m" => mean_error(&r.outcome),
 });
 
-fn successes(m: &MethodOutcome) -> usize {
+pub(super) fn successes(m: &MethodOutcome) -> usize {
     m.executions.iter().filter(|e| e.0).count()
 }
 
@@ -149,11 +144,11 @@ pub fn correlation(x: &[f64], y: &[f64]) -> Correlation {
 
 /// One row of `strength.csv`: a measure of correcting, per teacher (mean over their tasks),
 /// against their force limit.
-struct StrengthRow {
-    quantity: &'static str,
-    c: Correlation,
-    weak: f64,
-    strong: f64,
+pub(super) struct StrengthRow {
+    pub(super) quantity: &'static str,
+    pub(super) c: Correlation,
+    pub(super) weak: f64,
+    pub(super) strong: f64,
 }
 
 crate::csv_record!(StrengthRow as r {
@@ -169,7 +164,7 @@ crate::csv_record!(StrengthRow as r {
     "stronger_half_mean" => r.strong,
 });
 
-fn method<'a>(o: &'a PairOutcome, m: Method) -> Option<&'a MethodOutcome> {
+pub(super) fn method<'a>(o: &'a PairOutcome, m: Method) -> Option<&'a MethodOutcome> {
     o.methods.iter().find(|x| x.method == m)
 }
 
@@ -187,9 +182,9 @@ fn per_teacher(outcomes: &[PairOutcome], f: impl Fn(&PairOutcome) -> f64) -> Vec
         .collect()
 }
 
-fn strength_rows(outcomes: &[PairOutcome]) -> Vec<StrengthRow> {
+pub(super) fn strength_rows(outcomes: &[PairOutcome]) -> Vec<StrengthRow> {
     let corr = |o: &PairOutcome| method(o, Method::Correct).cloned();
-    let quantities: [(&'static str, Box<dyn Fn(&PairOutcome) -> f64>); 6] = [
+    let quantities: [(&'static str, Box<dyn Fn(&PairOutcome) -> f64>); 8] = [
         (
             "correction_rounds",
             Box::new(move |o| corr(o).map_or(f64::NAN, |m| m.rounds as f64)),
@@ -205,6 +200,16 @@ fn strength_rows(outcomes: &[PairOutcome]) -> Vec<StrengthRow> {
         (
             "correction_peak_force_n",
             Box::new(move |o| corr(o).map_or(f64::NAN, |m| m.effort.peak_force_n)),
+        ),
+        (
+            "correction_strength_share",
+            Box::new(move |o| {
+                corr(o).map_or(f64::NAN, |m| m.effort.peak_force_n / o.abilities.force_max_n)
+            }),
+        ),
+        (
+            "correction_force_time_ns",
+            Box::new(move |o| corr(o).map_or(f64::NAN, |m| m.effort.impulse_ns)),
         ),
         (
             "correction_success_rate",
@@ -253,188 +258,3 @@ fn strength_rows(outcomes: &[PairOutcome]) -> Vec<StrengthRow> {
         .collect()
 }
 
-/// The figure: teaching time and work per pair against the teacher's force limit, by method.
-fn figure(outcomes: &[PairOutcome]) -> Figure {
-    let pts = |m: Method, f: fn(&MethodOutcome) -> f64| -> Vec<(f64, f64)> {
-        outcomes
-            .iter()
-            .filter_map(|o| method(o, m).map(|x| (o.abilities.force_max_n, f(x))))
-            .collect()
-    };
-    let panel = |title: &str, y: &str, f: fn(&MethodOutcome) -> f64| {
-        let (c, r) = (pts(Method::Correct, f), pts(Method::Redemonstrate, f));
-        let top = c.iter().chain(&r).map(|p| p.1).fold(0.0f64, f64::max) * 1.1;
-        let xs = c.iter().map(|p| p.0);
-        let (lo, hi) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
-            (a.min(x), b.max(x))
-        });
-        Panel {
-            title: title.to_owned(),
-            x_label: "teacher's force limit (N)".to_owned(),
-            y_label: y.to_owned(),
-            x_range: if lo < hi {
-                (lo - 2.0, hi + 2.0)
-            } else {
-                (0.0, 70.0)
-            },
-            y_range: (0.0, top.max(1e-3)),
-            layers: vec![
-                Layer::Points {
-                    points: c,
-                    color: RED,
-                    size: 3,
-                    label: Some("correct".to_owned()),
-                },
-                Layer::Points {
-                    points: r,
-                    color: BLUE,
-                    size: 3,
-                    label: Some("re-demonstrate".to_owned()),
-                },
-            ],
-        }
-    };
-    Figure {
-        columns: 2,
-        panel_size: (420, 300),
-        panels: vec![
-            panel("teaching time (hands engaged)", "time (s)", |m| {
-                m.effort.engaged_s
-            }),
-            panel("work of the hands, |F·v| dt", "work (J)", |m| {
-                m.effort.work_j
-            }),
-        ],
-    }
-}
-
-/// Writes the study's files and returns its README row and figure.
-pub fn finish(
-    _config: &CorrConfig,
-    outcomes: &[PairOutcome],
-    dir: &Path,
-) -> Result<StudySummary, StudyError> {
-    let rows: Vec<MethodRow> = outcomes
-        .iter()
-        .flat_map(|o| {
-            o.methods.iter().map(move |m| MethodRow {
-                teacher: o.teacher,
-                waypoints: o.waypoints,
-                abilities: o.abilities,
-                control: (
-                    o.control_success,
-                    o.control_error_m,
-                    o.control_failures.clone(),
-                ),
-                outcome: m.clone(),
-            })
-        })
-        .collect();
-    crate::io::csv::write(&dir.join("methods.csv"), &rows)?;
-    let strength = strength_rows(outcomes);
-    crate::io::csv::write(&dir.join("strength.csv"), &strength)?;
-    figure(outcomes).write(dir, "user_corrections")?;
-    Ok(StudySummary {
-        rows: vec![ResultRow {
-            what: "user_corrections (proxy: simulated teachers, not human data)".to_owned(),
-            ours: summary_text(outcomes, &strength),
-            paper: PAPER.to_owned(),
-        }],
-        figures: vec![FigureLink {
-            heading: "user_corrections (paper §V-E), simulated teachers".to_owned(),
-            alt: "user_corrections".to_owned(),
-            path: "user_corrections/user_corrections.png".to_owned(),
-        }],
-    })
-}
-
-fn summary_text(outcomes: &[PairOutcome], strength: &[StrengthRow]) -> String {
-    let n = outcomes.len();
-    let both = |f: fn(&MethodOutcome, &MethodOutcome) -> bool| {
-        outcomes
-            .iter()
-            .filter(
-                |o| match (method(o, Method::Correct), method(o, Method::Redemonstrate)) {
-                    (Some(c), Some(r)) => f(c, r),
-                    _ => false,
-                },
-            )
-            .count()
-    };
-    let cheaper_time = both(|c, r| c.effort.engaged_s < r.effort.engaged_s);
-    let cheaper_work = both(|c, r| c.effort.work_j < r.effort.work_j);
-    let cheaper_both =
-        both(|c, r| c.effort.engaged_s < r.effort.engaged_s && c.effort.work_j < r.effort.work_j);
-    let controls = outcomes.iter().filter(|o| o.control_success).count();
-    let rate = |m: Method| {
-        let (k, t) = outcomes
-            .iter()
-            .filter_map(|o| method(o, m))
-            .fold((0, 0), |(k, t), x| {
-                (k + successes(x), t + x.executions.len())
-            });
-        format!("{k}/{t}")
-    };
-    let mean = |m: Method, f: fn(&MethodOutcome) -> f64| {
-        let v: Vec<f64> = outcomes
-            .iter()
-            .filter_map(|o| method(o, m))
-            .map(f)
-            .collect();
-        stats::mean_std(&v).0
-    };
-    let by_wp: Vec<String> = {
-        let mut w: Vec<usize> = outcomes.iter().map(|o| o.waypoints).collect();
-        w.sort_unstable();
-        w.dedup();
-        w.iter()
-            .map(|&k| {
-                let of: Vec<&PairOutcome> = outcomes.iter().filter(|o| o.waypoints == k).collect();
-                let c = of
-                    .iter()
-                    .filter(|o| {
-                        match (method(o, Method::Correct), method(o, Method::Redemonstrate)) {
-                            (Some(c), Some(r)) => c.effort.engaged_s < r.effort.engaged_s,
-                            _ => false,
-                        }
-                    })
-                    .count();
-                format!("{c} of {} with {k}", of.len())
-            })
-            .collect()
-    };
-    let s = |q: &str| strength.iter().find(|r| r.quantity == q);
-    let fmt = |q: &str, unit: &str| {
-        s(q).map_or(String::new(), |r| {
-            format!(
-                "{q}: Spearman ρ = {:.2} (p = {:.3}), Pearson r = {:.2} [{:.2}, {:.2}]; weaker half {:.2}{unit}, stronger half {:.2}{unit}",
-                r.c.spearman, r.c.spearman_p, r.c.pearson, r.c.pearson_ci.0, r.c.pearson_ci.1, r.weak, r.strong
-            )
-        })
-    };
-    format!(
-        "A PROXY with simulated teachers, not human data. Correcting was cheaper in hands-on time in \
-         {cheaper_time} of {n} (teacher, task) pairs ({}), in work in {cheaper_work} of {n}, in both in \
-         {cheaper_both}; mean time {:.1} s correcting vs {:.1} s re-demonstrating, work {:.2} vs \
-         {:.2} J, peak force {:.1} vs {:.1} N, touched path {:.2} vs {:.2} m, rounds {:.2} vs {:.2}; \
-         executions succeeding {} correcting, {} re-demonstrating; negative control succeeded in \
-         {controls} of {n}. Strength vs correcting (per teacher, n = {}): {}; {}; {}",
-        by_wp.join(", "),
-        mean(Method::Correct, |m| m.effort.engaged_s),
-        mean(Method::Redemonstrate, |m| m.effort.engaged_s),
-        mean(Method::Correct, |m| m.effort.work_j),
-        mean(Method::Redemonstrate, |m| m.effort.work_j),
-        mean(Method::Correct, |m| m.effort.peak_force_n),
-        mean(Method::Redemonstrate, |m| m.effort.peak_force_n),
-        mean(Method::Correct, |m| m.effort.path_m),
-        mean(Method::Redemonstrate, |m| m.effort.path_m),
-        mean(Method::Correct, |m| m.rounds as f64),
-        mean(Method::Redemonstrate, |m| m.rounds as f64),
-        rate(Method::Correct),
-        rate(Method::Redemonstrate),
-        s("correction_work_j").map_or(0, |r| r.c.n),
-        fmt("correction_rounds", ""),
-        fmt("correction_work_j", " J"),
-        fmt("correction_success_rate", ""),
-    )
-}
