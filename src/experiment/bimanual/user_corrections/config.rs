@@ -250,4 +250,3 @@ impl CorrConfig {
             .collect()
     }
 }
-

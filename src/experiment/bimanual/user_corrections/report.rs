@@ -204,7 +204,9 @@ pub(super) fn strength_rows(outcomes: &[PairOutcome]) -> Vec<StrengthRow> {
         (
             "correction_strength_share",
             Box::new(move |o| {
-                corr(o).map_or(f64::NAN, |m| m.effort.peak_force_n / o.abilities.force_max_n)
+                corr(o).map_or(f64::NAN, |m| {
+                    m.effort.peak_force_n / o.abilities.force_max_n
+                })
             }),
         ),
         (
@@ -257,4 +259,3 @@ pub(super) fn strength_rows(outcomes: &[PairOutcome]) -> Vec<StrengthRow> {
         })
         .collect()
 }
-

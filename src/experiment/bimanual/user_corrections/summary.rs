@@ -64,12 +64,18 @@ fn figure(outcomes: &[PairOutcome]) -> Figure {
             panel(outcomes, "teaching time (hands on)", "time (s)", |m| {
                 m.effort.engaged_s
             }),
-            panel(outcomes, "work of the hands, ∫|F·v| dt", "work (J)", |m| {
-                m.effort.work_j
-            }),
-            panel(outcomes, "force-time, ∫|F| dt", "force-time (N·s)", |m| {
-                m.effort.impulse_ns
-            }),
+            panel(
+                outcomes,
+                "work of the hands, ∫|F·v| dt",
+                "work (J)",
+                |m| m.effort.work_j,
+            ),
+            panel(
+                outcomes,
+                "force-time, ∫|F| dt",
+                "force-time (N·s)",
+                |m| m.effort.impulse_ns,
+            ),
             panel(outcomes, "peak force of the hands", "force (N)", |m| {
                 m.effort.peak_force_n
             }),
@@ -113,7 +119,7 @@ pub fn finish(
         rows: vec![ResultRow {
             what: "user_corrections (paper §V-E; a proxy with simulated teachers, not human data)"
                 .to_owned(),
-            ours: summary_text(outcomes, &strength),
+            ours: summary_text(config, outcomes, &strength),
             paper: PAPER.to_owned(),
         }],
         figures: vec![FigureLink {
@@ -130,12 +136,12 @@ pub fn finish(
 fn cheaper(outcomes: &[&PairOutcome], f: Measure) -> usize {
     outcomes
         .iter()
-        .filter(|o| {
-            match (method(o, Method::Correct), method(o, Method::Redemonstrate)) {
+        .filter(
+            |o| match (method(o, Method::Correct), method(o, Method::Redemonstrate)) {
                 (Some(c), Some(r)) => f(c) < f(r),
                 _ => false,
-            }
-        })
+            },
+        )
         .count()
 }
 
@@ -172,7 +178,7 @@ fn relation(s: &[StrengthRow], q: &str, what: &str, unit: &str) -> String {
     )
 }
 
-fn summary_text(outcomes: &[PairOutcome], strength: &[StrengthRow]) -> String {
+fn summary_text(config: &CorrConfig, outcomes: &[PairOutcome], strength: &[StrengthRow]) -> String {
     let all: Vec<&PairOutcome> = outcomes.iter().collect();
     let n = all.len();
     let time: Measure = |m| m.effort.engaged_s;
@@ -182,10 +188,7 @@ fn summary_text(outcomes: &[PairOutcome], strength: &[StrengthRow]) -> String {
     tasks.sort_unstable();
     tasks.dedup();
     let of = |k: usize| -> Vec<&PairOutcome> {
-        all.iter()
-            .copied()
-            .filter(|o| o.waypoints == k)
-            .collect()
+        all.iter().copied().filter(|o| o.waypoints == k).collect()
     };
     let by_task = |f: Measure| -> String {
         let parts: Vec<String> = tasks
@@ -203,13 +206,14 @@ fn summary_text(outcomes: &[PairOutcome], strength: &[StrengthRow]) -> String {
     };
     let names: Vec<String> = tasks.iter().map(|k| k.to_string()).collect();
     let controls = all.iter().filter(|o| o.control_success).count();
-    let control_err =
-        stats::mean_std(&all.iter().map(|o| o.control_error_m).collect::<Vec<_>>()).0;
+    let control_err = stats::mean_std(&all.iter().map(|o| o.control_error_m).collect::<Vec<_>>()).0;
     let rate = |m: Method| {
         let (k, t) = all
             .iter()
             .filter_map(|o| method(o, m))
-            .fold((0, 0), |(k, t), x| (k + successes(x), t + x.executions.len()));
+            .fold((0, 0), |(k, t), x| {
+                (k + successes(x), t + x.executions.len())
+            });
         format!("{k} of {t}")
     };
     let mean2 = |f: Measure| {
@@ -224,6 +228,22 @@ fn summary_text(outcomes: &[PairOutcome], strength: &[StrengthRow]) -> String {
     let (pc, pr) = mean2(|m| m.effort.peak_force_n);
     let (lc, lr) = mean2(|m| m.effort.path_m);
     let (rc, rr) = mean2(|m| m.rounds as f64);
+    let off = config.task.offset_m[0].hypot(config.task.offset_m[1]);
+    // Why the physical measures can disagree with what the paper's users felt (Q4), said only
+    // when they do.
+    let why = if 2 * cheaper(&all, work) > n {
+        format!(
+            " Unlike the paper's users, who found corrections more physically tiring (Q4), the \
+             work and force–time measured here favour correcting: a correction steers the plates \
+             {off:.2} m along the box for a few seconds against an arm whose pull SIMPLe bounds \
+             (eq. 9, 14) and softens away from its demonstration (β, eq. 15), then lets go once \
+             the box is up, while a new demonstration drags both arms the whole way; what a \
+             person finds tiring beyond work and force (posture, attention, an arm that moves on \
+             its own) is not simulated."
+        )
+    } else {
+        String::new()
+    };
     format!(
         "PROXY, simulated teachers, not human data. Negative control: the original policy at \
          the moved start failed in {} of {n} pairs (box {control_err:.3} m off its place). \
@@ -233,7 +253,7 @@ fn summary_text(outcomes: &[PairOutcome], strength: &[StrengthRow]) -> String {
          waypoints), work {wc:.2} vs {wr:.1} J, force–time {fc:.0} vs {fr:.0} N·s, peak force \
          {pc:.1} vs {pr:.1} N, touched path {lc:.2} vs {lr:.2} m, rounds {rc:.2} vs {rr:.2}; the \
          final policies succeeded in {} executions correcting, {} re-demonstrating. Teacher \
-         strength (force limit) vs correcting, per teacher: {}; {}; {}; {}; {}",
+         strength (force limit) vs correcting, per teacher: {}; {}; {}; {}; {}.{why}",
         n - controls,
         cheaper(&all, time),
         by_task(time),
