@@ -87,9 +87,11 @@ pub struct CorrTask {
     /// The via points, the box centre's x, y at the carrying height, m; a task with k
     /// waypoints uses the first k (our choice: to the side and back, 12 cm off the line).
     pub via_m: Vec<[f64; 2]>,
-    /// The offset of the box's start after the first demonstration, x, y, m (−0.08, 0: 8 cm
-    /// nearer the robot, our choice: beyond the 5 cm success radius, so that the uncorrected
-    /// policy fails; the paper gives no size).
+    /// The offset of the box's start after the first demonstration, x, y, m (−0.10, 0: 10 cm
+    /// nearer the robot, along the plates; our choice, the paper gives no size. At 8 cm the
+    /// original policy, whose plates meet the box off its centre and let it slide part of the
+    /// way back, still put it within 4.8 cm of its place with two waypoints: inside the 5 cm
+    /// success radius, so the negative control would not have failed).
     pub offset_m: [f64; 2],
     /// In a demonstration the hands aim this far inside the box's faces, m: each squeezes
     /// with the hand's force limit (as crate_sync).

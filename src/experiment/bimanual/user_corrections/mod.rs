@@ -8,10 +8,10 @@
 //! Task (paper §V-E): place a box on the crate with both arms (the plates squeeze it, as in
 //! §V-B), with 0, 1 or 2 waypoints the box passes through after it is picked (the paper's way
 //! of lengthening the demonstration). Per (teacher, task) pair: the teacher demonstrates from
-//! the box's nominal start; the box then starts `task.offset_m` away (8 cm nearer the robot:
-//! the plates of the original policy meet it off its centre and put it that far off the
-//! crate's centre, so the uncorrected policy visibly fails: the negative control, checked in
-//! every pair); then the same person teaches the new start both ways, each from the original
+//! the box's nominal start; the box then starts `task.offset_m` away (10 cm nearer the robot,
+//! along the plates: the plates of the original policy meet it off its centre and put it
+//! 5–8 cm off the crate's centre, so the uncorrected policy visibly fails: the negative
+//! control, checked in every pair); then the same person teaches the new start both ways, each from the original
 //! policy: by correcting executions (rounds only while an execution visibly fails, steering
 //! the plates onto the box they saw the plates miss, [`AlignWithObject`]) and by demonstrating
 //! the whole task again from the new start (again while an execution fails). The paper's users
@@ -23,7 +23,19 @@
 //! with less skin in contact and gives more under the same force; our choice). The paper
 //! observed that shorter, smaller-handed or less muscular users struggled more with corrections;
 //! here that is a hypothesis the physics can confirm or not: a hand stronger than the robot's
-//! impedance moves the plates further per round.
+//! impedance moves the plates further per round. The arm's pull on a plate held off its path is
+//! bounded by the controller's saturation (eq. 9, 14: 30 N at the defaults) and softened by β
+//! away from the demonstration (eq. 15), so a hand that can exceed that pull steers the plates
+//! as far as it likes in one round, and one that cannot needs more rounds or fails
+//! (`experiments/sweeps/user_corrections_strength.toml` goes below the paper's range).
+//!
+//! Measured per method over all its rounds ([`HandEffort`], accumulated by the session at the
+//! 1 kHz cycle where the hand's force is applied): the time the hands are on the arms, the
+//! work ∫|F·v| dt, the force–time ∫|F| dt (what holding a force costs even without motion
+//! along it), the peak force, and the path the hands guided; then the final policy's success
+//! (the teacher's last check, plus `protocol.executions` more). Each pair takes six sessions of
+//! 10–15 s simulated (demonstration, control, correction and its check, new demonstration and
+//! its check), so the default run is about four CPU-minutes.
 //!
 //! [`AlignWithObject`]: crate::teacher::AlignWithObject
 

@@ -159,6 +159,9 @@ fn relation(s: &[StrengthRow], q: &str, what: &str, unit: &str) -> String {
     let Some(r) = s.iter().find(|r| r.quantity == q) else {
         return String::new();
     };
+    if r.c.n < 3 {
+        return format!("{what}: too few teachers ({}) for a correlation", r.c.n);
+    }
     if r.c.spearman.is_nan() {
         return format!(
             "{what}: the same for every teacher ({:.2}{unit}), no relation to measure",
