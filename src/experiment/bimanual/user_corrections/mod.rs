@@ -1,0 +1,262 @@
+//! The paper's second user study (§V-E: corrections vs new demonstrations) as a measured
+//! simulation with simulated teachers: a PROXY of the study, not human data. No number here
+//! replaces the paper's preferences or Likert answers; what it measures is what those rest on
+//! physically: how long the person's hands are busy, how much mechanical work they do on the
+//! arms, the largest force they apply, how far they guide the plates, and whether the robot
+//! then succeeds.
+//!
+//! Task (paper §V-E): place a box on the crate with both arms (the plates squeeze it, as in
+//! §V-B), with 0, 1 or 2 waypoints the box passes through after it is picked (the paper's way
+//! of lengthening the demonstration). Per (teacher, task) pair: the teacher demonstrates from
+//! the box's nominal start; the box then starts `task.offset_m` away (10 cm nearer the robot,
+//! along the plates: the plates of the original policy meet it off its centre and put it
+//! 5–8 cm off the crate's centre, so the uncorrected policy visibly fails: the negative
+//! control, checked in every pair); then the same person teaches the new start both ways, each from the original
+//! policy: by correcting executions (rounds only while an execution visibly fails, steering
+//! the plates onto the box they saw the plates miss, [`AlignWithObject`]) and by demonstrating
+//! the whole task again from the new start (again while an execution fails). The paper's users
+//! chose one; here every teacher does both, so the two can be compared pair by pair.
+//!
+//! Teachers (`teachers`): 12 with abilities drawn from a seeded stream: the force limit of
+//! their hand (20–60 N, issue 18), their speed (± 20 %), and the size of their hand as the
+//! stiffness of their grip (2000–4000 N/m around the default 3000: a small hand holds a handle
+//! with less skin in contact and gives more under the same force; our choice). The paper
+//! observed that shorter, smaller-handed or less muscular users struggled more with corrections;
+//! here that is a hypothesis the physics can confirm or not: a hand stronger than the robot's
+//! impedance moves the plates further per round. The arm's pull on a plate held off its path is
+//! bounded by the controller's saturation (eq. 9, 14: 30 N at the defaults) and softened by β
+//! away from the demonstration (eq. 15), so a hand that can exceed that pull steers the plates
+//! as far as it likes in one round, and one that cannot needs more rounds or fails
+//! (`experiments/sweeps/user_corrections_strength.toml` goes below the paper's range).
+//!
+//! Measured per method over all its rounds ([`HandEffort`], accumulated by the session at the
+//! 1 kHz cycle where the hand's force is applied): the time the hands are on the arms, the
+//! work ∫|F·v| dt, the force–time ∫|F| dt (what holding a force costs even without motion
+//! along it), the peak force, and the path the hands guided; then the final policy's success
+//! (the teacher's last check, plus `protocol.executions` more). Each pair takes six sessions of
+//! 10–15 s simulated (demonstration, control, correction and its check, new demonstration and
+//! its check), so the default run is about four CPU-minutes.
+//!
+//! [`AlignWithObject`]: crate::teacher::AlignWithObject
+
+mod config;
+mod report;
+mod summary;
+pub mod task;
+
+use std::path::Path;
+
+pub use config::{default_config, CorrConfig, CorrProtocol, CorrScene, CorrTask, TeacherPool};
+pub use report::{correlation, Correlation, MethodRow};
+pub use task::{box_strokes, run_pair, session_effort, PairSetup, BOX_BODY};
+
+use super::TaskError;
+use crate::execution::HandEffort;
+use crate::experiment::study::{Metric, Plan, RunRow, Study, StudyError, StudySummary};
+use crate::mujoco::Model;
+use crate::rng::Rng;
+use crate::teacher::HandParams;
+
+/// One teacher's abilities.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Abilities {
+    /// The force limit of their hand, N.
+    pub force_max_n: f64,
+    /// Their speed factor.
+    pub speed_factor: f64,
+    /// Their grip stiffness, N/m.
+    pub grip_stiffness_n_per_m: f64,
+}
+
+impl Abilities {
+    /// Teacher `k`'s abilities, from their own stream of the seed.
+    pub fn draw(config: &CorrConfig, k: usize) -> Abilities {
+        let mut rng = Rng::for_unit(config.protocol.seed, "user_corrections/teacher", k as u64);
+        let t = &config.teachers;
+        let force_max_n = rng.uniform_in(t.force_max_n[0], t.force_max_n[1]);
+        let speed_factor = rng.uniform_in(t.speed_factor[0], t.speed_factor[1]);
+        let grip_stiffness_n_per_m =
+            rng.uniform_in(t.grip_stiffness_n_per_m[0], t.grip_stiffness_n_per_m[1]);
+        Abilities {
+            force_max_n,
+            speed_factor,
+            grip_stiffness_n_per_m,
+        }
+    }
+
+    /// Their hand, from the study's base hand.
+    pub fn hand(&self, base: &HandParams) -> HandParams {
+        HandParams {
+            force_max: self.force_max_n,
+            stiffness: self.grip_stiffness_n_per_m,
+            speed: base.speed * self.speed_factor,
+            ..*base
+        }
+    }
+}
+
+/// How the teacher teaches the new start.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum Method {
+    /// Correcting executions of the policy.
+    Correct,
+    /// Demonstrating the whole task again.
+    Redemonstrate,
+}
+
+impl Method {
+    /// Its name in the CSV files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Correct => "correct",
+            Method::Redemonstrate => "redemonstrate",
+        }
+    }
+}
+
+/// What one method gave in one pair.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct MethodOutcome {
+    /// The method.
+    pub method: Method,
+    /// Correction rounds, or new demonstrations.
+    pub rounds: usize,
+    /// Whether the cap was reached with the policy still failing (or the teacher had no
+    /// correction for what failed).
+    pub capped: bool,
+    /// The behaviours used, `;` between rounds.
+    pub behaviours: String,
+    /// The teacher's hands over all rounds: engaged time, work, peak force, touched path.
+    pub effort: HandEffort,
+    /// Whether the teacher's last check execution succeeded (the teaching ended on a success).
+    pub accepted: bool,
+    /// What failed in that check.
+    pub last_failures: String,
+    /// The executions of the final policy, the teacher's last check first: success, final
+    /// error (m).
+    pub executions: Vec<(bool, f64)>,
+}
+
+/// One (teacher, task) pair.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct PairOutcome {
+    /// The teacher.
+    pub teacher: usize,
+    /// The task's waypoints.
+    pub waypoints: usize,
+    /// The teacher's abilities.
+    pub abilities: Abilities,
+    /// The first demonstration's effort.
+    pub demo_effort: HandEffort,
+    /// Whether the original policy succeeded at the new start (the negative control).
+    pub control_success: bool,
+    /// Its final error, m.
+    pub control_error_m: f64,
+    /// What failed in it.
+    pub control_failures: String,
+    /// Correcting, then re-demonstrating.
+    pub methods: Vec<MethodOutcome>,
+}
+
+/// The paper's numbers (§V-E): 29 of 36 choices were to correct (11, 8, 10 of 12 with 0, 1, 2
+/// waypoints); Likert Q4 ("corrections are LESS physically tiring") 1.67 ± 1.19 of 5.
+pub const PAPER: &str = "29 of 36 (teacher, task) choices were to correct (11, 8 and 10 of 12 \
+     with 0, 1 and 2 waypoints); corrections felt more physically demanding (Likert Q4 \"less \
+     physically tiring\": 1.67 ± 1.19 of 5); shorter, smaller-handed or less muscular users \
+     struggled more with corrections (observed, not measured)";
+
+/// The study's one-line description.
+pub const ABOUT: &str = "Corrections vs new demonstrations (paper §V-E), a proxy with 12 simulated teachers: box on the crate with 0, 1, 2 waypoints, the box's start offset after the first demonstration, each teacher corrects and re-demonstrates; time, work, peak force, touched path, success.";
+
+/// The study: one unit per (teacher, task).
+pub struct UserCorrections;
+
+impl Study for UserCorrections {
+    type Config = CorrConfig;
+    type Context = Model;
+    type Fragment = PairOutcome;
+
+    fn name(&self) -> &'static str {
+        "user_corrections"
+    }
+
+    fn config(&self, plan: &Plan) -> CorrConfig {
+        default_config(plan)
+    }
+
+    fn units(&self, config: &CorrConfig) -> Vec<String> {
+        config
+            .pairs()
+            .iter()
+            .map(|(t, w)| format!("teacher-{t:02}-waypoints-{w}"))
+            .collect()
+    }
+
+    fn unit_cost(&self) -> u32 {
+        8_000
+    }
+
+    fn prepare(&self, config: &CorrConfig) -> Result<Model, StudyError> {
+        super::compile(config.scene_params())
+    }
+
+    fn run_unit(
+        &self,
+        model: &Model,
+        config: &CorrConfig,
+        index: usize,
+    ) -> Result<PairOutcome, StudyError> {
+        let (teacher, waypoints) = config.pairs()[index];
+        let setup = PairSetup {
+            model,
+            nominal: config.nominal_start(),
+            teacher,
+            waypoints,
+        };
+        Ok(run_pair(&setup, config).map_err(|e: TaskError| e)?)
+    }
+
+    fn finish(
+        &self,
+        config: &CorrConfig,
+        outcomes: Vec<PairOutcome>,
+        dir: &Path,
+    ) -> Result<StudySummary, StudyError> {
+        summary::finish(config, &outcomes, dir)
+    }
+
+    fn runs(&self, _config: &CorrConfig, outcomes: &[PairOutcome]) -> Vec<RunRow> {
+        outcomes
+            .iter()
+            .flat_map(|o| {
+                o.methods.iter().map(move |m| {
+                    let rate = report::success_rate(m);
+                    RunRow {
+                        trial: Some(o.teacher),
+                        item: Some(o.waypoints),
+                        label: m.method.name().to_owned(),
+                        metrics: vec![
+                            ("teaching_time_s", Metric::from(m.effort.engaged_s)),
+                            ("work_j", Metric::from(m.effort.work_j)),
+                            ("peak_force_n", Metric::from(m.effort.peak_force_n)),
+                            ("touched_path_m", Metric::from(m.effort.path_m)),
+                            ("rounds", Metric::from(m.rounds as f64)),
+                            ("success_rate", Metric::from(rate)),
+                            ("accepted", Metric::Flag(m.accepted)),
+                            ("control_success", Metric::Flag(o.control_success)),
+                            ("force_max_n", Metric::from(o.abilities.force_max_n)),
+                        ],
+                    }
+                })
+            })
+            .collect()
+    }
+
+    fn headline(&self) -> &'static [&'static str] {
+        &["teaching_time_s", "work_j", "success_rate"]
+    }
+
+    fn seed_key(&self) -> Option<&'static str> {
+        Some("protocol.seed")
+    }
+}
