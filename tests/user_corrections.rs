@@ -146,9 +146,11 @@ fn a_hand_weaker_than_the_robots_impedance_cannot_correct_as_a_strong_one_does()
         teacher: 0,
         waypoints: 0,
     };
-    let (original, _) = task::first_demonstration(&setup, &c, hand(50.0)).expect("demo");
-    let strong = task::correct(&setup, &c, &original, hand(55.0)).expect("strong");
-    let weak = task::correct(&setup, &c, &original, hand(8.0)).expect("weak");
+    let mut safety = task::Safety::default();
+    let (original, _) =
+        task::first_demonstration(&setup, &c, hand(50.0), &mut safety).expect("demo");
+    let strong = task::correct(&setup, &c, &original, hand(55.0), &mut safety).expect("strong");
+    let weak = task::correct(&setup, &c, &original, hand(8.0), &mut safety).expect("weak");
     let (s, w) = (&strong.outcome, &weak.outcome);
     assert!(s.accepted && s.rounds == 1, "{s:?}");
     assert!(!w.accepted || w.rounds > s.rounds, "{w:?}");

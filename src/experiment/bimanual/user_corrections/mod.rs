@@ -144,6 +144,9 @@ pub struct PairOutcome {
     pub teacher: usize,
     /// The task's waypoints.
     pub waypoints: usize,
+    /// The safety peaks of every session of the pair, per arm (safety.csv).
+    #[serde(default)]
+    pub safety: Vec<crate::experiment::safety::SafetyRow>,
     /// The teacher's abilities.
     pub abilities: Abilities,
     /// The first demonstration's effort.

@@ -108,6 +108,11 @@ pub fn finish(
     crate::io::csv::write(&dir.join("methods.csv"), &rows)?;
     let strength = strength_rows(outcomes);
     crate::io::csv::write(&dir.join("strength.csv"), &strength)?;
+    let safety: Vec<_> = outcomes
+        .iter()
+        .flat_map(|o| o.safety.iter().cloned())
+        .collect();
+    crate::experiment::safety::write(dir, &safety)?;
     figure(outcomes).write(dir, "user_corrections")?;
     let about = serde_json::json!({
         "what": "a proxy of the paper's §V-E user study with simulated teachers: not human data",

@@ -187,6 +187,7 @@ pub fn first_demonstration(
     setup: &PairSetup,
     config: &CorrConfig,
     hand: HandParams,
+    safety: &mut Safety,
 ) -> Result<([ArmDemo; 2], HandEffort), TaskError> {
     let mut rng = stream(config, setup, "demo");
     let (policy, res) = demonstrate(
@@ -197,7 +198,22 @@ pub fn first_demonstration(
         &mut rng,
         setup.nominal,
     )?;
+    safety.add(setup, "demonstration", &res);
     Ok((policy, session_effort(&res)))
+}
+
+/// The safety rows of a pair's sessions, named `w<waypoints>/<method>/<run>`.
+#[derive(Default)]
+pub struct Safety(pub Vec<crate::experiment::safety::SafetyRow>);
+
+impl Safety {
+    fn add(&mut self, setup: &PairSetup, run: &str, result: &crate::execution::SessionResult) {
+        self.0.extend(crate::experiment::safety::session_rows(
+            Some(setup.teacher),
+            &format!("w{}/{run}", setup.waypoints),
+            result,
+        ));
+    }
 }
 
 /// One run of `policy` with the box at `at`, `teacher` and their behaviours acting.
@@ -236,6 +252,7 @@ pub fn correct(
     config: &CorrConfig,
     original: &[ArmDemo; 2],
     hand: HandParams,
+    safety: &mut Safety,
 ) -> Result<Taught, TaskError> {
     let moved = moved_start(setup, config);
     let mut effort = HandEffort::default();
@@ -260,6 +277,11 @@ pub fn correct(
         || Teacher::new(hand, Vec::new(), &mut rng),
         |last| choose(config, last),
     )?;
+    for mut row in std::mem::take(&mut scratch.safety) {
+        row.trial = Some(setup.teacher);
+        row.run = format!("w{}/correct/{}", setup.waypoints, row.run);
+        safety.0.push(row);
+    }
     let outcome = MethodOutcome {
         method: Method::Correct,
         rounds: rounds.rounds.len(),
@@ -285,6 +307,7 @@ pub fn redemonstrate(
     config: &CorrConfig,
     (original, control): (&[ArmDemo; 2], &Verdict),
     hand: HandParams,
+    safety: &mut Safety,
 ) -> Result<Taught, TaskError> {
     let moved = moved_start(setup, config);
     let mut rng = stream(config, setup, "redemo");
@@ -297,8 +320,15 @@ pub fn redemonstrate(
         let (pol, res) = demonstrate(setup, config, &session, hand, &mut rng, moved)?;
         effort = effort.plus(&session_effort(&res));
         demos += 1;
+        safety.add(setup, &format!("redemonstrate/demonstration_{demos}"), &res);
         policy = pol;
-        last = run_at(setup, config, &policy, (Teacher::idle(), Vec::new()), moved)?.verdict;
+        let check = run_at(setup, config, &policy, (Teacher::idle(), Vec::new()), moved)?;
+        safety.add(
+            setup,
+            &format!("redemonstrate/check_{demos}"),
+            &check.result,
+        );
+        last = check.verdict;
     }
     let names: Vec<&str> = (0..demos).map(|_| "demonstrate").collect();
     let outcome = MethodOutcome {
@@ -320,7 +350,12 @@ pub fn redemonstrate(
 
 /// `protocol.executions` further executions of a method's final policy into its outcome, the
 /// box put back by hand within `scene.replace_jitter_m` of the new start each time.
-fn execute(setup: &PairSetup, config: &CorrConfig, taught: &mut Taught) -> Result<(), TaskError> {
+fn execute(
+    setup: &PairSetup,
+    config: &CorrConfig,
+    taught: &mut Taught,
+    safety: &mut Safety,
+) -> Result<(), TaskError> {
     let moved = moved_start(setup, config);
     let name = taught.outcome.method.name();
     for j in 0..config.protocol.executions {
@@ -332,8 +367,9 @@ fn execute(setup: &PairSetup, config: &CorrConfig, taught: &mut Taught) -> Resul
             &taught.policy,
             (Teacher::idle(), Vec::new()),
             at,
-        )?
-        .verdict;
+        )?;
+        safety.add(setup, &format!("{name}/execution_{j}"), &v.result);
+        let v = v.verdict;
         taught.outcome.executions.push((v.success(), v.error_m));
     }
     Ok(())
@@ -343,15 +379,17 @@ fn execute(setup: &PairSetup, config: &CorrConfig, taught: &mut Taught) -> Resul
 pub fn run_pair(setup: &PairSetup, config: &CorrConfig) -> Result<PairOutcome, TaskError> {
     let abilities = Abilities::draw(config, setup.teacher);
     let hand = abilities.hand(&config.teacher);
-    let (original, demo_effort) = first_demonstration(setup, config, hand)?;
-    let mut corrected = correct(setup, config, &original, hand)?;
+    let mut safety = Safety::default();
+    let (original, demo_effort) = first_demonstration(setup, config, hand, &mut safety)?;
+    let mut corrected = correct(setup, config, &original, hand, &mut safety)?;
     let control = corrected.control.clone();
-    let mut redone = redemonstrate(setup, config, (&original, &control), hand)?;
-    execute(setup, config, &mut corrected)?;
-    execute(setup, config, &mut redone)?;
+    let mut redone = redemonstrate(setup, config, (&original, &control), hand, &mut safety)?;
+    execute(setup, config, &mut corrected, &mut safety)?;
+    execute(setup, config, &mut redone, &mut safety)?;
     Ok(PairOutcome {
         teacher: setup.teacher,
         waypoints: setup.waypoints,
+        safety: safety.0,
         abilities,
         demo_effort,
         control_success: control.success(),
