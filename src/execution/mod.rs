@@ -1,7 +1,8 @@
 //! Execution, fifth floor: the 1 kHz control [`Cycle`] (the one driver of the simulation),
 //! each arm's pose + time-belief policy ([`ArmPolicy`]), Algorithm 1 of the paper as a
 //! [`Session`] with the simulated teacher, the typed time series it logs ([`log`]) and the
-//! full joint positions a replay needs ([`replay`]).
+//! full joint positions a replay needs ([`replay`]), and teleoperation as an input
+//! ([`teleop`]: rate commands integrated into the attractors).
 
 mod arm;
 mod cycle;
@@ -10,6 +11,7 @@ mod params;
 mod policy;
 pub mod replay;
 mod session;
+pub mod teleop;
 
 pub use arm::SessionArm;
 pub use cycle::Cycle;

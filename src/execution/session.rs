@@ -21,7 +21,7 @@ use crate::control::{ArmCommand, Controller, CouplingCommand, CouplingParams, Mo
 use crate::mujoco::{BodyId, MjError, Model};
 use crate::policy::{ArmDemo, Demonstration, Recording};
 use crate::robot::{panda, quat_wxyz, Plant, Side};
-use crate::teacher::{HandView, ObjectView, Observation, Teacher};
+use crate::teacher::{HandView, ObjectView, Observation, Reflex, Teacher};
 
 /// The object a session follows: its body, its free joint's addresses and its half-sizes.
 #[derive(Debug, Clone, Copy)]
@@ -32,11 +32,17 @@ struct Followed {
     half: [f64; 3],
 }
 
+/// An attractor pose set from outside the session: position (world, m) and orientation.
+type Attractor = (Vector3<f64>, UnitQuaternion<f64>);
+
 /// What the experimenter does to the scene between control steps (from a session's hook):
-/// put the followed object down somewhere. The teacher's hand acts through [`Teacher`].
+/// put the followed object down somewhere; and what an input device commands (a teleoperator's
+/// attractors). The teacher's hand acts through [`Teacher`].
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct World {
     place: Option<(Vector3<f64>, f64)>,
+    /// Per arm (at most two): the attractor a teleoperation device sets for the next steps.
+    attractors: [Option<Attractor>; 2],
 }
 
 impl World {
@@ -45,6 +51,23 @@ impl World {
     pub fn place_object(&mut self, pos: Vector3<f64>, yaw: f64) {
         self.place = Some((pos, yaw));
     }
+
+    /// Sets arm `arm`'s attractor (world, m, and orientation) for the next steps, as a
+    /// teleoperation device does: the arm holds it with the session's nominal stiffness, its
+    /// nullspace posture where the arm is (an arm with a policy or in teaching mode ignores it).
+    /// Arms beyond the second are ignored.
+    pub fn set_attractor(&mut self, arm: usize, pos: Vector3<f64>, rot: UnitQuaternion<f64>) {
+        if let Some(a) = self.attractors.get_mut(arm) {
+            *a = Some((pos, rot));
+        }
+    }
+}
+
+/// What a session watches for its safety reflex ([`Session::watch_safety`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct SafetyWatch {
+    /// A joint within this of either end of its range trips the reflex, rad.
+    joint_margin_rad: f64,
 }
 
 /// One simulated scene with its arms, their policies and the teacher.
@@ -60,6 +83,8 @@ pub struct Session<'m> {
     /// What the person sees now (updated every step, allocated once).
     obs: Observation,
     log: Logger,
+    /// The safety reflex's watch, if on.
+    watch: Option<SafetyWatch>,
 }
 
 impl<'m> Session<'m> {
@@ -118,9 +143,44 @@ impl<'m> Session<'m> {
             body_arm,
             obs: Observation::for_arms(sides.len()),
             log,
+            watch: None,
         };
         session.observe(0.0);
         Ok(session)
+    }
+
+    /// Turns on the robot's safety reflex as a person sees it ([`Observation::reflex`]): from
+    /// the next run on, the first contact between two bodies of the arms (the two arms, or an
+    /// arm with itself, where the scene generates such contacts) or a joint within
+    /// `joint_margin_rad` of an end of its range (the Panda's published ranges,
+    /// [`panda::JOINT_RANGE`]) is reported, and stays reported until the run ends. It only
+    /// reads the simulation: the motion is the same with or without the watch.
+    pub fn watch_safety(&mut self, joint_margin_rad: f64) {
+        self.watch = Some(SafetyWatch { joint_margin_rad });
+    }
+
+    /// The reflex the watch sees now, if any.
+    fn reflex_now(&self, watch: SafetyWatch) -> Option<Reflex> {
+        let plant = self.cycle.plant();
+        let model = plant.data.model();
+        for c in plant.data.contacts() {
+            let (g1, g2) = c.geoms();
+            let (b1, b2) = (model.geom_body(g1), model.geom_body(g2));
+            let arm = |b: BodyId| self.body_arm.get(b.index()).copied().flatten();
+            // Neighbours in the chain touch at their joint (MuJoCo does not filter a link
+            // against the base, which is welded to the world): not a collision.
+            let adjacent = model.body_parent(b1) == b2 || model.body_parent(b2) == b1;
+            if arm(b1).is_some() && arm(b2).is_some() && !adjacent {
+                return Some(Reflex::SelfCollision);
+            }
+        }
+        let m = watch.joint_margin_rad;
+        let at_limit = plant.states().iter().any(|s| {
+            s.q.iter()
+                .zip(panda::JOINT_RANGE.iter())
+                .any(|(q, [lo, hi])| *q < lo + m || *q > hi - m)
+        });
+        at_limit.then_some(Reflex::JointLimit)
     }
 
     /// Holding `pos`, `rot` with the session's nominal stiffness, nullspace at the arm's
@@ -209,6 +269,7 @@ impl<'m> Session<'m> {
         mut hook: impl FnMut(&Observation, &mut Teacher, &mut World) -> Flow,
     ) -> Result<SessionResult, MjError> {
         self.log = Logger::new(self.params.log_rate_hz, self.cycle.dt());
+        self.obs.reflex = None;
         for arm in &mut self.arms {
             arm.hand_force = Vector3::zeros();
         }
@@ -253,6 +314,22 @@ impl<'m> Session<'m> {
             if let Some((pos, yaw)) = world.place {
                 self.place_object(pos, yaw)?;
                 self.observe(t);
+            }
+            for (i, a) in world.attractors.iter().enumerate() {
+                if let (Some((pos, rot)), true) = (a, i < self.arms.len()) {
+                    let free = self.arms[i].policy.is_none()
+                        && self.cycle.command(i).mode != Mode::Teaching;
+                    if free {
+                        let q = self.cycle.q(i);
+                        let c = self.cycle.command_mut(i);
+                        c.goal_pos = *pos;
+                        c.goal_rot = *rot;
+                        // The posture spring follows the arm, as the studio's teleoperation:
+                        // with both hands on an object the chain is closed, and a spring
+                        // towards an old posture would push the hands off their attractors.
+                        c.q_null = q;
+                    }
+                }
             }
             match flow {
                 Flow::Stop => break,
@@ -396,6 +473,9 @@ impl<'m> Session<'m> {
                     self.obs.touching[*arm] = true;
                 }
             }
+        }
+        if let (Some(w), None) = (self.watch, self.obs.reflex) {
+            self.obs.reflex = self.reflex_now(w);
         }
     }
 

@@ -85,6 +85,11 @@ pub struct SceneParams {
     /// [0.2, 1.0] was measured with a 50 N squeeze on the crate (`tests/crate_grasp.rs`): see
     /// the test for the compression it gives.
     pub foam_solref: [f64; 2],
+    /// Whether the arms' bodies collide with each other (and an arm with its non-adjacent
+    /// links): false in the committed scenes (the real robot guards against self-collision in
+    /// firmware, so the model spends no contacts on it); true where a study watches for
+    /// self-collisions as the firmware does (user_teleop).
+    pub arm_contacts: bool,
     /// Simulation step, s: the 1 kHz rate of the Panda's torque interface (libfranka's
     /// `kDeltaT`, 1 ms).
     pub timestep: f64,
@@ -140,6 +145,7 @@ impl SceneParams {
             targets: Vec::new(),
             pad_friction: 1.5,
             foam_solref: [0.2, 1.0],
+            arm_contacts: false,
             timestep: 0.001,
         }
     }

@@ -15,6 +15,16 @@ const GRIPPER_KP: f64 = 1000.0;
 const GRIPPER_KV: f64 = 20.0;
 const GRIPPER_FORCE_MAX: f64 = 70.0;
 
+/// What the arms' geoms collide with: the environment, and each other when the scene asks for
+/// contacts between robot bodies ([`SceneParams::arm_contacts`]).
+fn arm_affinity(params: &SceneParams) -> u32 {
+    if params.arm_contacts {
+        ENV_CONTYPE | ARM_CONTYPE
+    } else {
+        ENV_CONTYPE
+    }
+}
+
 fn defaults(params: &SceneParams) -> Element {
     let t = panda::GRIPPER_MAX_OPENING;
     Element::new("default")
@@ -32,7 +42,7 @@ fn defaults(params: &SceneParams) -> Element {
                 .child(
                     Element::new("geom")
                         .attr("contype", ARM_CONTYPE.to_string())
-                        .attr("conaffinity", ENV_CONTYPE.to_string())
+                        .attr("conaffinity", arm_affinity(params).to_string())
                         .attr("group", "1")
                         .nums("rgba", &[0.92, 0.92, 0.95, 1.0]),
                 )

@@ -9,6 +9,7 @@
 //! recording of a run: nothing else is passed to it.
 
 pub mod corrections;
+pub mod teleop;
 mod hand;
 pub mod judge;
 mod observation;
@@ -17,7 +18,7 @@ mod path;
 pub use corrections::{Correction, HoldEarlyArm, HoldUntilPlaced, KeepAbove, PressInward};
 pub use hand::HandParams;
 pub use judge::{failure_names, Criteria, Failure, TaskJudge, Verdict};
-pub use observation::{HandView, ObjectView, Observation};
+pub use observation::{HandView, ObjectView, Observation, Reflex};
 pub use path::{min_jerk, TimedPath, Waypoint};
 
 use nalgebra::{UnitQuaternion, Vector3};

@@ -63,6 +63,26 @@ impl ObjectView {
     }
 }
 
+/// A safety reflex of the robot, as a person sees it: the arm locks and its status light
+/// turns red (the Panda's firmware stops the robot on a self-collision or at a joint limit).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Reflex {
+    /// Two bodies of the robot touched (the two arms, or an arm with itself).
+    SelfCollision,
+    /// A joint came within the watched margin of its range.
+    JointLimit,
+}
+
+impl Reflex {
+    /// Its name in the CSV files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Reflex::SelfCollision => "self_collision",
+            Reflex::JointLimit => "joint_limit",
+        }
+    }
+}
+
 /// What the person knows at one instant.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Observation {
@@ -76,6 +96,9 @@ pub struct Observation {
     pub touching: Vec<bool>,
     /// Per arm: the force the person's hand exerts on it (and so feels), N.
     pub felt: Vec<Vector3<f64>>,
+    /// The robot's safety reflex, once it has stopped the robot (None in sessions that do not
+    /// watch for it: the execution floor's `Session::watch_safety` turns the watch on).
+    pub reflex: Option<Reflex>,
 }
 
 impl Observation {
@@ -87,6 +110,7 @@ impl Observation {
             object: None,
             touching: vec![false; arms],
             felt: vec![Vector3::zeros(); arms],
+            reflex: None,
         }
     }
 

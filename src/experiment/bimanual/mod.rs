@@ -26,6 +26,7 @@ pub mod objects;
 pub mod report;
 pub mod rounds;
 pub mod teaching;
+pub mod user_teleop;
 
 use std::path::Path;
 

@@ -1,0 +1,367 @@
+//! The task of §V-D: pick a box with both arms (pressed between the two plates, as in the
+//! crate experiments) and stack it on another box. The scene, the intent both teaching methods
+//! share (one list of sub-goals per arm: the operator's for teleoperation, the strokes of the
+//! hand for kinesthetic teaching), one teaching attempt by each method, and how a person judges
+//! an attempt and an execution.
+
+use nalgebra::Vector3;
+
+use super::super::crate_async::{crate_center, crate_home};
+use super::super::crate_task::{plate_facing, CRATE_BODY};
+use super::super::objects::place_free_body;
+use super::super::teaching::{demonstration_actions, Stroke};
+use super::super::TaskError;
+use crate::execution::teleop::{teleoperate, TeleopEnd};
+use crate::execution::{Flow, Session, SessionParams};
+use crate::mujoco::Model;
+use crate::policy::Recording;
+use crate::robot::Side;
+use crate::scene::{CrateSpec, Fixture, SceneParams, Target, CRATE_PLACE_X};
+use crate::teacher::teleop::{Operator, SubGoal};
+use crate::teacher::{Criteria, Observation, Teacher, TaskJudge, Verdict, Waypoint};
+
+/// The scene: the box to pick (the crate of §V-A/B) on the table, and the box to stack it on.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StackScene {
+    /// The box the arms pick.
+    #[serde(rename = "box")]
+    pub box_spec: CrateSpec,
+    /// The box it is stacked on (fixed to the table), full size x, y, z, m (0.24 × 0.28 ×
+    /// 0.12, our choice: narrower than the picked box between the plates, so that the plates
+    /// pass beside it).
+    pub base_size_m: [f64; 3],
+    /// Sliding friction of the plates' pads (1.5, as the crate scenes).
+    pub pad_friction: f64,
+    /// Time constant of the foam's contact, s (0.2, as the crate scenes).
+    pub foam_time_constant_s: f64,
+    /// The box is put down within ± this of its spot on x and y, m (1 cm).
+    pub start_jitter_m: f64,
+}
+
+impl Default for StackScene {
+    fn default() -> StackScene {
+        let d = SceneParams::dual_panda();
+        StackScene {
+            box_spec: CrateSpec::default(),
+            base_size_m: [0.24, 0.28, 0.12],
+            pad_friction: d.pad_friction,
+            foam_time_constant_s: d.foam_solref[0],
+            start_jitter_m: 0.01,
+        }
+    }
+}
+
+impl StackScene {
+    /// The scene, with contacts between the robot's bodies (so that a self-collision is seen).
+    pub fn scene(&self) -> SceneParams {
+        let mut p = SceneParams::crate_scene_with(&self.box_spec);
+        p.name = "teleop_stack".to_owned();
+        let b = self.base_size_m;
+        p.fixtures = vec![Fixture {
+            name: "base_box".to_owned(),
+            size: b,
+            pos: [CRATE_PLACE_X, 0.0, b[2] / 2.0],
+        }];
+        let s = self.box_spec.size;
+        p.targets = vec![Target {
+            name: "stack_place".to_owned(),
+            pos: [CRATE_PLACE_X, 0.0, b[2] + s[2] / 2.0],
+            half_size: [s[0] / 2.0, s[1] / 2.0, 0.002],
+        }];
+        p.pad_friction = self.pad_friction;
+        p.foam_solref[0] = self.foam_time_constant_s;
+        p.arm_contacts = true;
+        p
+    }
+
+    /// Where the picked box should end: on the base box, world frame, m.
+    pub fn target(&self) -> Vector3<f64> {
+        Vector3::new(
+            CRATE_PLACE_X,
+            0.0,
+            self.base_size_m[2] + self.box_spec.size[2] / 2.0,
+        )
+    }
+}
+
+/// How the arms take and carry the box (the `task.plan` section).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlanParams {
+    /// The hands aim this far inside the box's faces when they press it, m (0.05: the
+    /// attractor's saturation, so the squeeze is the controller's 30 N).
+    pub squeeze_m: f64,
+    /// The box is carried this far above the base box's top, m (bottom face; our choice).
+    pub clearance_m: f64,
+    /// The person wants to see a hand on the box this long before they call it pressed, s.
+    pub press_hold_s: f64,
+    /// Kinesthetic teaching: the hand keeps still this long after pressing and after putting
+    /// the box down, s (as the crate demonstrations: 0.6).
+    pub dwell_s: f64,
+}
+
+impl Default for PlanParams {
+    fn default() -> PlanParams {
+        PlanParams {
+            squeeze_m: 0.05,
+            clearance_m: 0.06,
+            press_hold_s: 0.6,
+            dwell_s: 0.6,
+        }
+    }
+}
+
+/// The intent of one arm: the sub-goals of the pick and stack around a box centred at `c`, of
+/// width `width` between the plates, stacked at `place` (its centre there).
+pub fn plan(side: Side, c: Vector3<f64>, scene: &StackScene, p: &PlanParams) -> Vec<SubGoal> {
+    let sy = side.y_sign();
+    let half = scene.box_spec.size[1] / 2.0;
+    let rot = plate_facing(side);
+    let place = scene.target();
+    let lift = scene.base_size_m[2] + p.clearance_m;
+    let at = |x: f64, y0: f64, gap: f64, z: f64| Vector3::new(x, y0 + sy * (half + gap), z);
+    let inward = Vector3::new(0.0, -sy, 0.0);
+    let reach = |pos| SubGoal::Reach { pos, rot };
+    let carry = |object| SubGoal::Carry {
+        object,
+        rot,
+        axis: inward,
+        press_m: p.squeeze_m,
+    };
+    let (px, py) = (place.x, place.y);
+    vec![
+        reach(at(c.x, c.y, 0.12, c.z + lift)),
+        reach(at(c.x, c.y, 0.06, c.z)),
+        SubGoal::Press {
+            pos: at(c.x, c.y, -p.squeeze_m, c.z),
+            rot,
+            hold_s: p.press_hold_s,
+        },
+        carry(Vector3::new(c.x, c.y, c.z + lift)),
+        carry(Vector3::new(px, py, place.z + 0.02)),
+        carry(Vector3::new(px, py, place.z + 0.005)),
+        reach(at(px, py, 0.10, place.z)),
+        reach(at(px + 0.10, py, 0.20, place.z + 0.2)),
+    ]
+}
+
+/// The same intent as the strokes of a kinesthetic demonstration with the box at `c`: the hand
+/// drags the plate through the sub-goals' poses (a carry: where the hand holds the box when
+/// its centre is there), keeping still after the press and after putting the box down.
+pub fn strokes(goals: &[SubGoal], c: Vector3<f64>, p: &PlanParams) -> Vec<Stroke> {
+    let mut out = Vec::new();
+    // Where the hand holds the object relative to its centre (set at the press).
+    let mut grip = Vector3::zeros();
+    for (k, g) in goals.iter().enumerate() {
+        let (pos, rot) = match *g {
+            SubGoal::Carry { object, rot, .. } => (object + grip, rot),
+            _ => g.pose(),
+        };
+        if let SubGoal::Press { pos, .. } = *g {
+            grip = pos - c;
+        }
+        out.push(Stroke::Move(Waypoint {
+            pos,
+            rot: Some(rot),
+        }));
+        if matches!(g, SubGoal::Press { .. }) || k == 5 {
+            out.push(Stroke::Dwell(p.dwell_s));
+        }
+    }
+    out
+}
+
+/// How a person judges the task: the box lifted over the base box, not dropped, not slipping,
+/// put down on the base box upright within the success radius (no requirement on when the
+/// hands arrive: the result counts).
+pub fn criteria(scene: &StackScene, radius_m: f64, tilt_max_rad: f64, slip_max_m: f64) -> Criteria {
+    Criteria {
+        target: scene.target(),
+        radius_m,
+        tilt_max_rad,
+        lift_min_m: scene.base_size_m[2],
+        slip_max_m,
+        step_tolerance_s: None,
+        arrive_m: 0.01,
+    }
+}
+
+/// Why a teaching attempt failed, as the person sees it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Cause {
+    /// The robot's reflex stopped it: two of its bodies touched.
+    SelfCollision,
+    /// The robot's reflex stopped it: a joint at its limit.
+    JointLimit,
+    /// The box fell, or turned out of the grasp.
+    BoxDropped,
+    /// The operator finished but the box is not on the other box (off it, tilted, slipped).
+    NotStacked,
+    /// The attempt's time ran out before the operator was done.
+    Timeout,
+}
+
+impl Cause {
+    /// Its name in the CSV files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Cause::SelfCollision => "self_collision",
+            Cause::JointLimit => "joint_limit",
+            Cause::BoxDropped => "box_dropped",
+            Cause::NotStacked => "not_stacked",
+            Cause::Timeout => "timeout",
+        }
+    }
+}
+
+/// One teaching attempt: its recording (both arms, from the start of the demonstration to its
+/// end), how long it took, and what failed (None: the box is on the other box).
+pub struct Taught {
+    /// The demonstration.
+    pub recording: Recording,
+    /// Sim time from the start of the demonstration to its end (or to the failure), s.
+    pub duration_s: f64,
+    /// What failed.
+    pub failure: Option<Cause>,
+    /// The person's judgement of the attempt.
+    pub verdict: Verdict,
+}
+
+/// Tilt beyond which a person sees the box turning out of the grasp, rad (45°, our choice).
+const TURNED_OUT_RAD: f64 = std::f64::consts::FRAC_PI_4;
+
+/// Whether a person sees the box falling: lifted, no hand on it and going down fast, or turned
+/// far out of upright.
+pub fn box_falling(obs: &Observation, start_z: f64) -> bool {
+    let Some(o) = obs.object else { return false };
+    let held = obs.touching.iter().any(|&t| t);
+    let lifted = o.pos.z - start_z > 0.02;
+    (lifted && !held && o.vel.z < -0.3) || o.tilt() > TURNED_OUT_RAD
+}
+
+/// The scene for one attempt: the arms at home beside the box, the box put at `c`.
+fn setup<'m>(
+    model: &'m Model,
+    params: &SessionParams,
+    c: Vector3<f64>,
+    teacher: Teacher,
+) -> Result<Session<'m>, TaskError> {
+    let nominal = crate_center(model)?;
+    let mut session = Session::new(model, &Side::BOTH, vec![None, None], teacher, params.clone())?;
+    let home = Side::BOTH.map(|s| Some(crate_home(s, nominal)));
+    session.move_to(&home)?;
+    place_free_body(&mut session, CRATE_BODY.1, c)?;
+    Ok(session)
+}
+
+/// One teleoperation attempt with `operator`, the box at `c`, for at most `limit_s`; the
+/// robot's reflex watches joints within `joint_margin_rad` of their limits.
+pub fn teleoperation(
+    model: &Model,
+    params: &SessionParams,
+    mut operator: Operator,
+    (c, criteria): (Vector3<f64>, Criteria),
+    limit_s: f64,
+    joint_margin_rad: f64,
+) -> Result<Taught, TaskError> {
+    let mut params = params.clone();
+    // The session's own time limit (ten times its extra time without a policy) above ours.
+    params.extra_time_s = params.extra_time_s.max(limit_s);
+    let mut session = setup(model, &params, c, Teacher::idle())?;
+    session.watch_safety(joint_margin_rad);
+    let mut judge = TaskJudge::new(criteria, 2);
+    let (result, end) = teleoperate(&mut session, &mut operator, limit_s, |obs| {
+        judge.observe(obs);
+        box_falling(obs, c.z)
+    })?;
+    let verdict = judge.verdict();
+    let (duration_s, failure) = match end {
+        TeleopEnd::Finished(t) => (t, (!verdict.success()).then_some(Cause::NotStacked)),
+        TeleopEnd::Reflex(r, t) => (
+            t,
+            Some(match r {
+                crate::teacher::Reflex::SelfCollision => Cause::SelfCollision,
+                crate::teacher::Reflex::JointLimit => Cause::JointLimit,
+            }),
+        ),
+        TeleopEnd::Stopped(t) => (t, Some(Cause::BoxDropped)),
+        TeleopEnd::TimedOut => (result.duration, Some(Cause::Timeout)),
+    };
+    let recording = Recording {
+        arms: result
+            .recording
+            .arms
+            .iter()
+            .map(|(s, d)| (*s, d.window(0.0, duration_s)))
+            .collect(),
+    };
+    Ok(Taught {
+        recording,
+        duration_s,
+        failure,
+        verdict,
+    })
+}
+
+/// One kinesthetic attempt: `teacher` drags both plates through `plans` at once (the arms in
+/// teaching mode), the box at `c`; the person stops when they see the box fall.
+pub fn kinesthetic(
+    model: &Model,
+    params: &SessionParams,
+    mut teacher: Teacher,
+    plans: &[Vec<SubGoal>; 2],
+    plan: &PlanParams,
+    (c, criteria): (Vector3<f64>, Criteria),
+) -> Result<Taught, TaskError> {
+    let mut session = setup(model, params, c, Teacher::idle())?;
+    let start_s = 0.2;
+    let mut end = start_s;
+    for (arm, goals) in plans.iter().enumerate() {
+        let from = session.plant().states()[arm].pos;
+        let (actions, e) =
+            demonstration_actions(&teacher, arm, from, start_s, &strokes(goals, c, plan));
+        for a in actions {
+            teacher.push(a);
+        }
+        end = end.max(e);
+    }
+    session.teacher = teacher;
+    let mut judge = TaskJudge::new(criteria, 2);
+    let mut dropped_at = None;
+    let result = session.run_with(|obs, _, _| {
+        judge.observe(obs);
+        if box_falling(obs, c.z) {
+            dropped_at = Some(obs.t_s);
+            return Flow::Stop;
+        }
+        if obs.t_s >= end + 0.3 {
+            Flow::Stop
+        } else {
+            Flow::Continue
+        }
+    })?;
+    let verdict = judge.verdict();
+    let (duration_s, failure) = match dropped_at {
+        Some(t) => (t - start_s, Some(Cause::BoxDropped)),
+        None => (
+            end - start_s,
+            (!verdict.success()).then_some(Cause::NotStacked),
+        ),
+    };
+    let recording = Recording {
+        arms: result
+            .recording
+            .arms
+            .iter()
+            .map(|(s, d)| (*s, d.window(start_s, end)))
+            .collect(),
+    };
+    Ok(Taught {
+        recording,
+        duration_s,
+        failure,
+        verdict,
+    })
+}
