@@ -36,7 +36,8 @@ pub enum Command {
     Model(ModelCommand),
     /// Reproduce every experiment into OUT (default: results/): controller_checks,
     /// vector_fields (paper Figs. 3, 5), rollouts (Fig. 6), and the three dual-arm experiments
-    /// of §V, crate_async (Fig. 7), crate_sync (Fig. 8) and handover (Fig. 9), each with CSV,
+    /// of §V, crate_async (Fig. 7), crate_sync (Fig. 8) and handover (Fig. 9), and the
+    /// simulated-operator proxy of the §V-D user study, user_teleop, each with CSV,
     /// figures and manifest.json, plus OUT/README.md. Units of work run in parallel and write their
     /// fragments atomically into OUT/.units, so the bytes do not depend on --jobs, a killed run
     /// can be resumed, and shards can be merged. Timings go to OUT/run.log. On SIGINT, SIGTERM
@@ -72,7 +73,8 @@ pub enum Command {
     /// An unknown key or a value of the wrong type exits 2 naming the key, where it was given
     /// and the nearest valid key. --print-config shows every key with its value. Writes
     /// OUT (default results/STUDY) as a whole: the study's CSV, figures and manifest.json.
-    /// Studies: controller_checks, vector_fields, rollouts, crate_async, crate_sync, handover.
+    /// Studies: controller_checks, vector_fields, rollouts, crate_async, crate_sync, handover,
+    /// user_teleop.
     Run {
         /// The study.
         study: String,

@@ -98,7 +98,8 @@ pub fn teleoperate(
     limit_s: f64,
     mut watch: impl FnMut(&Observation) -> bool,
 ) -> Result<(SessionResult, TeleopEnd), MjError> {
-    let mut device = RateDevice::at(&session.observation().hands);
+    // The device starts where the hands are when the run starts (set at its first step).
+    let mut device: Option<RateDevice> = None;
     let mut end = TeleopEnd::TimedOut;
     let mut finished_at: Option<f64> = None;
     let mut last_t = 0.0;
@@ -113,6 +114,7 @@ pub fn teleoperate(
             return Flow::Stop;
         }
         let rates = operator.rates(obs);
+        let device = device.get_or_insert_with(|| RateDevice::at(&obs.hands));
         device.integrate(&rates, &obs.hands, t - last_t);
         last_t = t;
         for (i, (p, r)) in device.attractors().iter().enumerate() {

@@ -3,7 +3,7 @@
 use super::study::DynStudy;
 
 /// The studies `simple reproduce` runs, in the order of `results/README.md`.
-pub fn all() -> [&'static dyn DynStudy; 6] {
+pub fn all() -> [&'static dyn DynStudy; 7] {
     [
         &super::controller_checks::ControllerChecks,
         &super::vector_fields::VectorFields,
@@ -11,6 +11,7 @@ pub fn all() -> [&'static dyn DynStudy; 6] {
         &super::bimanual::crate_async::CrateAsync,
         &super::bimanual::crate_sync::CrateSync,
         &super::bimanual::handover::Handover,
+        &super::bimanual::user_teleop::UserTeleop,
     ]
 }
 

@@ -9,11 +9,11 @@
 //! recording of a run: nothing else is passed to it.
 
 pub mod corrections;
-pub mod teleop;
 mod hand;
 pub mod judge;
 mod observation;
 mod path;
+pub mod teleop;
 
 pub use corrections::{Correction, HoldEarlyArm, HoldUntilPlaced, KeepAbove, PressInward};
 pub use hand::HandParams;

@@ -283,7 +283,10 @@ impl Operator {
                 _ => pos - h.pos,
             };
             let lin = bounded(error * a.gain_per_s, a.speed_m_s);
-            let ang = bounded((rot * h.rot.inverse()).scaled_axis() * a.gain_per_s, a.rate_rad_s);
+            let ang = bounded(
+                (rot * h.rot.inverse()).scaled_axis() * a.gain_per_s,
+                a.rate_rad_s,
+            );
             let (nl, na) = self.noise_step(i, dt);
             // The mouse cannot deflect further than its stop, noise or not.
             *rate = Rate {
@@ -305,8 +308,9 @@ impl Operator {
             SubGoal::Carry { object, .. } => seen
                 .object
                 .is_some_and(|o| (object - o).norm() < self.ability.object_tolerance_m),
-            SubGoal::Press { hold_s, .. } => self.touch_since_s[i]
-                .is_some_and(|s| seen.t_s - s >= hold_s),
+            SubGoal::Press { hold_s, .. } => {
+                self.touch_since_s[i].is_some_and(|s| seen.t_s - s >= hold_s)
+            }
         }
     }
 

@@ -80,7 +80,8 @@ pub struct UserProtocol {
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct OperatorRanges {
-    /// Translational rate bound, m/s.
+    /// Translational rate bound, m/s (0.06–0.2: 6-D mice are commonly mapped to 0.1–0.25 m/s
+    /// at full deflection; the upper end also keeps the default run within its time budget).
     pub speed_m_s: [f64; 2],
     /// Rotational rate bound, rad/s.
     pub rate_rad_s: [f64; 2],
@@ -111,7 +112,7 @@ pub struct OperatorRanges {
 impl Default for OperatorRanges {
     fn default() -> OperatorRanges {
         OperatorRanges {
-            speed_m_s: [0.05, 0.15],
+            speed_m_s: [0.06, 0.2],
             rate_rad_s: [0.2, 0.6],
             gain_per_s: [1.5, 4.0],
             delay_s: [0.15, 0.4],
@@ -181,15 +182,15 @@ pub struct UserTeleopConfig {
     pub operators: OperatorRanges,
 }
 
-/// The study's defaults; quick: 3 operators, 1 execution each.
+/// The study's defaults; quick: 2 operators, 1 execution of each policy, 1 restart.
 pub fn default_config(plan: &Plan) -> UserTeleopConfig {
     let mut controller = ControllerConfig::default();
     controller.coupling = true;
     UserTeleopConfig {
         protocol: UserProtocol {
-            operators: if plan.quick { 3 } else { 7 },
+            operators: if plan.quick { 2 } else { 7 },
             executions: if plan.quick { 1 } else { 3 },
-            max_restarts: 5,
+            max_restarts: if plan.quick { 1 } else { 5 },
             seed: plan.seed,
             success_radius_m: super::SUCCESS_RADIUS_M,
             success_tilt_deg: 10.0,

@@ -1,27 +1,306 @@
-//! The study's files: stub.
+//! The study's files and README row: `user_teleop.csv` (one row per operator × method, with
+//! the operator's abilities), `attempts.csv` (every teaching attempt), the figure (teaching
+//! time by method per operator, failed methods marked), and the paired t-test on teaching time.
 
 use std::path::Path;
 
-use super::{OperatorOutcome, UserTeleopConfig};
-use crate::experiment::study::{StudyError, StudySummary};
+use super::{Method, MethodOutcome, OperatorOutcome, UserTeleopConfig};
+use crate::experiment::plot::{Figure, Layer, Panel, BLACK, BLUE, RED};
+use crate::experiment::stats::{mean_std, t_cdf};
+use crate::experiment::study::{FigureLink, ResultRow, StudyError, StudySummary};
+use crate::io::csv::{self, Fixed};
 
-/// A paired t-test's result.
+/// A paired t-test of `a` against `b` (a one-sample t-test on the differences a − b).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PairedT {
-    /// t.
+    /// Pairs.
+    pub n: usize,
+    /// Mean difference a − b.
+    pub mean_diff: f64,
+    /// Sample standard deviation of the differences (n − 1 in the denominator).
+    pub sd_diff: f64,
+    /// t = mean / (sd / √n).
     pub t: f64,
+    /// Degrees of freedom, n − 1.
+    pub df: f64,
+    /// One-sided p for "a is larger than b": P(T ≥ t).
+    pub p_one_sided: f64,
+    /// Two-sided p: P(|T| ≥ |t|).
+    pub p_two_sided: f64,
 }
 
-/// Paired t-test.
-pub fn paired_t_test(_a: &[f64], _b: &[f64]) -> Option<PairedT> {
-    None
+/// The paired t-test of `a` against `b`; None with fewer than two pairs, lengths that differ,
+/// or differences that do not vary.
+pub fn paired_t_test(a: &[f64], b: &[f64]) -> Option<PairedT> {
+    if a.len() != b.len() || a.len() < 2 {
+        return None;
+    }
+    let d: Vec<f64> = a.iter().zip(b).map(|(x, y)| x - y).collect();
+    let n = d.len();
+    let mean = d.iter().sum::<f64>() / n as f64;
+    let var = d.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
+    let sd = var.sqrt();
+    if !(sd > 0.0 && sd.is_finite()) {
+        return None;
+    }
+    let t = mean / (sd / (n as f64).sqrt());
+    let df = (n - 1) as f64;
+    let cdf = t_cdf(t, df);
+    Some(PairedT {
+        n,
+        mean_diff: mean,
+        sd_diff: sd,
+        t,
+        df,
+        p_one_sided: 1.0 - cdf,
+        p_two_sided: (2.0 * cdf.min(1.0 - cdf)).min(1.0),
+    })
 }
 
-/// Writes the files.
+/// Each method's teaching time as the t-test takes it, per operator (teleoperation, then
+/// kinesthetic): a method that never succeeded gets the longest successful time of that method
+/// (of both methods if none succeeded; None if nothing succeeded at all).
+pub fn test_times(outcomes: &[OperatorOutcome]) -> Option<[Vec<f64>; 2]> {
+    let method = |o: &OperatorOutcome, m: Method| o.methods.iter().find(|x| x.method == m).cloned();
+    let longest = |m: Option<Method>| {
+        outcomes
+            .iter()
+            .flat_map(|o| o.methods.iter())
+            .filter(|x| m.is_none_or(|m| x.method == m))
+            .filter_map(MethodOutcome::teaching_time_s)
+            .fold(None, |acc: Option<f64>, t| {
+                Some(acc.map_or(t, |a| a.max(t)))
+            })
+    };
+    let mut out = [Vec::new(), Vec::new()];
+    for (k, m) in [Method::Teleoperation, Method::Kinesthetic]
+        .iter()
+        .enumerate()
+    {
+        let fill = longest(Some(*m)).or_else(|| longest(None))?;
+        for o in outcomes {
+            let t = method(o, *m).and_then(|x| x.teaching_time_s());
+            out[k].push(t.unwrap_or(fill));
+        }
+    }
+    Some(out)
+}
+
+/// One row of `user_teleop.csv`.
+struct Row<'a> {
+    o: &'a OperatorOutcome,
+    m: &'a MethodOutcome,
+    test_time_s: Option<f64>,
+}
+
+crate::csv_record!(Row<'_> as r {
+    "operator" => r.o.operator,
+    "method" => r.m.method.name(),
+    "order" => r.m.order,
+    "attention" => r.o.ability.attention.name(),
+    "speed_max_m_per_s" => Fixed(r.o.ability.speed_m_s, 4),
+    "rate_max_rad_per_s" => Fixed(r.o.ability.rate_rad_s, 4),
+    "gain_per_s" => Fixed(r.o.ability.gain_per_s, 3),
+    "delay_s" => Fixed(r.o.ability.delay_s, 3),
+    "noise_fraction" => Fixed(r.o.ability.noise, 3),
+    "dwell_s" => Fixed(r.o.ability.dwell_s, 3),
+    "hand_speed_factor" => Fixed(r.o.hand_speed_factor, 3),
+    "attempts" => r.m.attempts.len(),
+    "restarts" => r.m.restarts(),
+    "taught" => r.m.taught(),
+    "teaching_time_s" => r.m.teaching_time_s().map(|t| Fixed(t, 3)),
+    "teaching_time_for_test_s" => r.test_time_s.map(|t| Fixed(t, 3)),
+    "failure_cause" => if r.m.taught() { "none" } else { r.m.last_failure().map_or("none", |c| c.name()) },
+    "restart_causes" => r.m.attempts.iter().filter_map(|a| a.failure.map(|c| c.name())).collect::<Vec<_>>().join("+"),
+    "executions" => r.m.executions.len(),
+    "policy_successes" => r.m.executions.iter().filter(|e| e.0).count(),
+    "policy_error_mean_m" => (!r.m.executions.is_empty()).then(|| Fixed(r.m.executions.iter().map(|e| e.1).sum::<f64>() / r.m.executions.len() as f64, 4)),
+    "policy_failures" => r.m.executions.iter().map(|e| if e.2.is_empty() { "none" } else { e.2.as_str() }).collect::<Vec<_>>().join(";"),
+});
+
+/// One row of `attempts.csv`.
+struct AttemptRow<'a> {
+    operator: usize,
+    method: Method,
+    index: usize,
+    a: &'a super::AttemptRecord,
+}
+
+crate::csv_record!(AttemptRow<'_> as r {
+    "operator" => r.operator,
+    "method" => r.method.name(),
+    "attempt" => r.index,
+    "duration_s" => Fixed(r.a.duration_s, 3),
+    "failure_cause" => r.a.failure.map_or("none", |c| c.name()),
+});
+
+/// Writes the files and returns the README row and figure.
 pub fn write(
-    _config: &UserTeleopConfig,
-    _outcomes: &[OperatorOutcome],
-    _dir: &Path,
+    config: &UserTeleopConfig,
+    outcomes: &[OperatorOutcome],
+    dir: &Path,
 ) -> Result<StudySummary, StudyError> {
-    Ok(StudySummary::default())
+    let times = test_times(outcomes);
+    let mut rows = Vec::new();
+    let mut attempts = Vec::new();
+    for (k, o) in outcomes.iter().enumerate() {
+        for m in &o.methods {
+            let col = usize::from(m.method == Method::Kinesthetic);
+            rows.push(Row {
+                o,
+                m,
+                test_time_s: times.as_ref().map(|t| t[col][k]),
+            });
+            for (index, a) in m.attempts.iter().enumerate() {
+                attempts.push(AttemptRow {
+                    operator: o.operator,
+                    method: m.method,
+                    index,
+                    a,
+                });
+            }
+        }
+    }
+    crate::io::write_manifest(dir, "user_teleop", config)?;
+    csv::write(&dir.join("user_teleop.csv"), &rows)?;
+    csv::write(&dir.join("attempts.csv"), &attempts)?;
+    figure(outcomes, times.as_ref()).write(dir, "user_teleop")?;
+    let test = times.as_ref().and_then(|t| paired_t_test(&t[0], &t[1]));
+    Ok(StudySummary {
+        rows: vec![row(config, outcomes, test)],
+        figures: vec![FigureLink {
+            heading: "user_teleop (paper §V-D): teaching time by method, simulated operators"
+                .to_owned(),
+            alt: "user_teleop".to_owned(),
+            path: "user_teleop/user_teleop.png".to_owned(),
+        }],
+    })
+}
+
+/// The figure: per operator, each method's teaching time; a method that failed is drawn at
+/// the time the t-test gives it, in black.
+fn figure(outcomes: &[OperatorOutcome], times: Option<&[Vec<f64>; 2]>) -> Figure {
+    let mut layers = Vec::new();
+    let mut top: f64 = 1.0;
+    let mut failed = Vec::new();
+    for (col, (m, color)) in [(Method::Teleoperation, RED), (Method::Kinesthetic, BLUE)]
+        .into_iter()
+        .enumerate()
+    {
+        let dx = if col == 0 { -0.12 } else { 0.12 };
+        let mut ok = Vec::new();
+        for (k, o) in outcomes.iter().enumerate() {
+            let Some(x) = o.methods.iter().find(|x| x.method == m) else {
+                continue;
+            };
+            let pos = o.operator as f64 + dx;
+            match x.teaching_time_s() {
+                Some(t) => ok.push((pos, t)),
+                None => {
+                    if let Some(t) = times.map(|t| t[col][k]) {
+                        failed.push((pos, t));
+                    }
+                }
+            }
+        }
+        top = ok.iter().chain(&failed).map(|p| p.1).fold(top, f64::max);
+        layers.push(Layer::Points {
+            points: ok,
+            color,
+            size: 5,
+            label: Some(m.name().to_owned()),
+        });
+    }
+    layers.push(Layer::Points {
+        points: failed,
+        color: BLACK,
+        size: 4,
+        label: Some("failed (at the longest successful time)".to_owned()),
+    });
+    let n = outcomes.len().max(1) as f64;
+    Figure {
+        columns: 1,
+        panel_size: (560, 320),
+        panels: vec![Panel {
+            title: "teaching time, restarts included (simulated operators)".to_owned(),
+            x_label: "operator".to_owned(),
+            y_label: "teaching time (s)".to_owned(),
+            x_range: (-0.5, n - 0.5),
+            y_range: (0.0, top * 1.1),
+            layers,
+        }],
+    }
+}
+
+/// The README row.
+fn row(
+    config: &UserTeleopConfig,
+    outcomes: &[OperatorOutcome],
+    test: Option<PairedT>,
+) -> ResultRow {
+    let n = outcomes.len();
+    let of = |m: Method| -> Vec<&MethodOutcome> {
+        outcomes
+            .iter()
+            .filter_map(|o| o.methods.iter().find(|x| x.method == m))
+            .collect()
+    };
+    let summary = |m: Method| {
+        let xs = of(m);
+        let taught = xs.iter().filter(|x| x.taught()).count();
+        let times: Vec<f64> = xs.iter().filter_map(|x| x.teaching_time_s()).collect();
+        let (mean, sd) = mean_std(&times);
+        let ok: usize = xs
+            .iter()
+            .map(|x| x.executions.iter().filter(|e| e.0).count())
+            .sum();
+        let execs: usize = xs.iter().map(|x| x.executions.len()).sum();
+        let restarts: usize = xs.iter().map(|x| x.restarts()).sum();
+        let mut causes: Vec<&str> = xs
+            .iter()
+            .filter(|x| !x.taught())
+            .filter_map(|x| x.last_failure().map(|c| c.name()))
+            .collect();
+        causes.sort_unstable();
+        let causes = if causes.is_empty() {
+            String::new()
+        } else {
+            format!(" (failed: {})", causes.join(", "))
+        };
+        format!(
+            "{}: {taught} of {n} operators taught it{causes}, {restarts} restarts in all; \
+             teaching time {mean:.1} ± {sd:.1} s over the successful ones; the learned \
+             policies succeeded in {ok} of {execs} executions",
+            m.name()
+        )
+    };
+    let one_at_a_time = outcomes
+        .iter()
+        .filter(|o| o.ability.attention == super::Attention::OneAtATime)
+        .count();
+    let test = match test {
+        Some(t) => format!(
+            "paired t-test on teaching time (teleoperation − kinesthetic, failures set to the \
+             longest successful time): mean difference {:.1} s, t({}) = {:.2}, one-sided p \
+             (kinesthetic faster) = {:.4}, two-sided p = {:.4}",
+            t.mean_diff, t.df, t.t, t.p_one_sided, t.p_two_sided
+        ),
+        None => "paired t-test: not defined (fewer than two operators or no variation)".to_owned(),
+    };
+    ResultRow {
+        what: "user_teleop (§V-D, teleoperation vs kinesthetic teaching)".to_owned(),
+        ours: format!(
+            "PROXY with {n} simulated operators, not human data ({one_at_a_time} attend to one \
+             arm at a time; abilities drawn from seeded ranges, up to {} restarts per method): \
+             {}; {}; {test}",
+            config.protocol.max_restarts,
+            summary(Method::Teleoperation),
+            summary(Method::Kinesthetic)
+        ),
+        paper: "7 users: 3 of 7 failed teleoperation (self-collision or joint limit; users \
+                teleoperated one arm at a time); kinesthetic teaching significantly faster \
+                (paired t-test, p < 0.05); NASA-TLX: teleoperation more demanding (not \
+                simulated)"
+            .to_owned(),
+    }
 }

@@ -18,7 +18,7 @@ use crate::policy::Recording;
 use crate::robot::Side;
 use crate::scene::{CrateSpec, Fixture, SceneParams, Target, CRATE_PLACE_X};
 use crate::teacher::teleop::{Operator, SubGoal};
-use crate::teacher::{Criteria, Observation, Teacher, TaskJudge, Verdict, Waypoint};
+use crate::teacher::{Criteria, Observation, TaskJudge, Teacher, Verdict, Waypoint};
 
 /// The scene: the box to pick (the crate of §V-A/B) on the table, and the box to stack it on.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -249,7 +249,13 @@ fn setup<'m>(
     teacher: Teacher,
 ) -> Result<Session<'m>, TaskError> {
     let nominal = crate_center(model)?;
-    let mut session = Session::new(model, &Side::BOTH, vec![None, None], teacher, params.clone())?;
+    let mut session = Session::new(
+        model,
+        &Side::BOTH,
+        vec![None, None],
+        teacher,
+        params.clone(),
+    )?;
     let home = Side::BOTH.map(|s| Some(crate_home(s, nominal)));
     session.move_to(&home)?;
     place_free_body(&mut session, CRATE_BODY.1, c)?;
