@@ -33,7 +33,6 @@ use nalgebra::Vector3;
 
 use super::crate_task::both;
 use super::objects::jitter;
-use super::rounds::attempt;
 use super::teaching::teacher;
 use crate::experiment::config::{self, ControllerConfig, ExecutionConfig, PolicyConfig};
 use crate::experiment::study::{Metric, Plan, RunRow, Study, StudyError, StudySummary};
@@ -373,20 +372,8 @@ pub fn run_operator(
                     (k * 1000 + j) as u64,
                 );
                 let offset: Vector3<f64> = jitter(&mut erng, config.scene.start_jitter_m);
-                let r = attempt(
-                    model,
-                    &session,
-                    &policy,
-                    Teacher::idle(),
-                    Vec::new(),
-                    (nominal + offset, 0.0),
-                    criteria,
-                )?;
-                executions.push((
-                    r.verdict.success(),
-                    r.verdict.error_m,
-                    failure_names(&r.verdict.failures),
-                ));
+                let v = task::execute(model, &session, &policy, (nominal + offset, criteria))?;
+                executions.push((v.success(), v.error_m, failure_names(&v.failures)));
             }
         }
         methods.push(MethodOutcome {

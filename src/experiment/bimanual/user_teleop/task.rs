@@ -371,3 +371,41 @@ pub fn kinesthetic(
         verdict,
     })
 }
+
+/// One execution of a learned `policy` (left, right), the box put at `c`, judged by
+/// `criteria`; the person stops watching when they see the box fall (the verdict says so), or
+/// when the robot has stood still for [`REST_S`](super::super::rounds::REST_S).
+pub fn execute(
+    model: &Model,
+    params: &SessionParams,
+    policy: &[crate::policy::ArmDemo; 2],
+    (c, criteria): (Vector3<f64>, Criteria),
+) -> Result<Verdict, TaskError> {
+    let [l, r] = policy.clone();
+    let mut session = Session::new(
+        model,
+        &Side::BOTH,
+        vec![Some(l), Some(r)],
+        Teacher::idle(),
+        params.clone(),
+    )?;
+    session.place_object(c, 0.0)?;
+    let mut judge = TaskJudge::new(criteria, 2);
+    let mut rest_since: Option<f64> = None;
+    session.run_with(|obs, _, _| {
+        judge.observe(obs);
+        let t = obs.t_s;
+        rest_since = if obs.hands_at_rest(0.005) {
+            Some(rest_since.unwrap_or(t))
+        } else {
+            None
+        };
+        let rested = rest_since.is_some_and(|s| t - s >= super::super::rounds::REST_S);
+        if box_falling(obs, c.z) || rested {
+            Flow::Stop
+        } else {
+            Flow::Default
+        }
+    })?;
+    Ok(judge.verdict())
+}
