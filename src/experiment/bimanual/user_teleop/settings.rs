@@ -145,7 +145,8 @@ pub struct UserTeleopConfig {
     pub operators: OperatorRanges,
 }
 
-/// The study's defaults; quick: 2 operators, 1 execution of each policy, 1 restart.
+/// The study's defaults; quick (a smoke test of a few seconds): 2 operators, no restarts,
+/// teleoperation attempts cut at 40 s, 1 execution of each policy.
 pub fn default_config(plan: &Plan) -> UserTeleopConfig {
     let mut controller = ControllerConfig::default();
     controller.coupling = true;
@@ -153,12 +154,12 @@ pub fn default_config(plan: &Plan) -> UserTeleopConfig {
         protocol: UserProtocol {
             operators: if plan.quick { 2 } else { 7 },
             executions: if plan.quick { 1 } else { 2 },
-            max_restarts: if plan.quick { 1 } else { 5 },
+            max_restarts: if plan.quick { 0 } else { 5 },
             seed: plan.seed,
             success_radius_m: super::super::SUCCESS_RADIUS_M,
             success_tilt_deg: 10.0,
             slip_max_m: 0.02,
-            attempt_limit_s: 120.0,
+            attempt_limit_s: if plan.quick { 40.0 } else { 120.0 },
             joint_margin_rad: 0.05,
             log_rate_hz: plan.log_rate_hz,
         },
