@@ -39,8 +39,9 @@ pub enum Command {
     Model(ModelCommand),
     /// Reproduce every experiment into OUT (default: results/): controller_checks,
     /// vector_fields (paper Figs. 3, 5), rollouts (Fig. 6), and the three dual-arm experiments
-    /// of §V, crate_async (Fig. 7), crate_sync (Fig. 8) and handover (Fig. 9), each with CSV,
-    /// figures and manifest.json, plus OUT/README.md. Units of work run in parallel and write their
+    /// of §V, crate_async (Fig. 7), crate_sync (Fig. 8) and handover (Fig. 9), and the
+    /// simulated-person proxies of the two user studies, user_teleop (§V-D) and
+    /// user_corrections (§V-E), each with CSV, figures and manifest.json, plus OUT/README.md. Units of work run in parallel and write their
     /// fragments atomically into OUT/.units, so the bytes do not depend on --jobs, a killed run
     /// can be resumed, and shards can be merged. Timings go to OUT/run.log. On SIGINT, SIGTERM
     /// or SIGHUP it stops at once, keeps the finished units for --resume and exits with 130.
@@ -76,7 +77,7 @@ pub enum Command {
     /// and the nearest valid key. --print-config shows every key with its value. Writes
     /// OUT (default results/STUDY) as a whole: the study's CSV, figures and manifest.json.
     /// Studies: controller_checks, vector_fields, rollouts, crate_async, crate_sync, handover,
-    /// user_corrections.
+    /// user_teleop, user_corrections.
     Run {
         /// The study.
         study: String,

@@ -403,6 +403,7 @@ mod tests {
             }),
             touching: vec![false; 2],
             felt: vec![Vector3::zeros(); 2],
+            reflex: None,
         }
     }
 

@@ -329,6 +329,7 @@ mod tests {
             }),
             touching: vec![touching; 2],
             felt: vec![Vector3::zeros(); 2],
+            reflex: None,
         }
     }
 

@@ -14,12 +14,13 @@ mod hand;
 pub mod judge;
 mod observation;
 mod path;
+pub mod teleop;
 
 pub use corrections::{Correction, HoldEarlyArm, HoldUntilPlaced, KeepAbove, PressInward};
 pub use guide::AlignWithObject;
 pub use hand::HandParams;
 pub use judge::{failure_names, Criteria, Failure, TaskJudge, Verdict};
-pub use observation::{HandView, ObjectView, Observation};
+pub use observation::{HandView, ObjectView, Observation, Reflex};
 pub use path::{min_jerk, TimedPath, Waypoint};
 
 use nalgebra::{UnitQuaternion, Vector3};
