@@ -26,8 +26,8 @@ pub mod objects;
 pub mod report;
 pub mod rounds;
 pub mod teaching;
-pub mod user_teleop;
 pub mod user_corrections;
+pub mod user_teleop;
 
 use std::path::Path;
 

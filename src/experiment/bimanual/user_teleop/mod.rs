@@ -123,6 +123,9 @@ pub struct OperatorOutcome {
     pub hand_speed_factor: f64,
     /// Teleoperation, then kinesthetic teaching (whatever the order).
     pub methods: Vec<MethodOutcome>,
+    /// The safety peaks of every session, per arm (safety.csv).
+    #[serde(default)]
+    pub safety: Vec<crate::experiment::safety::SafetyRow>,
 }
 
 /// The compiled scene (the study's context).
@@ -161,6 +164,19 @@ pub fn run_operator(
         Method::Kinesthetic
     };
     let mut methods = Vec::new();
+    let mut safety = Vec::new();
+    let mut keep = |run: String, peaks: &[(Side, crate::execution::SafetyPeaks)]| {
+        safety.extend(
+            peaks
+                .iter()
+                .map(|(arm, p)| crate::experiment::safety::SafetyRow {
+                    trial: Some(k),
+                    run: run.clone(),
+                    arm: *arm,
+                    peaks: *p,
+                }),
+        );
+    };
     for method in [Method::Teleoperation, Method::Kinesthetic] {
         let stream = format!("user_teleop/{}", method.name());
         let mut mrng = Rng::for_unit(p.seed, &stream, k as u64);
@@ -189,6 +205,10 @@ pub fn run_operator(
                     task::kinesthetic(model, &session, h, &plans, &config.plan, (c, criteria))?
                 }
             };
+            keep(
+                format!("{}/attempt_{}", method.name(), attempts.len()),
+                &t.safety,
+            );
             attempts.push(AttemptRecord {
                 duration_s: t.duration_s,
                 failure: t.failure,
@@ -211,7 +231,9 @@ pub fn run_operator(
                     (k * 1000 + j) as u64,
                 );
                 let offset: Vector3<f64> = jitter(&mut erng, config.scene.start_jitter_m);
-                let v = task::execute(model, &session, &policy, (nominal + offset, criteria))?;
+                let (v, peaks) =
+                    task::execute(model, &session, &policy, (nominal + offset, criteria))?;
+                keep(format!("{}/execution_{j}", method.name()), &peaks);
                 executions.push((v.success(), v.error_m, failure_names(&v.failures)));
             }
         }
@@ -227,6 +249,7 @@ pub fn run_operator(
         ability,
         hand_speed_factor,
         methods,
+        safety,
     })
 }
 

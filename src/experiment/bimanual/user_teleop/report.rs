@@ -164,6 +164,11 @@ pub fn write(
     crate::io::write_manifest(dir, "user_teleop", config)?;
     csv::write(&dir.join("user_teleop.csv"), &rows)?;
     csv::write(&dir.join("attempts.csv"), &attempts)?;
+    let safety: Vec<_> = outcomes
+        .iter()
+        .flat_map(|o| o.safety.iter().cloned())
+        .collect();
+    crate::experiment::safety::write(dir, &safety)?;
     figure(outcomes, times.as_ref()).write(dir, "user_teleop")?;
     let test = times.as_ref().and_then(|t| paired_t_test(&t[0], &t[1]));
     Ok(StudySummary {

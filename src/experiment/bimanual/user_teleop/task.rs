@@ -227,6 +227,8 @@ pub struct Taught {
     pub failure: Option<Cause>,
     /// The person's judgement of the attempt.
     pub verdict: Verdict,
+    /// The session's safety peaks per arm.
+    pub safety: Vec<(Side, crate::execution::SafetyPeaks)>,
 }
 
 /// Tilt beyond which a person sees the box turning out of the grasp, rad (45°, our choice).
@@ -308,6 +310,7 @@ pub fn teleoperation(
         duration_s,
         failure,
         verdict,
+        safety: result.safety,
     })
 }
 
@@ -369,6 +372,7 @@ pub fn kinesthetic(
         duration_s,
         failure,
         verdict,
+        safety: result.safety,
     })
 }
 
@@ -380,7 +384,7 @@ pub fn execute(
     params: &SessionParams,
     policy: &[crate::policy::ArmDemo; 2],
     (c, criteria): (Vector3<f64>, Criteria),
-) -> Result<Verdict, TaskError> {
+) -> Result<(Verdict, Vec<(Side, crate::execution::SafetyPeaks)>), TaskError> {
     let [l, r] = policy.clone();
     let mut session = Session::new(
         model,
@@ -392,7 +396,7 @@ pub fn execute(
     session.place_object(c, 0.0)?;
     let mut judge = TaskJudge::new(criteria, 2);
     let mut rest_since: Option<f64> = None;
-    session.run_with(|obs, _, _| {
+    let result = session.run_with(|obs, _, _| {
         judge.observe(obs);
         let t = obs.t_s;
         rest_since = if obs.hands_at_rest(0.005) {
@@ -407,5 +411,5 @@ pub fn execute(
             Flow::Default
         }
     })?;
-    Ok(judge.verdict())
+    Ok((judge.verdict(), result.safety))
 }
