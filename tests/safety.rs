@@ -116,6 +116,10 @@ fn the_peaks_of_every_cycle_bound_the_logged_series_and_the_torques_stay_within_
     assert!(v > 0.2 && v <= v_max * 1.1, "peak {v} m/s, v_max {v_max}");
     let o = simple().arg("check-safety").arg(&out).output().unwrap();
     let said = text(&o);
+    assert!(
+        o.status.success(),
+        "every controller check within every bound: {said}"
+    );
     assert!(said.contains("in 1 safety.csv files"), "{said}");
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -107,9 +107,17 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<String, CliError> {
     check_writable(out)?;
     crate::experiment::plot::check_figure_font().map_err(CliError::failure)?;
     let finished = engine::merge(dirs, out)?;
-    Ok(format!(
+    let text = format!(
         "merged {} folders; finished: {}\n",
         dirs.len(),
         finished.join(", ")
-    ))
+    );
+    if out.join("failures.csv").is_file() {
+        return Err(CliError::incomplete(Incomplete {
+            done: text,
+            failed: vec![format!("  see {}", out.join("failures.csv").display())],
+            out: out.to_owned(),
+        }));
+    }
+    Ok(text)
 }

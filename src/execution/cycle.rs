@@ -63,7 +63,8 @@ impl<'m> Cycle<'m> {
         );
         let (t_s, dt_s) = (self.time(), self.dt());
         let params = &self.controller.params;
-        let (torque_max, linear) = (&params.joints.torque_max, &params.limits.linear);
+        // The Panda's own limits (Franka's datasheet), whatever the controller is set to clamp.
+        let (torque_max, linear) = (&crate::robot::panda::TORQUE_MAX, &params.limits.linear);
         for (i, t) in self.torques.iter().enumerate() {
             self.safety[i].observe(&CycleSample {
                 t_s,

@@ -487,6 +487,8 @@ pub fn run_batch(
         match outcome {
             Outcome::Done => clear_failure(out, label, unit),
             Outcome::Failed(error) => {
+                // A fragment of an earlier run of the same plan must not stand in for it.
+                let _ = std::fs::remove_file(fragment_path(out, label, unit));
                 let record = FailureRecord {
                     kind: if diverged(&error) {
                         "diverged"
@@ -498,6 +500,7 @@ pub fn run_batch(
                     run_time_s: secs,
                 };
                 if let Err(e) = write_failure(out, label, unit, &record) {
+                    log.push_str(&format!("  (its failure record was not written: {e})\n"));
                     if storage_full(&e) {
                         disk_full.get_or_insert(e);
                     }
@@ -577,7 +580,8 @@ pub fn reproduce_batch(plan: &Plan) -> Batch<'static> {
 /// every study whose fragments are complete.
 pub fn run(opts: &RunOptions) -> Result<RunReport, EngineError> {
     let batch = reproduce_batch(&opts.plan);
-    let r = run_batch(&opts.out, &batch, opts.jobs, opts.resume, opts.shard, true)?;
+    let r = run_batch(&opts.out, &batch, opts.jobs, opts.resume, opts.shard, true)
+        .map_err(|e| e.or_disk_full(&opts.out))?;
     let finished =
         finish_reproduce(&opts.out, &opts.plan, &batch).map_err(|e| e.or_disk_full(&opts.out))?;
     Ok(RunReport {
@@ -710,9 +714,14 @@ pub fn gather(dirs: &[PathBuf], out: &Path, batch: &Batch<'_>) -> Result<(), Eng
             }
             Some(_) => {}
             None if dest.is_file() => {}
-            None => missing.push(format!("{label}/{unit}")),
+            None => match dirs.iter().find_map(|d| read_failure(d, label, unit)) {
+                // Failed in its shard: recorded here too, reported as a failed unit.
+                Some(record) => write_failure(out, label, unit, &record)?,
+                None => missing.push(format!("{label}/{unit}")),
+            },
         }
     }
+    write_failures_csv(out, batch)?;
     if let Some(example) = missing.first() {
         return Err(EngineError::MissingUnits {
             count: missing.len(),
@@ -743,8 +752,8 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<Vec<String>, EngineError> {
             source,
         })?;
     let batch = reproduce_batch(&reproduce);
-    gather(dirs, out, &batch)?;
-    finish_reproduce(out, &reproduce, &batch)
+    gather(dirs, out, &batch).map_err(|e| e.or_disk_full(out))?;
+    finish_reproduce(out, &reproduce, &batch).map_err(|e| e.or_disk_full(out))
 }
 
 /// Runs every unit of one bound study in this process (no fragments on disk) on `jobs`
@@ -898,6 +907,27 @@ mod tests {
         );
         assert!(!out.join("b/missing_units.csv").exists());
         assert!(!out.join("failures.csv").exists());
+
+        // Rerun without --resume, the unit failing again: its old fragment does not stand in.
+        let r = run_batch(&out, &b, 2, false, None, true).unwrap();
+        assert_eq!(r.failed.len(), 1);
+        let finished = finish_reproduce(&out, &plan, &b).unwrap();
+        assert_eq!(finished[1], "b (incomplete: 1 of 3 units failed)");
+        assert!(out.join("failures.csv").is_file());
+
+        // Shards: the failure recorded in its shard is merged as a failure, not as a unit
+        // that no folder has.
+        let shards: Vec<PathBuf> = (0..2).map(|k| out.join(format!("shard{k}"))).collect();
+        for (k, d) in shards.iter().enumerate() {
+            let shard = Some(Shard { index: k, count: 2 });
+            run_batch(d, &b, 1, false, shard, true).unwrap();
+        }
+        let merged = out.join("merged");
+        gather(&shards, &merged, &b).unwrap();
+        let failures = std::fs::read_to_string(merged.join("failures.csv")).unwrap();
+        assert!(failures.contains("\nb,u1,diverged,"), "{failures}");
+        let finished = finish_reproduce(&merged, &plan, &b).unwrap();
+        assert_eq!(finished, ["a", "b (incomplete: 1 of 3 units failed)"]);
         let _ = std::fs::remove_dir_all(&out);
     }
 }

@@ -72,10 +72,10 @@ pub fn write_failure(
 
 /// The failure record of a unit that has failed and not succeeded since, if any.
 pub fn read_failure(out: &Path, study: &str, unit: &str) -> Option<FailureRecord> {
+    let bytes = std::fs::read(failure_path(out, study, unit)).ok()?;
     if fragment_ok(out, study, unit) {
         return None;
     }
-    let bytes = std::fs::read(failure_path(out, study, unit)).ok()?;
     serde_json::from_slice(&bytes).ok()
 }
 

@@ -149,6 +149,14 @@ pub enum SafetyError {
         /// The first missing column.
         column: &'static str,
     },
+    /// A value that is not a finite, non-negative number.
+    #[error("{at}: a peak or bound is not a finite non-negative number")]
+    Value {
+        /// The file.
+        path: PathBuf,
+        /// The row.
+        at: String,
+    },
     /// No `safety.csv` below the folders.
     #[error("no safety.csv below {dirs}")]
     Nothing {
@@ -167,7 +175,9 @@ fn find_files(dir: &Path, out: &mut Vec<PathBuf>) -> Result<(), IoError> {
     for p in entries {
         let name = p.file_name().map(|n| n.to_string_lossy().into_owned());
         let hidden = name.as_deref().is_some_and(|n| n.starts_with('.'));
-        if p.is_dir() && !hidden {
+        // Symbolic links to folders are not followed (a loop would never end).
+        let folder = std::fs::symlink_metadata(&p).is_ok_and(|m| m.is_dir());
+        if folder && !hidden {
             find_files(&p, out)?;
         } else if name.as_deref() == Some("safety.csv") {
             out.push(p);
@@ -229,8 +239,32 @@ pub fn check(dirs: &[PathBuf]) -> Result<SafetyCheck, SafetyError> {
                 r.run,
                 r.arm
             );
-            let speed = r.ee_speed_max_m_per_s / r.v_max_m_per_s;
-            let force = r.policy_force_max_n / r.f_max_n;
+            let values = [
+                r.torque_ratio_max,
+                r.torque_rate_max_nm_per_ms,
+                r.ee_speed_max_m_per_s,
+                r.v_max_m_per_s,
+                r.policy_force_max_n,
+                r.f_max_n,
+            ];
+            if values.iter().any(|v| !v.is_finite() || *v < 0.0) {
+                return Err(SafetyError::Value {
+                    path: path.clone(),
+                    at: at.clone(),
+                });
+            }
+            // A bound of 0 allows nothing above 0.
+            let ratio = |v: f64, b: f64| {
+                if b > 0.0 {
+                    v / b
+                } else if v > 0.0 {
+                    f64::INFINITY
+                } else {
+                    0.0
+                }
+            };
+            let speed = ratio(r.ee_speed_max_m_per_s, r.v_max_m_per_s);
+            let force = ratio(r.policy_force_max_n, r.f_max_n);
             keep_worst(&mut c.torque_ratio, r.torque_ratio_max, 1.0, &at);
             keep_worst(
                 &mut c.torque_rate,

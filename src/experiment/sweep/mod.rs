@@ -116,7 +116,10 @@ pub enum SweepError {
         first: usize,
     },
     /// More variants × seeds than [`MAX_RUNS`].
-    #[error("{path}: the sweep asks for more than {MAX_RUNS} runs (variants × seeds)")]
+    #[error(
+        "{path}: the sweep asks for more than {MAX_RUNS} runs (variants × seeds) or \
+         {MAX_UNITS} units of work"
+    )]
     TooLarge {
         /// The spec.
         path: PathBuf,
@@ -195,6 +198,9 @@ pub fn cell(v: &toml::Value) -> String {
 /// The most runs (variants × seeds) one sweep may ask for (our choice: a week of the
 /// dual-arm studies on a large cluster).
 pub const MAX_RUNS: usize = 100_000;
+/// The most units of work (runs × each run's trials, rollout chunks or checks) one sweep may
+/// ask for.
+pub const MAX_UNITS: usize = 1_000_000;
 
 impl Sweep {
     /// Reads and checks a spec file: the study, the axes, every variant's configuration.
@@ -370,11 +376,19 @@ impl Sweep {
     /// The batch: one job per variant and seed.
     pub fn batch(&self) -> Result<Batch<'static>, SweepError> {
         let mut jobs = Vec::new();
+        let mut units = 0usize;
         for v in &self.variants {
             for &seed in &self.spec.seeds {
+                let bound = self.study.bind_with(&self.plan(), &self.layers(v, seed))?;
+                units += bound.units().len();
+                if units > MAX_UNITS {
+                    return Err(SweepError::TooLarge {
+                        path: self.path.clone(),
+                    });
+                }
                 jobs.push(Job {
                     label: Sweep::label(v, seed),
-                    bound: self.study.bind_with(&self.plan(), &self.layers(v, seed))?,
+                    bound,
                 });
             }
         }
@@ -445,7 +459,8 @@ pub struct SweepOptions {
 /// when every unit is there.
 pub fn run(sweep: &Sweep, opts: &SweepOptions) -> Result<RunReport, EngineError> {
     let batch = sweep.batch().map_err(Box::new)?;
-    let r = engine::run_batch(&opts.out, &batch, opts.jobs, opts.resume, opts.shard, false)?;
+    let r = engine::run_batch(&opts.out, &batch, opts.jobs, opts.resume, opts.shard, false)
+        .map_err(|e| e.or_disk_full(&opts.out))?;
     let finished = finish(sweep, &batch, &opts.out).map_err(|e| e.or_disk_full(&opts.out))?;
     Ok(RunReport {
         ran: r.ran,
@@ -465,8 +480,8 @@ pub fn merge(
     let path = PathBuf::from(plan["spec_file"].as_str().unwrap_or("sweep.toml"));
     let sweep = Sweep::parse(&path, text).map_err(Box::new)?;
     let batch = sweep.batch().map_err(Box::new)?;
-    engine::gather(dirs, out, &batch)?;
-    finish(&sweep, &batch, out)
+    engine::gather(dirs, out, &batch).map_err(|e| e.or_disk_full(out))?;
+    finish(&sweep, &batch, out).map_err(|e| e.or_disk_full(out))
 }
 
 /// Writes the sweep's tables, figures, manifest and README when every fragment is there.
