@@ -83,14 +83,13 @@ impl<'m> Cycle<'m> {
         self.plant.actuate(self.torques.iter().map(|t| &t.tau))
     }
 
-    /// Every arm's safety peaks since the last call (or the start), in session order; starts
-    /// afresh.
-    pub fn take_safety(&mut self) -> Vec<SafetyPeaks> {
-        let out = self.safety.clone();
-        self.safety
-            .iter_mut()
-            .for_each(|p| *p = SafetyPeaks::default());
-        out
+    /// Every arm's safety peaks since the last call (or the start), with its side, in session
+    /// order; starts afresh.
+    pub fn take_safety(&mut self) -> Vec<(Side, SafetyPeaks)> {
+        let sides = self.plant.arms().iter().map(|a| a.side);
+        sides
+            .zip(self.safety.iter_mut().map(std::mem::take))
+            .collect()
     }
 
     /// Runs `duration` seconds of cycles (rounded to whole steps).

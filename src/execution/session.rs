@@ -536,12 +536,7 @@ impl<'m> Session<'m> {
             betas.push(std::mem::take(&mut arm.betas));
             paths.push(std::mem::take(&mut arm.path));
         }
-        let safety = self
-            .arms
-            .iter()
-            .map(|a| a.side)
-            .zip(self.cycle.take_safety())
-            .collect();
+        let safety = self.cycle.take_safety();
         SessionResult {
             recording,
             safety,

@@ -267,13 +267,13 @@ enum Outcome {
 /// One row of `failures.csv`.
 struct FailureRow<'a> {
     job: &'a str,
-    unit: &'a str,
+    unit: String,
     record: FailureRecord,
 }
 
 crate::csv_record!(FailureRow<'_> as r {
     "job" => r.job,
-    "unit" => r.unit,
+    "unit" => r.unit.as_str(),
     "kind" => r.record.kind.as_str(),
     "run_time_s" => crate::io::csv::Fixed(r.record.run_time_s, 3),
     "error" => r.record.error.as_str(),
@@ -293,16 +293,15 @@ pub fn failed_units(out: &Path, job: &Job<'_>) -> Vec<(String, FailureRecord)> {
 fn write_failures_csv(out: &Path, batch: &Batch<'_>) -> Result<(), IoError> {
     let mut rows = Vec::new();
     for job in &batch.jobs {
-        for (unit, record) in failed_units(out, job) {
-            let unit = job.bound.units().iter().find(|u| **u == unit);
-            if let Some(unit) = unit {
-                rows.push(FailureRow {
+        rows.extend(
+            failed_units(out, job)
+                .into_iter()
+                .map(|(unit, record)| FailureRow {
                     job: &job.label,
                     unit,
                     record,
-                });
-            }
-        }
+                }),
+        );
     }
     let path = out.join("failures.csv");
     if rows.is_empty() {

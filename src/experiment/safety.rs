@@ -24,10 +24,9 @@ pub struct SafetyRow {
     pub peaks: SafetyPeaks,
 }
 
-/// The rows of a session's arms.
-pub fn session_rows(trial: Option<usize>, run: &str, result: &SessionResult) -> Vec<SafetyRow> {
-    result
-        .safety
+/// The rows of a run's arms.
+pub fn rows(trial: Option<usize>, run: &str, peaks: &[(Side, SafetyPeaks)]) -> Vec<SafetyRow> {
+    peaks
         .iter()
         .map(|(arm, peaks)| SafetyRow {
             trial,
@@ -36,6 +35,11 @@ pub fn session_rows(trial: Option<usize>, run: &str, result: &SessionResult) -> 
             peaks: *peaks,
         })
         .collect()
+}
+
+/// The rows of a session's arms.
+pub fn session_rows(trial: Option<usize>, run: &str, result: &SessionResult) -> Vec<SafetyRow> {
+    rows(trial, run, &result.safety)
 }
 
 crate::csv_record!(SafetyRow as r {

@@ -72,7 +72,7 @@ pub(super) struct Counted {
     pub torque_violations: usize,
     pub rate_violations: usize,
     pub steps: usize,
-    pub safety: Vec<crate::execution::SafetyPeaks>,
+    pub safety: Vec<(crate::robot::Side, crate::execution::SafetyPeaks)>,
 }
 
 impl<'m> Harness<'m> {

@@ -184,16 +184,7 @@ impl CheckRun {
             torque_violations: counted.torque_violations,
             rate_violations: counted.rate_violations,
             steps: counted.steps,
-            safety: crate::robot::Side::BOTH
-                .iter()
-                .zip(counted.safety)
-                .map(|(arm, peaks)| crate::experiment::safety::SafetyRow {
-                    trial: None,
-                    run: name.to_owned(),
-                    arm: *arm,
-                    peaks,
-                })
-                .collect(),
+            safety: crate::experiment::safety::rows(None, name, &counted.safety),
         }
     }
 }

@@ -166,16 +166,7 @@ pub fn run_operator(
     let mut methods = Vec::new();
     let mut safety = Vec::new();
     let mut keep = |run: String, peaks: &[(Side, crate::execution::SafetyPeaks)]| {
-        safety.extend(
-            peaks
-                .iter()
-                .map(|(arm, p)| crate::experiment::safety::SafetyRow {
-                    trial: Some(k),
-                    run: run.clone(),
-                    arm: *arm,
-                    peaks: *p,
-                }),
-        );
+        safety.extend(crate::experiment::safety::rows(Some(k), &run, peaks));
     };
     for method in [Method::Teleoperation, Method::Kinesthetic] {
         let stream = format!("user_teleop/{}", method.name());
