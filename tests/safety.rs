@@ -124,66 +124,158 @@ fn the_peaks_of_every_cycle_bound_the_logged_series_and_the_torques_stay_within_
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-const HEADER: &str = "trial,run,arm,cycles,pushed_cycles,torque_ratio_max,torque_rate_max_nm_per_ms,ee_speed_max_m_per_s,ee_speed_max_t_s,v_max_m_per_s,policy_force_max_n,policy_force_max_t_s,f_max_n,dt_s";
+/// A `safety.csv` header and a row within every bound, as the tool writes them.
+const HEADER: &str = "trial,run,arm,cycles,pushed_cycles,saturation,spring_force_max_n,\
+spring_force_max_t_s,spring_force_axis_max_n,f_max_n,spring_torque_max_nm,\
+spring_torque_axis_max_nm,tau_max_nm,coupling_spring_max_n,coupling_f_max_n,\
+ee_speed_max_m_per_s,ee_speed_max_t_s,v_max_m_per_s,static_contact_force_n,\
+damping_force_max_n,total_force_max_n,total_force_max_t_s,total_force_damping_n,\
+torque_ratio_max,torque_demand_ratio_max,torque_clamp_cycles,torque_rate_max_nm_per_ms,\
+torque_demand_rate_max_nm_per_ms,rate_clamp_cycles,dt_s";
+
+/// A row within every bound, with some cells replaced (column → text).
+fn row(trial: &str, run: &str, set: &[(&str, &str)]) -> String {
+    let base = [
+        ("trial", trial),
+        ("run", run),
+        ("arm", "left"),
+        ("cycles", "1000"),
+        ("pushed_cycles", "0"),
+        ("saturation", "norm"),
+        ("spring_force_max_n", "30.000000"),
+        ("spring_force_max_t_s", "1.0"),
+        ("spring_force_axis_max_n", "29"),
+        ("f_max_n", "30"),
+        ("spring_torque_max_nm", "4.5"),
+        ("spring_torque_axis_max_nm", "4"),
+        ("tau_max_nm", "4.5"),
+        ("coupling_spring_max_n", "0"),
+        ("coupling_f_max_n", "0"),
+        ("ee_speed_max_m_per_s", "0.654"),
+        ("ee_speed_max_t_s", "1.0"),
+        ("v_max_m_per_s", "0.6"),
+        ("static_contact_force_n", ""),
+        ("damping_force_max_n", "12"),
+        ("total_force_max_n", "39"),
+        ("total_force_max_t_s", "1.0"),
+        ("total_force_damping_n", "11"),
+        ("torque_ratio_max", "0.9"),
+        ("torque_demand_ratio_max", "0.9"),
+        ("torque_clamp_cycles", "0"),
+        ("torque_rate_max_nm_per_ms", "1.0"),
+        ("torque_demand_rate_max_nm_per_ms", "0.5"),
+        ("rate_clamp_cycles", "0"),
+        ("dt_s", "0.001"),
+    ];
+    base.iter()
+        .map(|(k, v)| set.iter().find(|(c, _)| c == k).map_or(*v, |(_, w)| *w))
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
+fn check(dir: &Path, rows: &[String]) -> (Option<i32>, String) {
+    std::fs::create_dir_all(dir.join("study")).unwrap();
+    std::fs::write(
+        dir.join("study/safety.csv"),
+        format!("{HEADER}\n{}\n", rows.join("\n")),
+    )
+    .unwrap();
+    let o = simple().arg("check-safety").arg(dir).output().unwrap();
+    (o.status.code(), text(&o))
+}
 
 #[test]
 fn check_safety_names_the_run_over_a_bound_and_refuses_malformed_input() {
     let dir = temp("check");
-    let ok = dir.join("ok");
-    std::fs::create_dir_all(ok.join("study")).unwrap();
-    // 1.09 v_max and 1.09 F_max: within the issue's 1.1.
-    std::fs::write(
-        ok.join("study/safety.csv"),
-        format!("{HEADER}\n0,execution_0,left,1000,0,0.9,1.0,0.654,1.0,0.6,32.7,1.0,30,0.001\n"),
-    )
-    .unwrap();
-    let o = simple().arg("check-safety").arg(&ok).output().unwrap();
-    assert!(o.status.success(), "{}", text(&o));
-    assert!(text(&o).contains("every run within every bound"));
-
-    // One row at 1.2 v_max: exit 1, and the run is named with its value.
-    let over = dir.join("over");
-    std::fs::create_dir_all(over.join("study")).unwrap();
-    std::fs::write(
-        over.join("study/safety.csv"),
-        format!(
-            "{HEADER}\n0,execution_0,left,1000,0,0.9,1.0,0.6,1.0,0.6,30,1.0,30,0.001\n\
-             3,correction_2,right,1000,10,0.9,1.0,0.72,1.0,0.6,30,1.0,30,0.001\n"
-        ),
-    )
-    .unwrap();
-    let o = simple().arg("check-safety").arg(&over).output().unwrap();
-    let said = text(&o);
-    assert_eq!(o.status.code(), Some(1), "{said}");
-    assert!(
-        said.contains("trial 3 correction_2/right: speed 0.7200 m/s = 1.200 v_max"),
-        "{said}"
+    // 1.09 v_max, the spring at F_max and τ_max, a 39 N total force of which 11 N damping
+    // (the total is reported, not bounded), a static press at 1.09 F_max: within.
+    let (code, said) = check(
+        &dir.join("ok"),
+        &[
+            row("0", "execution_0", &[]),
+            row("", "force_wall", &[("static_contact_force_n", "32.7")]),
+        ],
     );
-    assert!(said.contains("1 runs over a safety bound"), "{said}");
+    assert_eq!(code, Some(0), "{said}");
+    assert!(said.contains("every run within every bound"), "{said}");
+    assert!(said.contains("total force |KΔx − Dẋ| up to 39.00 N (11.00 N of it damping"), "{said}");
 
-    // A torque rate of 1.01 Nm/ms is over its bound of 1 (no 10 % margin there).
-    std::fs::write(
-        over.join("study/safety.csv"),
-        format!("{HEADER}\n,speed,left,1000,0,0.9,1.01,0.6,1.0,0.6,30,1.0,30,0.001\n"),
-    )
-    .unwrap();
-    let o = simple().arg("check-safety").arg(&over).output().unwrap();
-    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    // One bound over at a time: exit 1, naming the run and the bound.
+    let cases: [(&[(&str, &str)], &str); 8] = [
+        (&[("ee_speed_max_m_per_s", "0.72")], "end-effector speed 0.7200 m/s over its bound 0.6600"),
+        (&[("spring_force_max_n", "30.1")], "spring force 30.1000 N over its bound 30.0000"),
+        // Per axis (the authors' clamp): the norm may exceed F_max, a component may not.
+        (&[("saturation", "per_axis"), ("spring_force_axis_max_n", "30.5")], "spring force 30.5000 N"),
+        (&[("spring_torque_max_nm", "4.6")], "spring torque 4.6000 Nm"),
+        (&[("coupling_spring_max_n", "41"), ("coupling_f_max_n", "40")], "coupling spring 41.0000 N"),
+        (&[("static_contact_force_n", "33.3")], "static contact force 33.3000 N"),
+        (&[("torque_ratio_max", "1.02")], "joint torque sent 1.0200"),
+        (&[("torque_rate_max_nm_per_ms", "1.01")], "torque rate sent 1.0100 Nm/ms"),
+    ];
+    for (k, (set, named)) in cases.iter().enumerate() {
+        let (code, said) = check(
+            &dir.join(format!("over{k}")),
+            &[row("0", "execution_0", &[]), row("3", "correction_2", set)],
+        );
+        assert_eq!(code, Some(1), "{set:?}: {said}");
+        assert!(said.contains(&format!("trial 3 correction_2/left: {named}")), "{set:?}: {said}");
+        assert!(said.contains("1 runs over a safety bound"), "{said}");
+    }
+    // The per-axis row's norm above F_max alone is within its bound.
+    let (code, said) = check(
+        &dir.join("axis"),
+        &[row("0", "x", &[("saturation", "per_axis"), ("spring_force_max_n", "51.9"), ("spring_force_axis_max_n", "30")])],
+    );
+    assert_eq!(code, Some(0), "{said}");
+    // A demand over the limits that the clamp and the rate limiter met: a warning with the
+    // counts, not a failure.
+    let (code, said) = check(
+        &dir.join("clamped"),
+        &[row("1", "execution_2", &[("torque_demand_ratio_max", "1.4"), ("torque_clamp_cycles", "37"), ("rate_clamp_cycles", "5"), ("torque_demand_rate_max_nm_per_ms", "3.2")])],
+    );
+    assert_eq!(code, Some(0), "{said}");
+    assert!(said.contains("the torque clamp acted in 1 runs (37 cycles), the rate limiter in 1 runs (5 cycles)"), "{said}");
+    assert!(said.contains("trial 1 execution_2/left: clamp 37 cycles (demand up to 1.400 τ_max)"), "{said}");
 
-    // A cell that is not a number, or no file at all: bad input.
-    let bad = dir.join("bad");
-    std::fs::create_dir_all(&bad).unwrap();
-    std::fs::write(
-        bad.join("safety.csv"),
-        format!("{HEADER}\n0,x,left,1,0,fast,1,1,1,1,1,1,1,0.001\n"),
-    )
-    .unwrap();
-    let o = simple().arg("check-safety").arg(&bad).output().unwrap();
-    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
-    assert!(text(&o).contains("safety.csv"), "{}", text(&o));
+    // A cell that is not a number, an unknown saturation, an old file without the spring
+    // columns, or no file at all: bad input.
+    for (k, bad) in [
+        format!("{HEADER}\n{}", row("0", "x", &[("ee_speed_max_m_per_s", "fast")])),
+        format!("{HEADER}\n{}", row("0", "x", &[("saturation", "tanh")])),
+        "trial,run,arm,torque_ratio_max\n0,x,left,0.5".to_owned(),
+    ]
+    .iter()
+    .enumerate()
+    {
+        let d = dir.join(format!("bad{k}"));
+        std::fs::create_dir_all(&d).unwrap();
+        std::fs::write(d.join("safety.csv"), bad).unwrap();
+        let o = simple().arg("check-safety").arg(&d).output().unwrap();
+        assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+        assert!(text(&o).contains("safety.csv"), "{}", text(&o));
+    }
     let empty = dir.join("empty");
     std::fs::create_dir_all(&empty).unwrap();
     let o = simple().arg("check-safety").arg(&empty).output().unwrap();
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The committed results are the default run's: every run of every study within every bound
+/// the paper and the Panda set (issue: the check used to exit 1 on them).
+#[test]
+fn the_committed_results_are_within_every_safety_bound() {
+    let results = Path::new(env!("CARGO_MANIFEST_DIR")).join("results");
+    let o = simple().arg("check-safety").arg(&results).output().unwrap();
+    let said = text(&o);
+    assert!(o.status.success(), "{said}");
+    // Every study of the default run wrote its safety.csv.
+    let files: usize = said
+        .lines()
+        .next()
+        .and_then(|l| l.split(" in ").nth(1))
+        .and_then(|l| l.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or(0);
+    assert!(files >= 7, "{said}");
 }

@@ -126,26 +126,81 @@ pub struct OverBound {
     pub count: usize,
 }
 
+/// How many clamp warnings `check-safety` lists (the rest are counted).
+const WARNINGS_SHOWN: usize = 10;
+
 /// `simple check-safety`.
 pub fn check_safety(dirs: &[std::path::PathBuf]) -> Result<String, CliError> {
     use crate::experiment::safety;
     let c = safety::check(dirs).map_err(CliError::bad_input)?;
-    let line = |what: &str, w: &Option<safety::Worst>, unit: &str| match w {
-        Some(w) => format!(
-            "  {what}: worst {:.4}{unit} (bound {}{unit}) at {}\n",
-            w.value, w.bound, w.at
-        ),
-        None => String::new(),
-    };
     let mut report = format!(
         "checked {} runs × arms in {} safety.csv files\n",
         c.rows,
         c.files.len()
     );
-    report.push_str(&line("|τ|/τ_max", &c.torque_ratio, ""));
-    report.push_str(&line("torque rate", &c.torque_rate, " Nm/ms"));
-    report.push_str(&line("end-effector speed / v_max", &c.speed, ""));
-    report.push_str(&line("policy force / F_max", &c.force, ""));
+    for (name, w) in safety::CHECKS.iter().zip(&c.worst) {
+        match w {
+            Some(w) => report.push_str(&format!(
+                "  {name}: worst {:.4} {} = {:.4} of its bound {:.4} {}, at {}\n",
+                w.value,
+                w.unit,
+                w.ratio(),
+                w.bound,
+                w.unit,
+                w.at
+            )),
+            None => report.push_str(&format!("  {name}: no run measures it\n")),
+        }
+    }
+    if let Some(t) = &c.total_force {
+        let share = if t.value > 0.0 {
+            c.total_damping_n / t.value
+        } else {
+            0.0
+        };
+        report.push_str(&format!(
+            "  reported, not bounded: total force |KΔx − Dẋ| up to {:.2} N ({:.2} N of it \
+             damping, a share of {:.2}), at {}\n",
+            t.value, c.total_damping_n, share, t.at
+        ));
+    }
+    if let Some(d) = &c.torque_demand {
+        report.push_str(&format!(
+            "  reported: joint-torque demand before the clamp up to {:.4} τ_max, at {}\n",
+            d.value, d.at
+        ));
+    }
+    if !c.warnings.is_empty() {
+        let sum = |f: fn(&safety::ClampWarning) -> u64| c.warnings.iter().map(f).sum::<u64>();
+        let runs = |f: fn(&safety::ClampWarning) -> u64| {
+            c.warnings.iter().filter(|w| f(w) > 0).count()
+        };
+        report.push_str(&format!(
+            "  warning: the law demanded more than the Panda gives in {} runs: the torque clamp \
+             acted in {} runs ({} cycles), the rate limiter in {} runs ({} cycles); the most \
+             clamped:\n",
+            c.warnings.len(),
+            runs(|w| w.torque_cycles),
+            sum(|w| w.torque_cycles),
+            runs(|w| w.rate_cycles),
+            sum(|w| w.rate_cycles),
+        ));
+        let mut worst: Vec<_> = c.warnings.iter().collect();
+        worst.sort_by_key(|w| std::cmp::Reverse(w.torque_cycles + w.rate_cycles));
+        for w in worst.iter().take(WARNINGS_SHOWN) {
+            report.push_str(&format!(
+                "    {}: clamp {} cycles (demand up to {:.3} τ_max), rate limiter {} cycles \
+                 (demand up to {:.3} Nm/ms)\n",
+                w.at, w.torque_cycles, w.demand_ratio, w.rate_cycles, w.demand_rate_nm_per_ms
+            ));
+        }
+        if worst.len() > WARNINGS_SHOWN {
+            report.push_str(&format!(
+                "    … and {} more (every run's counts are in its safety.csv)\n",
+                worst.len() - WARNINGS_SHOWN
+            ));
+        }
+    }
     if c.violations.is_empty() {
         report.push_str("every run within every bound\n");
         return Ok(report);

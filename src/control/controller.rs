@@ -4,7 +4,7 @@
 
 use nalgebra::{Vector3, Vector6};
 
-use super::coupling::{coupling_forces, CouplingParams};
+use super::coupling::{coupling_forces, CouplingForces, CouplingParams};
 use super::impedance::{arm_torque, ArmCommand, ArmOutput, ImpedanceParams};
 use super::limits::{clamp_torque, TorqueRateLimiter};
 use crate::robot::{ArmState, Vector7};
@@ -23,10 +23,18 @@ pub struct CouplingCommand {
 pub struct ArmTorque {
     /// The torque to apply: clamped to the torque limits and rate limited, Nm.
     pub tau: Vector7,
+    /// What the law asked for before the clamp and the rate limiter (law and coupling), Nm.
+    pub demand: Vector7,
+    /// Whether the torque clamp changed the demand in this step.
+    pub torque_clamped: bool,
+    /// Whether the rate limiter changed the clamped torque in this step.
+    pub rate_clamped: bool,
     /// The per-arm law's details (stiffness in effect, wrench, displacement).
     pub law: ArmOutput,
     /// The coupling force on this end-effector, N.
     pub coupling_force: Vector3<f64>,
+    /// Its spring part K_c e, N (zero without coupling).
+    pub coupling_spring: Vector3<f64>,
 }
 
 /// Controller for `n` arms (1 or 2) sharing one set of parameters.
@@ -69,29 +77,34 @@ impl Controller {
         let n = self.limiters.len();
         assert!(states.len() == n && commands.len() == n && out.len() == n);
         let forces = match (coupling, n) {
-            (Some(c), 2) if self.coupling.stiffness > 0.0 => {
-                let (fl, fr) = coupling_forces(
-                    &states[0],
-                    &states[1],
-                    &c.desired_rel,
-                    &self.coupling,
-                    c.beta,
-                );
-                [fl, fr]
-            }
-            _ => [Vector3::zeros(); 2],
+            (Some(c), 2) if self.coupling.stiffness > 0.0 => coupling_forces(
+                &states[0],
+                &states[1],
+                &c.desired_rel,
+                &self.coupling,
+                c.beta,
+            ),
+            _ => CouplingForces::default(),
         };
         for i in 0..n {
             let law = arm_torque(&states[i], &commands[i], &self.params);
-            let f = if i < 2 { forces[i] } else { Vector3::zeros() };
+            let (f, spring) = match i {
+                0 => (forces.left, forces.spring),
+                1 => (forces.right, -forces.spring),
+                _ => (Vector3::zeros(), Vector3::zeros()),
+            };
             let wrench = Vector6::new(f.x, f.y, f.z, 0.0, 0.0, 0.0);
-            let tau = law.tau + states[i].jac.transpose() * wrench;
-            let tau = clamp_torque(&tau, &self.params.joints);
-            let tau = self.limiters[i].apply(&tau, self.dt, &self.params.joints);
+            let demand = law.tau + states[i].jac.transpose() * wrench;
+            let clamped = clamp_torque(&demand, &self.params.joints);
+            let tau = self.limiters[i].apply(&clamped, self.dt, &self.params.joints);
             out[i] = ArmTorque {
                 tau,
+                demand,
+                torque_clamped: clamped != demand,
+                rate_clamped: tau != clamped,
                 law,
                 coupling_force: f,
+                coupling_spring: spring,
             };
         }
     }

@@ -1,29 +1,47 @@
 //! The per-arm 6-D Cartesian impedance law (paper eq. 7):
 //! τ = Jᵀ (K Δx − D ẋ) + τ_null + τ_joint-limits + qfrc_bias,
-//! with K saturated (eq. 14) and regulated (eq. 15), Δx saturated (eq. 9), and the posture
-//! spring projected into the dynamically consistent nullspace.
+//! with K saturated (eq. 14) and regulated (eq. 15), Δx saturated (eq. 9 and the static force
+//! bound), and the posture spring projected into the task's nullspace (the authors' kinematic
+//! projector by default, which adds no static force at the end-effector).
 
 use nalgebra::{Matrix3, UnitQuaternion, Vector3, Vector6};
 
 use super::limits::{joint_limit_repulsion, JointLimits};
 use super::pose_error::orientation_error;
 use super::stiffness::{
-    inertia_aware_damping, saturate_displacement, Principal, SafetyLimits, PAPER_STIFFNESS_ANGULAR,
-    PAPER_STIFFNESS_LINEAR,
+    inertia_aware_damping, saturate_displacement, Principal, SafetyLimits, Saturation,
+    PAPER_STIFFNESS_ANGULAR, PAPER_STIFFNESS_LINEAR,
 };
-use crate::robot::{ArmState, Matrix7, Vector7};
+use crate::robot::{damped_inverse, spd_solve, ArmState, Matrix7, Vector7, LAMBDA_DAMPING};
 
 /// How the damping matrix is designed from the stiffness.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub enum DampingDesign {
-    /// The paper's D = R · 2 K̃^{1/2} · Rᵀ (§IV-C): critical for a unit mass.
-    Paper,
+    /// The paper's D = R · 2ζ K̃^{1/2} · Rᵀ (§IV-C, where ζ = 1): critical for a unit mass at
+    /// ζ = 1. The authors' controller runs ζ = 0.77.
+    Paper {
+        /// Damping ratio, dimensionless (the paper: 1).
+        zeta: f64,
+    },
     /// Critical damping with respect to the Cartesian inertia Λ, by the factorization design,
     /// with damping ratio `zeta`. Translation and rotation use the diagonal blocks of Λ.
     InertiaAware {
         /// Damping ratio, dimensionless (1: critical).
         zeta: f64,
     },
+}
+
+/// Which projector takes the posture torque into the task's nullspace.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Projector {
+    /// N = I − Jᵀ (J Jᵀ)⁻¹ J, as the authors' controller and franka_ros' example controller
+    /// (which use Jᵀ's pseudo-inverse). J N = 0, so in static equilibrium the projected torque
+    /// makes no force at the end-effector: the static force stays the spring's.
+    Kinematic,
+    /// Nᵀ = I − Jᵀ J̄ᵀ with J̄ = M⁻¹ Jᵀ Λ: no task-space *acceleration* (Khatib), but J N ≠ 0,
+    /// so against a wall part of the posture torque presses the end-effector beyond F_max.
+    DynamicallyConsistent,
 }
 
 /// The joint posture spring–damper acting in the nullspace of the task.
@@ -33,6 +51,8 @@ pub struct NullspaceParams {
     pub stiffness: f64,
     /// Nm·s/rad. 2√k as in franka_ros' example controller.
     pub damping: f64,
+    /// The projector.
+    pub projector: Projector,
 }
 
 impl Default for NullspaceParams {
@@ -40,6 +60,7 @@ impl Default for NullspaceParams {
         NullspaceParams {
             stiffness: 10.0,
             damping: 2.0 * 10f64.sqrt(),
+            projector: Projector::Kinematic,
         }
     }
 }
@@ -49,6 +70,8 @@ impl Default for NullspaceParams {
 pub struct ImpedanceParams {
     /// Speed and force bounds that saturate Δx (eq. 9) and K (eq. 14).
     pub limits: SafetyLimits,
+    /// How Δx is saturated against them.
+    pub saturation: Saturation,
     /// How D follows from K: the paper's design by default.
     pub damping: DampingDesign,
     /// The posture spring in the nullspace.
@@ -62,7 +85,8 @@ impl Default for ImpedanceParams {
     fn default() -> ImpedanceParams {
         ImpedanceParams {
             limits: SafetyLimits::default(),
-            damping: DampingDesign::Paper,
+            saturation: Saturation::Norm,
+            damping: DampingDesign::Paper { zeta: 1.0 },
             nullspace: NullspaceParams::default(),
             joints: JointLimits::default(),
         }
@@ -127,6 +151,10 @@ pub struct ArmOutput {
     pub tau: Vector7,
     /// Task wrench F = K Δx − D ẋ, [N; Nm].
     pub wrench: Vector6<f64>,
+    /// Its spring part K Δx, [N; Nm]: the static force the paper bounds by F_max (eq. 14).
+    pub spring: Vector6<f64>,
+    /// Its damping part D ẋ, [N; Nm] (subtracted): not bounded by the paper.
+    pub damping: Vector6<f64>,
     /// The displacement after saturation, [m; rad].
     pub displacement: Vector6<f64>,
     /// The translational stiffness in effect (after saturation and regulation), N/m.
@@ -142,19 +170,30 @@ fn effective(k: &Matrix3<f64>, limits: &super::stiffness::BlockLimits, beta: f64
 
 fn block_damping(k: &Principal, lambda_block: Matrix3<f64>, design: DampingDesign) -> Matrix3<f64> {
     match design {
-        DampingDesign::Paper => k.paper_damping(),
+        DampingDesign::Paper { zeta } => k.unit_mass_damping(zeta),
         DampingDesign::InertiaAware { zeta } => {
             inertia_aware_damping(&lambda_block, &k.matrix(), zeta)
         }
     }
 }
 
-/// The dynamically consistent nullspace projector Nᵀ = I − Jᵀ J̄ᵀ with J̄ = M⁻¹ Jᵀ Λ: torques
-/// through it produce no task-space acceleration.
-pub fn nullspace_projector(state: &ArmState) -> Matrix7 {
-    // J M⁻¹ = (M⁻¹ Jᵀ)ᵀ, M being symmetric.
-    let jbar_t = state.lambda * state.minv_jt.transpose();
-    Matrix7::identity() - state.jac.transpose() * jbar_t
+/// The nullspace projector of `kind` (see [`Projector`]), applied to the posture torque.
+pub fn nullspace_projector(state: &ArmState, kind: Projector) -> Matrix7 {
+    match kind {
+        Projector::Kinematic => {
+            // Jᵀ⁺ = (J Jᵀ)⁻¹ J; J Jᵀ is positive definite away from singularities, and near
+            // one the damped inverse keeps the projector bounded.
+            let jjt = state.jac * state.jac.transpose();
+            let pinv_t = spd_solve(&jjt, &state.jac)
+                .unwrap_or_else(|| damped_inverse(&jjt, LAMBDA_DAMPING) * state.jac);
+            Matrix7::identity() - state.jac.transpose() * pinv_t
+        }
+        Projector::DynamicallyConsistent => {
+            // J M⁻¹ = (M⁻¹ Jᵀ)ᵀ, M being symmetric.
+            let jbar_t = state.lambda * state.minv_jt.transpose();
+            Matrix7::identity() - state.jac.transpose() * jbar_t
+        }
+    }
 }
 
 /// The per-arm law. Pure: no state, no allocation.
@@ -163,6 +202,8 @@ pub fn arm_torque(state: &ArmState, cmd: &ArmCommand, params: &ImpedanceParams) 
         return ArmOutput {
             tau: state.bias,
             wrench: Vector6::zeros(),
+            spring: Vector6::zeros(),
+            damping: Vector6::zeros(),
             displacement: Vector6::zeros(),
             stiffness_linear: Matrix3::zeros(),
             stiffness_angular: Matrix3::zeros(),
@@ -180,29 +221,37 @@ pub fn arm_torque(state: &ArmState, cmd: &ArmCommand, params: &ImpedanceParams) 
         &(cmd.goal_pos - state.pos),
         &kl,
         &d_lin,
-        params.limits.linear.v_max,
+        &params.limits.linear,
+        params.saturation,
     );
     let dx_ang = saturate_displacement(
         &orientation_error(&cmd.goal_rot, &state.rot),
         &ka,
         &d_ang,
-        params.limits.angular.v_max,
+        &params.limits.angular,
+        params.saturation,
     );
     let v = state.twist.fixed_rows::<3>(0).into_owned();
     let w = state.twist.fixed_rows::<3>(3).into_owned();
-    let f = kl * dx_lin - d_lin * v;
-    let m = ka * dx_ang - d_ang * w;
-    let wrench = Vector6::new(f.x, f.y, f.z, m.x, m.y, m.z);
+    let (f_spring, m_spring) = (kl * dx_lin, ka * dx_ang);
+    let (f_damp, m_damp) = (d_lin * v, d_ang * w);
+    let spring = Vector6::new(
+        f_spring.x, f_spring.y, f_spring.z, m_spring.x, m_spring.y, m_spring.z,
+    );
+    let damping = Vector6::new(f_damp.x, f_damp.y, f_damp.z, m_damp.x, m_damp.y, m_damp.z);
+    let wrench = spring - damping;
 
     let posture =
         (cmd.q_null - state.q) * params.nullspace.stiffness - state.dq * params.nullspace.damping;
     let tau = state.jac.transpose() * wrench
-        + nullspace_projector(state) * posture
+        + nullspace_projector(state, params.nullspace.projector) * posture
         + joint_limit_repulsion(&state.q, &params.joints)
         + state.bias;
     ArmOutput {
         tau,
         wrench,
+        spring,
+        damping,
         displacement: Vector6::new(dx_lin.x, dx_lin.y, dx_lin.z, dx_ang.x, dx_ang.y, dx_ang.z),
         stiffness_linear: kl,
         stiffness_angular: ka,
@@ -233,7 +282,7 @@ mod tests {
     #[test]
     fn nullspace_torques_cause_no_task_acceleration() {
         let s = state();
-        let n = nullspace_projector(&s);
+        let n = nullspace_projector(&s, Projector::DynamicallyConsistent);
         let tau0 = Vector7::from_fn(|i, _| (i as f64).cos());
         // ẍ = J M⁻¹ τ for τ = N τ0 must vanish. The damped Λ (ρ = 1e-3) is off by a relative
         // (ρ/a_min)² along the weakest direction a_min of J M⁻¹ Jᵀ, and so is the residual.
@@ -250,8 +299,28 @@ mod tests {
             lambda: a.try_inverse().unwrap(),
             ..s.clone()
         };
-        let acc = s.jac * mass_inv * (nullspace_projector(&exact) * tau0);
+        let acc = s.jac * mass_inv * (nullspace_projector(&exact, Projector::DynamicallyConsistent) * tau0);
         assert!(acc.norm() < 1e-9 * tau0.norm(), "{acc}");
+    }
+
+    #[test]
+    fn the_kinematic_projector_adds_no_static_end_effector_force() {
+        // In static equilibrium a joint torque τ is held by an end-effector force F with
+        // Jᵀ F = τ in the range of Jᵀ; the least-squares force (J Jᵀ)⁻¹ J τ is the part of τ
+        // that reaches the end-effector. Through the kinematic projector it vanishes; through
+        // the dynamically consistent one it does not (the `force_wall` excess).
+        let s = state();
+        let tau0 = Vector7::from_fn(|i, _| (i as f64 + 0.5).sin() * 10.0);
+        let jjt = s.jac * s.jac.transpose();
+        let static_force = |n: Matrix7| jjt.try_inverse().unwrap() * s.jac * (n * tau0);
+        let kin = static_force(nullspace_projector(&s, Projector::Kinematic));
+        assert!(kin.norm() < 1e-9 * tau0.norm(), "{kin}");
+        let dc = static_force(nullspace_projector(&s, Projector::DynamicallyConsistent));
+        assert!(dc.norm() > 1e-2 * tau0.norm(), "{dc}");
+        // It is a projector: N² = N, and it keeps what Jᵀ cannot produce.
+        let n = nullspace_projector(&s, Projector::Kinematic);
+        assert!((n * n - n).norm() < 1e-9);
+        assert!((n * s.jac.transpose()).norm() < 1e-9);
     }
 
     #[test]

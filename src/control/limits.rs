@@ -81,7 +81,16 @@ impl TorqueRateLimiter {
             None => *tau,
             Some(last) => {
                 let step = limits.torque_rate_max * dt;
-                Vector7::from_fn(|i, _| last[i] + (tau[i] - last[i]).clamp(-step, step))
+                // A step within the limit passes exactly (last + (τ − last) is not always τ
+                // in floating point, and would read as the limiter acting).
+                Vector7::from_fn(|i, _| {
+                    let d = tau[i] - last[i];
+                    if d.abs() <= step {
+                        tau[i]
+                    } else {
+                        last[i] + step.copysign(d)
+                    }
+                })
             }
         };
         self.last = Some(out);
@@ -128,5 +137,9 @@ mod tests {
         assert!((next - Vector7::repeat(6.0)).norm() < 1e-12);
         let back = lim.apply(&Vector7::repeat(5.5), 1e-3, &l);
         assert!((back - Vector7::repeat(5.5)).norm() < 1e-12);
+        // A request within one step of the last torque passes bit for bit: the controller
+        // reports the limiter as acting only when it changed something.
+        let odd = Vector7::repeat(5.5 + 0.1 + 0.2);
+        assert_eq!(lim.apply(&odd, 1e-3, &l), odd);
     }
 }

@@ -19,8 +19,15 @@ impl BlockLimits {
     /// From the (K, Δx_max) form: with the paper's damping D = 2√K, the free-motion speed at
     /// distance Δx is K Δx / D = √K Δx / 2 (eq. 8–9), and the static force is K Δx.
     pub fn from_stiffness_and_displacement(k: f64, dx_max: f64) -> BlockLimits {
+        BlockLimits::from_stiffness_displacement_and_ratio(k, dx_max, 1.0)
+    }
+
+    /// The (K, Δx_max) form for the damping D = 2ζ√K (ζ = 1 the paper's, 0.77 the authors'
+    /// controller): the free-motion speed at Δx is K Δx / D = √K Δx / (2ζ), so that eq. 9 gives
+    /// back exactly Δx_max.
+    pub fn from_stiffness_displacement_and_ratio(k: f64, dx_max: f64, zeta: f64) -> BlockLimits {
         BlockLimits {
-            v_max: k.sqrt() * dx_max / 2.0,
+            v_max: k.sqrt() * dx_max / (2.0 * zeta),
             f_max: k * dx_max,
         }
     }
@@ -128,6 +135,12 @@ impl Principal {
         self.map(|v| 2.0 * v.sqrt())
     }
 
+    /// The paper's design with a damping ratio: D = R · 2ζ K̃^{1/2} · Rᵀ (ζ = 1 is
+    /// [`Principal::paper_damping`]; the authors' controller runs ζ = 0.77).
+    pub fn unit_mass_damping(&self, zeta: f64) -> Matrix3<f64> {
+        self.map(|v| 2.0 * zeta * v.sqrt())
+    }
+
     /// Eq. 14: each principal stiffness is capped at (F_max / (2 v_max))². With scalar (isotropic)
     /// bounds, (Rᵀ F_max)_i / (Rᵀ v_max)_i is F_max / v_max along every principal direction.
     pub fn saturated(&self, limits: &BlockLimits) -> Principal {
@@ -157,30 +170,127 @@ pub fn regulation_factor(sigma: f64, sigma_th: f64) -> f64 {
     }
 }
 
-/// Eq. 9 in its general form, Δx_max = K⁻¹ D v_max: scales the displacement `dx` down (keeping
-/// its direction) so that the free-motion speed it would drive, |D⁻¹ K Δx|, is at most v_max.
-/// For the paper's damping D⁻¹K = ½ R K̃^{1/2} Rᵀ, which gives Δx_max = 2 R K̃^{−1/2} Rᵀ v_max.
-/// Directions without stiffness drive no motion and are not limited.
+/// How the attractor's displacement Δx is saturated (eq. 9 and the static bound behind eq. 14).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Saturation {
+    /// Ours: Δx is scaled down, keeping its direction, until both the free-motion speed it
+    /// drives, |D⁻¹ K Δx| ≤ v_max (eq. 9), and the static force it makes, |K Δx| ≤ F_max (the
+    /// premise of eq. 14, at ẋ = 0, ẍ = 0), hold. With the paper's damping and K within eq. 14
+    /// the speed form implies the force form; with any other damping it does not.
+    Norm,
+    /// The authors' controller: every world component of Δx is clamped to ±Δx_lim, the largest
+    /// distance for which each component's speed and static force stay within v_max and F_max
+    /// ("30 N in every linear Cartesian direction", paper §V). The vector's norm may then reach
+    /// √3 times the per-axis bound.
+    PerAxis,
+    /// Only the speed form of eq. 9, as this project's law before the static bound was added:
+    /// with an inertia-aware damping the static force reaches ζ √Λ F_max. Not safe; kept for
+    /// ablations and for the tests that show the safety check catching it.
+    SpeedOnly,
+    /// No saturation at all. Not safe; for the tests that show the safety check catching it.
+    Off,
+}
+
+impl Saturation {
+    /// The name used in configuration files and CSV.
+    pub fn name(self) -> &'static str {
+        match self {
+            Saturation::Norm => "norm",
+            Saturation::PerAxis => "per_axis",
+            Saturation::SpeedOnly => "speed_only",
+            Saturation::Off => "off",
+        }
+    }
+
+    /// The name's inverse (None for an unknown name).
+    pub fn from_name(name: &str) -> Option<Saturation> {
+        [
+            Saturation::Norm,
+            Saturation::PerAxis,
+            Saturation::SpeedOnly,
+            Saturation::Off,
+        ]
+        .into_iter()
+        .find(|s| s.name() == name)
+    }
+}
+
+/// |D⁻¹ v| for a symmetric positive semi-definite damping D: the speed a force v drives.
+/// D is only semi-definite where some principal stiffness is 0 (D vanishes with K in both
+/// designs); the pseudo-inverse then ignores the directions that drive no motion.
+fn driven_speed(damping: &Matrix3<f64>, force: &Vector3<f64>) -> Vector3<f64> {
+    match damping.cholesky() {
+        Some(chol) => chol.solve(force),
+        None => damping
+            .pseudo_inverse(1e-12)
+            .map_or(Vector3::zeros(), |d_inv| d_inv * force),
+    }
+}
+
+/// The factor in (0, 1] that brings `value` down to `bound` (1 when within it or not finite).
+fn shrink(value: f64, bound: f64) -> f64 {
+    if value > bound && value.is_finite() {
+        bound / value
+    } else {
+        1.0
+    }
+}
+
+/// Saturates the displacement `dx` of one block (translation or rotation) against `limits`
+/// under `mode` (see [`Saturation`]). Eq. 9 in its general form is Δx_max = K⁻¹ D v_max: the
+/// free-motion speed |D⁻¹ K Δx| at most v_max; for the paper's D = 2√K this is
+/// Δx_max = 2 R K̃^{−1/2} Rᵀ v_max. The static bound is |K Δx| ≤ F_max. Directions without
+/// stiffness drive neither motion nor force and are not limited.
 pub fn saturate_displacement(
     dx: &Vector3<f64>,
     stiffness: &Matrix3<f64>,
     damping: &Matrix3<f64>,
-    v_max: f64,
+    limits: &BlockLimits,
+    mode: Saturation,
 ) -> Vector3<f64> {
-    let force = stiffness * dx;
-    // D is only semi-definite where some principal stiffness is 0 (D vanishes with K in both
-    // designs); the pseudo-inverse then ignores the directions that drive no motion.
-    let speed = match damping.cholesky() {
-        Some(chol) => chol.solve(&force).norm(),
-        None => damping
-            .pseudo_inverse(1e-12)
-            .map_or(0.0, |d_inv| (d_inv * force).norm()),
-    };
-    if speed > v_max && speed.is_finite() {
-        dx * (v_max / speed)
-    } else {
-        *dx
+    match mode {
+        Saturation::Off => *dx,
+        Saturation::SpeedOnly => {
+            let speed = driven_speed(damping, &(stiffness * dx)).norm();
+            dx * shrink(speed, limits.v_max)
+        }
+        Saturation::Norm => {
+            let force = stiffness * dx;
+            let speed = driven_speed(damping, &force).norm();
+            dx * shrink(speed, limits.v_max).min(shrink(force.norm(), limits.f_max))
+        }
+        Saturation::PerAxis => {
+            let lim = per_axis_limit(stiffness, damping, limits);
+            dx.map(|c| c.clamp(-lim, lim))
+        }
     }
+}
+
+/// The per-axis clamp Δx_lim of [`Saturation::PerAxis`]: along each principal direction r_j
+/// with stiffness k_j > 0 and damping d_j = r_jᵀ D r_j, a displacement δ drives the speed
+/// k_j δ / d_j and the static force k_j δ; Δx_lim is the smallest δ over the directions at which
+/// either reaches its bound. For an isotropic K (the paper's) this is exactly the distance at
+/// which every Cartesian component reaches v_max or F_max; for an anisotropic one it is the
+/// stiffest direction's, i.e. conservative.
+fn per_axis_limit(stiffness: &Matrix3<f64>, damping: &Matrix3<f64>, limits: &BlockLimits) -> f64 {
+    let p = Principal::of(stiffness);
+    let mut lim = f64::INFINITY;
+    for j in 0..3 {
+        let k = p.values[j];
+        if k <= 0.0 {
+            continue;
+        }
+        let r = p.axes.column(j);
+        let d = (r.transpose() * damping * r)[(0, 0)];
+        let by_speed = if d > 0.0 {
+            limits.v_max * d / k
+        } else {
+            f64::INFINITY
+        };
+        lim = lim.min(by_speed).min(limits.f_max / k);
+    }
+    lim
 }
 
 trait OffDiagonal {
@@ -256,7 +366,7 @@ mod tests {
         let limits = SafetyLimits::default().linear;
         let p = Principal::isotropic(600.0);
         let dx = Vector3::new(0.3, -0.2, 0.1);
-        let sat = saturate_displacement(&dx, &p.matrix(), &p.paper_damping(), limits.v_max);
+        let sat = saturate_displacement(&dx, &p.matrix(), &p.paper_damping(), &limits, Saturation::Norm);
         // 0.05 m in the direction of dx.
         assert!((sat.norm() - 0.05).abs() < 1e-12);
         assert!((sat.normalize() - dx.normalize()).norm() < 1e-12);
@@ -264,18 +374,62 @@ mod tests {
         // A small displacement is untouched.
         let small = Vector3::new(0.01, 0.0, 0.0);
         assert_eq!(
-            saturate_displacement(&small, &p.matrix(), &p.paper_damping(), limits.v_max),
+            saturate_displacement(&small, &p.matrix(), &p.paper_damping(), &limits, Saturation::Norm),
             small
         );
         // Anisotropic: the free-motion speed D⁻¹KΔx is exactly v_max after saturation.
         let q = Principal::of(&Matrix3::from_diagonal(&Vector3::new(100.0, 600.0, 0.0)));
-        let sat = saturate_displacement(&dx, &q.matrix(), &q.paper_damping(), limits.v_max);
+        let sat = saturate_displacement(&dx, &q.matrix(), &q.paper_damping(), &limits, Saturation::Norm);
         let v = Vector3::new(
             sat.x * 100f64.sqrt() / 2.0,
             sat.y * 600f64.sqrt() / 2.0,
             0.0,
         );
         assert!((v.norm() - limits.v_max).abs() < 1e-9);
+    }
+
+    #[test]
+    fn with_an_inertia_aware_damping_only_the_force_form_keeps_the_static_force() {
+        // A 3 kg Cartesian inertia, critically damped (ζ = 1): D = 2√(ΛK) = √3 · 2√K. The
+        // speed form alone allows a Δx √3 times the paper's, i.e. a spring force of
+        // ζ √Λ F_max = 52 N; with the force form as well it stays at F_max = 30 N.
+        let limits = SafetyLimits::default().linear;
+        let k = Matrix3::identity() * 600.0;
+        let d = inertia_aware_damping(&(Matrix3::identity() * 3.0), &k, 1.0);
+        let dx = Vector3::new(0.0, 0.5, -0.5);
+        let speed_only = saturate_displacement(&dx, &k, &d, &limits, Saturation::SpeedOnly);
+        let f = (k * speed_only).norm();
+        assert!((f - 3f64.sqrt() * limits.f_max).abs() < 1e-9, "{f}");
+        let both = saturate_displacement(&dx, &k, &d, &limits, Saturation::Norm);
+        assert!(((k * both).norm() - limits.f_max).abs() < 1e-9);
+        // ... and the speed it drives is then below v_max (the force form is the binding one).
+        assert!(driven_speed(&d, &(k * both)).norm() < limits.v_max);
+        // Off leaves it alone.
+        assert_eq!(saturate_displacement(&dx, &k, &d, &limits, Saturation::Off), dx);
+    }
+
+    #[test]
+    fn per_axis_saturation_bounds_every_component_as_the_authors_controller() {
+        let limits = SafetyLimits::default().linear;
+        let p = Principal::isotropic(600.0);
+        let (k, d) = (p.matrix(), p.paper_damping());
+        let dx = Vector3::new(0.2, -0.3, 0.01);
+        let sat = saturate_displacement(&dx, &k, &d, &limits, Saturation::PerAxis);
+        // 0.05 m per axis, as the authors' delta_lim: 30 N per component, more in norm.
+        assert!((sat - Vector3::new(0.05, -0.05, 0.01)).norm() < 1e-12, "{sat}");
+        let f = k * sat;
+        assert!(f.amax() <= limits.f_max * (1.0 + 1e-12));
+        assert!(f.norm() > limits.f_max);
+        // With ζ = 0.77 (the authors' damping) the speed form binds first: 0.77 · 0.05 m.
+        let d77 = p.unit_mass_damping(0.77);
+        let sat = saturate_displacement(&dx, &k, &d77, &limits, Saturation::PerAxis);
+        assert!((sat.x - 0.77 * 0.05).abs() < 1e-12, "{sat}");
+        // The displacement form of the limits for ζ = 0.77 gives back the authors' 0.05 m.
+        let l77 = BlockLimits::from_stiffness_displacement_and_ratio(600.0, 0.05, 0.77);
+        let sat = saturate_displacement(&dx, &k, &d77, &l77, Saturation::PerAxis);
+        assert!((sat.x - 0.05).abs() < 1e-12, "{sat}");
+        assert_eq!(Saturation::from_name("per_axis"), Some(Saturation::PerAxis));
+        assert_eq!(Saturation::from_name("bogus"), None);
     }
 
     #[test]

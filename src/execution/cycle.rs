@@ -6,7 +6,7 @@
 
 use nalgebra::Vector3;
 
-use super::safety::{CycleSample, SafetyPeaks};
+use super::safety::{CycleBounds, CycleSample, SafetyPeaks};
 use crate::control::{ArmCommand, ArmTorque, Controller, CouplingCommand};
 use crate::mujoco::{MjError, Model};
 use crate::robot::{ArmHandles, ArmState, Plant, RobotError, Side, Vector7};
@@ -63,20 +63,36 @@ impl<'m> Cycle<'m> {
         );
         let (t_s, dt_s) = (self.time(), self.dt());
         let params = &self.controller.params;
+        let coupled = self.coupling.is_some() && self.controller.coupling.stiffness > 0.0;
+        let bounds = CycleBounds {
+            v_max_m_per_s: params.limits.linear.v_max,
+            f_max_n: params.limits.linear.f_max,
+            tau_max_nm: params.limits.angular.f_max,
+            coupling_f_max_n: if coupled {
+                self.controller.coupling.limits.f_max
+            } else {
+                0.0
+            },
+            saturation: params.saturation,
+        };
         // The Panda's own limits (Franka's datasheet), whatever the controller is set to clamp.
-        let (torque_max, linear) = (&crate::robot::panda::TORQUE_MAX, &params.limits.linear);
+        let torque_max = &crate::robot::panda::TORQUE_MAX;
         for (i, t) in self.torques.iter().enumerate() {
             self.safety[i].observe(&CycleSample {
                 t_s,
                 dt_s,
                 tau: &t.tau,
+                demand: &t.demand,
+                torque_clamped: t.torque_clamped,
+                rate_clamped: t.rate_clamped,
                 previous_tau: self.previous_tau[i].as_ref(),
                 torque_max,
-                wrench: &t.law.wrench,
+                spring: &t.law.spring,
+                damping: &t.law.damping,
+                coupling_spring: &t.coupling_spring,
                 twist: &self.plant.states()[i].twist,
                 pushed: self.pushed[i],
-                v_max_m_per_s: linear.v_max,
-                f_max_n: linear.f_max,
+                bounds,
             });
             self.previous_tau[i] = Some(t.tau);
         }

@@ -298,14 +298,23 @@ pub fn loaders() -> Vec<Loader> {
             Ok(())
         }
     };
-    let safety_csv = vec![format!(
-        "{}\n0,execution_0,left,1000,0,0.9,1.0,0.6,1.0,0.6,30,1.0,30,0.001\n\
-         ,speed,right,3100,12,0.41,1.0,0.40,0.43,0.61,30,0.1,30,0.001\n",
-        "trial,run,arm,cycles,pushed_cycles,torque_ratio_max,torque_rate_max_nm_per_ms,\
-         ee_speed_max_m_per_s,ee_speed_max_t_s,v_max_m_per_s,policy_force_max_n,\
-         policy_force_max_t_s,f_max_n,dt_s"
+    let safety_csv = vec![concat!(
+        "trial,run,arm,cycles,pushed_cycles,saturation,spring_force_max_n,spring_force_max_t_s,",
+        "spring_force_axis_max_n,f_max_n,spring_torque_max_nm,spring_torque_axis_max_nm,",
+        "tau_max_nm,coupling_spring_max_n,coupling_f_max_n,ee_speed_max_m_per_s,",
+        "ee_speed_max_t_s,v_max_m_per_s,static_contact_force_n,damping_force_max_n,",
+        "total_force_max_n,total_force_max_t_s,total_force_damping_n,torque_ratio_max,",
+        "torque_demand_ratio_max,torque_clamp_cycles,torque_rate_max_nm_per_ms,",
+        "torque_demand_rate_max_nm_per_ms,rate_clamp_cycles,dt_s\n",
+        ",speed_linear,left,3100,0,norm,0.000000,0.000,0.000000,30.000000,0.000000,0.000000,",
+        "4.500000,0.000000,0.000000,0.000000,0.120,0.612372,,0.000000,0.000000,0.120,0.000000,",
+        "0.233820,0.233820,0,0.000000,0.000000,0,0.001000\n",
+        ",force_wall,right,3100,0,per_axis,30.000000,0.108,26.073880,30.000000,0.419903,",
+        "0.419892,4.500000,0.000000,0.000000,0.409643,0.433,0.612372,30.5,20.068328,30.000000,",
+        "0.100,0.000000,0.410135,0.410135,0,1.000000,11.145420,10,0.001000\n"
     )
-    .into_bytes()];
+    .as_bytes()
+    .to_vec()];
     let npz_tokens: &[&[u8]] = &[
         b"\x93NUMPY\x01\x00",
         b"\x93NUMPY\x02\x00\xff\xff\xff\xff",

@@ -85,8 +85,33 @@ pub fn speed(params: &CheckParams) -> Result<Vec<CheckRun>, MjError> {
     Ok(vec![lin, ang])
 }
 
+/// The longest the wall press is held for the contact to settle, s.
+const WALL_SETTLE_MAX_S: f64 = 12.0;
+/// The plate counts as still below this TCP speed, m/s (the foam's creep falls under it
+/// about 6 s into the press).
+const WALL_STILL_M_PER_S: f64 = 2e-4;
+/// ... held for this long, s; the contact force is averaged over this window.
+const WALL_STILL_FOR_S: f64 = 0.5;
+
+/// The largest force along `n` that the joints' Coulomb friction alone can hold at the
+/// posture of Jacobian `jac`: a static end-effector force F along n loads joint i with
+/// (J_vᵀ n)_i |F|, and friction holds at most its frictionloss there, so the force the
+/// actuators do not make is at most min_i τ_f,i / |(J_vᵀ n)_i| (the Panda's identified friction,
+/// `panda::JOINT_FRICTION_LOSS`, as in the scene).
+pub fn friction_force_bound(jac: &crate::robot::Matrix6x7, n: &Vector3<f64>) -> f64 {
+    let load = jac.fixed_rows::<3>(0).transpose() * n;
+    (0..7)
+        .filter(|&i| load[i].abs() > 1e-9)
+        .map(|i| crate::robot::panda::JOINT_FRICTION_LOSS[i] / load[i].abs())
+        .fold(f64::INFINITY, f64::min)
+}
+
 /// force: the right plate is pressed onto a rigid block with the goal 0.3 m behind its
-/// surface; the steady contact force must stay ≤ 1.1·F_max.
+/// surface, so that the spring is saturated at F_max (eq. 14). The press is held until the
+/// plate is still (the foam relaxes for several seconds, during which joint friction resists
+/// the plate being pushed back and the contact reads up to 2.3 N above the spring), then the
+/// contact force is averaged: it must be F_max within what the joints' friction can hold at
+/// that posture (no static force from the nullspace projector or anything else).
 pub fn force(params: &CheckParams) -> Result<CheckRun, MjError> {
     let mut scene = SceneParams::dual_panda();
     let base = scene.base_pos(Side::Right);
@@ -103,25 +128,45 @@ pub fn force(params: &CheckParams) -> Result<CheckRun, MjError> {
     let start = h.cycle.states()[RIGHT].pos;
     h.cycle.command_mut(RIGHT).goal_pos =
         Vector3::new(start.x, start.y, top - params.wall_goal_depth_m);
-    h.run(2.5)?;
-    // Average over the last 0.5 s: the steady state.
-    let n = (0.5 / model.timestep()) as usize;
-    let mut sum = 0.0;
-    for _ in 0..n {
-        h.run(model.timestep())?;
-        sum += h.ee_contact_force(RIGHT).norm();
+    h.run(1.0)?;
+    let dt = model.timestep();
+    let window = (WALL_STILL_FOR_S / dt).round() as usize;
+    let (mut still, mut sum, mut held) = (0usize, Vector3::zeros(), 1.0);
+    while held < WALL_SETTLE_MAX_S && still < window {
+        h.run(dt)?;
+        held += dt;
+        let speed = h.cycle.states()[RIGHT].twist.fixed_rows::<3>(0).norm();
+        if speed < WALL_STILL_M_PER_S {
+            still += 1;
+            sum += h.ee_contact_force(RIGHT);
+        } else {
+            (still, sum) = (0, Vector3::zeros());
+        }
     }
-    let steady = sum / n as f64;
+    let mean = if still > 0 {
+        sum / still as f64
+    } else {
+        h.ee_contact_force(RIGHT)
+    };
+    let steady = mean.norm();
+    let friction = friction_force_bound(&h.cycle.states()[RIGHT].jac, &mean.normalize());
     let f_max = params.impedance().limits.linear.f_max;
-    Ok(CheckRun::new(
+    let mut run = CheckRun::new(
         "force_wall",
         h.finish(),
         vec![
-            CheckRow::at_most("force_wall_steady", steady, 1.1 * f_max, "N"),
+            CheckRow::at_most("force_wall_steady", steady, f_max + friction, "N"),
             // The plate must actually be pressing (the contact is real).
             CheckRow::at_least("force_wall_contact", steady, 0.5 * f_max, "N"),
+            // ... and still: the force is a static one.
+            CheckRow::at_most("force_wall_settle_time", held, WALL_SETTLE_MAX_S - dt, "s"),
         ],
-    ))
+    );
+    // The pressing arm's static force goes to safety.csv, where `check-safety` bounds it.
+    for row in run.safety.iter_mut().filter(|r| r.arm == Side::Right) {
+        row.static_contact_force_n = Some(steady);
+    }
+    Ok(run)
 }
 
 /// teach: in teaching mode a 10 N push moves the end-effector; with no force it holds still.
