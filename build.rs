@@ -18,7 +18,6 @@ const DEFAULT_INCLUDE_DIR: &str = "/usr/include";
 
 fn main() {
     println!("cargo:rerun-if-changed=build.rs");
-    git_revision();
     println!("cargo:rerun-if-env-changed=MUJOCO_INCLUDE_DIR");
 
     let include_dir =
@@ -134,37 +133,6 @@ fn egl_bindings(out: &Path) {
         .unwrap_or_else(|e| fail(&format!("cannot write the EGL bindings: {e}")));
     // glvnd's libEGL.so (from libegl-dev; libegl1 at run time), which dispatches to Mesa.
     println!("cargo:rustc-link-lib=dylib=EGL");
-}
-
-/// Exposes the git revision being built as `SIMPLE_GIT_REVISION` (for the manifests), with
-/// "-dirty" if the work tree has changes; "unknown" outside a git checkout.
-fn git_revision() {
-    let run = |args: &[&str]| {
-        std::process::Command::new("git")
-            .args(args)
-            .output()
-            .ok()
-            .filter(|o| o.status.success())
-            .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_owned())
-    };
-    let rev = run(&["rev-parse", "HEAD"]).unwrap_or_else(|| "unknown".to_owned());
-    // --no-optional-locks: a plain `git status` rewrites .git/index when it refreshes stale
-    // stat data (always, once, after a fresh clone), and the rerun-if-changed below would
-    // then rebuild the crate at the next cargo command for nothing.
-    let dirty = run(&[
-        "--no-optional-locks",
-        "status",
-        "--porcelain",
-        "--untracked-files=no",
-    ])
-    .is_some_and(|s| !s.is_empty());
-    let rev = if dirty { format!("{rev}-dirty") } else { rev };
-    println!("cargo:rustc-env=SIMPLE_GIT_REVISION={rev}");
-    for path in [".git/HEAD", ".git/index"] {
-        if Path::new(path).exists() {
-            println!("cargo:rerun-if-changed={path}");
-        }
-    }
 }
 
 /// Asks bindgen's clang loader whether libclang can be found; panics if not.

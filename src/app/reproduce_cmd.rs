@@ -106,7 +106,7 @@ pub struct Incomplete {
 pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<String, CliError> {
     check_writable(out)?;
     crate::experiment::plot::check_figure_font().map_err(CliError::failure)?;
-    let finished = engine::merge(dirs, out)?;
+    let finished = crate::experiment::merge::merge(dirs, out)?;
     let text = format!(
         "merged {} folders; finished: {}\n",
         dirs.len(),

@@ -7,9 +7,23 @@ use crate::experiment::engine::Shard;
 use crate::experiment::sweep::{self, Sweep, SweepError, SweepOptions};
 
 impl From<SweepError> for CliError {
-    /// Every problem of a spec is the user's: exit code 2.
+    /// Every problem of a spec is the user's (exit code 2); the engine's are judged as the
+    /// engine's.
     fn from(e: SweepError) -> CliError {
-        CliError::bad_input(e)
+        match e {
+            SweepError::Engine(e) => e.into(),
+            other => CliError::bad_input(other),
+        }
+    }
+}
+
+impl From<crate::experiment::merge::MergeError> for CliError {
+    fn from(e: crate::experiment::merge::MergeError) -> CliError {
+        use crate::experiment::merge::MergeError;
+        match e {
+            MergeError::Engine(e) => e.into(),
+            MergeError::Sweep(e) => e.into(),
+        }
     }
 }
 

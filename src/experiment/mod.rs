@@ -9,6 +9,7 @@ pub mod config;
 pub mod controller_checks;
 pub mod engine;
 pub mod fragments;
+pub mod merge;
 pub mod movie;
 pub mod parallel;
 pub mod plot;

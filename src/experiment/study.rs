@@ -70,6 +70,27 @@ pub enum StudyError {
     Prepare(Arc<StudyError>),
 }
 
+impl StudyError {
+    /// Whether the simulation diverged (MuJoCo reported instability), directly or inside a
+    /// session or a task.
+    pub fn diverged(&self) -> bool {
+        use crate::execution::SessionError;
+        use crate::robot::RobotError;
+        use super::bimanual::TaskError;
+        let unstable = |m: &MjError| matches!(m, MjError::Unstable { .. });
+        match self {
+            StudyError::Engine(m)
+            | StudyError::Task(TaskError::Engine(m))
+            | StudyError::Session(SessionError::Robot(RobotError::Engine(m)))
+            | StudyError::Task(TaskError::Session(SessionError::Robot(RobotError::Engine(m)))) => {
+                unstable(m)
+            }
+            StudyError::Prepare(e) => e.diverged(),
+            _ => false,
+        }
+    }
+}
+
 /// A line of `results/README.md`: what, ours, the paper's.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ResultRow {

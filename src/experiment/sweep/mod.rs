@@ -58,6 +58,9 @@ pub struct SweepSpec {
 /// Why a sweep could not be set up.
 #[derive(Debug, thiserror::Error)]
 pub enum SweepError {
+    /// The batch engine could not run or finish the sweep.
+    #[error(transparent)]
+    Engine(#[from] EngineError),
     /// The spec file cannot be read.
     #[error("{path}: {source}")]
     Io {
@@ -457,8 +460,8 @@ pub struct SweepOptions {
 
 /// Runs a sweep (this shard's units, the missing ones with `resume`) and writes its tables
 /// when every unit is there.
-pub fn run(sweep: &Sweep, opts: &SweepOptions) -> Result<RunReport, EngineError> {
-    let batch = sweep.batch().map_err(Box::new)?;
+pub fn run(sweep: &Sweep, opts: &SweepOptions) -> Result<RunReport, SweepError> {
+    let batch = sweep.batch()?;
     let r = engine::run_batch(&opts.out, &batch, opts.jobs, opts.resume, opts.shard, false)
         .map_err(|e| e.or_disk_full(&opts.out))?;
     let finished = finish(sweep, &batch, &opts.out).map_err(|e| e.or_disk_full(&opts.out))?;
@@ -475,13 +478,13 @@ pub fn merge(
     plan: &serde_json::Value,
     dirs: &[PathBuf],
     out: &Path,
-) -> Result<Vec<String>, EngineError> {
+) -> Result<Vec<String>, SweepError> {
     let text = plan["spec"].as_str().unwrap_or_default().to_owned();
     let path = PathBuf::from(plan["spec_file"].as_str().unwrap_or("sweep.toml"));
-    let sweep = Sweep::parse(&path, text).map_err(Box::new)?;
-    let batch = sweep.batch().map_err(Box::new)?;
+    let sweep = Sweep::parse(&path, text)?;
+    let batch = sweep.batch()?;
     engine::gather(dirs, out, &batch).map_err(|e| e.or_disk_full(out))?;
-    finish(&sweep, &batch, out).map_err(|e| e.or_disk_full(out))
+    Ok(finish(&sweep, &batch, out).map_err(|e| e.or_disk_full(out))?)
 }
 
 /// Writes the sweep's tables, figures, manifest and README when every fragment is there.

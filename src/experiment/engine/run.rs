@@ -1,0 +1,231 @@
+//! [`run_batch`]: the batch's units (this shard's, the missing ones with `--resume`) run on
+//! worker threads into fragments, longest first, each written atomically as it is done; a
+//! failed unit is recorded and the others go on; a full disk stops new units; `run.log`.
+
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use super::super::fragments::{
+    clear_failure, fragment_ok, fragment_path, units_dir, write_failure, write_fragment,
+    FailureRecord,
+};
+use super::super::parallel::map_indexed;
+use super::super::progress::Progress;
+use super::super::study::StudyError;
+use super::error::{diverged, error_chain, storage_full, EngineError};
+use super::failures::write_failures_csv;
+use super::plan::{all_units, plan_path, read_plan, write_plan, Batch, Shard, UnitRef};
+use crate::io::{remove_stale_temporaries, write_atomic, IoError};
+
+/// A unit that failed.
+#[derive(Debug)]
+pub struct FailedUnit {
+    /// Its job's label (the study, or the sweep's variant and seed).
+    pub study: String,
+    /// Its id.
+    pub unit: String,
+    /// Why.
+    pub error: StudyError,
+}
+
+/// What became of one pending unit of a batch run.
+enum Outcome {
+    /// Its fragment is written.
+    Done,
+    /// It failed (recorded in `failures.csv`).
+    Failed(StudyError),
+    /// It ran, but the disk was full when its fragment was written.
+    DiskFull(IoError),
+    /// Not started: the disk was full.
+    NotRun,
+}
+
+/// What [`run_batch`] did.
+pub struct BatchReport {
+    /// Units run now.
+    pub ran: usize,
+    /// Units whose fragments were there.
+    pub skipped: usize,
+    /// Units that failed.
+    pub failed: Vec<FailedUnit>,
+}
+
+/// Runs the batch's units (this shard's, and only the missing ones with `resume`) into
+/// fragments under `out`, and writes `run.log`. Nothing is finished here. A folder holding
+/// another plan's fragments is refused with `resume`; without it, it is refused too unless
+/// `overwrite` (`simple reproduce` rewrites its folder; a sweep never writes over another).
+pub fn run_batch(
+    out: &Path,
+    batch: &Batch<'_>,
+    jobs: usize,
+    resume: bool,
+    shard: Option<Shard>,
+    overwrite: bool,
+) -> Result<BatchReport, EngineError> {
+    if plan_path(out).exists() {
+        let old = read_plan(out).ok();
+        if old.as_ref() != Some(&batch.plan) {
+            if resume {
+                return Err(EngineError::OtherPlan {
+                    dir: out.to_owned(),
+                });
+            }
+            if !overwrite {
+                return Err(EngineError::Occupied {
+                    dir: out.to_owned(),
+                });
+            }
+            let units = units_dir(out);
+            std::fs::remove_dir_all(&units).map_err(|e| IoError::new(&units, e))?;
+        }
+    }
+    std::fs::create_dir_all(units_dir(out)).map_err(|e| IoError::new(out, e))?;
+    remove_stale_temporaries(out);
+    write_plan(out, &batch.plan)?;
+    let mine: Vec<UnitRef> = all_units(&batch.jobs)
+        .into_iter()
+        .enumerate()
+        .filter(|(k, _)| shard.is_none_or(|s| k % s.count == s.index))
+        .map(|(_, u)| u)
+        .collect();
+    let id = |u: &UnitRef| {
+        let j = &batch.jobs[u.job];
+        (j.label.as_str(), &j.bound.units()[u.unit])
+    };
+    let mut pending: Vec<UnitRef> = mine
+        .iter()
+        .filter(|u| {
+            let (label, unit) = id(u);
+            !(resume && fragment_ok(out, label, unit))
+        })
+        .copied()
+        .collect();
+    let skipped = mine.len() - pending.len();
+    // Longest first, so that the workers finish together (a stable sort keeps the order
+    // within a study).
+    pending.sort_by_key(|u| std::cmp::Reverse(batch.jobs[u.job].bound.unit_cost()));
+    // Progress per study (a sweep's variants of one study share a line).
+    let mut totals: Vec<(&'static str, usize)> = Vec::new();
+    for u in &pending {
+        let name = batch.jobs[u.job].bound.name();
+        match totals.iter_mut().find(|(n, _)| *n == name) {
+            Some((_, c)) => *c += 1,
+            None => totals.push((name, 1)),
+        }
+    }
+    let progress = Progress::new(&totals);
+    let log_start = Instant::now();
+    // Set when the disk is full: the units not yet started are left for `--resume`.
+    let stop = AtomicBool::new(false);
+    let results = map_indexed(pending.len(), jobs, |i| {
+        if stop.load(Ordering::Relaxed) {
+            return (Outcome::NotRun, 0.0);
+        }
+        let u = pending[i];
+        let (label, unit) = id(&u);
+        let name = batch.jobs[u.job].bound.name();
+        progress.start(name);
+        let t0 = Instant::now();
+        let outcome = match batch.jobs[u.job].bound.run_unit(u.unit) {
+            Ok(bytes) => match write_fragment(out, label, unit, &bytes) {
+                Ok(()) => Outcome::Done,
+                Err(e) if storage_full(&e) => Outcome::DiskFull(e),
+                Err(e) => Outcome::Failed(e.into()),
+            },
+            Err(StudyError::Io(e)) if storage_full(&e) => Outcome::DiskFull(e),
+            Err(e) => Outcome::Failed(e),
+        };
+        if matches!(outcome, Outcome::DiskFull(_)) {
+            stop.store(true, Ordering::Relaxed);
+        }
+        progress.tick(name);
+        (outcome, t0.elapsed().as_secs_f64())
+    });
+    let mut failed = Vec::new();
+    let mut disk_full = None;
+    let (mut ran, mut not_run) = (0, 0);
+    let mut log = String::new();
+    for (u, (outcome, secs)) in pending.iter().zip(results) {
+        let (label, unit) = id(u);
+        let status = match &outcome {
+            Outcome::Done => "",
+            Outcome::Failed(e) if diverged(e) => " FAILED (diverged)",
+            Outcome::Failed(_) => " FAILED",
+            Outcome::DiskFull(_) => " NOT WRITTEN (disk full)",
+            Outcome::NotRun => {
+                not_run += 1;
+                continue;
+            }
+        };
+        ran += 1;
+        log.push_str(&format!("{label} {unit} {secs:.3} s{status}\n"));
+        match outcome {
+            Outcome::Done => clear_failure(out, label, unit),
+            Outcome::Failed(error) => {
+                // A fragment of an earlier run of the same plan must not stand in for it.
+                let _ = std::fs::remove_file(fragment_path(out, label, unit));
+                let record = FailureRecord {
+                    kind: if diverged(&error) {
+                        "diverged"
+                    } else {
+                        "error"
+                    }
+                    .to_owned(),
+                    error: error_chain(&error),
+                    run_time_s: secs,
+                };
+                if let Err(e) = write_failure(out, label, unit, &record) {
+                    log.push_str(&format!("  (its failure record was not written: {e})\n"));
+                    if storage_full(&e) {
+                        disk_full.get_or_insert(e);
+                    }
+                }
+                failed.push(FailedUnit {
+                    study: label.to_owned(),
+                    unit: unit.clone(),
+                    error,
+                });
+            }
+            Outcome::DiskFull(e) => {
+                disk_full.get_or_insert(e);
+            }
+            Outcome::NotRun => {}
+        }
+    }
+    log.push_str(&format!(
+        "units run {ran} in {:.1} s with {jobs} jobs{}\n",
+        log_start.elapsed().as_secs_f64(),
+        if not_run > 0 {
+            format!("; {not_run} not started (disk full)")
+        } else {
+            String::new()
+        }
+    ));
+    if let Some(peak) = crate::io::peak_resident_bytes() {
+        log.push_str(&format!(
+            "peak resident memory {:.1} MB\n",
+            peak as f64 / 1e6
+        ));
+    }
+    let _ = write_atomic(&out.join("run.log"), log.as_bytes());
+    match write_failures_csv(out, batch) {
+        Err(e) if storage_full(&e) => {
+            disk_full.get_or_insert(e);
+        }
+        Err(e) => return Err(e.into()),
+        Ok(()) => {}
+    }
+    if let Some(source) = disk_full {
+        return Err(EngineError::DiskFull {
+            dir: out.to_owned(),
+            source,
+        });
+    }
+    Ok(BatchReport {
+        ran,
+        skipped,
+        failed,
+    })
+}
+
