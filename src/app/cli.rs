@@ -97,7 +97,7 @@ pub enum Command {
     /// Run a study over a grid of configuration values × seeds as one deterministic batch
     /// (the engine of `simple reproduce`: bytes independent of --jobs and of sharding,
     /// --resume after a kill, --shard K/N with `simple merge`). The spec (TOML) names the
-    /// study, its seeds, a [base] configuration, [grid] axes (Cartesian product) and [zip]
+    /// study, its seeds, a `[base]` configuration, `[grid]` axes (Cartesian product) and `[zip]`
     /// axes (paired lists) over any configuration keys. Writes OUT/runs.csv (one row per
     /// execution, rollout or check: variant, every swept key, seed, trial, metrics),
     /// variants.csv (n, mean, sd and a 95 % Student-t interval per metric; rates with Wilson
@@ -106,7 +106,7 @@ pub enum Command {
     Sweep {
         /// The spec file, e.g. experiments/sweeps/ablation_2d.toml.
         spec: PathBuf,
-        /// Output folder [default: results/sweeps/<spec name>].
+        /// Output folder [default: results/sweeps/SPEC_NAME].
         #[arg(long)]
         out: Option<PathBuf>,
         /// Worker threads (results do not depend on it).

@@ -16,7 +16,7 @@ pub struct Manifest<'a, C: serde::Serialize> {
     /// This crate's version.
     pub crate_version: &'static str,
     /// The git revision of the source tree ("-dirty" with local changes), read when the
-    /// process first writes a manifest ([`git_revision`]).
+    /// process first writes a manifest (`git_revision()`).
     pub git_revision: &'static str,
     /// `mj_version()` of the loaded MuJoCo (222 for 2.2.2).
     pub mujoco_version: i32,

@@ -127,7 +127,7 @@ impl Correction for HoldEarlyArm {
 /// when the object
 /// has been lifted and set down again, when a plate has lost the object for a moment (the
 /// person feels the resistance go: pressing on alone would push the object away), or when the
-/// robot has stopped moving for [`STOPPED_S`] (a person does not keep pressing an arm at rest).
+/// robot has stopped moving for `STOPPED_S` (a person does not keep pressing an arm at rest).
 #[derive(Debug, Clone)]
 pub struct PressInward {
     /// The press, N.

@@ -1,6 +1,6 @@
 //! The batch engine behind `simple reproduce` and `simple sweep`: the units of work of a list
 //! of bound studies (jobs), run in parallel, deterministic, crash-safe, resumable and
-//! shardable. It knows studies only through [`BoundStudy`].
+//! shardable. It knows studies only through [`super::study::BoundStudy`].
 //!
 //! Each unit writes its result as a fragment, atomically, as soon as it is done (see
 //! [`super::fragments`]). When all fragments of a study are there, its files are written

@@ -31,7 +31,7 @@ impl Study for Rollouts {
     type Config = RolloutParams;
     /// Per variant: its GGP and the demonstration's k-d tree.
     type Context = Vec<VariantSetup>;
-    /// A chunk of [`ROLLOUTS_PER_UNIT`] consecutive rollouts of one variant.
+    /// A chunk of `ROLLOUTS_PER_UNIT` consecutive rollouts of one variant.
     type Fragment = Vec<RolloutUnit>;
 
     fn name(&self) -> &'static str {

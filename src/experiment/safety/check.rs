@@ -242,13 +242,14 @@ fn measure(r: &ReadRow, saturation: Saturation) -> [Option<Measured>; 7] {
         value,
         bound,
         unit,
-        over: !(value <= bound * (1.0 + EXACT_TOLERANCE)),
+        // Values are checked finite before they are measured.
+        over: value > bound * (1.0 + EXACT_TOLERANCE),
     };
     let factor = |value: f64, bound: f64, k: f64, unit| Measured {
         value,
         bound: k * bound,
         unit,
-        over: !(ratio(value, bound) <= k),
+        over: ratio(value, bound) > k,
     };
     // The per-axis saturation bounds each Cartesian component, as the authors' controller.
     let (force, torque) = match saturation {
