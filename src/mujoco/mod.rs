@@ -7,7 +7,6 @@
 //! it.
 
 mod data;
-mod egl;
 mod error;
 pub mod mjcf_limits;
 mod model;
