@@ -160,8 +160,8 @@ fn demo_csv_one_sample_past_the_cap_is_refused() {
 fn refused_model(xml: &str) -> String {
     let start = Instant::now();
     let e = match Model::from_xml_str(xml) {
-        Err(e @ MjError::Load { .. }) => e.to_string(),
-        Err(other) => panic!("not a load error: {other}"),
+        Err(e @ MjError::Refused { .. }) => e.to_string(),
+        Err(other) => panic!("not refused by the MJCF scan: {other}"),
         Ok(_) => panic!("loaded"),
     };
     // Refused by the scan, before MuJoCo compiles anything, within the hang check's bound

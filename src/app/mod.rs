@@ -72,15 +72,16 @@ impl From<ArgError> for CliError {
 }
 
 impl From<crate::mujoco::MjError> for CliError {
-    /// A model that does not load, an unknown name or input MuJoCo cannot take (a path that
-    /// is not UTF-8) is bad input; a library of the wrong version or an engine failure while
+    /// A model that does not load or is refused by the MJCF caps, an unknown name or input
+    /// MuJoCo cannot take (a path that is not UTF-8) is bad input; a library of the wrong version or an engine failure while
     /// running is the tool's.
     fn from(e: crate::mujoco::MjError) -> CliError {
         use crate::mujoco::MjError;
         match e {
-            MjError::Load { .. } | MjError::UnknownName { .. } | MjError::InvalidInput(_) => {
-                CliError::bad_input(e)
-            }
+            MjError::Load { .. }
+            | MjError::Refused { .. }
+            | MjError::UnknownName { .. }
+            | MjError::InvalidInput(_) => CliError::bad_input(e),
             other => CliError::failure(other),
         }
     }

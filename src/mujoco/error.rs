@@ -41,6 +41,17 @@ pub enum MjError {
         /// MuJoCo's compiler message.
         message: String,
     },
+    /// The model was refused before MuJoCo compiled it: a file that cannot be read as a model,
+    /// or a declaration past a cap of [`mjcf_limits`](super::mjcf_limits) (bodies, degrees of
+    /// freedom, geoms, sizes), with the element and line where it is.
+    #[error("cannot load model {source_name}: {reason}")]
+    Refused {
+        /// The file path, or a label for XML given as a string.
+        source_name: String,
+        /// What was refused, and where.
+        #[source]
+        reason: super::mjcf_limits::LimitError,
+    },
     /// A name look-up found nothing; MuJoCo would have returned -1.
     #[error("the model has no {kind} named {name:?}")]
     UnknownName {

@@ -7,7 +7,7 @@ use std::ptr::NonNull;
 
 use super::Model;
 use crate::mujoco::error::{guarded, init, MjError};
-use crate::mujoco::mjcf_limits;
+use crate::mujoco::mjcf_limits::{self, LimitError};
 use crate::mujoco::sys;
 
 /// Size of the buffer MuJoCo writes load errors into; its messages are one or two lines.
@@ -21,8 +21,8 @@ impl Model {
     /// relative to it. On failure the error carries MuJoCo's message with the line number.
     ///
     /// Before MuJoCo sees it, the file (at most [`mjcf_limits::MAX_MODEL_BYTES`], UTF-8) and
-    /// its includes are scanned and refused ([`MjError::Load`]) if they declare more than the
-    /// caps of [`mjcf_limits`]: bodies, degrees of freedom, geoms, height-field and texture
+    /// its includes are scanned and refused ([`MjError::Refused`]) if they declare more than
+    /// the caps of [`mjcf_limits`]: bodies, degrees of freedom, geoms, height-field and texture
     /// sizes, asset file sizes and the allocation sizes of `<size>`.
     pub fn from_xml_file(path: impl AsRef<Path>) -> Result<Model, MjError> {
         init()?;
@@ -42,9 +42,9 @@ impl Model {
             });
         }
         // What the model declares is checked before MuJoCo allocates it (mjcf_limits).
-        let refuse = |message: String| MjError::Load {
+        let refuse = |reason: LimitError| MjError::Refused {
             source_name: source_name.clone(),
-            message,
+            reason,
         };
         let text =
             mjcf_limits::read_model_file(path, mjcf_limits::MAX_MODEL_BYTES).map_err(refuse)?;
@@ -62,24 +62,27 @@ impl Model {
     /// caps of [`mjcf_limits`] first, as in [`Model::from_xml_file`].
     pub fn from_xml_str(xml: &str) -> Result<Model, MjError> {
         init()?;
-        let refuse = |message: String| MjError::Load {
-            source_name: "<xml string>".to_owned(),
-            message,
+        let source_name = "<xml string>";
+        let refuse = |reason: LimitError| MjError::Refused {
+            source_name: source_name.to_owned(),
+            reason,
         };
         if xml.is_empty() {
-            return Err(refuse("the XML text is empty".to_owned()));
+            return Err(MjError::Load {
+                source_name: source_name.to_owned(),
+                message: "the XML text is empty".to_owned(),
+            });
         }
         if xml.len() as u64 > mjcf_limits::MAX_MODEL_BYTES {
-            return Err(refuse(format!(
-                "{} bytes, more than the {} a model may have",
-                xml.len(),
-                mjcf_limits::MAX_MODEL_BYTES
-            )));
+            return Err(refuse(LimitError::TextTooLarge {
+                bytes: xml.len() as u64,
+                cap: mjcf_limits::MAX_MODEL_BYTES,
+            }));
         }
         mjcf_limits::check(xml, Path::new(".")).map_err(refuse)?;
         let vfs = Vfs::with_file(VFS_FILE_NAME, xml.as_bytes())?;
         let name = CString::new(VFS_FILE_NAME).expect("constant has no NUL");
-        Self::load(&name, Some(&vfs), "<xml string>".to_owned())
+        Self::load(&name, Some(&vfs), source_name.to_owned())
     }
 
     fn load(c_path: &CStr, vfs: Option<&Vfs>, source_name: String) -> Result<Model, MjError> {
