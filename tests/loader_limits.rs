@@ -10,8 +10,9 @@ use std::time::Instant;
 
 use common::fuzz::{self, zip_entries, zip_of, Npy, Verdict};
 use simple_bimanual::mujoco::{mjcf_limits, MjError, Model};
-use simple_bimanual::policy::{demo::MAX_SAMPLES, Recording};
-use simple_bimanual::robot::Side;
+use simple_bimanual::policy::demo::MAX_SAMPLES;
+#[cfg(feature = "count-allocations")]
+use simple_bimanual::{policy::Recording, robot::Side};
 
 /// The single-arm fixture with array `name` changed by `change`.
 fn npz_with(name: &str, change: impl FnOnce(&mut Npy)) -> Vec<u8> {

@@ -48,9 +48,9 @@ pub enum MjError {
     Refused {
         /// The file path, or a label for XML given as a string.
         source_name: String,
-        /// What was refused, and where.
+        /// What was refused, and where (boxed: it is larger than the other variants).
         #[source]
-        reason: super::mjcf_limits::LimitError,
+        reason: Box<super::mjcf_limits::LimitError>,
     },
     /// A name look-up found nothing; MuJoCo would have returned -1.
     #[error("the model has no {kind} named {name:?}")]

@@ -44,7 +44,7 @@ impl Model {
         // What the model declares is checked before MuJoCo allocates it (mjcf_limits).
         let refuse = |reason: LimitError| MjError::Refused {
             source_name: source_name.clone(),
-            reason,
+            reason: Box::new(reason),
         };
         let text =
             mjcf_limits::read_model_file(path, mjcf_limits::MAX_MODEL_BYTES).map_err(refuse)?;
@@ -65,7 +65,7 @@ impl Model {
         let source_name = "<xml string>";
         let refuse = |reason: LimitError| MjError::Refused {
             source_name: source_name.to_owned(),
-            reason,
+            reason: Box::new(reason),
         };
         if xml.is_empty() {
             return Err(MjError::Load {
