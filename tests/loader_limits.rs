@@ -10,8 +10,9 @@ use std::time::Instant;
 
 use common::fuzz::{self, zip_entries, zip_of, Npy, Verdict};
 use simple_bimanual::mujoco::{mjcf_limits, MjError, Model};
-use simple_bimanual::policy::{demo::MAX_SAMPLES, Recording};
-use simple_bimanual::robot::Side;
+use simple_bimanual::policy::demo::MAX_SAMPLES;
+#[cfg(feature = "count-allocations")]
+use simple_bimanual::{policy::Recording, robot::Side};
 
 /// The single-arm fixture with array `name` changed by `change`.
 fn npz_with(name: &str, change: impl FnOnce(&mut Npy)) -> Vec<u8> {
@@ -160,8 +161,8 @@ fn demo_csv_one_sample_past_the_cap_is_refused() {
 fn refused_model(xml: &str) -> String {
     let start = Instant::now();
     let e = match Model::from_xml_str(xml) {
-        Err(e @ MjError::Load { .. }) => e.to_string(),
-        Err(other) => panic!("not a load error: {other}"),
+        Err(e @ MjError::Refused { .. }) => e.to_string(),
+        Err(other) => panic!("not refused by the MJCF scan: {other}"),
         Ok(_) => panic!("loaded"),
     };
     // Refused by the scan, before MuJoCo compiles anything, within the hang check's bound
