@@ -5,7 +5,8 @@
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 
 use super::harness::Harness;
-use super::{CheckParams, CheckRow, CheckRun};
+use super::params::CheckParams;
+use super::run::{CheckRow, CheckRun};
 use crate::control::stiffness::PAPER_DISPLACEMENT_LINEAR;
 use crate::control::{regulation_factor, ArmCommand, CouplingCommand};
 use crate::mujoco::{MjError, Model};

@@ -4,7 +4,7 @@
 
 use nalgebra::Vector3;
 
-use super::CheckParams;
+use super::params::CheckParams;
 use crate::control::{ArmCommand, Controller, JointLimits};
 use crate::execution::Cycle;
 use crate::io::csv::Fixed;

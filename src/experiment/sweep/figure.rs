@@ -5,7 +5,7 @@
 use std::path::Path;
 
 use super::tables::{stat, Runs};
-use super::{cell, Sweep};
+use super::spec::{cell, Sweep};
 use crate::experiment::plot::{
     Figure, FigureError, Layer, Panel, Rgb, BLACK, BLUE, GREEN, GREY, RED,
 };

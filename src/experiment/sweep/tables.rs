@@ -6,7 +6,7 @@
 
 use std::path::Path;
 
-use super::{cell, Sweep, Variant};
+use super::spec::{cell, Sweep, Variant};
 use crate::experiment::stats::{mean_std, t_interval_95, wilson_95};
 use crate::experiment::{Metric, RunRow};
 use crate::io::csv::table_bytes;
