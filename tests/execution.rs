@@ -8,8 +8,8 @@ use std::path::{Path, PathBuf};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use simple_bimanual::execution::{Session, SessionParams, SessionResult};
 use simple_bimanual::mujoco::Model;
-use simple_bimanual::policy::BeliefUpdate;
 use simple_bimanual::policy::{ArmDemo, Recording};
+use simple_bimanual::policy::{BeliefUpdate, GgpParams};
 use simple_bimanual::rng::Rng;
 use simple_bimanual::robot::Side;
 use simple_bimanual::teacher::{Action, ActionKind, HandParams, Teacher};
@@ -160,6 +160,73 @@ fn a_held_arm_waits_and_then_continues_with_either_belief_update() {
     }
 }
 
+/// What arm RIGHT does while the teacher holds it on its path for 3 s (from 0.5 s into the
+/// hold, when the hand has stopped it, to its end) with the GGP `ggp`: the smallest β, the
+/// mean force the hand feels (the arm's pull along its path, N) and whether it finished.
+fn held_arm(ggp: GgpParams) -> (f64, f64, bool) {
+    let model = model();
+    let hold = Action {
+        arm: RIGHT,
+        start_s: 6.0,
+        end_s: 9.0,
+        kind: ActionKind::Hold,
+    };
+    let params = SessionParams {
+        ggp,
+        ..SessionParams::default()
+    };
+    let mut s = Session::new(
+        &model,
+        &Side::BOTH,
+        vec![None, Some(right_demo())],
+        teacher(vec![hold]),
+        params,
+    )
+    .unwrap();
+    let result = s.run().unwrap();
+    let during = |t: f64| (6.5..9.0).contains(&t);
+    let beta = result.betas[RIGHT]
+        .iter()
+        .filter(|(t, _)| during(*t))
+        .map(|(_, b)| *b)
+        .fold(1.0, f64::min);
+    let pulls: Vec<f64> = result
+        .log
+        .iter()
+        .filter(|r| r.arm == Side::Right && during(r.t_s - result.start_time))
+        .map(|r| r.f_ext_n)
+        .collect();
+    let pull = pulls.iter().sum::<f64>() / pulls.len() as f64;
+    (beta, pull, result.finished[RIGHT])
+}
+
+#[test]
+fn a_held_arm_on_its_path_stays_stiff_and_pulls_along_it_with_the_authors_ggp() {
+    // The authors' code (SIMPLe at bcd86cb): the time term clipped at 1 and σ_th = 1 − e⁻²,
+    // so a node within λ_x of the held hand always has k ≥ e⁻² and β stays 1; the belief runs
+    // ahead one sample per step until the attractor, 3 samples after it, is about λ_x ahead:
+    // the arm pulls along its path with up to the saturated 600 N/m × 0.05 m = 30 N, the pull
+    // the paper's person holds back. A held arm that goes soft (β < 1, as with the paper's
+    // text below) fails this test.
+    let (beta, pull, finished) = held_arm(GgpParams::authors_code());
+    eprintln!("authors_code: held 3 s, β ≥ {beta:.3}, mean pull {pull:.1} N");
+    assert!(beta > 0.99, "the held arm went soft: β = {beta}");
+    assert!(
+        (10.0..=35.0).contains(&pull),
+        "the held arm pulls {pull} N (expected a steady pull up to the 30 N saturation)"
+    );
+    assert!(finished, "the arm did not finish after the hold");
+    // The paper's text (σ_th = 1 − e⁻¹, time cost capped at 2, the goal's time as belief):
+    // measured beside it for the report; the belief then waits, the attractor stays near the
+    // hand, and the pull is weaker.
+    let (beta_p, pull_p, _) = held_arm(GgpParams::paper_text());
+    eprintln!("paper_text: held 3 s, β ≥ {beta_p:.3}, mean pull {pull_p:.1} N");
+    assert!(
+        pull_p < pull,
+        "the paper's text pulled as hard ({pull_p} N)"
+    );
+}
+
 #[test]
 fn dragging_away_lowers_the_stiffness_and_the_arm_rejoins_after_release() {
     let model = model();
@@ -191,17 +258,46 @@ fn dragging_away_lowers_the_stiffness_and_the_arm_rejoins_after_release() {
         arm: RIGHT,
         start_s: 5.0,
         end_s: 9.0,
-        kind: ActionKind::DragTo { to, travel_s: 2.0 },
+        kind: ActionKind::DragTo {
+            to,
+            via: Vec::new(),
+            travel_s: 2.0,
+        },
     };
-    let result = run(&model, vec![None, Some(demo)], teacher(vec![drag]));
-    let min_beta = result.betas[RIGHT]
-        .iter()
-        .filter(|(t, _)| *t > 5.0 && *t < 9.0)
-        .map(|(_, b)| *b)
-        .fold(1.0, f64::min);
-    eprintln!("smallest stiffness fraction while dragged: {min_beta:.3}");
-    assert!(min_beta < 0.5, "stiffness stayed at {min_beta} of nominal");
-    assert!(result.finished[RIGHT], "the arm did not rejoin and finish");
+    // With either reading of σ (the authors' code, and the paper's text): dragged 20 cm from
+    // its path the arm goes soft (eq. 15), held stiff on it (the test above) it does not.
+    for (name, ggp) in [
+        ("paper_text", GgpParams::paper_text()),
+        ("authors_code", GgpParams::authors_code()),
+    ] {
+        let params = SessionParams {
+            ggp,
+            ..SessionParams::default()
+        };
+        let mut s = Session::new(
+            &model,
+            &Side::BOTH,
+            vec![None, Some(demo.clone())],
+            teacher(vec![drag.clone()]),
+            params,
+        )
+        .unwrap();
+        let result = s.run().unwrap();
+        let min_beta = result.betas[RIGHT]
+            .iter()
+            .filter(|(t, _)| *t > 5.0 && *t < 9.0)
+            .map(|(_, b)| *b)
+            .fold(1.0, f64::min);
+        eprintln!("{name}: smallest stiffness fraction while dragged: {min_beta:.3}");
+        assert!(
+            min_beta < 0.5,
+            "{name}: stiffness stayed at {min_beta} of nominal"
+        );
+        assert!(
+            result.finished[RIGHT],
+            "{name}: the arm did not rejoin and finish"
+        );
+    }
 }
 
 fn temp_dir(name: &str) -> PathBuf {

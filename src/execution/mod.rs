@@ -17,7 +17,10 @@ pub mod teleop;
 pub use arm::SessionArm;
 pub use cycle::Cycle;
 pub use log::{LogRow, Phase};
-pub use params::{Flow, HandEffort, SessionError, SessionParams, SessionResult, GRASP_BELOW_M};
+pub use params::{
+    Clock, Flow, HandEffort, SessionError, SessionParams, SessionResult, GRASP_BELOW_M,
+    GRIPPER_SPEED,
+};
 pub use policy::{ArmPolicy, PolicyOut};
 pub use replay::{QposFrame, RunScene};
 pub use safety::SafetyPeaks;

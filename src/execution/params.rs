@@ -12,6 +12,26 @@ use crate::robot::{RobotError, Side};
 /// The authors' grasp threshold, m (their gripper interface grasps below 0.07 m).
 pub const GRASP_BELOW_M: f64 = 0.07;
 
+/// The Franka Hand's grasp speed the authors command, m/s (SIMPLe `panda.py` at bcd86cb:
+/// `grip_command.goal.speed = 0.1`).
+pub const GRIPPER_SPEED: f64 = 0.1;
+
+/// How the arms' policies keep time in a two-arm execution.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub enum Clock {
+    /// Each arm its own GGP and time belief (Algorithm 1, paper §IV-B).
+    PerArm,
+    /// One time index for both arms, as the authors' `execute_dual` (SIMPLe `dual_panda.py`
+    /// at bcd86cb, 147–300): each arm's attractor is its recorded pose at the index, which
+    /// advances by one sample per policy step only while both arms are within `within_m` of
+    /// their poses there (their `attractor_distance_threshold`, 0.08 m); the stiffness is not
+    /// regulated (β = 1). An arm taught (in teaching mode) keeps its own GGP.
+    Shared {
+        /// Both arms within this of their recorded poses at the index, m.
+        within_m: f64,
+    },
+}
+
 /// What a [`Session::run_with`](super::Session::run_with) hook asks for after a control step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Flow {
@@ -63,6 +83,12 @@ pub struct SessionParams {
     pub grasp_below_m: Option<f64>,
     /// A free body whose world position is logged beside the arms (e.g. "crate").
     pub object: Option<String>,
+    /// How two arms with policies keep time.
+    pub clock: Clock,
+    /// The grippers' set point moves towards a commanded opening at most this fast, m/s
+    /// (the Franka Hand closes at a bounded speed: [`GRIPPER_SPEED`], the authors' grasp
+    /// speed); None: at once (the servo alone, which shuts 8 cm in under 0.1 s).
+    pub gripper_speed_m_per_s: Option<f64>,
 }
 
 impl Default for SessionParams {
@@ -83,6 +109,8 @@ impl Default for SessionParams {
             extra_time_s: 5.0,
             grasp_below_m: Some(GRASP_BELOW_M),
             object: None,
+            clock: Clock::PerArm,
+            gripper_speed_m_per_s: None,
         }
     }
 }

@@ -123,6 +123,34 @@ impl ArmPolicy {
         self.last
     }
 
+    /// The recorded pose of node `k` (at most the last), world frame.
+    pub fn pose_at(&self, k: usize) -> (Vector3<f64>, UnitQuaternion<f64>) {
+        self.pose_world(k.min(self.demo.len() - 1))
+    }
+
+    /// One step of index playback (the authors' `execute_dual`, a clock shared by two arms):
+    /// the attractor is node `k` (at most the last), with its orientation and gripper width,
+    /// the stiffness not regulated (β = 1); σ at `ee_world` is reported for the log only, and
+    /// the time belief is node `k`'s time.
+    pub fn play(&mut self, k: usize, ee_world: &Vector3<f64>) -> PolicyOut {
+        let k = k.min(self.demo.len() - 1);
+        let x = self.base.inverse() * Point3::from(*ee_world);
+        let sel = self.ggp.query(&[x.x, x.y, x.z], self.demo.times[k]);
+        let (goal, rot) = self.pose_world(k);
+        self.t_b = self.demo.times[k];
+        self.last = PolicyOut {
+            goal_world: goal,
+            goal_rot_world: rot,
+            gripper: self.demo.gripper.as_ref().map_or(0.0, |g| g[k]),
+            sigma: sel.sigma,
+            beta: 1.0,
+            time_belief: self.t_b,
+            node: k,
+            label: k,
+        };
+        self.last
+    }
+
     /// The output of the last update (before any, the start pose with β = 1).
     pub fn last(&self) -> &PolicyOut {
         &self.last

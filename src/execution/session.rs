@@ -14,7 +14,7 @@ use nalgebra::{Isometry3, Matrix3, UnitQuaternion, Vector3};
 use super::arm::SessionArm;
 use super::cycle::Cycle;
 use super::log::{LogRow, Logger, Phase};
-use super::params::{Flow, SessionError, SessionParams, SessionResult};
+use super::params::{Clock, Flow, SessionError, SessionParams, SessionResult};
 use super::policy::ArmPolicy;
 use super::replay::QposFrame;
 use crate::control::{ArmCommand, Controller, CouplingCommand, CouplingParams, Mode};
@@ -43,6 +43,8 @@ pub struct World {
     place: Option<(Vector3<f64>, f64)>,
     /// Per arm (at most two): the attractor a teleoperation device sets for the next steps.
     attractors: [Option<Attractor>; 2],
+    /// The person starts the shared clock's execution again ([`World::restart_execution`]).
+    restart: bool,
 }
 
 impl World {
@@ -50,6 +52,14 @@ impl World {
     /// rest, before the next step.
     pub fn place_object(&mut self, pos: Vector3<f64>, yaw: f64) {
         self.place = Some((pos, yaw));
+    }
+
+    /// Starts the execution again from its first sample, as a person does who runs the
+    /// authors' `execute_dual` once more: with a shared clock ([`Clock::Shared`]) its index goes
+    /// back to 0; each arm's own GGP re-localises its time belief from where the arm is, so for
+    /// the per-arm clock this changes nothing.
+    pub fn restart_execution(&mut self) {
+        self.restart = true;
     }
 
     /// Sets arm `arm`'s attractor (world, m, and orientation) for the next steps, as a
@@ -85,6 +95,11 @@ pub struct Session<'m> {
     log: Logger,
     /// The safety reflex's watch, if on.
     watch: Option<SafetyWatch>,
+    /// Per arm: the gripper opening last commanded, m, towards which its set point moves at
+    /// the gripper's speed.
+    grip_target: Vec<Option<f64>>,
+    /// The shared clock's time index ([`Clock::Shared`]).
+    shared_index: usize,
 }
 
 impl<'m> Session<'m> {
@@ -144,6 +159,8 @@ impl<'m> Session<'m> {
             obs: Observation::for_arms(sides.len()),
             log,
             watch: None,
+            grip_target: vec![None; sides.len()],
+            shared_index: 0,
         };
         session.observe(0.0);
         Ok(session)
@@ -293,6 +310,7 @@ impl<'m> Session<'m> {
         for arm in &mut self.arms {
             arm.restart();
         }
+        self.shared_index = 0;
         let start_time = self.cycle.time();
         let mut t = 0.0;
         let mut next_update = 0.0;
@@ -304,6 +322,7 @@ impl<'m> Session<'m> {
                 next_update += period;
             }
             self.apply_hands(t);
+            self.ramp_grippers(dt);
             self.cycle.step()?;
             step += 1;
             t = step as f64 * dt;
@@ -315,6 +334,9 @@ impl<'m> Session<'m> {
             if let Some((pos, yaw)) = world.place {
                 self.place_object(pos, yaw)?;
                 self.observe(t);
+            }
+            if world.restart {
+                self.shared_index = 0;
             }
             for (i, a) in world.attractors.iter().enumerate() {
                 if let (Some((pos, rot)), true) = (a, i < self.arms.len()) {
@@ -363,12 +385,16 @@ impl<'m> Session<'m> {
     /// arms with a policy follow it (attractor, β, gripper), the others hold; then the
     /// teacher's gripper button, the recording, and the coupling command from the goals.
     fn policy_tick(&mut self, t: f64) {
+        let shared = self.shared_step(t);
         for i in 0..self.arms.len() {
             let s = self.cycle.states()[i].clone();
             if self.teacher.demonstrating(i, t) {
                 *self.cycle.command_mut(i) = ArmCommand::teaching(&s);
             } else if let Some(p) = self.arms[i].policy.as_mut() {
-                let out = p.update(&s.pos);
+                let out = match shared {
+                    Some(k) => p.play(k, &s.pos),
+                    None => p.update(&s.pos),
+                };
                 let hold = self.hold_command(i, s.pos, s.rot);
                 *self.cycle.command_mut(i) = ArmCommand {
                     goal_pos: out.goal_world,
@@ -403,6 +429,51 @@ impl<'m> Session<'m> {
         self.cycle.set_coupling(coupling);
     }
 
+    /// The shared clock's index for this policy step, advanced first if every arm is within
+    /// the clock's distance of its recorded pose at the current index (the authors'
+    /// `continue_dual_traj`); None when the arms keep their own time (the per-arm clock, or
+    /// an arm that is not run by a policy now).
+    fn shared_step(&mut self, t: f64) -> Option<usize> {
+        let Clock::Shared { within_m } = self.params.clock else {
+            return None;
+        };
+        let run = (0..self.arms.len())
+            .all(|i| self.arms[i].policy.is_some() && !self.teacher.demonstrating(i, t));
+        if !run {
+            return None;
+        }
+        let k = self.shared_index;
+        let near = self.arms.iter().enumerate().all(|(i, a)| {
+            let p = a.policy.as_ref().expect("checked above");
+            (self.cycle.states()[i].pos - p.pose_at(k).0).norm() <= within_m
+        });
+        // The index names the pose the attractor is set to now; it moves on after it is sent
+        // (the authors set the attractor, then `index += 1`).
+        if near {
+            self.shared_index = k + 1;
+        }
+        Some(if near { k } else { k.saturating_sub(1) })
+    }
+
+    /// Moves each gripper's set point towards its commanded opening by at most the gripper's
+    /// speed over one control step (or at once without a speed bound).
+    fn ramp_grippers(&mut self, dt: f64) {
+        for i in 0..self.arms.len() {
+            let (Some(g), Some(target)) = (self.cycle.arms()[i].gripper, self.grip_target[i])
+            else {
+                continue;
+            };
+            let ctrl = &mut self.cycle.plant_mut().data.ctrl_mut()[g.index()];
+            *ctrl = match self.params.gripper_speed_m_per_s {
+                Some(v) => {
+                    let step = v * dt;
+                    *ctrl + (target - *ctrl).clamp(-step, step)
+                }
+                None => target,
+            };
+        }
+    }
+
     /// The gripper opening commanded for a recorded width (binary as the authors' interface,
     /// or the width itself).
     fn gripper_width(&self, recorded: f64) -> f64 {
@@ -413,11 +484,20 @@ impl<'m> Session<'m> {
         }
     }
 
-    /// Sets arm `i`'s gripper opening, m, if it has a gripper.
+    /// Commands arm `i`'s gripper opening, m, if it has a gripper (reached at the gripper's
+    /// speed, [`Session::ramp_grippers`]). With a bounded speed, a new command moves the
+    /// fingers from where they are, as the Franka Hand's move and grasp actions do (not from
+    /// the last set point, which a grasp leaves inside the object).
     fn set_gripper(&mut self, i: usize, width: f64) {
-        if let Some(g) = self.cycle.arms()[i].gripper {
-            self.cycle.plant_mut().data.ctrl_mut()[g.index()] = width;
+        let Some(g) = self.cycle.arms()[i].gripper else {
+            return;
+        };
+        if self.params.gripper_speed_m_per_s.is_some() && self.grip_target[i] != Some(width) {
+            let data = &mut self.cycle.plant_mut().data;
+            let opening = data.actuator_length()[g.index()];
+            data.ctrl_mut()[g.index()] = opening.clamp(0.0, panda::GRIPPER_MAX_OPENING);
         }
+        self.grip_target[i] = Some(width);
     }
 
     /// The teacher's hand on every arm for the next step, from what the person sees.

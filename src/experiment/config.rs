@@ -14,13 +14,41 @@ use crate::control::{
     BlockLimits, CouplingParams, DampingDesign, ImpedanceParams, JointLimits, NullspaceParams,
     SafetyLimits,
 };
-use crate::execution::{SessionParams, GRASP_BELOW_M};
+use crate::execution::{Clock, SessionParams, GRASP_BELOW_M};
 use crate::policy::{GgpParams, Kernel, StateKind};
 use crate::robot::panda;
 
+/// Which reading of the GGP's uncertainty and time belief a policy runs: the four keys
+/// `time_cost_capped`/`time_cost_cap`, `sigma_threshold`, `goal_lookahead` and
+/// `belief_update` as one named setting.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Uncertainty {
+    /// The authors' code, which ran the paper's robot experiments (SIMPLe at bcd86cb,
+    /// `panda.py` `GGP()`): time term clipped at 1, σ_th = 1 − e⁻², one sample of belief per
+    /// step, attractor 3 samples ahead ([`GgpParams::authors_code`]).
+    AuthorsCode,
+    /// The paper's text (§III, §V): σ_th = 1 − e⁻¹, the next sample as goal, t_b ← the goal's
+    /// time, with our time-cost cap of 2 ([`GgpParams::paper_text`]).
+    PaperText,
+    /// The four keys as given.
+    Custom,
+}
+
+impl Uncertainty {
+    /// The values of the four keys this setting fixes (None: `custom`, the keys as given).
+    pub fn params(self) -> Option<GgpParams> {
+        match self {
+            Uncertainty::AuthorsCode => Some(GgpParams::authors_code()),
+            Uncertainty::PaperText => Some(GgpParams::paper_text()),
+            Uncertainty::Custom => None,
+        }
+    }
+}
+
 /// The policy: each arm's GGP over its demonstration (paper §III).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, try_from = "PolicyFields")]
 pub struct PolicyConfig {
     /// The state: "pose_time" (SIMPLe), "pose_only" or "time_only".
     pub state: StateKind,
@@ -30,46 +58,160 @@ pub struct PolicyConfig {
     pub lambda_pose_m: f64,
     /// λ_t, s (paper §V: 0.05 s).
     pub lambda_time_s: f64,
-    /// Whether the time part of the cost is capped (ours: yes; without a cap the time term
-    /// dominates wherever the demonstration moves slower than λ_x / λ_t).
+    /// Which reading of the uncertainty and the time belief runs: "authors_code" (the
+    /// authors' SIMPLe code at bcd86cb, which produced the paper's robot experiments: the
+    /// default of the three dual-arm studies), "paper_text" (the paper's text: the default of
+    /// the other studies, whose numbers do not come from that code) or "custom". The first two
+    /// fix the next five keys (given any other values there, the configuration is refused:
+    /// choose "custom" to set them yourself).
+    #[serde(default = "default_uncertainty")]
+    pub uncertainty: Uncertainty,
+    /// Whether the time part of the cost is capped (both settings: yes; without a cap the
+    /// time term dominates wherever the demonstration moves slower than λ_x / λ_t).
     pub time_cost_capped: bool,
-    /// The cap on −ln k_t (ours 2; the authors' code clips the time term at 1).
+    /// The cap on −ln k_t (authors_code: 1, their clip of the time term; paper_text: 2, ours).
     pub time_cost_cap: f64,
-    /// σ_th of eq. 15 (1 − e⁻¹: σ at distance λ for the negative-exponential kernel; with
-    /// "sq-exp" the same rule gives 1 − e^{−1/2}).
+    /// σ_th of eq. 15 (authors_code: 1 − e⁻²; paper_text: 1 − e⁻¹, σ at distance λ for the
+    /// negative-exponential kernel; with "sq-exp" the same rule gives 1 − e^{−1/2}).
     pub sigma_threshold: f64,
     /// Goal look-ahead, nodes: the attractor is the node this many samples after the
-    /// selected one (paper: the next sample, 1; the authors' code: 3).
+    /// selected one (paper_text: the next sample, 1; authors_code: 3, after the belief).
     #[serde(deserialize_with = "bounded::count::<_, 1000>")]
     pub goal_lookahead: usize,
     /// Policy and recording rate, Hz (the authors' bimanual set-up: 30 Hz).
     pub rate_hz: f64,
-    /// How the time belief moves: "goal_time" (the paper's t_b ← time of the selected goal)
-    /// or "one_sample" (the authors' code: at most one sample per step while σ is below
-    /// its threshold).
+    /// How the time belief moves: "goal_time" (paper_text: t_b ← time of the selected goal)
+    /// or "one_sample" (authors_code: at most one sample per step while σ is below its
+    /// threshold).
     #[serde(default)]
     pub belief_update: crate::policy::BeliefUpdate,
 }
 
+fn default_uncertainty() -> Uncertainty {
+    Uncertainty::Custom
+}
+
+/// The `policy` section as read, checked into a [`PolicyConfig`].
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PolicyFields {
+    state: StateKind,
+    kernel: Kernel,
+    lambda_pose_m: f64,
+    lambda_time_s: f64,
+    #[serde(default = "default_uncertainty")]
+    uncertainty: Uncertainty,
+    time_cost_capped: bool,
+    time_cost_cap: f64,
+    sigma_threshold: f64,
+    #[serde(deserialize_with = "bounded::count::<_, 1000>")]
+    goal_lookahead: usize,
+    rate_hz: f64,
+    #[serde(default)]
+    belief_update: crate::policy::BeliefUpdate,
+}
+
+impl TryFrom<PolicyFields> for PolicyConfig {
+    type Error = String;
+
+    fn try_from(f: PolicyFields) -> Result<PolicyConfig, String> {
+        let mut c = PolicyConfig {
+            state: f.state,
+            kernel: f.kernel,
+            lambda_pose_m: f.lambda_pose_m,
+            lambda_time_s: f.lambda_time_s,
+            uncertainty: f.uncertainty,
+            time_cost_capped: f.time_cost_capped,
+            time_cost_cap: f.time_cost_cap,
+            sigma_threshold: f.sigma_threshold,
+            goal_lookahead: f.goal_lookahead,
+            rate_hz: f.rate_hz,
+            belief_update: f.belief_update,
+        };
+        let Some(chosen) = c.uncertainty.params() else {
+            return Ok(c);
+        };
+        // The five keys left as either named setting has them (a configuration that chose
+        // the other one, or a study's default) take the chosen one's values; anything else
+        // was set on purpose, and would be silently ignored.
+        let as_one_of = [Uncertainty::AuthorsCode, Uncertainty::PaperText]
+            .iter()
+            .filter_map(|u| u.params())
+            .any(|g| c.fixed_keys() == fixed_keys(&g));
+        if !as_one_of {
+            return Err(format!(
+                "policy.uncertainty = {:?} fixes time_cost_capped, time_cost_cap, \
+                 sigma_threshold, goal_lookahead and belief_update; set policy.uncertainty = \
+                 \"custom\" to choose them yourself",
+                c.uncertainty
+            ));
+        }
+        c.set_fixed_keys(&chosen);
+        Ok(c)
+    }
+}
+
+/// The five keys a named [`Uncertainty`] fixes, as a GGP's parameters hold them.
+type FixedKeys = (bool, f64, f64, usize, crate::policy::BeliefUpdate);
+
+fn fixed_keys(g: &GgpParams) -> FixedKeys {
+    (
+        g.time_cost_cap.is_some(),
+        g.time_cost_cap.unwrap_or(2.0),
+        g.sigma_threshold
+            .unwrap_or_else(|| g.kernel_pose.sigma_threshold()),
+        g.lookahead,
+        g.belief_update,
+    )
+}
+
 impl Default for PolicyConfig {
     fn default() -> PolicyConfig {
-        let g = GgpParams::default();
-        PolicyConfig {
-            state: g.state,
-            kernel: g.kernel_pose,
-            lambda_pose_m: g.lambda_pose,
-            lambda_time_s: g.lambda_time,
-            time_cost_capped: g.time_cost_cap.is_some(),
-            time_cost_cap: g.time_cost_cap.unwrap_or(2.0),
-            sigma_threshold: g.kernel_pose.sigma_threshold(),
-            goal_lookahead: g.lookahead,
-            rate_hz: 30.0,
-            belief_update: g.belief_update,
-        }
+        PolicyConfig::with_uncertainty(Uncertainty::PaperText)
     }
 }
 
 impl PolicyConfig {
+    /// The defaults with the named setting `u` (`custom`: the paper_text values, free to
+    /// change).
+    pub fn with_uncertainty(u: Uncertainty) -> PolicyConfig {
+        let g = u.params().unwrap_or_else(GgpParams::paper_text);
+        let mut c = PolicyConfig {
+            state: g.state,
+            kernel: g.kernel_pose,
+            lambda_pose_m: g.lambda_pose,
+            lambda_time_s: g.lambda_time,
+            uncertainty: u,
+            time_cost_capped: false,
+            time_cost_cap: 0.0,
+            sigma_threshold: 0.0,
+            goal_lookahead: 0,
+            rate_hz: 30.0,
+            belief_update: g.belief_update,
+        };
+        c.set_fixed_keys(&g);
+        c
+    }
+
+    fn fixed_keys(&self) -> FixedKeys {
+        (
+            self.time_cost_capped,
+            self.time_cost_cap,
+            self.sigma_threshold,
+            self.goal_lookahead,
+            self.belief_update,
+        )
+    }
+
+    fn set_fixed_keys(&mut self, g: &GgpParams) {
+        let (capped, cap, th, lookahead, update) = fixed_keys(g);
+        self.time_cost_capped = capped;
+        self.time_cost_cap = cap;
+        self.sigma_threshold = th;
+        self.goal_lookahead = lookahead;
+        self.belief_update = update;
+    }
+
     /// The GGP's parameters.
     pub fn ggp(&self) -> GgpParams {
         GgpParams {
@@ -152,6 +294,16 @@ pub struct ControllerConfig {
     pub coupling_stiffness_n_per_m: f64,
     /// The relative error at which the coupling saturates, m (the authors' delta_lim, 0.05).
     pub coupling_max_error_m: f64,
+    /// Whether the coupling also acts while a person teaches or corrects (the dual-arm
+    /// studies' demonstrations and correction rounds; false: as the authors' system, which
+    /// sets the coupling only in `execute_dual`, SIMPLe `dual_panda.py` at bcd86cb). A
+    /// configuration without this key (from before it) gets true, as it ran.
+    #[serde(default = "default_true")]
+    pub coupling_while_taught: bool,
+}
+
+fn default_true() -> bool {
+    true
 }
 
 impl Default for ControllerConfig {
@@ -177,6 +329,7 @@ impl Default for ControllerConfig {
             coupling: false,
             coupling_stiffness_n_per_m: PAPER_COUPLING_STIFFNESS,
             coupling_max_error_m: PAPER_COUPLING_DISPLACEMENT,
+            coupling_while_taught: false,
         }
     }
 }
@@ -267,6 +420,44 @@ pub struct ExecutionConfig {
     pub binary_grasp: bool,
     /// The authors' grasp threshold, m (0.07).
     pub grasp_below_m: f64,
+    /// How two arms keep time in an execution: "per_arm" (each arm its GGP and time belief,
+    /// Algorithm 1) or "shared" (one time index for both arms, advancing only while both are
+    /// within `shared_clock_within_m` of their recorded poses there, the stiffness not
+    /// regulated: the authors' `execute_dual`, SIMPLe `dual_panda.py` at bcd86cb, with which
+    /// they measured the final executions).
+    #[serde(default)]
+    pub clock: ClockChoice,
+    /// The shared clock advances while both arms are within this of their poses, m (the
+    /// authors' `attractor_distance_threshold`, 0.08).
+    #[serde(default = "default_shared_within")]
+    pub shared_clock_within_m: f64,
+    /// Whether the grippers close at a bounded speed, as the Franka Hand does (false: the
+    /// position servo alone, which shuts 8 cm in under 0.1 s).
+    #[serde(default)]
+    pub gripper_speed_limited: bool,
+    /// That speed, m/s of opening (0.1: the authors' grasp speed, SIMPLe `panda.py` at
+    /// bcd86cb).
+    #[serde(default = "default_gripper_speed")]
+    pub gripper_speed_m_per_s: f64,
+}
+
+/// The `execution.clock` setting.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ClockChoice {
+    /// Each arm its own time belief.
+    #[default]
+    PerArm,
+    /// One time index for both arms.
+    Shared,
+}
+
+fn default_shared_within() -> f64 {
+    0.08
+}
+
+fn default_gripper_speed() -> f64 {
+    crate::execution::GRIPPER_SPEED
 }
 
 impl Default for ExecutionConfig {
@@ -281,6 +472,12 @@ impl Default for ExecutionConfig {
             extra_time_s: s.extra_time_s,
             binary_grasp: s.grasp_below_m.is_some(),
             grasp_below_m: s.grasp_below_m.unwrap_or(GRASP_BELOW_M),
+            clock: ClockChoice::PerArm,
+            shared_clock_within_m: default_shared_within(),
+            gripper_speed_limited: s.gripper_speed_m_per_s.is_some(),
+            gripper_speed_m_per_s: s
+                .gripper_speed_m_per_s
+                .unwrap_or(crate::execution::GRIPPER_SPEED),
         }
     }
 }
@@ -371,6 +568,15 @@ pub fn session_params(
         extra_time_s: execution.extra_time_s,
         grasp_below_m: execution.binary_grasp.then_some(execution.grasp_below_m),
         object: object.map(str::to_owned),
+        clock: match execution.clock {
+            ClockChoice::PerArm => Clock::PerArm,
+            ClockChoice::Shared => Clock::Shared {
+                within_m: execution.shared_clock_within_m,
+            },
+        },
+        gripper_speed_m_per_s: execution
+            .gripper_speed_limited
+            .then_some(execution.gripper_speed_m_per_s),
     }
 }
 

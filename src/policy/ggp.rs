@@ -50,10 +50,12 @@ pub enum BeliefUpdate {
     /// The paper's rule (§III-D): t_b ← the time of the selected goal, however far that is.
     #[default]
     GoalTime,
-    /// The authors' code (SIMPLe `ggp.py`): while σ is below its threshold the belief moves
-    /// by at most one sample per policy step towards the most correlated node; above it, it
-    /// jumps there. A held arm's belief then advances by at most a sample per step and only
-    /// as far as pose and time agree.
+    /// The authors' code (SIMPLe `panda.py` at bcd86cb, `GGP()`): the time kernel is centred
+    /// `lookahead` samples after the belief μ; while σ is below its threshold μ moves by at
+    /// most one sample per policy step towards the most correlated node, above it μ jumps
+    /// there; the attractor is the node `lookahead` samples after the new μ. A held arm's
+    /// belief then advances by at most a sample per step and only as far as pose and time
+    /// agree.
     OneSample,
 }
 
@@ -111,6 +113,39 @@ pub struct GgpParams {
 
 fn default_lookahead() -> usize {
     1
+}
+
+impl GgpParams {
+    /// The GGP as the authors' code ran the paper's robot experiments (SIMPLe at bcd86cb,
+    /// "final experiments done for the last round of review", `panda.py` `GGP()`): the time
+    /// term −|i − c|/λ_i clipped at 1, σ_th = 1 − e⁻², the belief moving one sample per step
+    /// ([`BeliefUpdate::OneSample`]) and the attractor 3 samples ahead. With the clip at 1 a
+    /// node within λ_x of the hand always has k ≥ e⁻², so an arm held on its own path keeps
+    /// β = 1 and an attractor that runs ahead of it until the pose term stops the belief:
+    /// a steady pull along the path, which the paper's person feels and overcomes. This is
+    /// also how the paper's "σ(λ)" reads once the time term is clipped at 1: the uncertainty
+    /// when the closest node is at distance λ_x with the time term at its clip,
+    /// 1 − e^{−(1 + 1)}.
+    pub fn authors_code() -> GgpParams {
+        GgpParams {
+            time_cost_cap: Some(1.0),
+            sigma_threshold: Some(1.0 - (-2f64).exp()),
+            lookahead: 3,
+            belief_update: BeliefUpdate::OneSample,
+            ..GgpParams::default()
+        }
+    }
+
+    /// The GGP as the paper's text reads (§III, §V): σ_th = σ(λ) = 1 − e⁻¹ (the pose kernel
+    /// alone at distance λ_x), the goal the next sample, t_b ← the goal's time. The text
+    /// gives no clip of the time term; this keeps the project's cap of 2 (without one a held
+    /// arm's belief runs ahead, tests/execution.rs). These are [`GgpParams::default`]'s.
+    pub fn paper_text() -> GgpParams {
+        GgpParams {
+            sigma_threshold: Some(Kernel::NegExp.sigma_threshold()),
+            ..GgpParams::default()
+        }
+    }
 }
 
 impl Default for GgpParams {
@@ -458,15 +493,15 @@ impl<const D: usize> Ggp<D> {
             BeliefUpdate::OneSample => {
                 // The authors' kernel is centred `lookahead` samples after the belief μ; μ then
                 // moves one sample towards the most correlated node, or jumps there when σ is
-                // above its threshold.
+                // above its threshold; the attractor is the node `lookahead` samples after the
+                // new μ (SIMPLe `panda.py` at bcd86cb, `GGP()`: i = min(μ + 3, N − 1)), not
+                // after the most correlated node: an arm held on its path keeps an attractor
+                // that runs ahead of it only until the pose term stops the belief.
                 let here = self.nearest_index(*time_belief);
-                let centre = (here + self.params.lookahead).min(self.times.len() - 1);
+                let last = self.times.len() - 1;
+                let centre = (here + self.params.lookahead).min(last);
                 let sel = self.query(x, self.times[centre]);
-                let th = self
-                    .params
-                    .sigma_threshold
-                    .unwrap_or_else(|| self.params.kernel_pose.sigma_threshold());
-                let next = if sel.sigma > th {
+                let next = if sel.sigma > self.sigma_threshold() {
                     sel.node
                 } else {
                     match sel.node.cmp(&here) {
@@ -476,7 +511,10 @@ impl<const D: usize> Ggp<D> {
                     }
                 };
                 *time_belief = self.times[next];
-                sel
+                Selection {
+                    label: self.label(next),
+                    ..sel
+                }
             }
         }
     }

@@ -93,7 +93,18 @@ pub struct SceneParams {
     /// Simulation step, s: the 1 kHz rate of the Panda's torque interface (libfranka's
     /// `kDeltaT`, 1 ms).
     pub timestep: f64,
+    /// MuJoCo's noslip post-solver iterations (`<option noslip_iterations>`, in MuJoCo 2.2.2):
+    /// 0 leaves the soft contacts' friction as the main solver gives it, under which an object
+    /// held between the soft foam pads creeps down at about 1 mm/s whatever the squeeze (a
+    /// soft constraint lets its friction force lag a little behind sticking); the noslip
+    /// pass removes that slip in the friction directions. Written only when non-zero.
+    pub noslip_iterations: u32,
 }
+
+/// MuJoCo's noslip iterations of the scenes with a held object (crate, crate_high,
+/// handover): 5, the least that brought the creep of a crate squeezed between two soft foam
+/// pads to zero (issue 22; `tests/crate_grasp.rs` holds it lifted for 10 s).
+pub const NOSLIP_ITERATIONS: u32 = 5;
 
 /// The default arm separation, m: the middle of the 1.2–1.3 m range the crate squeeze needs.
 pub const DEFAULT_ARM_SEPARATION: f64 = 1.25;
@@ -147,6 +158,7 @@ impl SceneParams {
             foam_solref: [0.2, 1.0],
             arm_contacts: false,
             timestep: 0.001,
+            noslip_iterations: 0,
         }
     }
 
@@ -161,6 +173,7 @@ impl SceneParams {
             name: "crate".to_owned(),
             objects: vec![crate_box(c, [CRATE_PICK_X, 0.0, c.size[2] / 2.0])],
             targets: vec![crate_place_target(c)],
+            noslip_iterations: NOSLIP_ITERATIONS,
             ..SceneParams::dual_panda()
         }
     }
@@ -182,6 +195,7 @@ impl SceneParams {
                 pos: [CRATE_PICK_X, 0.0, s / 2.0],
             }],
             targets: vec![crate_place_target(c)],
+            noslip_iterations: NOSLIP_ITERATIONS,
             ..SceneParams::dual_panda()
         }
     }
@@ -216,6 +230,7 @@ impl SceneParams {
                     half_size: marker,
                 },
             ],
+            noslip_iterations: NOSLIP_ITERATIONS,
             ..SceneParams::dual_panda()
         }
     }

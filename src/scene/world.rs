@@ -232,13 +232,18 @@ pub(super) fn scene_xml(params: &SceneParams) -> String {
                 .attr("angle", "radian")
                 .attr("autolimits", "true"),
         )
-        .child(
-            Element::new("option")
+        .child({
+            let option = Element::new("option")
                 .num("timestep", params.timestep)
                 .attr("integrator", "implicit")
                 .attr("cone", "elliptic")
-                .num("impratio", 10.0),
-        )
+                .num("impratio", 10.0);
+            if params.noslip_iterations > 0 {
+                option.num("noslip_iterations", f64::from(params.noslip_iterations))
+            } else {
+                option
+            }
+        })
         .child(
             Element::new("size")
                 .num("njmax", 500.0)

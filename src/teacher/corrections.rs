@@ -124,10 +124,12 @@ impl Correction for HoldEarlyArm {
 /// Squeezes the object between the hands: once every hand is within `near_m` of the object's
 /// surface (and, with `level`, at the height of its centre ± a quarter of its height), presses
 /// each towards the object's centre (horizontally, with `force_n`), and lets go of all at once
-/// when the object
-/// has been lifted and set down again, when a plate has lost the object for a moment (the
-/// person feels the resistance go: pressing on alone would push the object away), or when the
-/// robot has stopped moving for [`STOPPED_S`] (a person does not keep pressing an arm at rest).
+/// when the object has been lifted and set down again. While the object is in the air (more
+/// than [`IN_AIR_M`] above where it stood) the person never lets go, whatever they see: that
+/// would drop it. On the ground they also let go when a plate has lost the object for a moment
+/// (the person feels the resistance go: pressing on alone would push the object away), when
+/// no plate ever touched it, or when the robot has stopped moving for [`STOPPED_S`] (a person
+/// does not keep pressing an arm at rest).
 #[derive(Debug, Clone)]
 pub struct PressInward {
     /// The press, N.
@@ -155,6 +157,10 @@ const STOPPED_S: f64 = 3.0;
 
 /// A plate that has been away from the object for this long has lost it, s.
 const LOST_S: f64 = 0.05;
+
+/// The object is in the air this far above where it stood, m: a person pressing it then
+/// does not let go.
+pub const IN_AIR_M: f64 = 0.01;
 
 /// A hand is at the object (as a person sees it) within this distance of its surface, m.
 pub const AT_OBJECT_M: f64 = 0.015;
@@ -245,7 +251,8 @@ impl Correction for PressInward {
                 let stopped = self.rest_since.is_some_and(|s| t - s > STOPPED_S);
                 let lost = self.lost_since.is_some_and(|s| t - s >= LOST_S)
                     || (!self.touched && self.pressing.is_some_and(|s| t - s > 3.0));
-                if set_down || stopped || lost {
+                let in_air = lift > IN_AIR_M;
+                if set_down || (!in_air && (stopped || lost)) {
                     for arm in 0..obs.hands.len() {
                         teacher.release_over(arm, t, self.ramp_s);
                     }
@@ -450,6 +457,28 @@ mod tests {
         o.t_s = 3.0;
         c.step(&o, &mut t);
         assert!(t.touching(0, 3.1) && !t.touching(0, 3.31));
+    }
+
+    #[test]
+    fn a_plate_that_loses_the_object_in_the_air_does_not_end_the_squeeze() {
+        let mut t = Teacher::idle();
+        let mut c = PressInward::new(40.0);
+        let mut o = scene(1.0, -0.1, 0.1);
+        c.step(&o, &mut t);
+        // Lifted 5 cm, then the right plate is 3 cm off the object: still pressing both.
+        o.object.as_mut().expect("set").pos.z = 0.15;
+        o.hands.iter_mut().for_each(|h| h.pos.z = 0.15);
+        o.hands[1].pos.y = 0.13;
+        for k in 0..50 {
+            o.t_s = 1.2 + 0.01 * k as f64;
+            c.step(&o, &mut t);
+        }
+        assert!(t.touching(0, 1.7) && t.touching(1, 1.7));
+        // Set down on the table: now the person lets go.
+        o.object.as_mut().expect("set").pos.z = 0.1;
+        o.t_s = 2.0;
+        c.step(&o, &mut t);
+        assert!(!t.touching(0, 2.31) && !t.touching(1, 2.31));
     }
 
     #[test]

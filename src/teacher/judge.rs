@@ -94,7 +94,8 @@ pub struct Verdict {
     pub tilt_rad: f64,
     /// How high it was lifted above its start, m.
     pub max_lift_m: f64,
-    /// How far it slid down relative to the hands holding it, m.
+    /// How far it slid down relative to the hands holding it (along its own vertical axis:
+    /// a turn in the grasp is its tilt, not a slip), m.
     pub max_slip_m: f64,
     /// Per arm: when its hand first arrived at the object, s.
     pub arrived_s: Vec<Option<f64>>,
@@ -139,8 +140,8 @@ pub struct TaskJudge {
     last: Option<ObjectView>,
     max_lift: f64,
     max_slip: f64,
-    /// The touching set and the object's height above the mean of those hands when the grasp
-    /// was first seen lifted.
+    /// The touching set and the mean height of those hands in the object's frame when the
+    /// grasp was first seen lifted.
     grip: Option<(Vec<bool>, f64)>,
     dropped: bool,
     arrived: Vec<Option<f64>>,
@@ -201,22 +202,26 @@ impl TaskJudge {
                 self.offset[i] = Some([o.pos.x - h.pos.x, o.pos.y - h.pos.y]);
             }
         }
-        // The hands holding it: how many, and the sum of their heights (no allocation: this
-        // runs every control step).
+        // The hands holding it: how many, and the sum of their heights in the object's own
+        // frame (how far up its faces they hold it: a person sees the object slide down
+        // between the hands, and a turn of the object in the grasp is a tilt, not a slip; no
+        // allocation: this runs every control step).
+        let down = o.rot.inverse();
         let (holding, z_sum) = obs
             .hands
             .iter()
             .zip(&obs.touching)
             .filter(|(_, &t)| t)
-            .fold((0usize, 0.0), |(n, z), (h, _)| (n + 1, z + h.pos.z));
+            .fold((0usize, 0.0), |(n, z), (h, _)| {
+                (n + 1, z + (down * (h.pos - o.pos)).z)
+            });
         if lift > LIFTED_M && holding > 0 {
-            let hz = z_sum / holding as f64;
-            let offset = o.pos.z - hz;
+            let up_faces = z_sum / holding as f64;
             match &self.grip {
-                Some((set, o0)) if *set == obs.touching => {
-                    self.max_slip = self.max_slip.max(o0 - offset);
+                Some((set, z0)) if *set == obs.touching => {
+                    self.max_slip = self.max_slip.max(up_faces - z0);
                 }
-                _ => self.grip = Some((obs.touching.clone(), offset)),
+                _ => self.grip = Some((obs.touching.clone(), up_faces)),
             }
         } else if lift <= LIFTED_M {
             self.grip = None;
@@ -405,6 +410,25 @@ mod tests {
         falling.object.as_mut().expect("set").vel.z = -1.0;
         j.observe(&falling);
         assert!(j.verdict().failed(Failure::Dropped));
+    }
+
+    #[test]
+    fn an_object_turning_in_the_grasp_is_a_tilt_not_a_slip() {
+        let mut j = TaskJudge::new(criteria(), 2);
+        let hands = |z: f64| [Vector3::new(0.0, -0.1, z), Vector3::new(0.0, 0.1, z)];
+        j.observe(&seen(0.0, Vector3::new(0.0, 0.0, 0.1), hands(0.05), true));
+        j.observe(&seen(1.0, Vector3::new(0.0, 0.0, 0.2), hands(0.15), true));
+        // Held 5 cm below its centre, it swings 30° about the line between the hands: its
+        // centre rises relative to them (2 cm on the world's z), but it has not slid.
+        let mut turned = seen(2.0, Vector3::new(0.0, 0.0, 0.0), hands(0.25), true);
+        let q = nalgebra::UnitQuaternion::from_euler_angles(0.0, 30f64.to_radians(), 0.0);
+        let o = turned.object.as_mut().expect("set");
+        o.rot = q;
+        o.pos = Vector3::new(0.0, 0.0, 0.25) + q * Vector3::new(0.0, 0.0, 0.05);
+        j.observe(&turned);
+        let v = j.verdict();
+        assert!(v.max_slip_m.abs() < 1e-12, "slip {}", v.max_slip_m);
+        assert!(v.failed(Failure::Tilted) && !v.failed(Failure::Slipped));
     }
 
     #[test]

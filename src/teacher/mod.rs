@@ -14,6 +14,7 @@ mod hand;
 pub mod judge;
 mod observation;
 mod path;
+pub mod sync;
 pub mod teleop;
 
 pub use corrections::{Correction, HoldEarlyArm, HoldUntilPlaced, KeepAbove, PressInward};
@@ -22,6 +23,7 @@ pub use hand::HandParams;
 pub use judge::{failure_names, Criteria, Failure, TaskJudge, Verdict};
 pub use observation::{HandView, ObjectView, Observation, Reflex};
 pub use path::{min_jerk, TimedPath, Waypoint};
+pub use sync::KeepInStep;
 
 use nalgebra::{UnitQuaternion, Vector3};
 
@@ -66,10 +68,14 @@ pub enum ActionKind {
         /// Duration of the ramps, s.
         ramp_s: f64,
     },
-    /// Drag it to `to` along a minimum-jerk path over the action's first `travel_s`, then hold.
+    /// Drag it through `via` to `to` along a minimum-jerk path over the action's first
+    /// `travel_s`, then hold.
     DragTo {
         /// Destination, m.
         to: Vector3<f64>,
+        /// Points the drag passes on the way, in order, m (the time spread over the segments
+        /// by their lengths).
+        via: Vec<Vector3<f64>>,
         /// Travel time at the nominal speed, s (divided by the trial's speed factor).
         travel_s: f64,
     },
@@ -256,20 +262,24 @@ impl Teacher {
                             0.3,
                         ))
                     }
-                    ActionKind::DragTo { to, travel_s } => Some(TimedPath::new(
-                        vec![
-                            Waypoint {
-                                pos: s.pos,
+                    ActionKind::DragTo { to, via, travel_s } => {
+                        let pts: Vec<Waypoint> = std::iter::once(s.pos)
+                            .chain(via.iter().copied())
+                            .chain(std::iter::once(*to))
+                            .map(|pos| Waypoint {
+                                pos,
                                 rot: Some(s.rot),
-                            },
-                            Waypoint {
-                                pos: *to,
-                                rot: Some(s.rot),
-                            },
-                        ],
-                        1e6,
-                        *travel_s / self.speed_factor,
-                    )),
+                            })
+                            .collect();
+                        let length: f64 =
+                            pts.windows(2).map(|w| (w[1].pos - w[0].pos).norm()).sum();
+                        let travel = *travel_s / self.speed_factor;
+                        Some(if via.is_empty() || length <= 1e-9 {
+                            TimedPath::new(pts, 1e6, travel)
+                        } else {
+                            TimedPath::new(pts, length / travel, 0.0)
+                        })
+                    }
                     _ => None,
                 };
                 self.grasp[i] = Some((s.pos, s.rot, path));
@@ -359,6 +369,7 @@ mod tests {
             end_s: 10.0,
             kind: ActionKind::DragTo {
                 to: Vector3::new(1.0, 0.0, 0.0),
+                via: Vec::new(),
                 travel_s: 0.1,
             },
         }];

@@ -1,12 +1,16 @@
 //! Asynchronous crate picking (paper §V-A, Fig. 7): the teacher demonstrates the pick and
 //! place with the right arm alone (slower), then with the left arm alone; executed together
 //! the arms do not reach the crate at the same time and cannot hold it (the negative control).
-//! Correction rounds follow only when an execution fails as a person judges it: when the plates
-//! arrive out of step, the teacher grips the early arm before the crate and holds it until the
-//! other arm is as close ([`HoldEarlyArm`], §V-A: the held arm "virtually stops"); when the
-//! crate was not lifted, slipped or dropped, they press the plates onto the crate while it is
-//! carried ([`PressInward`]). Each correction's recording of both arms replaces the policy (as
-//! the authors' system); rounds repeat until an execution succeeds, up to the protocol's cap.
+//! Correction rounds follow only when an execution fails as a person judges it, one concern at
+//! a time in the order the paper's person fixed them (`task.one_concern_per_round`): first the
+//! timing, when the plates were out of step: the teacher keeps the plates in step through the
+//! whole motion, holding the plate that arrives first and then whichever plate runs ahead
+//! through the lift, the carry and the set-down ([`KeepInStep`]; §V-A: the held arm
+//! "virtually stops"); then, "given the perfect obtained synchronization", the grip, when the
+//! crate was not lifted, slipped, dropped or tilted: they press the plates onto the crate while
+//! it is carried ([`PressInward`], never let go while it is in the air). Each correction's
+//! recording of both arms replaces the policy (as the authors' system); rounds repeat until an
+//! execution succeeds, up to the protocol's cap.
 
 use nalgebra::Vector3;
 
@@ -26,7 +30,9 @@ use crate::mujoco::Model;
 use crate::policy::ArmDemo;
 use crate::rng::Rng;
 use crate::robot::Side;
-use crate::teacher::{Correction, Failure, HoldEarlyArm, PressInward, Teacher, Waypoint};
+use crate::teacher::{
+    Correction, Failure, HoldEarlyArm, KeepInStep, PressInward, Teacher, Verdict, Waypoint,
+};
 
 /// The study's own parameters (the `task` section of its configuration).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -38,14 +44,39 @@ pub struct AsyncTask {
     /// In step: the plates arrive at the crate within this time of each other, s (0.5: what
     /// a person sees as out of step; our choice).
     pub sync_tolerance_s: f64,
-    /// The teacher grips the early plate this close to the crate, m (our choice).
+    /// The teacher grips the plate that arrives first this far from the crate's face, m (8 cm,
+    /// about a hand's width, our choice: a person stops the early arm on its way rather than
+    /// at the last instant. Measured: gripped at 3 or 5 cm, the released plate cut the rest
+    /// of its approach and stayed about 1 cm off the face, since a held arm's attractor runs
+    /// up to λ_x ahead along its path, issue 22).
     pub hold_near_m: f64,
+    /// The teacher starts pressing once both plates are this close to the crate's faces, m
+    /// (our choice; a configuration without this key gets 0.03, `hold_near_m`'s value when
+    /// both were one key).
+    #[serde(default = "default_press_near")]
+    pub press_near_m: f64,
     /// The teacher presses each plate onto the crate with this force, N (below the hand's
     /// limit; our choice).
     pub press_force_n: f64,
     /// Where the plates stop in the single-arm demonstrations: this far outside the faces, m
     /// (a person touches the crate lightly with one plate; one plate cannot squeeze it).
     pub touch_gap_m: f64,
+    /// One concern per round, timing before grip (true: as the paper's person, who
+    /// synchronised first and pressed in the next round, §V-A); false: every behaviour the
+    /// last failures call for in the same round (the ablation's "protocol order" off). A
+    /// configuration without this key (from before it) gets false, as it ran.
+    #[serde(default)]
+    pub one_concern_per_round: bool,
+    /// The synchronisation keeps the plates in step through the whole motion (true:
+    /// [`KeepInStep`]); false: only on the way to the crate and while both plates touch it
+    /// ([`HoldEarlyArm`], the ablation's "whole-motion sync" off). A configuration without
+    /// this key gets false, as it ran.
+    #[serde(default)]
+    pub sync_whole_motion: bool,
+}
+
+fn default_press_near() -> f64 {
+    0.03
 }
 
 impl Default for AsyncTask {
@@ -53,9 +84,12 @@ impl Default for AsyncTask {
         AsyncTask {
             right_speed_scale: 0.7,
             sync_tolerance_s: 0.5,
-            hold_near_m: 0.03,
+            hold_near_m: 0.08,
+            press_near_m: default_press_near(),
             press_force_n: 40.0,
             touch_gap_m: 0.003,
+            one_concern_per_round: true,
+            sync_whole_motion: true,
         }
     }
 }
@@ -117,9 +151,38 @@ pub fn crate_center(model: &Model) -> Result<Vector3<f64>, TaskError> {
     Ok(Vector3::from(model.body_pos(body)))
 }
 
-/// Whether a verdict shows a grasp problem a press would fix.
+/// Whether a verdict shows a grasp problem a press would fix: the crate not lifted, dropped,
+/// slid down between the plates or turned in them.
 pub fn grasp_failed(v: &crate::teacher::Verdict) -> bool {
-    v.failed(Failure::NotLifted) || v.failed(Failure::Dropped) || v.failed(Failure::Slipped)
+    v.failed(Failure::NotLifted)
+        || v.failed(Failure::Dropped)
+        || v.failed(Failure::Slipped)
+        || v.failed(Failure::Tilted)
+}
+
+/// What the teacher does about the last execution's failures (nothing: they have no
+/// correction for them): keep the plates in step if they were out of step, press the plates
+/// on if the grip failed; with `one_concern_per_round`, the timing alone first.
+pub fn async_corrections(p: &AsyncTask, last: &Verdict) -> Vec<Box<dyn Correction>> {
+    let mut behaviours: Vec<Box<dyn Correction>> = Vec::new();
+    let timing = last.failed(Failure::OutOfStep);
+    if timing {
+        if p.sync_whole_motion {
+            behaviours.push(Box::new(KeepInStep::new(p.hold_near_m)));
+        } else {
+            let mut hold = HoldEarlyArm::default();
+            hold.near_m = p.hold_near_m;
+            behaviours.push(Box::new(hold));
+        }
+    }
+    if grasp_failed(last) && !(timing && p.one_concern_per_round) {
+        // Once both plates are beside the crate, the person presses them onto it.
+        behaviours.push(Box::new(PressInward::beside(
+            p.press_force_n,
+            p.press_near_m,
+        )));
+    }
+    behaviours
 }
 
 /// One trial: teaching, the uncorrected execution, correction rounds while executions fail,
@@ -131,6 +194,7 @@ pub fn run_trial(
 ) -> Result<TrialOutcome, TaskError> {
     let (p, size) = (&config.task, &config.protocol);
     let session = config.session(CRATE_BODY.0);
+    let taught = config.correction_session(CRATE_BODY.0);
     let hand = config.teacher;
     let mut rng = Rng::for_unit(size.seed, "crate_async", trial as u64);
     let nominal = crate_center(model)?;
@@ -154,7 +218,7 @@ pub fn run_trial(
         let mut which: [Option<&[Stroke]>; 2] = [None, None];
         which[side.index()] = Some(&strokes);
         let home = [Side::Left, Side::Right].map(|s| Some(crate_home(s, nominal)));
-        let (rec, res) = teach(model, &session, t, home, which, |s| {
+        let (rec, res) = teach(model, &taught, t, home, which, |s| {
             Ok(place_free_body(s, CRATE_BODY.1, c)?)
         })?;
         out.series(&format!("demo_{}", side.name()), &res.log);
@@ -179,24 +243,16 @@ pub fn run_trial(
             scene: &scene,
             uncorrected: "uncorrected, the arms taught separately",
         },
-        |pol, t, behaviours| run_crate(model, &session, pol, (t, behaviours), c, criteria),
-        || Teacher::new(hand, Vec::new(), &mut rng),
-        |last| {
-            let mut behaviours: Vec<Box<dyn Correction>> = Vec::new();
-            if last.failed(Failure::OutOfStep) {
-                let mut hold = HoldEarlyArm::default();
-                hold.near_m = p.hold_near_m;
-                behaviours.push(Box::new(hold));
-            }
-            if grasp_failed(last) {
-                // Once both plates are beside the crate, the person presses them onto it.
-                behaviours.push(Box::new(PressInward::beside(
-                    p.press_force_n,
-                    p.hold_near_m,
-                )));
-            }
-            behaviours
+        |pol, t, behaviours| {
+            let params = if behaviours.is_empty() {
+                &session
+            } else {
+                &taught
+            };
+            run_crate(model, params, pol, (t, behaviours), c, criteria)
         },
+        || Teacher::new(hand, Vec::new(), &mut rng),
+        |last| async_corrections(p, last),
     )?;
     let reference = rounds
         .reference
@@ -222,7 +278,7 @@ pub fn run_trial(
 }
 
 /// The study's one-line description (its binary's `--help`).
-pub const ABOUT: &str = "Asynchronous crate picking (paper §V-A, Fig. 7): right arm alone (slower), left arm alone, the uncorrected execution (the negative control), correction rounds (hold the early arm, press the plates) while executions fail, then executions.";
+pub const ABOUT: &str = "Asynchronous crate picking (paper §V-A, Fig. 7): right arm alone (slower), left arm alone, the uncorrected execution (the negative control), correction rounds while executions fail (one concern at a time: keep the plates in step, then press them on), then coupled executions.";
 
 /// How the study is presented.
 const PRESENTATION: Presentation = Presentation {
@@ -233,6 +289,8 @@ const PRESENTATION: Presentation = Presentation {
     paper_ref: "§V-A, Fig. 7",
     paper_error_m: PAPER_ERROR_M,
     paper_note: "always placed correctly after the corrections; one synchronisation and one pressing round per trial, one trial needed one extra round and two trials two (§V-A)",
+    // §V-A: 1 sync + 1 press in every trial; one trial one extra round, two trials two.
+    paper_rounds: &[(2, 2), (3, 1), (4, 2)],
 };
 
 /// The study: one unit per trial.

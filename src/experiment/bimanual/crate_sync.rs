@@ -39,11 +39,19 @@ pub struct SyncTask {
     /// The teacher presses each plate onto the crate with this force, N (when the grasp
     /// failed).
     pub press_force_n: f64,
+    /// ... once both plates are this close to the crate's faces, level with its centre, m
+    /// (a configuration without this key, from before it, gets 0.15, as it ran).
+    #[serde(default = "default_press_near")]
+    pub press_near_m: f64,
     /// Duration of each ramp in and out of the teacher's lift, s.
     pub keep_ramp_s: f64,
     /// The plates must arrive within this time of each other, s (0.5: what a person sees as
     /// out of step; our choice).
     pub sync_tolerance_s: f64,
+}
+
+fn default_press_near() -> f64 {
+    0.15
 }
 
 impl Default for SyncTask {
@@ -53,6 +61,7 @@ impl Default for SyncTask {
             demo_lift_m: 0.30,
             low_arrival_m: 0.03,
             press_force_n: 40.0,
+            press_near_m: default_press_near(),
             keep_ramp_s: 0.5,
             sync_tolerance_s: 0.5,
         }
@@ -62,10 +71,22 @@ impl Default for SyncTask {
 /// The study's complete configuration.
 pub type SyncConfig = TrialConfig<SyncTask, CrateScene>;
 
-/// The study's defaults: coupled (paper §V-B: the arms are coupled, eq. 16–17).
+/// The study's defaults: [`TrialConfig::of_plan`]'s (coupled executions, eq. 16–17) except two,
+/// which keep what this study ran with before issue 22, because with those of the other two
+/// studies its reshaping round fails (measured on trial 0, seed 0, issue 22):
+/// - the GGP as the paper's text (`policy.uncertainty = "paper_text"`): with the authors' code
+///   an arm held off its path on the way keeps β = 1 and "virtually stops" (the property that
+///   lets crate_async's person synchronise the arms), so the person who keeps the plates up at
+///   the higher crate's height holds the robot still: the plates stay 10 cm off the crate and
+///   the press never reaches it (0 of 2 executions, 5 rounds, all capped);
+/// - the coupling also in the correction rounds (`controller.coupling_while_taught`): without
+///   it the reshaped round did not lift the crate off its support even with the paper's text.
 pub fn default_config(plan: &Plan) -> SyncConfig {
     let mut c = SyncConfig::of_plan(plan);
-    c.controller.coupling = true;
+    c.policy = crate::experiment::config::PolicyConfig::with_uncertainty(
+        crate::experiment::config::Uncertainty::PaperText,
+    );
+    c.controller.coupling_while_taught = true;
     c
 }
 
@@ -99,6 +120,7 @@ pub fn run_trial(
     let (p, size) = (&config.task, &config.protocol);
     let mut rng = Rng::for_unit(size.seed, "crate_sync", trial as u64);
     let session = config.session(CRATE_BODY.0);
+    let taught = config.correction_session(CRATE_BODY.0);
     let hand = config.teacher;
     let crate_size = config.scene.crate_box.size;
     let low = crate_async::crate_center(scenes.low)?;
@@ -124,7 +146,7 @@ pub fn run_trial(
     let home = Side::BOTH.map(|s| Some(crate_async::crate_home(s, low)));
     let (rec, res) = teach(
         scenes.low,
-        &session,
+        &taught,
         t,
         home,
         [Some(&strokes[0]), Some(&strokes[1])],
@@ -151,7 +173,14 @@ pub fn run_trial(
             scene: &scene,
             uncorrected: "uncorrected, the crate on its support",
         },
-        |pol, t, behaviours| run_crate(scenes.high, &session, pol, (t, behaviours), ch, criteria),
+        |pol, t, behaviours| {
+            let params = if behaviours.is_empty() {
+                &session
+            } else {
+                &taught
+            };
+            run_crate(scenes.high, params, pol, (t, behaviours), ch, criteria)
+        },
         || Teacher::new(hand, Vec::new(), &mut rng),
         |last| {
             let mut behaviours: Vec<Box<dyn Correction>> = Vec::new();
@@ -165,8 +194,11 @@ pub fn run_trial(
                 behaviours.push(Box::new(keep));
             }
             if low || grasp_failed(last) {
-                // Beside the crate: within 15 cm of its faces, level with its centre.
-                behaviours.push(Box::new(PressInward::beside(p.press_force_n, 0.15)));
+                // Beside the crate, level with its centre.
+                behaviours.push(Box::new(PressInward::beside(
+                    p.press_force_n,
+                    p.press_near_m,
+                )));
             }
             behaviours
         },
@@ -209,6 +241,7 @@ const PRESENTATION: Presentation = Presentation {
     paper_error_m: PAPER_ERROR_M,
     paper_note:
         "successful; two correction rounds in the first two trials, one in the last three (§V-B)",
+    paper_rounds: &[(1, 3), (2, 2)],
 };
 
 /// The study: one unit per trial.

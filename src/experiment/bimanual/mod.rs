@@ -97,7 +97,16 @@ pub struct TrialConfig<T, S> {
 
 impl<T: Default, S: Default> TrialConfig<T, S> {
     /// The paper's sizes (5 × 5) or quick ones (1 × 2), with the plan's seed and log rate,
-    /// and the sections' defaults.
+    /// and the sections' defaults, with what the paper's dual-arm experiments ran:
+    /// - the GGP as the authors' code (`policy.uncertainty = "authors_code"`): the paper's
+    ///   robot experiments were run with it (SIMPLe at bcd86cb, "final experiments done for
+    ///   the last round of review"), and the text leaves the time term's clip, the look-ahead
+    ///   and the belief's step open;
+    /// - the arms coupled in their executions (§IV-E, K_c = 800 N/m at paper time;
+    ///   `controller.coupling`), while the demonstrations and corrections are recorded
+    ///   uncoupled, as the authors' system records them ([`TrialConfig::correction_session`]);
+    /// - the grippers closing at the Franka Hand's bounded speed
+    ///   (`execution.gripper_speed_limited`).
     pub fn of_plan(plan: &Plan) -> TrialConfig<T, S> {
         TrialConfig {
             protocol: Protocol {
@@ -107,9 +116,15 @@ impl<T: Default, S: Default> TrialConfig<T, S> {
                 log_rate_hz: plan.log_rate_hz,
                 ..Protocol::default()
             },
-            policy: PolicyConfig::default(),
-            controller: ControllerConfig::default(),
-            execution: ExecutionConfig::default(),
+            policy: PolicyConfig::with_uncertainty(config::Uncertainty::AuthorsCode),
+            controller: ControllerConfig {
+                coupling: true,
+                ..ControllerConfig::default()
+            },
+            execution: ExecutionConfig {
+                gripper_speed_limited: true,
+                ..ExecutionConfig::default()
+            },
             teacher: HandParams::default(),
             scene: S::default(),
             task: T::default(),
@@ -304,7 +319,9 @@ impl VideoConfig {
 }
 
 impl<T, S> TrialConfig<T, S> {
-    /// The session parameters, following body `object`.
+    /// The session parameters of an execution a person judges (the negative control, the
+    /// check after each correction round and the final executions), following body `object`:
+    /// the controller's coupling and the execution's clock as configured.
     pub fn session(&self, object: &str) -> SessionParams {
         config::session_params(
             &self.policy,
@@ -313,6 +330,20 @@ impl<T, S> TrialConfig<T, S> {
             self.protocol.log_rate_hz,
             Some(object),
         )
+    }
+
+    /// The session parameters of a demonstration or a correction round, following `object`:
+    /// each arm its own GGP, uncoupled unless `controller.coupling_while_taught`, as the
+    /// authors' system records them (the coupling is set only in `execute_dual`, SIMPLe
+    /// `dual_panda.py` at bcd86cb; their corrections, `Kinesthetic_Demonstration_BiManual(
+    /// active=True)` and `correction_execute_dual`, run each arm's GGP).
+    pub fn correction_session(&self, object: &str) -> SessionParams {
+        let s = self.session(object);
+        SessionParams {
+            coupling: s.coupling.filter(|_| self.controller.coupling_while_taught),
+            clock: crate::execution::Clock::PerArm,
+            ..s
+        }
     }
 }
 
@@ -334,17 +365,29 @@ pub struct CrateScene {
     pub support_height_m: f64,
     /// The crate is put down within ± this of its nominal position on x and y, m (1 cm).
     pub start_jitter_m: f64,
+    /// MuJoCo's noslip iterations (the contact fix: 0 lets a held crate creep down the soft
+    /// foam at about 1 mm/s whatever the squeeze, so that 10 s of carrying alone breaks the
+    /// 1 cm slip limit; [`NOSLIP_ITERATIONS`] holds it, tests/crate_grasp.rs). A
+    /// configuration without this key (a manifest from before it) gets 0, as it ran.
+    #[serde(default)]
+    pub noslip_iterations: u32,
 }
+
+/// The noslip iterations of the dual-arm studies' scenes: 5, the least that brought a held
+/// crate's creep to zero in a rig of two pads squeezing it (issue 22), and the value of the
+/// committed scenes (`scene::NOSLIP_ITERATIONS`).
+pub const NOSLIP_ITERATIONS: u32 = crate::scene::NOSLIP_ITERATIONS;
 
 impl Default for CrateScene {
     fn default() -> CrateScene {
-        let d = SceneParams::dual_panda();
+        let d = SceneParams::crate_scene();
         CrateScene {
             crate_box: CrateSpec::default(),
             pad_friction: d.pad_friction,
             foam_time_constant_s: d.foam_solref[0],
             support_height_m: crate::scene::CRATE_SUPPORT_HEIGHT,
             start_jitter_m: 0.01,
+            noslip_iterations: d.noslip_iterations,
         }
     }
 }
@@ -366,6 +409,7 @@ impl CrateScene {
     fn soften(&self, mut p: SceneParams) -> SceneParams {
         p.pad_friction = self.pad_friction;
         p.foam_solref[0] = self.foam_time_constant_s;
+        p.noslip_iterations = self.noslip_iterations;
         p
     }
 }
@@ -380,11 +424,20 @@ pub struct BoxScene {
     pub box_friction: f64,
     /// The box starts within ± this of its spot on x and y, m (1 cm).
     pub start_jitter_m: f64,
-    /// The experimenter puts the box down for each execution within ± this of its spot, m
-    /// (2 cm: a person's hand).
+    /// The experimenter puts the box back for each execution within ± this of where it stood
+    /// when the right arm was taught, on x and y, m (5 mm: inside an outline they traced on the
+    /// table around the box when it was taught, 5 mm wider than the box on each side as the
+    /// scene's place markers are; our choice of how a person uses such a mark. It was ± 2 cm
+    /// around the nominal spot, which with a 3 cm box in a 2 cm-long finger pad put half the
+    /// grasps off the pads, issue 22).
     pub replace_jitter_m: f64,
-    /// ... turned within ± this about z, degrees (10°).
+    /// ... turned within ± this about z, degrees (3°: its edges lined up with the outline's
+    /// by eye; our choice).
     pub replace_yaw_deg: f64,
+    /// MuJoCo's noslip iterations (the contact fix, as the crate scenes'; a configuration
+    /// without this key, from before it, gets 0, as it ran).
+    #[serde(default)]
+    pub noslip_iterations: u32,
 }
 
 impl Default for BoxScene {
@@ -393,8 +446,9 @@ impl Default for BoxScene {
             box_mass_kg: 0.1,
             box_friction: 1.0,
             start_jitter_m: 0.01,
-            replace_jitter_m: 0.02,
-            replace_yaw_deg: 10.0,
+            replace_jitter_m: 0.005,
+            replace_yaw_deg: 3.0,
+            noslip_iterations: SceneParams::handover().noslip_iterations,
         }
     }
 }
@@ -407,6 +461,7 @@ impl BoxScene {
             b.mass = self.box_mass_kg;
             b.friction = self.box_friction;
         }
+        p.noslip_iterations = self.noslip_iterations;
         p
     }
 }
@@ -432,6 +487,8 @@ pub struct Presentation {
     pub paper_error_m: (f64, f64),
     /// What else the paper reports (successes, correction rounds).
     pub paper_note: &'static str,
+    /// The paper's correction rounds per trial: (rounds, trials), of its 5 trials.
+    pub paper_rounds: &'static [(usize, usize)],
 }
 
 /// Writes a dual-arm study's files from its trials and returns its README row and figures,
@@ -458,6 +515,7 @@ pub fn finish_trials<T: serde::Serialize, S: serde::Serialize>(
         paper: p.paper_error_m,
         figure_title: p.figure_title,
         figure_solid: p.figure_solid,
+        paper_rounds: p.paper_rounds,
     };
     report.write(dir, parameters).map_err(|e| match e {
         report::ReportError::Io(e) => StudyError::Io(e),
@@ -513,8 +571,9 @@ pub fn finish_trials<T: serde::Serialize, S: serde::Serialize>(
             ours: format!(
                 "{} of {} executions succeed against the task's target ({} by the paper's \
                  definition); final error {:.4} ± {:.4} m from the target, {:.4} ± {:.4} m from \
-                 the final correction round; correction rounds per trial {:.1} (min {}, max {}), \
-                 {} of {} trials capped; negative control succeeded in {} of {} trials{extra}",
+                 the final correction round; correction rounds per trial {:.1} (min {}, max {}; \
+                 trials per number of rounds {}, the paper's {}), {} of {} trials capped; negative control succeeded in {} of {} trials \
+                 (what failed in it: {}){extra}",
                 h.successes,
                 h.executions,
                 h.successes_ref,
@@ -525,10 +584,17 @@ pub fn finish_trials<T: serde::Serialize, S: serde::Serialize>(
                 h.rounds_mean,
                 h.rounds_min,
                 h.rounds_max,
+                rounds_distribution(report.outcomes.iter().map(|o| o.trial.correction_rounds)),
+                rounds_distribution(
+                    p.paper_rounds
+                        .iter()
+                        .flat_map(|&(r, n)| std::iter::repeat_n(r, n))
+                ),
                 h.capped,
                 h.trials,
                 h.control_successes,
                 h.trials,
+                control_failures(&report.outcomes),
             ),
             paper: format!(
                 "{} ± {} m from the final correction round; {}",
@@ -537,6 +603,42 @@ pub fn finish_trials<T: serde::Serialize, S: serde::Serialize>(
         }],
         figures,
     })
+}
+
+/// Correction rounds per trial as "2: 3, 3: 2" (rounds: trials), fewest rounds first.
+fn rounds_distribution(rounds: impl Iterator<Item = usize>) -> String {
+    let mut counts = std::collections::BTreeMap::new();
+    for r in rounds {
+        *counts.entry(r).or_insert(0usize) += 1;
+    }
+    counts
+        .iter()
+        .map(|(r, n)| format!("{r}: {n}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// What failed in the trials' negative controls, each distinct set with its count
+/// ("out_of_step+not_lifted × 5"), most frequent first.
+fn control_failures(outcomes: &[TrialOutcome]) -> String {
+    let mut counts: Vec<(String, usize)> = Vec::new();
+    for o in outcomes {
+        let f = if o.trial.control_failures.is_empty() {
+            "nothing".to_owned()
+        } else {
+            o.trial.control_failures.clone()
+        };
+        match counts.iter_mut().find(|(k, _)| *k == f) {
+            Some((_, n)) => *n += 1,
+            None => counts.push((f, 1)),
+        }
+    }
+    counts.sort_by(|a, b| b.1.cmp(&a.1).then_with(|| a.0.cmp(&b.0)));
+    counts
+        .iter()
+        .map(|(f, n)| format!("{f} × {n}"))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// The compiled scene of each kept run, with its MJCF: the study's scene of the name the run

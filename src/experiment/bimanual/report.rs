@@ -357,17 +357,20 @@ crate::csv_record!(TrialRow<'_> as o {
     "successes_ref" => o.0.executions.iter().filter(|e| e.success_ref).count(),
 });
 
-/// One row of rounds.csv: how many trials needed this many correction rounds.
+/// One row of rounds.csv: how many trials needed this many correction rounds, ours and the
+/// paper's.
 struct RoundsRow {
     rounds: usize,
     trials: usize,
     capped: usize,
+    paper: usize,
 }
 
 crate::csv_record!(RoundsRow as r {
     "correction_rounds" => r.rounds,
     "trials" => r.trials,
     "of_which_capped" => r.capped,
+    "paper_trials" => r.paper,
 });
 
 /// The headline of a study over its trials.
@@ -440,6 +443,8 @@ pub struct ExperimentReport<'a> {
     pub figure_title: &'a str,
     /// The series of trial 0 drawn solid in the figure (the demonstrations are dashed).
     pub figure_solid: &'a str,
+    /// The paper's correction rounds per trial: (rounds, trials), of its 5 trials.
+    pub paper_rounds: &'a [(usize, usize)],
 }
 
 impl ExperimentReport<'_> {
@@ -572,10 +577,18 @@ impl ExperimentReport<'_> {
             paper: self.paper,
         }];
         csv::write(&dir.join("summary.csv"), &summary)?;
+        let paper = |k: usize| {
+            self.paper_rounds
+                .iter()
+                .filter(|(r, _)| *r == k)
+                .map(|(_, n)| n)
+                .sum::<usize>()
+        };
         let most = self
             .outcomes
             .iter()
             .map(|o| o.trial.correction_rounds)
+            .chain(self.paper_rounds.iter().map(|(r, _)| *r))
             .max()
             .unwrap_or(0);
         let rounds: Vec<RoundsRow> = (0..=most)
@@ -589,6 +602,7 @@ impl ExperimentReport<'_> {
                     rounds: k,
                     trials: with().count(),
                     capped: with().filter(|o| o.trial.capped).count(),
+                    paper: paper(k),
                 }
             })
             .collect();

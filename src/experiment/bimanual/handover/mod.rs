@@ -6,7 +6,8 @@
 //! right hand clear of it ([`HoldUntilPlaced`]); the recording of both arms (the left one now
 //! waits) replaces the policy. Then the task is executed several times in one session,
 //! autonomously: whenever the robot has come to rest, the experimenter puts the box back by hand
-//! (± 2 cm, ± 10° about z) and the teacher drags both arms back to where they started (the
+//! where it stood when the right arm was taught (± 5 mm, ± 3° about z: `scene.replace_*`) and
+//! the teacher drags both arms back to where they started (the
 //! stiffness drops while they are dragged away from the demonstration; the time belief
 //! re-localises).
 
@@ -41,6 +42,14 @@ pub struct HandoverTask {
     pub carry_z_m: f64,
     /// The teacher drags an arm back to the start over this time, s.
     pub drag_s: f64,
+    /// ... lifting it this high above where it rests and above the start on the way, m (0.15,
+    /// our choice: out of the way of the box being put back. With the authors' GGP a drag
+    /// straight back, along the end of the taught path, never takes the arm further than λ_x
+    /// from it: σ stays under its threshold, the belief walks back one sample per step, and
+    /// the arm did nothing in the next executions, measured; 0: straight back). A
+    /// configuration without this key (from before it) gets 0, as it ran.
+    #[serde(default)]
+    pub drag_clear_m: f64,
     /// How long the teacher keeps holding an arm at the start after dragging it there, s.
     pub drag_hold_s: f64,
     /// An execution has ended when the hands and the box have been at rest this long, s.
@@ -53,7 +62,8 @@ impl Default for HandoverTask {
     fn default() -> HandoverTask {
         HandoverTask {
             carry_z_m: 0.15,
-            drag_s: 2.0,
+            drag_s: 3.0,
+            drag_clear_m: 0.15,
             drag_hold_s: 1.0,
             rest_s: 3.0,
             execution_timeout_s: 90.0,
@@ -75,8 +85,10 @@ pub fn default_config(plan: &Plan) -> HandoverConfig {
 /// The parameters a trial runs with, resolved from its configuration.
 #[derive(Debug, Clone)]
 pub struct HandoverParams {
-    /// Uncoupled execution, the box as the tracked object.
+    /// The executions (coupled as configured), the box as the tracked object.
     pub session: SessionParams,
+    /// The demonstrations and the correction rounds (uncoupled, each arm its own GGP).
+    pub taught: SessionParams,
     /// How the simulated teacher holds the grippers.
     pub hand: HandParams,
     /// Half-width of the uniform jitter of the box's start x and y per trial, m.
@@ -89,6 +101,8 @@ pub struct HandoverParams {
     pub carry_z: f64,
     /// The teacher drags an arm back to the start over this time, s.
     pub drag_s: f64,
+    /// ... lifting it this high on the way, m.
+    pub drag_clear_m: f64,
     /// How long the teacher keeps holding an arm at the start after dragging it, s.
     pub drag_hold_s: f64,
     /// An execution has ended when the hands and the box have been at rest this long, s.
@@ -102,12 +116,14 @@ impl HandoverParams {
     pub fn of(c: &HandoverConfig) -> HandoverParams {
         HandoverParams {
             session: c.session(BOX_BODY.0),
+            taught: c.correction_session(BOX_BODY.0),
             hand: c.teacher,
             object_jitter_m: c.scene.start_jitter_m,
             replace_jitter_m: c.scene.replace_jitter_m,
             replace_yaw_rad: c.scene.replace_yaw_deg.to_radians(),
             carry_z: c.task.carry_z_m,
             drag_s: c.task.drag_s,
+            drag_clear_m: c.task.drag_clear_m,
             drag_hold_s: c.task.drag_hold_s,
             rest_s: c.task.rest_s,
             execution_timeout_s: c.task.execution_timeout_s,
@@ -203,11 +219,23 @@ pub fn ready(side: Side) -> Vector3<f64> {
     Vector3::new(0.35, y, 0.3)
 }
 
-/// Where they rest at the end: far enough from the start (0.17 m, more than the GGP's
-/// position scale times its time-cost cap) that dragging an arm back to its start re-localises
-/// its time belief there.
+/// Where each arm rests at the end of its demonstration: back from where it worked and
+/// clear of its own start, so that the last stretch of its path (from where it put the box
+/// down up to here) passes more than 2 λ_x = 0.1 m from its start and from the space above it
+/// (`tests/bimanual.rs` measures it on the taught paths). Dragged down onto its start from
+/// above, an arm is then closest to the start of its path while still further than λ_x from
+/// every node: σ is above its threshold there and the time belief jumps to the start (with
+/// the authors' GGP it otherwise walks back one sample per step, and nearer than 2 λ_x to the
+/// nodes it was at, the time term keeps it there). The right arm put the box on the centre
+/// line and retreats back towards it; the left arm put it down in front of itself and
+/// retreats back and outwards. (It was ready + (−0.1, ±0.1, 0.1), from which the last stretch
+/// passes 5 cm from the start.)
 pub fn rest(side: Side) -> Vector3<f64> {
-    ready(side) + Vector3::new(-0.1, side.y_sign() * 0.1, 0.1)
+    let sy = side.y_sign();
+    match side {
+        Side::Right => Vector3::new(0.15, sy * 0.15, 0.35),
+        Side::Left => Vector3::new(0.2, sy * 0.5, 0.35),
+    }
 }
 
 /// One trial: the two demonstrations, the correction round and the executions.
@@ -230,7 +258,7 @@ pub fn run_trial(
     let t = teacher(&mut rng, p.hand, 1.0);
     let (rec_r, res) = teach(
         model,
-        &session,
+        &p.taught,
         t,
         home,
         [None, Some(&right_strokes)],
@@ -242,9 +270,14 @@ pub fn run_trial(
     // The left arm: the box put on the centre line for it.
     let left_strokes = pick_place_strokes(spots.handover, spots.place, rest(Side::Left), p.carry_z);
     let t = teacher(&mut rng, p.hand, 1.0);
-    let (rec_l, res) = teach(model, &session, t, home, [Some(&left_strokes), None], |s| {
-        Ok(place_free_body(s, BOX_BODY.1, spots.handover)?)
-    })?;
+    let (rec_l, res) = teach(
+        model,
+        &p.taught,
+        t,
+        home,
+        [Some(&left_strokes), None],
+        |s| Ok(place_free_body(s, BOX_BODY.1, spots.handover)?),
+    )?;
     out.series("demo_left", &res.log);
     out.safety("demo_left", &res);
     out.recording("demo_left", &rec_l);
@@ -264,7 +297,8 @@ pub fn run_trial(
         arrive_m: 0.01,
     };
     let run = |pol: &[ArmDemo; 2], t: Teacher, c: Vec<Box<dyn Correction>>| {
-        attempt(model, &session, pol, t, c, (start, 0.0), criteria)
+        let params = if c.is_empty() { &session } else { &p.taught };
+        attempt(model, params, pol, t, c, (start, 0.0), criteria)
     };
     let scene = config.scene.scene().name;
     let rounds = correct_until_success(
@@ -300,9 +334,10 @@ pub fn run_trial(
         session.clone(),
     )?;
     let mut put_back = Rng::for_unit(size.seed, "handover/put_back", trial as u64);
+    // Put back by hand around where the box stood when the right arm was taught.
     let first = repeat::put_down(&mut put_back, p);
-    session_exec.place_object(spots.start + first.0, first.1)?;
-    let mut state = Repeat::new(criteria, size.executions, p, spots.start, first);
+    session_exec.place_object(start + first.0, first.1)?;
+    let mut state = Repeat::new(criteria, size.executions, p, start, first);
     let result = session_exec
         .run_with(|obs, teacher, world| state.step(obs, teacher, world, &mut put_back))?;
     out.series("executions", &result.log);
@@ -331,7 +366,8 @@ pub fn run_trial(
     for (j, v) in state.verdicts.iter().enumerate() {
         out.executions.push(ExecutionRecord::new(
             (trial, j),
-            state.offsets[j],
+            // From the nominal spot: the trial's teaching offset plus the put-back's.
+            (offset + state.offsets[j].0, state.offsets[j].1),
             v,
             reference.into(),
             (criteria.radius_m, criteria.tilt_max_rad),
@@ -358,6 +394,7 @@ const PRESENTATION: Presentation = Presentation {
     paper_ref: "§V-C, Fig. 9",
     paper_error_m: PAPER_ERROR_M,
     paper_note: "one correction: the left arm held until the box is on the centre line (§V-C)",
+    paper_rounds: &[(1, 5)],
 };
 
 /// The study: one unit per trial.

@@ -102,14 +102,27 @@ impl<'p> Repeat<'p> {
         let (off, yaw) = put_down(rng, self.p);
         self.offsets.push((off, yaw));
         world.place_object(self.spot + off, yaw);
+        // With a shared clock the person runs the execution again (a no-op for each arm's own
+        // GGP, which re-localises as the arms are dragged back).
+        world.restart_execution();
         let end = t + self.p.drag_s + self.p.drag_hold_s;
+        // Up off where it rests, across above the start, and down onto it: out of the way of
+        // the box being put back, and away from the path the arm was taught (§V-C: the person
+        // drags "with a larger force", "into a region of space with a lower correlation").
+        let up = Vector3::new(0.0, 0.0, self.p.drag_clear_m);
         for (arm, to) in starts.into_iter().enumerate() {
+            let from = obs.hands[arm].pos;
             teacher.push(Action {
                 arm,
                 start_s: t,
                 end_s: end,
                 kind: ActionKind::DragTo {
                     to,
+                    via: if self.p.drag_clear_m > 0.0 {
+                        vec![from + up, to + up]
+                    } else {
+                        Vec::new()
+                    },
                     travel_s: self.p.drag_s,
                 },
             });
