@@ -128,7 +128,7 @@ impl Correction for HoldEarlyArm {
 /// than [`IN_AIR_M`] above where it stood) the person never lets go, whatever they see: that
 /// would drop it. On the ground they also let go when a plate has lost the object for a moment
 /// (the person feels the resistance go: pressing on alone would push the object away), when
-/// no plate ever touched it, or when the robot has stopped moving for [`STOPPED_S`] (a person
+/// no plate ever touched it, or when the robot has stopped moving for `STOPPED_S` (a person
 /// does not keep pressing an arm at rest).
 #[derive(Debug, Clone)]
 pub struct PressInward {
