@@ -108,21 +108,41 @@ fn separately_taught_arms_fail_together_and_holding_the_early_arm_brings_them_in
     assert!(before > 0.5, "right plate only {before} s after the left");
     assert!(t.control_error_m > bimanual::SUCCESS_RADIUS_M);
     assert!(t.control_failures.contains("out_of_step"));
-    // A correction round happened because of that failure, and the teacher held the early arm.
-    assert!(t.correction_rounds >= 1);
+    // A correction round happened because of that failure, and the teacher kept the plates in
+    // step (the timing alone: one concern per round, as the paper's person).
+    assert!(t.correction_rounds >= 2, "{}", t.round_kinds);
     assert!(t.round_triggers.starts_with("out_of_step"));
-    assert!(t.round_kinds.starts_with("hold_early_arm"));
+    let kinds: Vec<&str> = t.round_kinds.split(';').collect();
+    assert_eq!(kinds[0], "keep_in_step");
+    // The grip comes in a later round, because the crate was still not held, and alone.
+    let press = kinds
+        .iter()
+        .position(|k| *k == "press_inward")
+        .expect("a press round");
+    let triggers: Vec<&str> = t.round_triggers.split(';').collect();
+    assert!(
+        !triggers[press].contains("out_of_step") && triggers[press].contains("not_lifted"),
+        "the press round came after {}",
+        triggers[press]
+    );
     // Held before the crate until the other arm caught up, the arms now arrive in step.
     let after = t.arrival_gap_after_s.unwrap();
     assert!(
         after.abs() < 0.5,
         "still {after} s apart after the corrections"
     );
-    // Every execution is judged against the task's target: the record says what failed.
+    // Every execution is judged against the task's target: the record says what failed; the
+    // synchronised and pressed policy lifts the crate and puts it down at the target.
     for e in &o.executions {
         eprintln!("{e:?}");
         assert_eq!(e.success, e.failures.is_empty());
         assert!((e.error_m - dist(&e.final_pos, &crate_target())).abs() < 1e-9);
+        assert!(
+            e.success,
+            "execution {} failed: {} ({} m from the target)",
+            e.execution, e.failures, e.error_m
+        );
+        assert!(e.max_slip_m < 0.002, "the crate slid {} m", e.max_slip_m);
     }
 }
 
@@ -207,12 +227,53 @@ fn the_handover_needs_its_hold_and_then_repeats_when_the_arms_are_dragged_back()
     assert_eq!(o.executions.len(), 2);
     for e in &o.executions {
         eprintln!("{e:?}");
-        // Put down by hand within ± 2 cm and ± 10°, then autonomous.
-        assert!(e.object_dx_m.abs() <= 0.02 && e.object_yaw_deg.abs() <= 10.0);
+        // Put back by hand within ± 5 mm and ± 3° of where the box was taught, then
+        // autonomous.
+        assert!(
+            (e.object_dx_m - t.object_dx_m).abs() <= 0.005
+                && (e.object_dy_m - t.object_dy_m).abs() <= 0.005
+                && e.object_yaw_deg.abs() <= 3.0
+        );
         assert!(
             e.success,
             "execution {}: {} m from the target ({})",
             e.execution, e.error_m, e.failures
+        );
+    }
+    // Each arm's taught path ends clear of its start: after it let go of the box for the last
+    // time, it stays more than 2 λ_x = 0.1 m from its start and from the 15 cm above it, where
+    // the teacher brings it down when dragging it back (else the time belief would stay at
+    // the end: σ under its threshold, the belief one sample per step).
+    let scene = SceneParams::handover();
+    for (name, side) in [
+        ("demo_left", simple_bimanual::robot::Side::Left),
+        ("demo_right", simple_bimanual::robot::Side::Right),
+    ] {
+        let rec = &o.recordings.iter().find(|(n, _)| n == name).expect(name).1;
+        let demo = rec.arm(side).expect("the taught arm");
+        let base = scene.base_pos(side);
+        let world = |p: &[f64; 3]| [p[0] + base[0], p[1] + base[1], p[2] + base[2]];
+        let grip = demo.gripper.as_ref().expect("a gripper");
+        let released = grip
+            .iter()
+            .rposition(|&w| w < simple_bimanual::execution::GRASP_BELOW_M)
+            .expect("a grasp");
+        let start = world(&demo.positions[0]);
+        let clear = demo.positions[released..]
+            .iter()
+            .map(|p| {
+                (0..=15)
+                    .map(|k| {
+                        let above = [start[0], start[1], start[2] + 0.01 * k as f64];
+                        dist(&world(p), &above)
+                    })
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .fold(f64::INFINITY, f64::min);
+        eprintln!("{name}: the end of the path passes {clear:.3} m from the start");
+        assert!(
+            clear > 0.1,
+            "{name}: the end of the path passes {clear} m from the start"
         );
     }
     // The second execution's time series begins with the drag.

@@ -198,19 +198,46 @@ fn check_safety_names_the_run_over_a_bound_and_refuses_malformed_input() {
     );
     assert_eq!(code, Some(0), "{said}");
     assert!(said.contains("every run within every bound"), "{said}");
-    assert!(said.contains("total force |KΔx − Dẋ| up to 39.00 N (11.00 N of it damping"), "{said}");
+    assert!(
+        said.contains("total force |KΔx − Dẋ| up to 39.00 N (11.00 N of it damping"),
+        "{said}"
+    );
 
     // One bound over at a time: exit 1, naming the run and the bound.
     let cases: [(&[(&str, &str)], &str); 8] = [
-        (&[("ee_speed_max_m_per_s", "0.72")], "end-effector speed 0.7200 m/s over its bound 0.6600"),
-        (&[("spring_force_max_n", "30.1")], "spring force 30.1000 N over its bound 30.0000"),
+        (
+            &[("ee_speed_max_m_per_s", "0.72")],
+            "end-effector speed 0.7200 m/s over its bound 0.6600",
+        ),
+        (
+            &[("spring_force_max_n", "30.1")],
+            "spring force 30.1000 N over its bound 30.0000",
+        ),
         // Per axis (the authors' clamp): the norm may exceed F_max, a component may not.
-        (&[("saturation", "per_axis"), ("spring_force_axis_max_n", "30.5")], "spring force 30.5000 N"),
-        (&[("spring_torque_max_nm", "4.6")], "spring torque 4.6000 Nm"),
-        (&[("coupling_spring_max_n", "41"), ("coupling_f_max_n", "40")], "coupling spring 41.0000 N"),
-        (&[("static_contact_force_n", "33.3")], "static contact force 33.3000 N"),
+        (
+            &[
+                ("saturation", "per_axis"),
+                ("spring_force_axis_max_n", "30.5"),
+            ],
+            "spring force 30.5000 N",
+        ),
+        (
+            &[("spring_torque_max_nm", "4.6")],
+            "spring torque 4.6000 Nm",
+        ),
+        (
+            &[("coupling_spring_max_n", "41"), ("coupling_f_max_n", "40")],
+            "coupling spring 41.0000 N",
+        ),
+        (
+            &[("static_contact_force_n", "33.3")],
+            "static contact force 33.3000 N",
+        ),
         (&[("torque_ratio_max", "1.02")], "joint torque sent 1.0200"),
-        (&[("torque_rate_max_nm_per_ms", "1.01")], "torque rate sent 1.0100 Nm/ms"),
+        (
+            &[("torque_rate_max_nm_per_ms", "1.01")],
+            "torque rate sent 1.0100 Nm/ms",
+        ),
     ];
     for (k, (set, named)) in cases.iter().enumerate() {
         let (code, said) = check(
@@ -218,29 +245,60 @@ fn check_safety_names_the_run_over_a_bound_and_refuses_malformed_input() {
             &[row("0", "execution_0", &[]), row("3", "correction_2", set)],
         );
         assert_eq!(code, Some(1), "{set:?}: {said}");
-        assert!(said.contains(&format!("trial 3 correction_2/left: {named}")), "{set:?}: {said}");
+        assert!(
+            said.contains(&format!("trial 3 correction_2/left: {named}")),
+            "{set:?}: {said}"
+        );
         assert!(said.contains("1 runs over a safety bound"), "{said}");
     }
     // The per-axis row's norm above F_max alone is within its bound.
     let (code, said) = check(
         &dir.join("axis"),
-        &[row("0", "x", &[("saturation", "per_axis"), ("spring_force_max_n", "51.9"), ("spring_force_axis_max_n", "30")])],
+        &[row(
+            "0",
+            "x",
+            &[
+                ("saturation", "per_axis"),
+                ("spring_force_max_n", "51.9"),
+                ("spring_force_axis_max_n", "30"),
+            ],
+        )],
     );
     assert_eq!(code, Some(0), "{said}");
     // A demand over the limits that the clamp and the rate limiter met: a warning with the
     // counts, not a failure.
     let (code, said) = check(
         &dir.join("clamped"),
-        &[row("1", "execution_2", &[("torque_demand_ratio_max", "1.4"), ("torque_clamp_cycles", "37"), ("rate_clamp_cycles", "5"), ("torque_demand_rate_max_nm_per_ms", "3.2")])],
+        &[row(
+            "1",
+            "execution_2",
+            &[
+                ("torque_demand_ratio_max", "1.4"),
+                ("torque_clamp_cycles", "37"),
+                ("rate_clamp_cycles", "5"),
+                ("torque_demand_rate_max_nm_per_ms", "3.2"),
+            ],
+        )],
     );
     assert_eq!(code, Some(0), "{said}");
-    assert!(said.contains("the torque clamp acted in 1 runs (37 cycles), the rate limiter in 1 runs (5 cycles)"), "{said}");
-    assert!(said.contains("trial 1 execution_2/left: clamp 37 cycles (demand up to 1.400 τ_max)"), "{said}");
+    assert!(
+        said.contains(
+            "the torque clamp acted in 1 runs (37 cycles), the rate limiter in 1 runs (5 cycles)"
+        ),
+        "{said}"
+    );
+    assert!(
+        said.contains("trial 1 execution_2/left: clamp 37 cycles (demand up to 1.400 τ_max)"),
+        "{said}"
+    );
 
     // A cell that is not a number, an unknown saturation, an old file without the spring
     // columns, or no file at all: bad input.
     for (k, bad) in [
-        format!("{HEADER}\n{}", row("0", "x", &[("ee_speed_max_m_per_s", "fast")])),
+        format!(
+            "{HEADER}\n{}",
+            row("0", "x", &[("ee_speed_max_m_per_s", "fast")])
+        ),
         format!("{HEADER}\n{}", row("0", "x", &[("saturation", "tanh")])),
         "trial,run,arm,torque_ratio_max\n0,x,left,0.5".to_owned(),
     ]

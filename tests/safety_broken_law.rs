@@ -116,7 +116,10 @@ fn without_the_torque_clamp_or_the_rate_limiter_the_torque_bounds_fail() {
     let clamped = checks::speed(&params(|p| p.controller.saturation = Saturation::Off)).unwrap();
     let (_, said) = check("clamped", &clamped);
     assert!(!over(&said).contains(&"joint torque sent"), "{said}");
-    assert!(said.contains("warning: the law demanded more than the Panda gives"), "{said}");
+    assert!(
+        said.contains("warning: the law demanded more than the Panda gives"),
+        "{said}"
+    );
     let demand = clamped
         .iter()
         .flat_map(|r| &r.safety)
@@ -133,8 +136,8 @@ fn without_the_torque_clamp_or_the_rate_limiter_the_torque_bounds_fail() {
     assert!(over(&said).contains(&"joint torque sent"), "{said}");
     // The goal's step asks for a torque step far above 1 Nm per cycle: without the limiter
     // it is sent as asked.
-    let no_limiter = checks::speed(&params(|p| p.controller.torque_rate_max_nm_per_s = 1e9))
-        .unwrap();
+    let no_limiter =
+        checks::speed(&params(|p| p.controller.torque_rate_max_nm_per_s = 1e9)).unwrap();
     let (code, said) = check("no-limiter", &no_limiter);
     assert_eq!(code, Some(1), "{said}");
     assert_eq!(over(&said), vec!["torque rate sent"], "{said}");
@@ -150,7 +153,10 @@ fn an_unsaturated_coupling_spring_exceeds_its_bound() {
             p.controller.saturation = s;
         })
     };
-    let (code, said) = check("coupling", &checks::coupling(&tight(Saturation::Norm)).unwrap());
+    let (code, said) = check(
+        "coupling",
+        &checks::coupling(&tight(Saturation::Norm)).unwrap(),
+    );
     assert_eq!(code, Some(0), "{said}");
     let (code, said) = check(
         "coupling-off",

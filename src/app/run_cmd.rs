@@ -172,9 +172,8 @@ pub fn check_safety(dirs: &[std::path::PathBuf]) -> Result<String, CliError> {
     }
     if !c.warnings.is_empty() {
         let sum = |f: fn(&safety::ClampWarning) -> u64| c.warnings.iter().map(f).sum::<u64>();
-        let runs = |f: fn(&safety::ClampWarning) -> u64| {
-            c.warnings.iter().filter(|w| f(w) > 0).count()
-        };
+        let runs =
+            |f: fn(&safety::ClampWarning) -> u64| c.warnings.iter().filter(|w| f(w) > 0).count();
         report.push_str(&format!(
             "  warning: the law demanded more than the Panda gives in {} runs: the torque clamp \
              acted in {} runs ({} cycles), the rate limiter in {} runs ({} cycles); the most \

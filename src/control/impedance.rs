@@ -299,7 +299,9 @@ mod tests {
             lambda: a.try_inverse().unwrap(),
             ..s.clone()
         };
-        let acc = s.jac * mass_inv * (nullspace_projector(&exact, Projector::DynamicallyConsistent) * tau0);
+        let acc = s.jac
+            * mass_inv
+            * (nullspace_projector(&exact, Projector::DynamicallyConsistent) * tau0);
         assert!(acc.norm() < 1e-9 * tau0.norm(), "{acc}");
     }
 

@@ -366,7 +366,13 @@ mod tests {
         let limits = SafetyLimits::default().linear;
         let p = Principal::isotropic(600.0);
         let dx = Vector3::new(0.3, -0.2, 0.1);
-        let sat = saturate_displacement(&dx, &p.matrix(), &p.paper_damping(), &limits, Saturation::Norm);
+        let sat = saturate_displacement(
+            &dx,
+            &p.matrix(),
+            &p.paper_damping(),
+            &limits,
+            Saturation::Norm,
+        );
         // 0.05 m in the direction of dx.
         assert!((sat.norm() - 0.05).abs() < 1e-12);
         assert!((sat.normalize() - dx.normalize()).norm() < 1e-12);
@@ -374,12 +380,24 @@ mod tests {
         // A small displacement is untouched.
         let small = Vector3::new(0.01, 0.0, 0.0);
         assert_eq!(
-            saturate_displacement(&small, &p.matrix(), &p.paper_damping(), &limits, Saturation::Norm),
+            saturate_displacement(
+                &small,
+                &p.matrix(),
+                &p.paper_damping(),
+                &limits,
+                Saturation::Norm
+            ),
             small
         );
         // Anisotropic: the free-motion speed D⁻¹KΔx is exactly v_max after saturation.
         let q = Principal::of(&Matrix3::from_diagonal(&Vector3::new(100.0, 600.0, 0.0)));
-        let sat = saturate_displacement(&dx, &q.matrix(), &q.paper_damping(), &limits, Saturation::Norm);
+        let sat = saturate_displacement(
+            &dx,
+            &q.matrix(),
+            &q.paper_damping(),
+            &limits,
+            Saturation::Norm,
+        );
         let v = Vector3::new(
             sat.x * 100f64.sqrt() / 2.0,
             sat.y * 600f64.sqrt() / 2.0,
@@ -405,7 +423,10 @@ mod tests {
         // ... and the speed it drives is then below v_max (the force form is the binding one).
         assert!(driven_speed(&d, &(k * both)).norm() < limits.v_max);
         // Off leaves it alone.
-        assert_eq!(saturate_displacement(&dx, &k, &d, &limits, Saturation::Off), dx);
+        assert_eq!(
+            saturate_displacement(&dx, &k, &d, &limits, Saturation::Off),
+            dx
+        );
     }
 
     #[test]
@@ -416,7 +437,10 @@ mod tests {
         let dx = Vector3::new(0.2, -0.3, 0.01);
         let sat = saturate_displacement(&dx, &k, &d, &limits, Saturation::PerAxis);
         // 0.05 m per axis, as the authors' delta_lim: 30 N per component, more in norm.
-        assert!((sat - Vector3::new(0.05, -0.05, 0.01)).norm() < 1e-12, "{sat}");
+        assert!(
+            (sat - Vector3::new(0.05, -0.05, 0.01)).norm() < 1e-12,
+            "{sat}"
+        );
         let f = k * sat;
         assert!(f.amax() <= limits.f_max * (1.0 + 1e-12));
         assert!(f.norm() > limits.f_max);

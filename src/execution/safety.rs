@@ -179,8 +179,9 @@ impl SafetyPeaks {
                 .max(s.demand[i].abs() / s.torque_max[i]);
             if let Some(prev) = s.previous_tau {
                 self.torque_step_nm = self.torque_step_nm.max((s.tau[i] - prev[i]).abs());
-                self.torque_demand_step_nm =
-                    self.torque_demand_step_nm.max((s.demand[i] - prev[i]).abs());
+                self.torque_demand_step_nm = self
+                    .torque_demand_step_nm
+                    .max((s.demand[i] - prev[i]).abs());
             }
         }
         self.torque_clamp_cycles += u64::from(s.torque_clamped);
@@ -227,9 +228,15 @@ impl SafetyPeaks {
             (other.ee_speed_m_per_s, other.ee_speed_t_s),
         );
         let (total, total_at) = if other.total_force_n > self.total_force_n {
-            (other.total_force_n, (other.total_force_t_s, other.total_force_damping_n))
+            (
+                other.total_force_n,
+                (other.total_force_t_s, other.total_force_damping_n),
+            )
         } else {
-            (self.total_force_n, (self.total_force_t_s, self.total_force_damping_n))
+            (
+                self.total_force_n,
+                (self.total_force_t_s, self.total_force_damping_n),
+            )
         };
         // A set of peaks over no cycle carries no bounds.
         let bound = |a: f64, b: f64| match (self.cycles, other.cycles) {

@@ -74,9 +74,9 @@ impl StudyError {
     /// Whether the simulation diverged (MuJoCo reported instability), directly or inside a
     /// session or a task.
     pub fn diverged(&self) -> bool {
+        use super::bimanual::TaskError;
         use crate::execution::SessionError;
         use crate::robot::RobotError;
-        use super::bimanual::TaskError;
         let unstable = |m: &MjError| matches!(m, MjError::Unstable { .. });
         match self {
             StudyError::Engine(m)

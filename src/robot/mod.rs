@@ -15,6 +15,6 @@ pub use plant::{Plant, RobotError};
 pub use pose::{quat_wxyz, Pose};
 pub use side::{Side, UnknownSide};
 pub use state::{
-    damped_inverse, derive_inertias, spd_solve, ArmState, Matrix6x7, Matrix7, Matrix7x6, StateReader, Vector7,
-    LAMBDA_DAMPING,
+    damped_inverse, derive_inertias, spd_solve, ArmState, Matrix6x7, Matrix7, Matrix7x6,
+    StateReader, Vector7, LAMBDA_DAMPING,
 };

@@ -8,9 +8,11 @@ use super::params::{EndEffector, SceneParams};
 use crate::robot::panda;
 use crate::robot::Side;
 
-/// Gripper servo gains: stiffness on the opening width, N/m, and damping, N·s/m. With the
-/// 70 N force limit of the Franka Hand's continuous grasp (datasheet), closing fully on a
-/// 5 cm box squeezes it with 50 N.
+/// Gripper servo gains: stiffness on the opening width, N/m, and damping, N·s/m, with the force
+/// limited to the Franka Hand's continuous grasping force, 70 N (Franka Emika's product data
+/// for the Franka Hand: 70 N continuous, 140 N maximum): closing fully on a 5 cm box squeezes
+/// it with 50 N. The speed at which the fingers move is bounded by the session
+/// (`execution::SessionParams::gripper_speed_m_per_s`, the authors' 0.1 m/s).
 const GRIPPER_KP: f64 = 1000.0;
 const GRIPPER_KV: f64 = 20.0;
 const GRIPPER_FORCE_MAX: f64 = 70.0;

@@ -145,4 +145,3 @@ pub(super) fn error_chain(e: &dyn std::error::Error) -> String {
     }
     text
 }
-

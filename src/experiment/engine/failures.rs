@@ -82,7 +82,10 @@ pub fn write_missing_units(dir: &Path, failed: &[(String, FailureRecord)]) -> Re
 }
 
 /// The results-README row of a study some of whose units failed.
-pub(super) fn incomplete_summary(job: &Job<'_>, failed: &[(String, FailureRecord)]) -> StudySummary {
+pub(super) fn incomplete_summary(
+    job: &Job<'_>,
+    failed: &[(String, FailureRecord)],
+) -> StudySummary {
     let units: Vec<&str> = failed.iter().map(|(u, _)| u.as_str()).collect();
     StudySummary {
         rows: vec![ResultRow {
@@ -100,4 +103,3 @@ pub(super) fn incomplete_summary(job: &Job<'_>, failed: &[(String, FailureRecord
         figures: Vec::new(),
     }
 }
-

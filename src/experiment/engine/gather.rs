@@ -3,7 +3,9 @@
 
 use std::path::{Path, PathBuf};
 
-use super::super::fragments::{fragment_path, read_failure, units_dir, write_failure, write_fragment};
+use super::super::fragments::{
+    fragment_path, read_failure, units_dir, write_failure, write_fragment,
+};
 use super::error::EngineError;
 use super::failures::write_failures_csv;
 use super::plan::{all_units, plan_path, read_plan, write_plan, Batch};
@@ -52,4 +54,3 @@ pub fn gather(dirs: &[PathBuf], out: &Path, batch: &Batch<'_>) -> Result<(), Eng
     }
     Ok(())
 }
-

@@ -99,4 +99,3 @@ pub fn job_fragments(out: &Path, job: &Job<'_>) -> Option<Vec<Vec<u8>>> {
         .map(|u| read_fragment(out, &job.label, u))
         .collect()
 }
-

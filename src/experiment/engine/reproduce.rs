@@ -194,4 +194,3 @@ pub fn run_bound(
     })?;
     Ok(summary)
 }
-

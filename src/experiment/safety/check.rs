@@ -181,7 +181,9 @@ pub enum SafetyError {
         column: &'static str,
     },
     /// A value that is not a finite, non-negative number, or an unknown saturation.
-    #[error("{at}: a peak or bound is not a finite non-negative number, or the saturation is unknown")]
+    #[error(
+        "{at}: a peak or bound is not a finite non-negative number, or the saturation is unknown"
+    )]
     Value {
         /// The file.
         path: PathBuf,
@@ -218,7 +220,10 @@ fn find_files(dir: &Path, out: &mut Vec<PathBuf>) -> Result<(), IoError> {
 }
 
 fn keep_worst(slot: &mut Option<Worst>, value: f64, bound: f64, unit: &'static str, at: &str) {
-    if slot.as_ref().is_none_or(|w| ratio(value, bound) > w.ratio()) {
+    if slot
+        .as_ref()
+        .is_none_or(|w| ratio(value, bound) > w.ratio())
+    {
         *slot = Some(Worst {
             value,
             bound,
@@ -262,7 +267,12 @@ fn measure(r: &ReadRow, saturation: Saturation) -> [Option<Measured>; 7] {
         // Uncoupled runs have a zero coupling spring and a zero bound: nothing to check.
         (r.coupling_f_max_n > 0.0 || r.coupling_spring_max_n > 0.0)
             .then(|| exact(r.coupling_spring_max_n, r.coupling_f_max_n, "N")),
-        Some(factor(r.ee_speed_max_m_per_s, r.v_max_m_per_s, SPEED_FACTOR, "m/s")),
+        Some(factor(
+            r.ee_speed_max_m_per_s,
+            r.v_max_m_per_s,
+            SPEED_FACTOR,
+            "m/s",
+        )),
         r.static_contact_force_n
             .map(|f| factor(f, r.f_max_n, FORCE_FACTOR, "N")),
         Some(exact(r.torque_ratio_max, 1.0, "τ_max")),
@@ -341,8 +351,10 @@ fn check_file(path: &Path, c: &mut SafetyCheck) -> Result<(), SafetyError> {
             r.torque_demand_rate_max_nm_per_ms.unwrap_or(0.0),
         ];
         let saturation = Saturation::from_name(&r.saturation);
-        let (true, Some(saturation)) = (values.iter().all(|v| v.is_finite() && *v >= 0.0), saturation)
-        else {
+        let (true, Some(saturation)) = (
+            values.iter().all(|v| v.is_finite() && *v >= 0.0),
+            saturation,
+        ) else {
             return Err(SafetyError::Value {
                 path: path.to_owned(),
                 at,
@@ -359,8 +371,7 @@ fn check_file(path: &Path, c: &mut SafetyCheck) -> Result<(), SafetyError> {
                 ));
             }
         }
-        if c
-            .total_force
+        if c.total_force
             .as_ref()
             .is_none_or(|w| r.total_force_max_n > w.value)
         {
@@ -372,7 +383,13 @@ fn check_file(path: &Path, c: &mut SafetyCheck) -> Result<(), SafetyError> {
             });
             c.total_damping_n = r.total_force_damping_n;
         }
-        keep_worst(&mut c.torque_demand, r.torque_demand_ratio_max, 1.0, "τ_max", &at);
+        keep_worst(
+            &mut c.torque_demand,
+            r.torque_demand_ratio_max,
+            1.0,
+            "τ_max",
+            &at,
+        );
         let clamps = r.torque_clamp_cycles.unwrap_or(0);
         let rates = r.rate_clamp_cycles.unwrap_or(0);
         if clamps > 0 || rates > 0 {

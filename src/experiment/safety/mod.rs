@@ -4,7 +4,9 @@
 
 mod check;
 
-pub use check::{check, ClampWarning, SafetyCheck, SafetyError, Worst, CHECKS, FORCE_FACTOR, SPEED_FACTOR};
+pub use check::{
+    check, ClampWarning, SafetyCheck, SafetyError, Worst, CHECKS, FORCE_FACTOR, SPEED_FACTOR,
+};
 
 use std::path::Path;
 
