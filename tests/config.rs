@@ -172,6 +172,37 @@ fn bad_keys_and_types_exit_2_naming_the_key_the_line_and_the_nearest_key() {
 }
 
 #[test]
+fn a_named_ggp_setting_fixes_its_keys_and_custom_frees_them() {
+    let print = |sets: &[&str]| {
+        let mut c = simple();
+        c.args(["run", "crate_async", "--print-config"]);
+        for s in sets {
+            c.args(["--set", s]);
+        }
+        c.output().unwrap()
+    };
+    // The study's default is the authors' code; naming the paper's text rewrites all four keys.
+    let authors = ok(&print(&[]));
+    assert!(authors.contains("uncertainty = \"authors_code\"") && authors.contains("goal_lookahead = 3"));
+    let text = ok(&print(&["policy.uncertainty=paper_text"]));
+    for key in [
+        "time_cost_cap = 2.0",
+        "sigma_threshold = 0.6321205588285577",
+        "goal_lookahead = 1",
+        "belief_update = \"goal_time\"",
+    ] {
+        assert!(text.contains(key), "no {key} in\n{text}");
+    }
+    // A key changed under a named setting would be silently overwritten: refused.
+    let o = print(&["policy.goal_lookahead=2"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("\"custom\""), "{err}");
+    let custom = ok(&print(&["policy.uncertainty=custom", "policy.goal_lookahead=2"]));
+    assert!(custom.contains("goal_lookahead = 2") && custom.contains("time_cost_cap = 1.0"));
+}
+
+#[test]
 fn the_printed_configuration_reads_back_as_the_same_configuration() {
     let dir = temp("print");
     std::fs::create_dir_all(&dir).unwrap();

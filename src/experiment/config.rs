@@ -37,6 +37,15 @@ pub enum Uncertainty {
 }
 
 impl Uncertainty {
+    /// Its name in a configuration.
+    pub fn name(self) -> &'static str {
+        match self {
+            Uncertainty::AuthorsCode => "authors_code",
+            Uncertainty::PaperText => "paper_text",
+            Uncertainty::Custom => "custom",
+        }
+    }
+
     /// The values of the four keys this setting fixes (None: `custom`, the keys as given).
     pub fn params(self) -> Option<GgpParams> {
         match self {
@@ -141,10 +150,10 @@ impl TryFrom<PolicyFields> for PolicyConfig {
             .any(|g| c.fixed_keys() == fixed_keys(&g));
         if !as_one_of {
             return Err(format!(
-                "policy.uncertainty = {:?} fixes time_cost_capped, time_cost_cap, \
+                "policy.uncertainty = \"{}\" fixes time_cost_capped, time_cost_cap, \
                  sigma_threshold, goal_lookahead and belief_update; set policy.uncertainty = \
                  \"custom\" to choose them yourself",
-                c.uncertainty
+                c.uncertainty.name()
             ));
         }
         c.set_fixed_keys(&chosen);

@@ -574,6 +574,35 @@ mod tests {
     }
 
     #[test]
+    fn held_on_its_path_the_authors_ggp_keeps_sigma_low_and_its_attractor_about_lambda_ahead() {
+        // Nodes 1 cm apart at 30 Hz; the hand held at node 10. The authors' belief runs ahead
+        // one sample per step while the attractor (3 samples after it) is nearer than λ_x:
+        // node c costs 0.2 (c − 10) at the kernel's centre, node 10 costs 1 (the time term at
+        // its clip), so it stops with the attractor at node 15, 5 cm ahead; σ never passes
+        // 1 − e⁻² (β = 1). Dragged 30 cm off, σ passes it and the belief jumps.
+        let pts = (0..50).map(|i| [i as f64 * 0.01, 0.0]).collect();
+        let ts = (0..50).map(|i| i as f64 / 30.0).collect();
+        let g = Ggp::new(pts, ts, GgpParams::authors_code()).unwrap();
+        let mut tb = g.times()[10];
+        let mut sel = g.step(&[0.10, 0.0], &mut tb);
+        let th = g.sigma_threshold();
+        for _ in 0..100 {
+            sel = g.step(&[0.10, 0.0], &mut tb);
+            assert!(sel.sigma <= th, "σ {} above {th}", sel.sigma);
+        }
+        // (At μ = 12 nodes 10 and 15 cost the same, up to rounding: μ goes back and forth
+        // between 12 and its neighbour.)
+        assert!((14..=16).contains(&sel.label), "the attractor is node {}", sel.label);
+        assert!(
+            [11, 12, 13].iter().any(|&k| (tb - g.times()[k]).abs() < 1e-12),
+            "the belief is at {tb} s"
+        );
+        let far = g.step(&[0.40, 0.30], &mut tb);
+        assert!(far.sigma > th);
+        assert!((tb - g.times()[far.node]).abs() < 1e-12 && far.node == 40);
+    }
+
+    #[test]
     fn bad_input_is_rejected() {
         let p = GgpParams::default();
         assert_eq!(
