@@ -6,27 +6,36 @@ use std::process::Command;
 
 use nalgebra::{UnitQuaternion, Vector3};
 
-use simple_bimanual::execution::teleop::RateDevice;
+use simple_bimanual::execution::input::{InputLimits, RateDevice, MICE};
 use simple_bimanual::execution::{Flow, Session, SessionParams};
 use simple_bimanual::experiment::bimanual::compile;
 use simple_bimanual::experiment::bimanual::crate_async::{crate_center, crate_home};
-use simple_bimanual::experiment::bimanual::user_teleop::{self, paired_t_test, task};
+use simple_bimanual::experiment::bimanual::user_teleop::{self, paired_t_test, task, Method};
 use simple_bimanual::experiment::config;
 use simple_bimanual::experiment::Plan;
 use simple_bimanual::mujoco::Model;
 use simple_bimanual::rng::Rng;
 use simple_bimanual::robot::Side;
-use simple_bimanual::teacher::teleop::{Ability, Attention, Operator, Rate, SubGoal};
-use simple_bimanual::teacher::{Observation, Reflex, Teacher};
+use simple_bimanual::teacher::operator::{Attention, Operator, Rate, SubGoal};
+use simple_bimanual::teacher::person::Person;
+use simple_bimanual::teacher::{HandView, Reflex, Teacher};
 
 /// The study's scene, session parameters and configuration.
 fn setup() -> (Model, SessionParams, user_teleop::UserTeleopConfig) {
+    setup_with(|_| {})
+}
+
+/// [`setup`] with the configuration changed by `f` before the scene is compiled.
+fn setup_with(
+    f: impl FnOnce(&mut user_teleop::UserTeleopConfig),
+) -> (Model, SessionParams, user_teleop::UserTeleopConfig) {
     let plan = Plan {
         quick: true,
         seed: 0,
         log_rate_hz: 50.0,
     };
-    let cfg = user_teleop::default_config(&plan);
+    let mut cfg = user_teleop::default_config(&plan);
+    f(&mut cfg);
     let model = compile(cfg.scene.scene()).unwrap();
     let params = config::session_params(
         &cfg.policy,
@@ -38,24 +47,58 @@ fn setup() -> (Model, SessionParams, user_teleop::UserTeleopConfig) {
     (model, params, cfg)
 }
 
-/// One teleoperation attempt with `ability`, the box at its nominal spot.
-fn teleoperate(ability: Ability) -> task::Taught {
-    let (model, params, cfg) = setup();
-    let c = crate_center(&model).unwrap();
+/// One attempt by `person` with `method` in the scene of `setup`, the box at its nominal spot,
+/// the task's own plans (or `plans`).
+fn attempt_in(
+    (model, params, cfg): &(Model, SessionParams, user_teleop::UserTeleopConfig),
+    person: Person,
+    method: Method,
+    plans: Option<[Vec<SubGoal>; 2]>,
+) -> task::Taught {
+    let c = crate_center(model).unwrap();
     let criteria = task::criteria(&cfg.scene, 0.05, 10f64.to_radians(), 0.02);
-    let plans = Side::BOTH.map(|s| task::plan(s, c, &cfg.scene, &cfg.plan));
-    let op = Operator::new(ability, plans, Rng::for_unit(0, "test-operator", 0));
-    task::teleoperation(&model, &params, op, (c, criteria), 120.0, 0.05).unwrap()
+    let plans =
+        plans.unwrap_or_else(|| Side::BOTH.map(|s| task::plan(s, c, &cfg.scene, &cfg.plan)));
+    let input = cfg.interfaces.input(method, &cfg.teacher);
+    let sense = cfg.interfaces.sense(method, &input);
+    let op = Operator::new(person, plans, sense, Rng::for_unit(0, "test-person", 0));
+    task::attempt(
+        model,
+        params,
+        (op, input, cfg.teacher),
+        (c, criteria),
+        120.0,
+        0.05,
+    )
+    .unwrap()
+}
+
+/// One attempt by `person` with `method` in the default scene.
+fn attempt(person: Person, method: Method) -> task::Taught {
+    attempt_in(&setup(), person, method, None)
+}
+
+/// A person with human delays: 0.25 s to see, 0.15 s/bit to choose, a 0.12 s/bit hand.
+fn typical() -> Person {
+    Person {
+        reaction_s: 0.25,
+        choice_s_per_bit: 0.15,
+        fitts_b_s_per_bit: 0.12,
+        ..Person::default()
+    }
 }
 
 #[test]
 fn attending_to_both_arms_succeeds_and_one_at_a_time_is_slower_or_fails() {
-    let both = teleoperate(Ability::default());
+    let both = attempt(Person::default(), Method::Teleoperation);
     assert_eq!(both.failure, None, "{:?}", both.verdict);
-    let one = teleoperate(Ability {
-        attention: Attention::OneAtATime,
-        ..Ability::default()
-    });
+    let one = attempt(
+        Person {
+            attention: Attention::OneAtATime,
+            ..Person::default()
+        },
+        Method::Teleoperation,
+    );
     assert!(
         one.failure.is_some() || one.duration_s > both.duration_s * 1.3,
         "one at a time: {:.1} s, {:?}; both: {:.1} s",
@@ -66,7 +109,7 @@ fn attending_to_both_arms_succeeds_and_one_at_a_time_is_slower_or_fails() {
     // The recorded demonstration moves no faster than the mice allow: the hand follows an
     // attractor that moves at most at the bound (some lag and spring overshoot: 25 %, plus
     // 1 cm/s of the recording's differencing at 30 Hz).
-    let bound = Ability::default().speed_m_s;
+    let bound = MICE.speed_max_m_per_s;
     for (side, d) in &both.recording.arms {
         let fastest = d
             .positions
@@ -92,28 +135,91 @@ fn attending_to_both_arms_succeeds_and_one_at_a_time_is_slower_or_fails() {
 }
 
 #[test]
-fn rate_commands_stay_within_the_bounds_whatever_the_noise() {
-    let a = Ability {
-        noise: 2.0,
-        speed_m_s: 0.07,
-        rate_rad_s: 0.3,
-        ..Ability::default()
+fn an_input_never_moves_faster_than_its_limits_whatever_the_person_commands() {
+    let limits = InputLimits {
+        speed_max_m_per_s: 0.07,
+        rate_max_rad_per_s: 0.3,
+        leash_m: 10.0,
+        leash_rad: 3.0,
     };
-    let far = SubGoal::Reach {
-        pos: Vector3::new(5.0, 5.0, 5.0),
-        rot: UnitQuaternion::from_euler_angles(2.0, 0.0, 0.0),
+    let hands = vec![HandView::default(); 2];
+    let mut d = RateDevice::at(&hands, limits);
+    let wild = Rate {
+        lin: Vector3::new(50.0, -20.0, 9.0),
+        ang: Vector3::new(0.0, 7.0, -3.0),
     };
-    let mut op = Operator::new(a, [vec![far], vec![far]], Rng::for_unit(1, "noise", 0));
-    let mut obs = Observation::for_arms(2);
-    let mut moved = 0.0;
-    for k in 0..2000 {
-        obs.t_s = k as f64 * 0.001;
-        for r in op.rates(&obs) {
-            assert!(r.lin.norm() <= a.speed_m_s + 1e-12 && r.ang.norm() <= a.rate_rad_s + 1e-12);
-            moved += r.lin.norm();
-        }
+    let dt = 0.001;
+    for _ in 0..100 {
+        let before = *d.poses();
+        d.integrate(&[wild, Rate::default()], &hands, dt);
+        let after = *d.poses();
+        let moved = (after[0].0 - before[0].0).norm();
+        let turned = after[0].1.angle_to(&before[0].1);
+        assert!(moved <= limits.speed_max_m_per_s * dt + 1e-12, "{moved}");
+        assert!(turned <= limits.rate_max_rad_per_s * dt + 1e-9, "{turned}");
+        assert!(moved > 0.99 * limits.speed_max_m_per_s * dt);
+        assert_eq!(after[1], before[1]);
     }
-    assert!(moved > 0.0);
+    // The leash: a hand that does not follow keeps its input within the leash.
+    let mut tight = RateDevice::at(&hands, MICE);
+    for _ in 0..2000 {
+        tight.integrate(&[wild, wild], &hands, dt);
+    }
+    assert!((tight.poses()[0].0 - hands[0].pos).norm() <= MICE.leash_m + 1e-12);
+}
+
+#[test]
+fn kinesthetic_teaching_takes_what_the_person_and_the_arm_take() {
+    // The same task by hand: measured on the session's clock until the person sees it done,
+    // so that a slower or less attentive person takes longer (or fails), which a script of
+    // fixed length could not show.
+    let quick = attempt(typical(), Method::Kinesthetic);
+    assert_eq!(quick.failure, None, "{:?}", quick.verdict);
+    let slow = attempt(
+        Person {
+            fitts_b_s_per_bit: 0.24,
+            reaction_s: 0.4,
+            ..typical()
+        },
+        Method::Kinesthetic,
+    );
+    assert!(
+        slow.failure.is_some() || slow.duration_s > quick.duration_s * 1.2,
+        "slow: {:.1} s {:?}, quick: {:.1} s",
+        slow.duration_s,
+        slow.failure,
+        quick.duration_s
+    );
+    // Dragging the arms takes force: the hands pushed, within their limit.
+    let limit = setup().2.teacher.force_max;
+    assert!(quick.effort.work_j > 0.5 && quick.effort.peak_force_n <= limit + 1e-9);
+    assert!(quick.movements >= 16, "{} movements", quick.movements);
+}
+
+#[test]
+fn the_reflex_stops_a_kinesthetic_demonstration_as_it_stops_teleoperation() {
+    // Each hand dragged 10 cm past the centre line towards the other arm: the plates meet on
+    // the way, and the reflex the teleoperated arms have stops the arms in teaching mode too.
+    let scene = setup();
+    let c = crate_center(&scene.0).unwrap();
+    let rot = |s: Side| {
+        UnitQuaternion::from_euler_angles(s.y_sign() * std::f64::consts::FRAC_PI_2, 0.0, 0.0)
+    };
+    let plans = Side::BOTH.map(|s| {
+        let pos = Vector3::new(c.x - 0.15, -0.1 * s.y_sign(), c.z + 0.35);
+        vec![SubGoal::Reach { pos, rot: rot(s) }]
+    });
+    for method in [Method::Kinesthetic, Method::Teleoperation] {
+        let t = attempt_in(&scene, typical(), method, Some(plans.clone()));
+        assert_eq!(
+            t.failure,
+            Some(task::Cause::SelfCollision),
+            "{}: {:?} after {:.1} s",
+            method.name(),
+            t.failure,
+            t.duration_s
+        );
+    }
 }
 
 /// Runs the teleop scene with both arms at home, each attractor moved at `rates(t)` through a
@@ -144,10 +250,14 @@ fn drive(seconds: f64, margin: f64, rates: impl Fn(f64) -> [Rate; 2]) -> Option<
             seen = obs.reflex;
             return Flow::Stop;
         }
-        let device = device.get_or_insert_with(|| RateDevice::at(&obs.hands));
+        let limits = InputLimits {
+            speed_max_m_per_s: 1.0,
+            ..MICE
+        };
+        let device = device.get_or_insert_with(|| RateDevice::at(&obs.hands, limits));
         device.integrate(&rates(obs.t_s), &obs.hands, obs.t_s - last);
         last = obs.t_s;
-        for (i, (p, r)) in device.attractors().iter().enumerate() {
+        for (i, (p, r)) in device.poses().iter().enumerate() {
             world.set_attractor(i, *p, *r);
         }
         if obs.t_s >= seconds {
@@ -268,6 +378,7 @@ fn jobs_do_not_change_a_byte() {
         "attempts.csv",
         "user_teleop.svg",
         "manifest.json",
+        "tests.csv",
     ] {
         let (x, y) = (std::fs::read(a.join(f)), std::fs::read(b.join(f)));
         assert!(x.is_ok(), "no {f}");
@@ -277,6 +388,78 @@ fn jobs_do_not_change_a_byte() {
         );
     }
     let csv = std::fs::read_to_string(a.join("user_teleop.csv")).unwrap();
-    assert!(csv.starts_with("operator,method,order,attention,speed_max_m_per_s"));
+    assert!(csv.starts_with("operator,method,order,attention,fitts_a_s"));
+    let tests = std::fs::read_to_string(a.join("tests.csv")).unwrap();
+    assert!(tests.starts_with("test,one_sided_hypothesis,statistic_name,statistic,df"));
     assert_eq!(csv.lines().count(), 1 + 2 * 2);
+}
+
+#[test]
+fn a_hand_too_weak_for_the_arm_makes_teleoperation_the_faster_method() {
+    // The same person both ways. With a 50 N hand kinesthetic teaching is the faster: the
+    // mice move the attractors at most 0.1 m/s. With a 15 N hand the arm's inertia and
+    // friction in teaching mode and the 30 N squeeze the box needs are more than the hand
+    // gives: kinesthetic teaching fails or is the slower, so the direction is not wired in.
+    let strong = setup();
+    let tele = attempt_in(&strong, typical(), Method::Teleoperation, None);
+    let kin = attempt_in(&strong, typical(), Method::Kinesthetic, None);
+    assert_eq!((tele.failure, kin.failure), (None, None));
+    assert!(
+        kin.duration_s < tele.duration_s,
+        "kinesthetic {:.1} s, teleoperation {:.1} s",
+        kin.duration_s,
+        tele.duration_s
+    );
+    let weak = setup_with(|c| c.teacher.force_max = 15.0);
+    let kin_weak = attempt_in(&weak, typical(), Method::Kinesthetic, None);
+    assert!(
+        kin_weak.failure.is_some() || kin_weak.duration_s > tele.duration_s,
+        "a 15 N hand: {:.1} s {:?}, teleoperation {:.1} s",
+        kin_weak.duration_s,
+        kin_weak.failure,
+        tele.duration_s
+    );
+    assert!(kin_weak.effort.peak_force_n <= 15.0 + 1e-9);
+}
+
+#[test]
+fn failed_kinesthetic_attempts_are_restarted_up_to_the_cap() {
+    // An 8 N hand cannot take the box by hand: every kinesthetic attempt fails visibly and
+    // is restarted until the cap; the same participant still teaches by teleoperation.
+    let (model, _, cfg) = setup_with(|c| {
+        c.teacher.force_max = 8.0;
+        c.protocol.max_restarts = 2;
+        c.protocol.attempt_limit_s = 40.0;
+        c.protocol.executions = 0;
+    });
+    let o = user_teleop::run_operator(&model, &cfg, 0).unwrap();
+    let of = |m: Method| o.methods.iter().find(|x| x.method == m).unwrap();
+    let kin = of(Method::Kinesthetic);
+    assert_eq!(kin.attempts.len(), 3, "{kin:?}");
+    assert!(!kin.taught() && kin.attempts.iter().all(|a| a.failure.is_some()));
+    assert!(kin.attempts.iter().all(|a| a.peak_force_n <= 8.0 + 1e-9));
+    assert!(of(Method::Teleoperation).taught(), "{:?}", of(Method::Teleoperation));
+}
+
+#[test]
+fn force_feedback_keeps_a_one_hand_at_a_time_person_from_dropping_the_box() {
+    // A person who moves one hand at a time: by hand, they feel the box pull the other plate
+    // and move it too; without that feedback (the control), the plate they do not attend to
+    // stays behind, as it does with the mice.
+    let one = Person {
+        attention: Attention::OneAtATime,
+        dwell_s: 2.5,
+        ..typical()
+    };
+    let felt = attempt_in(&setup(), one, Method::Kinesthetic, None);
+    assert_eq!(felt.failure, None, "{:?}", felt.verdict);
+    let numb = setup_with(|c| c.interfaces.hand_force_feedback = false);
+    let unfelt = attempt_in(&numb, one, Method::Kinesthetic, None);
+    assert!(
+        unfelt.failure.is_some() || unfelt.duration_s > felt.duration_s * 1.2,
+        "without feedback {:.1} s {:?}, with {:.1} s",
+        unfelt.duration_s,
+        unfelt.failure,
+        felt.duration_s
+    );
 }

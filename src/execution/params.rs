@@ -157,30 +157,52 @@ pub struct HandEffort {
     pub impulse_ns: f64,
     /// Length of the end-effector's path while the hand held it, m.
     pub path_m: f64,
+    /// Session time at which the hand first held the arm, s (None: it never did).
+    #[serde(default)]
+    pub first_touch_s: Option<f64>,
+    /// Session time at which it last let go (the end of its last held step), s.
+    #[serde(default)]
+    pub last_touch_s: Option<f64>,
 }
 
 impl HandEffort {
-    /// Adds one control step of `dt` s: force `force` (N) applied while the end-effector moved
-    /// at `vel` (m/s), `engaged` if the hand held the arm.
-    pub fn add_step(&mut self, force: &Vector3<f64>, vel: &Vector3<f64>, engaged: bool, dt: f64) {
+    /// Adds one control step of `dt` s ending at session time `t`: force `force` (N) applied
+    /// while the end-effector moved at `vel` (m/s), `engaged` if the hand held the arm.
+    pub fn add_step(
+        &mut self,
+        force: &Vector3<f64>,
+        vel: &Vector3<f64>,
+        engaged: bool,
+        (t, dt): (f64, f64),
+    ) {
         self.work_j += force.dot(vel).abs() * dt;
         self.peak_force_n = self.peak_force_n.max(force.norm());
         self.impulse_ns += force.norm() * dt;
         if engaged {
             self.engaged_s += dt;
             self.path_m += vel.norm() * dt;
+            self.first_touch_s.get_or_insert(t - dt);
+            self.last_touch_s = Some(t);
         }
     }
 
     /// The sum of two arms' (or two sessions') efforts: times, work and paths add, the peak is
-    /// the larger.
+    /// the larger, the first touch the earlier and the last the later (meaningful for the two
+    /// arms of one session).
     pub fn plus(&self, other: &HandEffort) -> HandEffort {
+        let pick = |a: Option<f64>, b: Option<f64>, f: fn(f64, f64) -> f64| match (a, b) {
+            (Some(x), Some(y)) => Some(f(x, y)),
+            (x, None) => x,
+            (None, y) => y,
+        };
         HandEffort {
             engaged_s: self.engaged_s + other.engaged_s,
             work_j: self.work_j + other.work_j,
             peak_force_n: self.peak_force_n.max(other.peak_force_n),
             impulse_ns: self.impulse_ns + other.impulse_ns,
             path_m: self.path_m + other.path_m,
+            first_touch_s: pick(self.first_touch_s, other.first_touch_s, f64::min),
+            last_touch_s: pick(self.last_touch_s, other.last_touch_s, f64::max),
         }
     }
 }

@@ -309,7 +309,7 @@ impl<'m> Session<'m> {
             t = step as f64 * dt;
             self.log_step(Phase::Execute);
             self.observe(t);
-            self.add_effort(dt);
+            self.add_effort(t, dt);
             let mut world = World::default();
             let flow = hook(&self.obs, &mut self.teacher, &mut world);
             if let Some((pos, yaw)) = world.place {
@@ -431,12 +431,13 @@ impl<'m> Session<'m> {
         }
     }
 
-    /// Adds the last control step to each arm's hand effort: the force applied over it, and
-    /// the velocity at its start (the state just sensed, which the force was computed from).
-    fn add_effort(&mut self, dt: f64) {
+    /// Adds the last control step, ending at `t`, to each arm's hand effort: the force applied
+    /// over it, and the velocity at its start (the state just sensed, which the force was
+    /// computed from).
+    fn add_effort(&mut self, t: f64, dt: f64) {
         for (arm, hand) in self.arms.iter_mut().zip(&self.obs.hands) {
             let (f, engaged) = (arm.hand_force, arm.engaged);
-            arm.effort.add_step(&f, &hand.vel, engaged, dt);
+            arm.effort.add_step(&f, &hand.vel, engaged, (t, dt));
         }
     }
 

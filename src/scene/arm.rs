@@ -57,8 +57,9 @@ fn link_geoms(link: usize) -> Vec<Element> {
     }
 }
 
-/// The body of link `i` (1–7) placed by MDH row i−1, with its joint.
-fn link_body(prefix: &str, i: usize) -> Element {
+/// The body of link `i` (1–7) placed by MDH row i−1, with its joint (its friction scaled by
+/// `drag`).
+fn link_body(prefix: &str, i: usize, drag: f64) -> Element {
     let row = panda::MDH[i - 1];
     // Rx(α)·Tx(a)·Tz(d): the origin is at (a, −sin α·d, cos α·d) in the parent frame.
     let pos = [row.a, -row.alpha.sin() * row.d, row.alpha.cos() * row.d];
@@ -74,7 +75,7 @@ fn link_body(prefix: &str, i: usize) -> Element {
             Element::new("joint")
                 .attr("name", format!("{prefix}joint{i}"))
                 .nums("range", &range)
-                .num("frictionloss", panda::JOINT_FRICTION_LOSS[i - 1]),
+                .num("frictionloss", panda::JOINT_FRICTION_LOSS[i - 1] * drag),
         )
         .children(link_geoms(i))
 }
@@ -177,7 +178,8 @@ fn end_effector(prefix: &str, ee: EndEffector) -> Option<Element> {
 pub(super) fn arm(params: &SceneParams, side: Side) -> Element {
     let p = side.prefix();
     // Innermost first: link 7 carries the flange site and the end-effector.
-    let mut link7 = link_body(p, 7).child(
+    let drag = params.arm_drag_scale;
+    let mut link7 = link_body(p, 7, drag).child(
         Element::new("site")
             .attr("name", format!("{p}flange"))
             .nums("pos", &[0.0, 0.0, panda::FLANGE_D]),
@@ -194,7 +196,7 @@ pub(super) fn arm(params: &SceneParams, side: Side) -> Element {
     }
     let chain = (1..7)
         .rev()
-        .fold(link7, |child, i| link_body(p, i).child(child));
+        .fold(link7, |child, i| link_body(p, i, drag).child(child));
     Element::new("body")
         .attr("name", format!("{p}link0"))
         .attr("childclass", "panda")

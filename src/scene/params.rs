@@ -90,6 +90,10 @@ pub struct SceneParams {
     /// firmware, so the model spends no contacts on it); true where a study watches for
     /// self-collisions as the firmware does (user_teleop).
     pub arm_contacts: bool,
+    /// Scales every arm joint's viscous damping, Coulomb friction and reflected rotor inertia
+    /// (1: the Panda's, [`crate::robot::panda`]): above 1 an arm that is harder to drag by
+    /// hand in teaching mode, a control of the user studies.
+    pub arm_drag_scale: f64,
     /// Simulation step, s: the 1 kHz rate of the Panda's torque interface (libfranka's
     /// `kDeltaT`, 1 ms).
     pub timestep: f64,
@@ -146,6 +150,7 @@ impl SceneParams {
             pad_friction: 1.5,
             foam_solref: [0.2, 1.0],
             arm_contacts: false,
+            arm_drag_scale: 1.0,
             timestep: 0.001,
         }
     }

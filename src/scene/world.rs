@@ -36,8 +36,8 @@ fn defaults(params: &SceneParams) -> Element {
                         .attr("type", "hinge")
                         .nums("axis", &[0.0, 0.0, 1.0])
                         .attr("limited", "true")
-                        .num("damping", panda::JOINT_DAMPING)
-                        .num("armature", panda::JOINT_ARMATURE),
+                        .num("damping", panda::JOINT_DAMPING * params.arm_drag_scale)
+                        .num("armature", panda::JOINT_ARMATURE * params.arm_drag_scale),
                 )
                 .child(
                     Element::new("geom")

@@ -13,8 +13,9 @@ pub mod guide;
 mod hand;
 pub mod judge;
 mod observation;
+pub mod operator;
 mod path;
-pub mod teleop;
+pub mod person;
 
 pub use corrections::{Correction, HoldEarlyArm, HoldUntilPlaced, KeepAbove, PressInward};
 pub use guide::AlignWithObject;
@@ -72,6 +73,27 @@ pub enum ActionKind {
         to: Vector3<f64>,
         /// Travel time at the nominal speed, s (divided by the trial's speed factor).
         travel_s: f64,
+    },
+    /// Hold the end-effector at a pose the person's own hand moves ([`Teacher::guide`] sets
+    /// it, e.g. every step of a closed-loop demonstration): the same spring–damper as a
+    /// demonstration's, towards wherever the hand is now; the arm is in teaching mode.
+    Guide {
+        /// Where the hand is, m.
+        pos: Vector3<f64>,
+        /// Its orientation.
+        rot: UnitQuaternion<f64>,
+    },
+    /// Squeeze: push along the unit `axis` (world) with `force` N, ramped in and out over
+    /// `ramp_s`, while the hand gives along that axis (the springs of the other actions on the
+    /// arm act across it only, fully once the ramp is in): a person pressing a plate onto an
+    /// object feels the force they squeeze with and holds it, wherever the plate ends.
+    Squeeze {
+        /// Unit direction of the push, world frame.
+        axis: Vector3<f64>,
+        /// The force at full strength, N.
+        force: f64,
+        /// Duration of the ramps, s.
+        ramp_s: f64,
     },
     /// Press the gripper button: command this opening width, m (no force on the arm).
     Gripper {
@@ -198,8 +220,23 @@ impl Teacher {
             a.arm == arm
                 && t >= a.start_s
                 && t < a.end_s
-                && matches!(a.kind, ActionKind::Demonstrate { .. })
+                && matches!(
+                    a.kind,
+                    ActionKind::Demonstrate { .. } | ActionKind::Guide { .. }
+                )
         })
+    }
+
+    /// Moves the hand of every [`ActionKind::Guide`] under way on arm `arm` at time `t` to
+    /// `pos`, `rot` (world).
+    pub fn guide(&mut self, arm: usize, t: f64, pos: Vector3<f64>, rot: UnitQuaternion<f64>) {
+        for a in &mut self.script {
+            if a.arm == arm && a.start_s <= t && t < a.end_s {
+                if let ActionKind::Guide { pos: p, rot: r } = &mut a.kind {
+                    (*p, *r) = (pos, rot);
+                }
+            }
+        }
     }
 
     /// The gripper width the teacher commands on arm `arm` at time `t`, if any (the last
@@ -236,6 +273,17 @@ impl Teacher {
         let s = obs.hands[arm];
         let mut force = Vector3::zeros();
         let mut torque = Vector3::zeros();
+        // The axis along which the hand gives, if it squeezes, and how much (it gives as the
+        // squeeze ramps in, and stiffens again as it ramps out).
+        let gives = self.script.iter().find_map(|a| match a.kind {
+            ActionKind::Squeeze { axis, ramp_s, .. }
+                if a.arm == arm && t >= a.start_s && t < a.end_s =>
+            {
+                let r = ramp_s.max(1e-9);
+                Some((axis, min_jerk((t - a.start_s) / r).min(min_jerk((a.end_s - t) / r))))
+            }
+            _ => None,
+        });
         for i in 0..self.script.len() {
             let a = &self.script[i];
             if a.arm != arm || t < a.start_s || t >= a.end_s {
@@ -285,6 +333,7 @@ impl Teacher {
                     (w.pos, w.rot.unwrap_or(*grab_rot))
                 }
                 ActionKind::Hold => (*grab_pos, *grab_rot),
+                ActionKind::Guide { pos, rot } => (*pos, *rot),
                 ActionKind::KeepAbove { z, ramp_s } => {
                     // Lift only: the spring acts on the height, when the hand is below z.
                     let below = z - s.pos.z;
@@ -313,10 +362,21 @@ impl Teacher {
                     force += f * ramp(*ramp_s);
                     continue;
                 }
+                ActionKind::Squeeze {
+                    axis,
+                    force: f,
+                    ramp_s,
+                } => {
+                    force += axis * *f * ramp(*ramp_s);
+                    continue;
+                }
                 ActionKind::Gripper { .. } => continue,
             };
-            let spring =
+            let mut spring =
                 (target + self.tremor(t) - s.pos) * self.hand.stiffness - s.vel * self.hand.damping;
+            if let Some((ax, w)) = gives {
+                spring -= ax * ax.dot(&spring) * w;
+            }
             force += spring;
             torque += orientation_error(&target_rot, &s.rot) * self.hand.rot_stiffness
                 - s.omega * self.hand.rot_damping;

@@ -26,6 +26,7 @@ pub mod objects;
 pub mod report;
 pub mod rounds;
 pub mod teaching;
+pub mod tests_table;
 pub mod user_corrections;
 pub mod user_teleop;
 

@@ -28,7 +28,13 @@ pub enum Stroke {
     },
     /// Keep still, s.
     Dwell(f64),
+    /// From here, squeeze along the unit axis (world) with this force, N
+    /// ([`ActionKind::Squeeze`]); `None` ends the squeeze.
+    Squeeze(Option<(Vector3<f64>, f64)>),
 }
+
+/// Ramp of a squeeze in and out, s.
+const SQUEEZE_RAMP_S: f64 = 0.3;
 
 /// Shortest segment of a demonstration path, s (TimedPath's minimum).
 const MIN_SEGMENT_S: f64 = 0.3;
@@ -44,6 +50,8 @@ pub fn demonstration_actions(
 ) -> (Vec<Action>, f64) {
     let mut waypoints: Vec<Waypoint> = Vec::new();
     let mut grippers: Vec<(usize, f64)> = Vec::new();
+    // Squeezes: where each starts (waypoint index), its axis and force, and where it ends.
+    let mut squeezes: Vec<(usize, Vector3<f64>, f64, Option<usize>)> = Vec::new();
     let mut last = Waypoint {
         pos: from,
         rot: None,
@@ -65,6 +73,12 @@ pub fn demonstration_actions(
                     waypoints.push(last);
                 }
             }
+            Stroke::Squeeze(Some((axis, force))) => squeezes.push((waypoints.len(), axis, force, None)),
+            Stroke::Squeeze(None) => {
+                if let Some(s) = squeezes.last_mut() {
+                    s.3.get_or_insert(waypoints.len());
+                }
+            }
         }
     }
     let end = start_s + teacher.demonstration_time(from, &waypoints);
@@ -78,6 +92,19 @@ pub fn demonstration_actions(
             kind: ActionKind::Gripper { width },
         })
         .collect();
+    let at = |k: usize| start_s + teacher.demonstration_time(from, &waypoints[..k]);
+    for &(k, axis, force, stop) in &squeezes {
+        actions.push(Action {
+            arm,
+            start_s: at(k),
+            end_s: stop.map_or(end, at),
+            kind: ActionKind::Squeeze {
+                axis,
+                force,
+                ramp_s: SQUEEZE_RAMP_S,
+            },
+        });
+    }
     actions.push(Action {
         arm,
         start_s,

@@ -1,29 +1,38 @@
 //! User study proxy (paper §V-D): teleoperation against kinesthetic teaching of a bimanual
-//! pick-and-stack, with SIMULATED operators. This is not human data: nothing here measures a
-//! person's workload or preference (the paper's NASA-TLX); what it measures is what physics
-//! makes of operators with the abilities drawn for them.
+//! pick-and-stack, with SIMULATED participants. This is not human data: nothing here measures
+//! a person's workload or preference (the paper's NASA-TLX); what it measures is what physics
+//! makes of persons with the traits drawn for them, through each interface.
 //!
-//! Seven operators (by default) get abilities from a seeded stream ([`OperatorRanges`]: the
-//! ranges are our choice, stated there): the rate bounds of their mice, their gain, reaction
-//! delay and input noise, and whether they attend to both arms at once or to one at a time
-//! (the paper's observation, §V-D). Each teaches the same task (pick the box between the two
-//! plates and stack it on the other box, [`task`]) once by teleoperation ([`Operator`] on a rate
-//! device, `execution::teleop`) and once kinesthetically (the simulated hand drags both plates
-//! through the same sub-goals), the first method alternating with the operator's index as in
-//! the paper. In each method's familiarisation phase an attempt that visibly fails (the robot's
-//! reflex stops it on a self-collision or a joint limit, the box falls or turns out of the
-//! grasp, the box does not end on the other box, or the attempt runs out of time) is restarted,
-//! up to `protocol.max_restarts` times; with each restart the operator's delay and noise shrink
-//! by `operators.restart_improvement` (a learning model of ours, documented as a parameter).
-//! The first successful attempt's recording is the demonstration; its policy is executed
-//! `protocol.executions` times with the box put back by hand, judged as in the other studies.
+//! One person per participant ([`Person`], drawn from `people`, [`PersonRanges`], each range's
+//! source at its key): Fitts' law movement times, reaction and choice (Hick–Hyman) times, the
+//! scatter of their movements, attention to both hands or one at a time (the paper's
+//! observation, §V-D), the power law of practice across attempts, and the smallest change of a
+//! felt force they notice. The same person teaches the same task (pick the box between the two
+//! plates and stack it on the other box, [`task`]) by both methods, the first alternating with
+//! the participant's index as in the paper, with the same intent (one list of steps per arm),
+//! the same [`Operator`] (aimed movements and corrections from what they see), the same
+//! session clock, the same safety reflex (self-collision, joint limit) and the same judge.
+//! Only the input differs (`execution::input`): two rate-controlled 6-D mice at the authors'
+//! limits, no force feedback; or their hands on the plates, the arms in teaching mode, each
+//! hand a bounded spring–damper pulling the real arm (so that they feel its inertia and
+//! friction, and the force they squeeze with), with force feedback.
 //!
-//! Teaching time is the sim time of every attempt of the method, restarts included, each from
-//! the start of the demonstration to its end (the operator's last sub-goal, or the failure);
-//! the robot's move home and the experimenter's resetting of the box are not counted. A method
-//! that never succeeded has no teaching time; for the paired t-test its time is set to the
-//! longest successful time of that method (the paper's rule, §V-D).
+//! In each method's familiarisation phase an attempt that visibly fails (the reflex stops the
+//! robot, the box falls or turns out of the grasp, the box does not end on the other box, or
+//! the attempt runs out of time) is restarted, up to `protocol.max_restarts` times; the n-th
+//! attempt is made by the person practised n − 1 times more (plus `practice`, their attempts
+//! before the study). The first successful attempt's recording is the demonstration; its
+//! policy is executed `protocol.executions` times with the box put back by hand.
+//!
+//! Teaching time is the session's clock over every attempt of the method, restarts included,
+//! each from the person taking hold of the mice or the plates to when they see the last step
+//! done (or the failure); the robot's move home and the experimenter's resetting of the box
+//! are not counted. A method never taught has no teaching time; for the paired t-test its time
+//! is the longest successful time of that method (the paper's rule, §V-D).
+//!
+//! [`PersonRanges`]: crate::teacher::person::PersonRanges
 
+mod readme;
 mod report;
 mod settings;
 pub mod task;
@@ -34,18 +43,18 @@ use nalgebra::Vector3;
 
 use super::crate_task::both;
 use super::objects::jitter;
-use super::teaching::teacher;
 use crate::experiment::config;
 use crate::experiment::study::{Metric, Plan, RunRow, Study, StudyError, StudySummary};
 use crate::mujoco::Model;
 use crate::rng::Rng;
 use crate::robot::Side;
-use crate::teacher::teleop::{Ability, Attention, Operator};
-use crate::teacher::{failure_names, Teacher};
+use crate::teacher::failure_names;
+use crate::teacher::operator::{Attention, Operator};
+use crate::teacher::person::Person;
 use task::{Cause, Taught};
 
 pub use report::{paired_t_test, PairedT};
-pub use settings::{default_config, OperatorRanges, UserProtocol, UserTeleopConfig};
+pub use settings::{default_config, Interfaces, Practice, UserProtocol, UserTeleopConfig};
 
 /// The two teaching methods.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -70,10 +79,16 @@ impl Method {
 /// One attempt of a method, as recorded.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct AttemptRecord {
-    /// Its duration, s.
+    /// Its duration on the session's clock, s.
     pub duration_s: f64,
     /// What failed (None: success).
     pub failure: Option<Cause>,
+    /// The person's aimed movements in it (first movements and corrections).
+    pub movements: usize,
+    /// The largest force of the person's hands on the plates, N (0 with the mice).
+    pub peak_force_n: f64,
+    /// The work of their hands, ∫|F·v| dt over both arms, J (0 with the mice).
+    pub work_j: f64,
 }
 
 /// One method's teaching by one operator and its learned policy's executions.
@@ -112,15 +127,13 @@ impl MethodOutcome {
     }
 }
 
-/// One operator: their abilities and both methods.
+/// One participant: who they are and both methods.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct OperatorOutcome {
-    /// The operator's index.
+    /// The participant's index.
     pub operator: usize,
-    /// Their abilities at the first attempt.
-    pub ability: Ability,
-    /// The kinesthetic hand's speed factor.
-    pub hand_speed_factor: f64,
+    /// The person, as drawn (their first attempt's traits).
+    pub person: Person,
     /// Teleoperation, then kinesthetic teaching (whatever the order).
     pub methods: Vec<MethodOutcome>,
     /// The safety peaks of every session, per arm (safety.csv).
@@ -133,17 +146,20 @@ pub struct Scene {
     model: Model,
 }
 
-/// Runs operator `k`: abilities, both methods in the alternating order, executions.
+/// Participant `k`'s person: from their own stream of the seed.
+pub fn person(config: &UserTeleopConfig, k: usize) -> Person {
+    let mut rng = Rng::for_unit(config.protocol.seed, "user_teleop/person", k as u64);
+    config.people.draw(&mut rng)
+}
+
+/// Runs participant `k`: the person, both methods in the alternating order, executions.
 pub fn run_operator(
     model: &Model,
     config: &UserTeleopConfig,
     k: usize,
 ) -> Result<OperatorOutcome, StudyError> {
     let p = &config.protocol;
-    let mut rng = Rng::for_unit(p.seed, "user_teleop", k as u64);
-    let ability = config.operators.draw(&mut rng);
-    let hand = teacher(&mut rng, config.teacher, 1.0);
-    let hand_speed_factor = hand.speed_factor;
+    let person = person(config, k);
     let session = config::session_params(
         &config.policy,
         &config.controller,
@@ -171,31 +187,24 @@ pub fn run_operator(
     for method in [Method::Teleoperation, Method::Kinesthetic] {
         let stream = format!("user_teleop/{}", method.name());
         let mut mrng = Rng::for_unit(p.seed, &stream, k as u64);
+        let input = config.interfaces.input(method, &config.teacher);
         let mut attempts = Vec::new();
         let mut taught: Option<Taught> = None;
-        let mut a = ability;
-        for _ in 0..=p.max_restarts {
+        for n in 1..=p.max_restarts + 1 {
             let c = nominal + jitter(&mut mrng, config.scene.start_jitter_m);
             let plans = Side::BOTH.map(|s| task::plan(s, c, &config.scene, &config.plan));
-            let t = match method {
-                Method::Teleoperation => {
-                    let op_rng = Rng::for_unit(mrng.next_u64(), "operator", 0);
-                    let op = Operator::new(a, plans, op_rng);
-                    task::teleoperation(
-                        model,
-                        &session,
-                        op,
-                        (c, criteria),
-                        p.attempt_limit_s,
-                        p.joint_margin_rad,
-                    )?
-                }
-                Method::Kinesthetic => {
-                    let mut h: Teacher = Teacher::new(config.teacher, Vec::new(), &mut mrng);
-                    h.speed_factor = hand_speed_factor;
-                    task::kinesthetic(model, &session, h, &plans, &config.plan, (c, criteria))?
-                }
-            };
+            let practised = person.practised(config.practice.of(method), n);
+            let op_rng = Rng::for_unit(mrng.next_u64(), "operator", 0);
+            let sense = config.interfaces.sense(method, &input);
+            let op = Operator::new(practised, plans, sense, op_rng);
+            let t = task::attempt(
+                model,
+                &session,
+                (op, input, config.teacher),
+                (c, criteria),
+                p.attempt_limit_s,
+                p.joint_margin_rad,
+            )?;
             keep(
                 format!("{}/attempt_{}", method.name(), attempts.len()),
                 &t.safety,
@@ -203,14 +212,14 @@ pub fn run_operator(
             attempts.push(AttemptRecord {
                 duration_s: t.duration_s,
                 failure: t.failure,
+                movements: t.movements,
+                peak_force_n: t.effort.peak_force_n,
+                work_j: t.effort.work_j,
             });
             if t.failure.is_none() {
                 taught = Some(t);
                 break;
             }
-            let f = 1.0 - config.operators.restart_improvement;
-            a.delay_s *= f;
-            a.noise *= f;
         }
         let mut executions = Vec::new();
         if let Some(t) = taught {
@@ -237,15 +246,14 @@ pub fn run_operator(
     }
     Ok(OperatorOutcome {
         operator: k,
-        ability,
-        hand_speed_factor,
+        person,
         methods,
         safety,
     })
 }
 
 /// The study's one-line description.
-pub const ABOUT: &str = "User study proxy (paper §V-D) with simulated operators, not people: teleoperation with two rate-controlled 6-D mice against kinesthetic teaching of a bimanual pick-and-stack; success, teaching time with restarts, failure causes, paired t-test.";
+pub const ABOUT: &str = "User study proxy (paper §V-D) with simulated participants, not people: one person each, the same for both methods, teaching a bimanual pick-and-stack with two rate-controlled 6-D mice and by hand; success, teaching time on the session's clock with restarts, failure causes, paired t-test.";
 
 /// The study: one unit per operator.
 pub struct UserTeleop;

@@ -6,8 +6,9 @@ use std::path::Path;
 
 use super::{Method, MethodOutcome, OperatorOutcome, UserTeleopConfig};
 use crate::experiment::plot::{Figure, Layer, Panel, BLACK, BLUE, RED};
-use crate::experiment::stats::{mean_std, t_cdf};
-use crate::experiment::study::{FigureLink, ResultRow, StudyError, StudySummary};
+use crate::experiment::bimanual::tests_table::{self, TestRow};
+use crate::experiment::stats::{t_cdf, t_quantile};
+use crate::experiment::study::{FigureLink, StudyError, StudySummary};
 use crate::io::csv::{self, Fixed};
 
 /// A paired t-test of `a` against `b` (a one-sample t-test on the differences a − b).
@@ -90,6 +91,7 @@ pub fn test_times(outcomes: &[OperatorOutcome]) -> Option<[Vec<f64>; 2]> {
 struct Row<'a> {
     o: &'a OperatorOutcome,
     m: &'a MethodOutcome,
+    prior: f64,
     test_time_s: Option<f64>,
 }
 
@@ -97,14 +99,16 @@ crate::csv_record!(Row<'_> as r {
     "operator" => r.o.operator,
     "method" => r.m.method.name(),
     "order" => r.m.order,
-    "attention" => r.o.ability.attention.name(),
-    "speed_max_m_per_s" => Fixed(r.o.ability.speed_m_s, 4),
-    "rate_max_rad_per_s" => Fixed(r.o.ability.rate_rad_s, 4),
-    "gain_per_s" => Fixed(r.o.ability.gain_per_s, 3),
-    "delay_s" => Fixed(r.o.ability.delay_s, 3),
-    "noise_fraction" => Fixed(r.o.ability.noise, 3),
-    "dwell_s" => Fixed(r.o.ability.dwell_s, 3),
-    "hand_speed_factor" => Fixed(r.o.hand_speed_factor, 3),
+    "attention" => r.o.person.attention.name(),
+    "fitts_a_s" => Fixed(r.o.person.fitts_a_s, 4),
+    "fitts_b_s_per_bit" => Fixed(r.o.person.fitts_b_s_per_bit, 4),
+    "reaction_s" => Fixed(r.o.person.reaction_s, 3),
+    "choice_s_per_bit" => Fixed(r.o.person.choice_s_per_bit, 3),
+    "scatter" => Fixed(r.o.person.scatter, 3),
+    "dwell_s" => Fixed(r.o.person.dwell_s, 3),
+    "learning_exponent" => Fixed(r.o.person.learning_exponent, 3),
+    "force_jnd" => Fixed(r.o.person.force_jnd, 3),
+    "prior_practice_attempts" => Fixed(r.prior, 1),
     "attempts" => r.m.attempts.len(),
     "restarts" => r.m.restarts(),
     "taught" => r.m.taught(),
@@ -112,6 +116,9 @@ crate::csv_record!(Row<'_> as r {
     "teaching_time_for_test_s" => r.test_time_s.map(|t| Fixed(t, 3)),
     "failure_cause" => if r.m.taught() { "none" } else { r.m.last_failure().map_or("none", |c| c.name()) },
     "restart_causes" => r.m.attempts.iter().filter_map(|a| a.failure.map(|c| c.name())).collect::<Vec<_>>().join("+"),
+    "movements" => r.m.attempts.iter().map(|a| a.movements).sum::<usize>(),
+    "peak_hand_force_n" => Fixed(r.m.attempts.iter().map(|a| a.peak_force_n).fold(0.0, f64::max), 2),
+    "hand_work_j" => Fixed(r.m.attempts.iter().map(|a| a.work_j).sum::<f64>(), 3),
     "executions" => r.m.executions.len(),
     "policy_successes" => r.m.executions.iter().filter(|e| e.0).count(),
     "policy_error_mean_m" => (!r.m.executions.is_empty()).then(|| Fixed(r.m.executions.iter().map(|e| e.1).sum::<f64>() / r.m.executions.len() as f64, 4)),
@@ -132,7 +139,35 @@ crate::csv_record!(AttemptRow<'_> as r {
     "attempt" => r.index,
     "duration_s" => Fixed(r.a.duration_s, 3),
     "failure_cause" => r.a.failure.map_or("none", |c| c.name()),
+    "movements" => r.a.movements,
+    "peak_hand_force_n" => Fixed(r.a.peak_force_n, 2),
+    "hand_work_j" => Fixed(r.a.work_j, 3),
 });
+
+/// The paired t-test as a row of `tests.csv`: teleoperation − kinesthetic teaching time,
+/// Cohen's d_z (mean difference over the differences' SD) and the t interval of the mean
+/// difference.
+pub fn test_row(test: Option<PairedT>, n: usize) -> TestRow {
+    let ci = test.map(|t| {
+        let half = t_quantile(0.975, t.df) * t.sd_diff / (t.n as f64).sqrt();
+        (t.mean_diff - half, t.mean_diff + half)
+    });
+    TestRow {
+        test: "paired_t_teaching_time".to_owned(),
+        one_sided: "teleoperation - kinesthetic > 0 (kinesthetic faster)".to_owned(),
+        statistic_name: "t",
+        statistic: test.map(|t| t.t),
+        df: test.map(|t| t.df),
+        p_one_sided: test.map(|t| t.p_one_sided),
+        p_two_sided: test.map(|t| t.p_two_sided),
+        effect_name: "cohen_dz",
+        effect: test.map(|t| t.mean_diff / t.sd_diff),
+        ci_of: "mean_difference",
+        ci_unit: "s",
+        ci,
+        n,
+    }
+}
 
 /// Writes the files and returns the README row and figure.
 pub fn write(
@@ -149,6 +184,7 @@ pub fn write(
             rows.push(Row {
                 o,
                 m,
+                prior: config.practice.of(m.method),
                 test_time_s: times.as_ref().map(|t| t[col][k]),
             });
             for (index, a) in m.attempts.iter().enumerate() {
@@ -171,8 +207,9 @@ pub fn write(
     crate::experiment::safety::write(dir, &safety)?;
     figure(outcomes, times.as_ref()).write(dir, "user_teleop")?;
     let test = times.as_ref().and_then(|t| paired_t_test(&t[0], &t[1]));
+    tests_table::write(dir, &[test_row(test, outcomes.len())])?;
     Ok(StudySummary {
-        rows: vec![row(config, outcomes, test)],
+        rows: vec![super::readme::row(config, outcomes, test)],
         figures: vec![FigureLink {
             heading: "user_teleop (paper §V-D): teaching time by method, simulated operators"
                 .to_owned(),
@@ -234,78 +271,5 @@ fn figure(outcomes: &[OperatorOutcome], times: Option<&[Vec<f64>; 2]>) -> Figure
             y_range: (0.0, top * 1.1),
             layers,
         }],
-    }
-}
-
-/// The README row.
-fn row(
-    config: &UserTeleopConfig,
-    outcomes: &[OperatorOutcome],
-    test: Option<PairedT>,
-) -> ResultRow {
-    let n = outcomes.len();
-    let of = |m: Method| -> Vec<&MethodOutcome> {
-        outcomes
-            .iter()
-            .filter_map(|o| o.methods.iter().find(|x| x.method == m))
-            .collect()
-    };
-    let summary = |m: Method| {
-        let xs = of(m);
-        let taught = xs.iter().filter(|x| x.taught()).count();
-        let times: Vec<f64> = xs.iter().filter_map(|x| x.teaching_time_s()).collect();
-        let (mean, sd) = mean_std(&times);
-        let ok: usize = xs
-            .iter()
-            .map(|x| x.executions.iter().filter(|e| e.0).count())
-            .sum();
-        let execs: usize = xs.iter().map(|x| x.executions.len()).sum();
-        let restarts: usize = xs.iter().map(|x| x.restarts()).sum();
-        let mut causes: Vec<&str> = xs
-            .iter()
-            .filter(|x| !x.taught())
-            .filter_map(|x| x.last_failure().map(|c| c.name()))
-            .collect();
-        causes.sort_unstable();
-        let causes = if causes.is_empty() {
-            String::new()
-        } else {
-            format!(" (failed: {})", causes.join(", "))
-        };
-        format!(
-            "{}: {taught} of {n} operators taught it{causes}, {restarts} restarts in all; \
-             teaching time {mean:.1} ± {sd:.1} s over the successful ones; the learned \
-             policies succeeded in {ok} of {execs} executions",
-            m.name()
-        )
-    };
-    let one_at_a_time = outcomes
-        .iter()
-        .filter(|o| o.ability.attention == super::Attention::OneAtATime)
-        .count();
-    let test = match test {
-        Some(t) => format!(
-            "paired t-test on teaching time (teleoperation − kinesthetic, failures set to the \
-             longest successful time): mean difference {:.1} s, t({}) = {:.2}, one-sided p \
-             (kinesthetic faster) = {:.4}, two-sided p = {:.4}",
-            t.mean_diff, t.df, t.t, t.p_one_sided, t.p_two_sided
-        ),
-        None => "paired t-test: not defined (fewer than two operators or no variation)".to_owned(),
-    };
-    ResultRow {
-        what: "user_teleop (§V-D, teleoperation vs kinesthetic teaching)".to_owned(),
-        ours: format!(
-            "PROXY with {n} simulated operators, not human data ({one_at_a_time} attend to one \
-             arm at a time; abilities drawn from seeded ranges, up to {} restarts per method): \
-             {}; {}; {test}",
-            config.protocol.max_restarts,
-            summary(Method::Teleoperation),
-            summary(Method::Kinesthetic)
-        ),
-        paper: "7 users: 3 of 7 failed teleoperation (self-collision or joint limit; users \
-                teleoperated one arm at a time); kinesthetic teaching significantly faster \
-                (paired t-test, p < 0.05); NASA-TLX: teleoperation more demanding (not \
-                simulated)"
-            .to_owned(),
     }
 }

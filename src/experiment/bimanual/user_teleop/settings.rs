@@ -1,18 +1,20 @@
-//! The study's configuration: sizes and limits, the ranges the operators' abilities are drawn
-//! from, and the shared sections, each key with its unit and where its value comes from.
+//! The study's configuration: sizes and limits, the ranges the participants are drawn from
+//! (one person each, the same for both methods), their prior practice, the two interfaces, and
+//! the shared sections, each key with its unit and where its value comes from.
 
 use super::task::{PlanParams, StackScene};
 use crate::experiment::config::{ControllerConfig, ExecutionConfig, PolicyConfig};
 use crate::experiment::study::Plan;
-use crate::rng::Rng;
-use crate::teacher::teleop::{Ability, Attention};
+use crate::execution::input::{Input, InputLimits, MICE};
+use crate::teacher::operator::{Feel, SpeedLimits};
+use crate::teacher::person::PersonRanges;
 use crate::teacher::HandParams;
 
 /// The study's sizes and success criteria.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct UserProtocol {
-    /// Simulated operators (paper §V-D: 7 users).
+    /// Simulated participants (paper §V-D: 7 users).
     pub operators: usize,
     /// Executions of each learned policy (2, our choice: the paper executes 5; 2 keeps the
     /// default run within its time budget, the teleoperated demonstrations being long).
@@ -29,7 +31,7 @@ pub struct UserProtocol {
     /// ... and slipped less than this in the grasp, m (2 cm, our choice: the box is carried
     /// further than the crates).
     pub slip_max_m: f64,
-    /// A teleoperation attempt ends unfinished after this long, s (our choice: 120 s).
+    /// An attempt, by either method, ends unfinished after this long, s (our choice: 120 s).
     pub attempt_limit_s: f64,
     /// The robot's reflex stops it when a joint comes within this of an end of its range,
     /// rad (0.05, our choice).
@@ -38,87 +40,89 @@ pub struct UserProtocol {
     pub log_rate_hz: f64,
 }
 
-/// The ranges the operators' abilities are drawn from, uniformly (our choice: the paper
-/// reports nothing of its users' skills; the ranges span careful to clumsy use of a 6-D mouse).
+/// The two interfaces (the `interfaces` section): the mice's limits, and how fast a person's
+/// hand moves a plate at most.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct OperatorRanges {
-    /// Translational rate bound, m/s (0.06–0.2: 6-D mice are commonly mapped to 0.1–0.25 m/s
-    /// at full deflection; the upper end also keeps the default run within its time budget).
-    pub speed_m_s: [f64; 2],
-    /// Rotational rate bound, rad/s.
-    pub rate_rad_s: [f64; 2],
-    /// Gain, 1/s.
-    pub gain_per_s: [f64; 2],
-    /// Reaction delay, s (human visuo-motor delays are 0.15–0.4 s).
-    pub delay_s: [f64; 2],
-    /// Input noise, fraction of the rate bound.
-    pub noise: [f64; 2],
-    /// Correlation time of the noise, s.
-    pub noise_tau_s: f64,
-    /// Probability that an operator attends to one arm at a time (0.5, our choice: the paper
-    /// says users "tend to" do so).
-    pub one_at_a_time_probability: f64,
-    /// One at a time: longest stay on one arm before switching, s.
-    pub dwell_s: [f64; 2],
-    /// Sub-goal tolerance, m.
-    pub tolerance_m: f64,
-    /// Sub-goal tolerance, rad.
-    pub tolerance_rad: f64,
-    /// Tolerance on where they see the carried box, m (3 cm: by eye, on a 30 × 40 cm box).
-    pub object_tolerance_m: f64,
-    /// Each restart multiplies the operator's delay and noise by (1 − this) (0.1, our
-    /// choice: a little practice; 0 switches learning off).
-    pub restart_improvement: f64,
+pub struct Interfaces {
+    /// The 6-D mice: 0.1 m/s and 1.0 rad/s at full deflection (the authors'
+    /// `scripts/bimanual_teleoperation.py`), the attractor within the controller's saturation
+    /// (0.05 m, 0.15 rad, paper §V).
+    pub mice: InputLimits,
+    /// Kinesthetic teaching: the fastest a person moves a plate by hand, m/s (1.0, our choice:
+    /// the peak hand speed of brisk reaches; the hand's force limit and the arm's inertia
+    /// usually bound it first).
+    pub hand_speed_max_m_per_s: f64,
+    /// ... and turns it, rad/s (3.0, our choice).
+    pub hand_rate_max_rad_per_s: f64,
+    /// Whether the person feels, through their hands on the plates, the forces on them (true:
+    /// kinesthetic teaching as it is; false: a control that takes the force feedback away and
+    /// leaves the rest).
+    #[serde(default = "yes")]
+    pub hand_force_feedback: bool,
 }
 
-impl Default for OperatorRanges {
-    fn default() -> OperatorRanges {
-        OperatorRanges {
-            speed_m_s: [0.06, 0.2],
-            rate_rad_s: [0.2, 0.6],
-            gain_per_s: [1.5, 4.0],
-            delay_s: [0.15, 0.4],
-            noise: [0.05, 0.4],
-            noise_tau_s: 0.3,
-            one_at_a_time_probability: 0.5,
-            dwell_s: [1.0, 4.0],
-            tolerance_m: 0.01,
-            tolerance_rad: 0.1,
-            object_tolerance_m: 0.03,
-            restart_improvement: 0.1,
+fn yes() -> bool {
+    true
+}
+
+impl Default for Interfaces {
+    fn default() -> Interfaces {
+        Interfaces {
+            mice: MICE,
+            hand_speed_max_m_per_s: 1.0,
+            hand_rate_max_rad_per_s: 3.0,
+            hand_force_feedback: true,
         }
     }
 }
 
-impl OperatorRanges {
-    /// An operator's abilities drawn from `rng`, in a fixed order.
-    pub fn draw(&self, rng: &mut Rng) -> Ability {
-        let mut u = |r: [f64; 2]| rng.uniform_in(r[0], r[1]);
-        let speed_m_s = u(self.speed_m_s);
-        let rate_rad_s = u(self.rate_rad_s);
-        let gain_per_s = u(self.gain_per_s);
-        let delay_s = u(self.delay_s);
-        let noise = u(self.noise);
-        let dwell_s = u(self.dwell_s);
-        let attention = if rng.uniform() < self.one_at_a_time_probability {
-            Attention::OneAtATime
-        } else {
-            Attention::Both
-        };
-        Ability {
-            speed_m_s,
-            rate_rad_s,
-            gain_per_s,
-            delay_s,
-            noise,
-            noise_tau_s: self.noise_tau_s,
-            attention,
-            dwell_s,
-            tolerance_m: self.tolerance_m,
-            tolerance_rad: self.tolerance_rad,
-            object_tolerance_m: self.object_tolerance_m,
+impl Interfaces {
+    /// What the person feels through the input of `method`, and how fast they know it goes.
+    pub fn sense(&self, method: super::Method, input: &Input) -> (Feel, SpeedLimits) {
+        let (feel, limits) = input.sense();
+        match method {
+            super::Method::Kinesthetic if !self.hand_force_feedback => (Feel::Nothing, limits),
+            _ => (feel, limits),
         }
+    }
+
+    /// The input of `method` for a person with `hand`.
+    pub fn input(&self, method: super::Method, hand: &HandParams) -> Input {
+        match method {
+            super::Method::Teleoperation => Input::Mice(self.mice),
+            super::Method::Kinesthetic => Input::Hands(InputLimits::hand(
+                hand,
+                self.hand_speed_max_m_per_s,
+                self.hand_rate_max_rad_per_s,
+            )),
+        }
+    }
+}
+
+/// How much each method had been practised before the study, in attempts (the `practice`
+/// section; 0 and 0: novices with both, as the paper's users). The power law of practice
+/// ([`Person::practised`]) counts these before the study's own attempts, so that e.g.
+/// `practice.teleoperation = 100` is a population of expert teleoperators.
+///
+/// [`Person::practised`]: crate::teacher::person::Person::practised
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Practice {
+    /// Prior teleoperation attempts.
+    pub teleoperation: f64,
+    /// Prior kinesthetic demonstrations.
+    pub kinesthetic: f64,
+}
+
+impl Practice {
+    /// The prior attempts with `method`.
+    pub fn of(&self, method: super::Method) -> f64 {
+        match method {
+            super::Method::Teleoperation => self.teleoperation,
+            super::Method::Kinesthetic => self.kinesthetic,
+        }
+        .max(0.0)
     }
 }
 
@@ -135,14 +139,21 @@ pub struct UserTeleopConfig {
     pub controller: ControllerConfig,
     /// How sessions start and end.
     pub execution: ExecutionConfig,
-    /// The simulated hand in kinesthetic teaching.
+    /// The person's hand on a plate in kinesthetic teaching: its grip (a bounded
+    /// spring–damper pulling the real arm) and the force it applies at most.
     pub teacher: HandParams,
     /// The boxes.
     pub scene: StackScene,
     /// How the arms take and carry the box.
     pub plan: PlanParams,
-    /// The operators' abilities.
-    pub operators: OperatorRanges,
+    /// The ranges the participants are drawn from: one person per participant, the same for
+    /// both methods (speed, reaction and choice times, scatter, attention, learning, force
+    /// discrimination; each range's source at its key).
+    pub people: PersonRanges,
+    /// How much each method had been practised before the study.
+    pub practice: Practice,
+    /// The two interfaces.
+    pub interfaces: Interfaces,
 }
 
 /// The study's defaults; quick (a smoke test of a few seconds): 2 operators, no restarts,
@@ -169,6 +180,11 @@ pub fn default_config(plan: &Plan) -> UserTeleopConfig {
         teacher: HandParams::default(),
         scene: StackScene::default(),
         plan: PlanParams::default(),
-        operators: OperatorRanges::default(),
+        people: PersonRanges::default(),
+        practice: Practice {
+            teleoperation: 0.0,
+            kinesthetic: 0.0,
+        },
+        interfaces: Interfaces::default(),
     }
 }

@@ -1,24 +1,23 @@
 //! The task of §V-D: pick a box with both arms (pressed between the two plates, as in the
 //! crate experiments) and stack it on another box. The scene, the intent both teaching methods
-//! share (one list of sub-goals per arm: the operator's for teleoperation, the strokes of the
-//! hand for kinesthetic teaching), one teaching attempt by each method, and how a person judges
-//! an attempt and an execution.
+//! share (one list of sub-goals per arm), one teaching attempt by either method (the same
+//! person, session clock, safety reflex and judge; only the input differs), and how a person
+//! judges an attempt and an execution.
 
 use nalgebra::Vector3;
 
 use super::super::crate_async::{crate_center, crate_home};
 use super::super::crate_task::{plate_facing, CRATE_BODY};
 use super::super::objects::place_free_body;
-use super::super::teaching::{demonstration_actions, Stroke};
 use super::super::TaskError;
-use crate::execution::teleop::{teleoperate, TeleopEnd};
+use crate::execution::input::{operate, Input, OperateEnd};
 use crate::execution::{Flow, Session, SessionParams};
 use crate::mujoco::Model;
 use crate::policy::Recording;
 use crate::robot::Side;
 use crate::scene::{CrateSpec, Fixture, SceneParams, Target, CRATE_PLACE_X};
-use crate::teacher::teleop::{Operator, SubGoal};
-use crate::teacher::{Criteria, Observation, TaskJudge, Teacher, Verdict, Waypoint};
+use crate::teacher::operator::{Operator, SubGoal};
+use crate::teacher::{Criteria, HandParams, Observation, TaskJudge, Teacher, Verdict};
 
 /// The scene: the box to pick (the crate of §V-A/B) on the table, and the box to stack it on.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -37,6 +36,14 @@ pub struct StackScene {
     pub foam_time_constant_s: f64,
     /// The box is put down within ± this of its spot on x and y, m (1 cm).
     pub start_jitter_m: f64,
+    /// Scales the arms' joint damping, friction and rotor inertia (1: the Panda's; more: an
+    /// arm heavier to drag in teaching mode, a control).
+    #[serde(default = "one")]
+    pub arm_drag_scale: f64,
+}
+
+fn one() -> f64 {
+    1.0
 }
 
 impl Default for StackScene {
@@ -48,6 +55,7 @@ impl Default for StackScene {
             pad_friction: d.pad_friction,
             foam_time_constant_s: d.foam_solref[0],
             start_jitter_m: 0.01,
+            arm_drag_scale: 1.0,
         }
     }
 }
@@ -72,6 +80,7 @@ impl StackScene {
         p.pad_friction = self.pad_friction;
         p.foam_solref[0] = self.foam_time_constant_s;
         p.arm_contacts = true;
+        p.arm_drag_scale = self.arm_drag_scale;
         p
     }
 
@@ -89,16 +98,14 @@ impl StackScene {
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PlanParams {
-    /// The hands aim this far inside the box's faces when they press it, m (0.05: the
-    /// attractor's saturation, so the squeeze is the controller's 30 N).
+    /// The hands aim this far inside the box's faces when they press it, m (0.05: as deep as
+    /// the attractor's saturation, so that the mice squeeze with the controller's 30 N, and a
+    /// hand on a plate, whose grip gives less, with its force limit).
     pub squeeze_m: f64,
     /// The box is carried this far above the base box's top, m (bottom face; our choice).
     pub clearance_m: f64,
     /// The person wants to see a hand on the box this long before they call it pressed, s.
     pub press_hold_s: f64,
-    /// Kinesthetic teaching: the hand keeps still this long after pressing and after putting
-    /// the box down, s (as the crate demonstrations: 0.6).
-    pub dwell_s: f64,
 }
 
 impl Default for PlanParams {
@@ -107,7 +114,6 @@ impl Default for PlanParams {
             squeeze_m: 0.05,
             clearance_m: 0.06,
             press_hold_s: 0.6,
-            dwell_s: 0.6,
         }
     }
 }
@@ -144,32 +150,6 @@ pub fn plan(side: Side, c: Vector3<f64>, scene: &StackScene, p: &PlanParams) -> 
         reach(at(px, py, 0.10, place.z)),
         reach(at(px + 0.10, py, 0.20, place.z + 0.2)),
     ]
-}
-
-/// The same intent as the strokes of a kinesthetic demonstration with the box at `c`: the hand
-/// drags the plate through the sub-goals' poses (a carry: where the hand holds the box when
-/// its centre is there), keeping still after the press and after putting the box down.
-pub fn strokes(goals: &[SubGoal], c: Vector3<f64>, p: &PlanParams) -> Vec<Stroke> {
-    let mut out = Vec::new();
-    // Where the hand holds the object relative to its centre (set at the press).
-    let mut grip = Vector3::zeros();
-    for (k, g) in goals.iter().enumerate() {
-        let (pos, rot) = match *g {
-            SubGoal::Carry { object, rot, .. } => (object + grip, rot),
-            _ => g.pose(),
-        };
-        if let SubGoal::Press { pos, .. } = *g {
-            grip = pos - c;
-        }
-        out.push(Stroke::Move(Waypoint {
-            pos,
-            rot: Some(rot),
-        }));
-        if matches!(g, SubGoal::Press { .. }) || k == 5 {
-            out.push(Stroke::Dwell(p.dwell_s));
-        }
-    }
-    out
 }
 
 /// How a person judges the task: the box lifted over the base box, not dropped, not slipping,
@@ -227,6 +207,10 @@ pub struct Taught {
     pub failure: Option<Cause>,
     /// The person's judgement of the attempt.
     pub verdict: Verdict,
+    /// The aimed movements the person made (first movements and corrections).
+    pub movements: usize,
+    /// What the person's hands did on the arms (kinesthetic teaching; zero with the mice).
+    pub effort: crate::execution::HandEffort,
     /// The session's safety peaks per arm.
     pub safety: Vec<(Side, crate::execution::SafetyPeaks)>,
 }
@@ -264,12 +248,15 @@ fn setup<'m>(
     Ok(session)
 }
 
-/// One teleoperation attempt with `operator`, the box at `c`, for at most `limit_s`; the
-/// robot's reflex watches joints within `joint_margin_rad` of their limits.
-pub fn teleoperation(
+/// One teaching attempt: `operator` drives both arms through `input` (the mice, or their
+/// hands on the plates) with the box at `c`, for at most `limit_s`, judged by `criteria`; the
+/// robot's reflex watches joints within `joint_margin_rad` of their limits and the arms'
+/// bodies, whichever the input. Teaching time is the session's clock from the start (the
+/// person takes hold of the mice or the plates) to when they see the last step done.
+pub fn attempt(
     model: &Model,
     params: &SessionParams,
-    mut operator: Operator,
+    (mut operator, input, hand): (Operator, Input, HandParams),
     (c, criteria): (Vector3<f64>, Criteria),
     limit_s: f64,
     joint_margin_rad: f64,
@@ -277,25 +264,27 @@ pub fn teleoperation(
     let mut params = params.clone();
     // The session's own time limit (ten times its extra time without a policy) above ours.
     params.extra_time_s = params.extra_time_s.max(limit_s);
-    let mut session = setup(model, &params, c, Teacher::idle())?;
+    let mut person = Teacher::idle();
+    person.hand = hand;
+    let mut session = setup(model, &params, c, person)?;
     session.watch_safety(joint_margin_rad);
     let mut judge = TaskJudge::new(criteria, 2);
-    let (result, end) = teleoperate(&mut session, &mut operator, limit_s, |obs| {
+    let (result, end) = operate(&mut session, &mut operator, input, limit_s, |obs| {
         judge.observe(obs);
         box_falling(obs, c.z)
     })?;
     let verdict = judge.verdict();
     let (duration_s, failure) = match end {
-        TeleopEnd::Finished(t) => (t, (!verdict.success()).then_some(Cause::NotStacked)),
-        TeleopEnd::Reflex(r, t) => (
+        OperateEnd::Finished(t) => (t, (!verdict.success()).then_some(Cause::NotStacked)),
+        OperateEnd::Reflex(r, t) => (
             t,
             Some(match r {
                 crate::teacher::Reflex::SelfCollision => Cause::SelfCollision,
                 crate::teacher::Reflex::JointLimit => Cause::JointLimit,
             }),
         ),
-        TeleopEnd::Stopped(t) => (t, Some(Cause::BoxDropped)),
-        TeleopEnd::TimedOut => (result.duration, Some(Cause::Timeout)),
+        OperateEnd::Stopped(t) => (t, Some(Cause::BoxDropped)),
+        OperateEnd::TimedOut => (result.duration, Some(Cause::Timeout)),
     };
     let recording = Recording {
         arms: result
@@ -305,73 +294,17 @@ pub fn teleoperation(
             .map(|(s, d)| (*s, d.window(0.0, duration_s)))
             .collect(),
     };
+    let effort = result
+        .effort
+        .iter()
+        .fold(crate::execution::HandEffort::default(), |a, e| a.plus(e));
     Ok(Taught {
         recording,
         duration_s,
         failure,
         verdict,
-        safety: result.safety,
-    })
-}
-
-/// One kinesthetic attempt: `teacher` drags both plates through `plans` at once (the arms in
-/// teaching mode), the box at `c`; the person stops when they see the box fall.
-pub fn kinesthetic(
-    model: &Model,
-    params: &SessionParams,
-    mut teacher: Teacher,
-    plans: &[Vec<SubGoal>; 2],
-    plan: &PlanParams,
-    (c, criteria): (Vector3<f64>, Criteria),
-) -> Result<Taught, TaskError> {
-    let mut session = setup(model, params, c, Teacher::idle())?;
-    let start_s = 0.2;
-    let mut end = start_s;
-    for (arm, goals) in plans.iter().enumerate() {
-        let from = session.plant().states()[arm].pos;
-        let (actions, e) =
-            demonstration_actions(&teacher, arm, from, start_s, &strokes(goals, c, plan));
-        for a in actions {
-            teacher.push(a);
-        }
-        end = end.max(e);
-    }
-    session.teacher = teacher;
-    let mut judge = TaskJudge::new(criteria, 2);
-    let mut dropped_at = None;
-    let result = session.run_with(|obs, _, _| {
-        judge.observe(obs);
-        if box_falling(obs, c.z) {
-            dropped_at = Some(obs.t_s);
-            return Flow::Stop;
-        }
-        if obs.t_s >= end + 0.3 {
-            Flow::Stop
-        } else {
-            Flow::Continue
-        }
-    })?;
-    let verdict = judge.verdict();
-    let (duration_s, failure) = match dropped_at {
-        Some(t) => (t - start_s, Some(Cause::BoxDropped)),
-        None => (
-            end - start_s,
-            (!verdict.success()).then_some(Cause::NotStacked),
-        ),
-    };
-    let recording = Recording {
-        arms: result
-            .recording
-            .arms
-            .iter()
-            .map(|(s, d)| (*s, d.window(start_s, end)))
-            .collect(),
-    };
-    Ok(Taught {
-        recording,
-        duration_s,
-        failure,
-        verdict,
+        movements: operator.movements(),
+        effort,
         safety: result.safety,
     })
 }

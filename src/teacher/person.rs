@@ -1,0 +1,247 @@
+//! One simulated person, the same whatever they teach with: how fast they aim a movement
+//! (Fitts' law), how late they see (reaction time) and how long they take to choose the next
+//! step (Hick–Hyman), how far their movements scatter (motor noise), whether they attend to
+//! both hands or one at a time, how fast they learn across attempts (the power law of
+//! practice), and how small a change of a felt force they notice. [`PersonRanges`] draws one
+//! from stated ranges; [`Person::practised`] is the same person after some attempts.
+//!
+//! The traits are the person's, not the interface's: a study gives the same [`Person`] to
+//! every method it compares, and only the interface (a rate device, or their hands on the
+//! plates) differs. Where a range comes from the literature, its source is named at the field;
+//! where it is ours, it says so.
+
+use crate::rng::Rng;
+
+/// Which hands the person moves at once.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Attention {
+    /// Both hands at once.
+    Both,
+    /// One hand at a time (the paper observed users teleoperating this way, §V-D).
+    OneAtATime,
+}
+
+impl Attention {
+    /// Its name in the CSV files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Attention::Both => "both",
+            Attention::OneAtATime => "one_at_a_time",
+        }
+    }
+}
+
+/// What one person brings to any teaching method (their first attempt's values: see
+/// [`Person::practised`]).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Person {
+    /// Fitts' law intercept a, s: an aimed movement of length D to a target of width W takes
+    /// a + b·log2(D/W + 1) (the Shannon form, MacKenzie 1992).
+    pub fitts_a_s: f64,
+    /// Fitts' law slope b, s/bit.
+    pub fitts_b_s_per_bit: f64,
+    /// Visual reaction time, s: what they act on is this old (they see the scene this late).
+    pub reaction_s: f64,
+    /// Hick–Hyman slope, s/bit: before each new step they choose among the hands they will
+    /// move, log2(n + 1) bits (Hick 1952, Hyman 1953).
+    pub choice_s_per_bit: f64,
+    /// Endpoint scatter as a multiple of what Fitts' law assumes (effective width W_e =
+    /// 4.133 σ equal to W, MacKenzie 1992): 1 lands within the target about as often as the
+    /// law's participants; more is careless, less careful.
+    pub scatter: f64,
+    /// Both hands at once, or one at a time.
+    pub attention: Attention,
+    /// One at a time: they change hands after at most this long on one, s.
+    pub dwell_s: f64,
+    /// Exponent α of the power law of practice (Newell & Rosenbloom 1981): at their N-th
+    /// attempt with a method, their movement and choice times are N^−α of the first's.
+    pub learning_exponent: f64,
+    /// The smallest change of a felt force they notice, as a fraction of the force (the
+    /// Weber fraction for force).
+    pub force_jnd: f64,
+    /// A step counts as reached when they see the hand within this distance of it, m.
+    pub tolerance_m: f64,
+    /// ... and within this angle of its orientation, rad.
+    pub tolerance_rad: f64,
+    /// A carried object counts as there when they see its centre within this of where they
+    /// want it, m.
+    pub object_tolerance_m: f64,
+}
+
+impl Default for Person {
+    /// A quick, careful, attentive person who does not learn: a 0.1 s/bit hand (Fitts' 10
+    /// bits/s), no delay, Fitts' own scatter, both hands.
+    fn default() -> Person {
+        Person {
+            fitts_a_s: 0.05,
+            fitts_b_s_per_bit: 0.1,
+            reaction_s: 0.0,
+            choice_s_per_bit: 0.0,
+            scatter: 1.0,
+            attention: Attention::Both,
+            dwell_s: 2.0,
+            learning_exponent: 0.0,
+            force_jnd: 0.07,
+            tolerance_m: 0.01,
+            tolerance_rad: 0.1,
+            object_tolerance_m: 0.03,
+        }
+    }
+}
+
+/// The ratio of the effective target width to the endpoints' standard deviation that Fitts'
+/// law takes (W_e = 4.133 σ: 96 % of endpoints within the width, MacKenzie 1992).
+pub const FITTS_WIDTH_PER_SD: f64 = 4.133;
+
+impl Person {
+    /// The same person at their attempt number `attempt` (1: the first) with a method they
+    /// had already practised `prior` attempts: movement and choice times scaled by
+    /// (prior + attempt)^−α (the power law of practice). Reaction time (a nervous system's
+    /// latency) and scatter (set by the speed–accuracy trade-off) are kept.
+    pub fn practised(&self, prior: f64, attempt: usize) -> Person {
+        let n = (prior + attempt.max(1) as f64).max(1.0);
+        let f = n.powf(-self.learning_exponent);
+        Person {
+            fitts_a_s: self.fitts_a_s * f,
+            fitts_b_s_per_bit: self.fitts_b_s_per_bit * f,
+            choice_s_per_bit: self.choice_s_per_bit * f,
+            ..*self
+        }
+    }
+
+    /// Fitts' movement time for a distance `d` to a target of half-width `tol` (the same
+    /// units), s.
+    pub fn movement_time(&self, d: f64, tol: f64) -> f64 {
+        let w = 2.0 * tol.max(1e-9);
+        self.fitts_a_s + self.fitts_b_s_per_bit * (d.max(0.0) / w + 1.0).log2()
+    }
+
+    /// The standard deviation of a movement's endpoint on each axis when aiming at a target
+    /// of half-width `tol`: W_e / 4.133 with W_e = scatter × 2 tol.
+    pub fn endpoint_sd(&self, tol: f64) -> f64 {
+        self.scatter * 2.0 * tol / FITTS_WIDTH_PER_SD
+    }
+
+    /// The time to choose the next step when `hands` hands are to move, s (Hick–Hyman).
+    pub fn choice_time(&self, hands: usize) -> f64 {
+        self.choice_s_per_bit * ((hands + 1) as f64).log2()
+    }
+}
+
+/// The ranges a population's persons are drawn from, uniformly and each from a seeded stream
+/// (the `people` section of a study's configuration).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PersonRanges {
+    /// Fitts' intercept a, s (0–0.1, our choice: a small intercept, the reaction time being
+    /// modelled on its own).
+    pub fitts_a_s: [f64; 2],
+    /// Fitts' slope b, s/bit (0.08–0.16: index of performance 6–12 bits/s around the
+    /// 10 bits/s of Fitts' 1954 tapping task; MacKenzie 1992 reviews the range).
+    pub fitts_b_s_per_bit: [f64; 2],
+    /// Visual reaction time, s (0.18–0.30: simple visual reaction times of adults, Welford
+    /// 1980, "Reaction Times", are about 0.2 s, longer with age and inattention).
+    pub reaction_s: [f64; 2],
+    /// Hick–Hyman slope, s/bit (0.1–0.2: Hick 1952 and Hyman 1953 measured about 0.15 s per
+    /// bit of choice).
+    pub choice_s_per_bit: [f64; 2],
+    /// Endpoint scatter as a multiple of Fitts' (0.8–1.6, our choice: from a little more
+    /// careful than the law's participants to half again as sloppy).
+    pub scatter: [f64; 2],
+    /// Probability that a person attends to one hand at a time (0.5, our choice: the paper
+    /// says its users "tend to" teleoperate one arm at a time, §V-D).
+    pub one_at_a_time_probability: f64,
+    /// One at a time: longest stay on one hand, s (1–4, our choice).
+    pub dwell_s: [f64; 2],
+    /// Power-law-of-practice exponent α (0.2–0.5: Newell & Rosenbloom 1981 fit the law
+    /// across perceptual-motor and cognitive tasks; the range is our choice within theirs).
+    pub learning_exponent: [f64; 2],
+    /// Weber fraction for a felt force (0.05–0.10: just-noticeable differences of force of
+    /// 5–10 %, Jones 1989; Pang, Tan & Durlach 1991).
+    pub force_jnd: [f64; 2],
+    /// A step counts as reached within this of it, m (1 cm, our choice: by eye, beside the
+    /// robot).
+    pub tolerance_m: f64,
+    /// ... and this angle, rad (0.1, our choice).
+    pub tolerance_rad: f64,
+    /// A carried object counts as there within this, m (3 cm: by eye, on a 30 × 40 cm box).
+    pub object_tolerance_m: f64,
+}
+
+impl Default for PersonRanges {
+    fn default() -> PersonRanges {
+        PersonRanges {
+            fitts_a_s: [0.0, 0.1],
+            fitts_b_s_per_bit: [0.08, 0.16],
+            reaction_s: [0.18, 0.30],
+            choice_s_per_bit: [0.1, 0.2],
+            scatter: [0.8, 1.6],
+            one_at_a_time_probability: 0.5,
+            dwell_s: [1.0, 4.0],
+            learning_exponent: [0.2, 0.5],
+            force_jnd: [0.05, 0.10],
+            tolerance_m: 0.01,
+            tolerance_rad: 0.1,
+            object_tolerance_m: 0.03,
+        }
+    }
+}
+
+impl PersonRanges {
+    /// A person drawn from `rng`, in a fixed order (so that adding a trait at the end keeps
+    /// the earlier ones).
+    pub fn draw(&self, rng: &mut Rng) -> Person {
+        let mut u = |r: [f64; 2]| rng.uniform_in(r[0], r[1]);
+        let fitts_a_s = u(self.fitts_a_s);
+        let fitts_b_s_per_bit = u(self.fitts_b_s_per_bit);
+        let reaction_s = u(self.reaction_s);
+        let choice_s_per_bit = u(self.choice_s_per_bit);
+        let scatter = u(self.scatter);
+        let dwell_s = u(self.dwell_s);
+        let learning_exponent = u(self.learning_exponent);
+        let force_jnd = u(self.force_jnd);
+        let attention = if rng.uniform() < self.one_at_a_time_probability {
+            Attention::OneAtATime
+        } else {
+            Attention::Both
+        };
+        Person {
+            fitts_a_s,
+            fitts_b_s_per_bit,
+            reaction_s,
+            choice_s_per_bit,
+            scatter,
+            attention,
+            dwell_s,
+            learning_exponent,
+            force_jnd,
+            tolerance_m: self.tolerance_m,
+            tolerance_rad: self.tolerance_rad,
+            object_tolerance_m: self.object_tolerance_m,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fitts_time_grows_by_b_per_doubling_and_practice_follows_the_power_law() {
+        let p = Person {
+            learning_exponent: 0.5,
+            ..Person::default()
+        };
+        // D/W + 1 from 4 to 8: one bit more, b more time.
+        let (t1, t2) = (p.movement_time(0.06, 0.01), p.movement_time(0.14, 0.01));
+        assert!((t2 - t1 - p.fitts_b_s_per_bit).abs() < 1e-12);
+        // The fourth attempt: 4^−0.5 = half the movement time, the same reaction time.
+        let q = p.practised(0.0, 4);
+        assert!((q.movement_time(0.14, 0.01) - 0.5 * t2).abs() < 1e-12);
+        assert_eq!(q.reaction_s, p.reaction_s);
+        // 96 % within the width in one dimension: 2.066 σ on each side.
+        assert!((2.0 * 0.01 / p.endpoint_sd(0.01) - FITTS_WIDTH_PER_SD).abs() < 1e-12);
+    }
+}
