@@ -209,11 +209,25 @@ fn the_same_seed_writes_the_same_bytes_with_one_or_two_jobs() {
     for f in [
         "methods.csv",
         "strength.csv",
+        "tests.csv",
         "user_corrections.svg",
         "user_corrections.png",
     ] {
         let (x, y) = (std::fs::read(a.join(f)), std::fs::read(b.join(f)));
         assert_eq!(x.expect("written"), y.expect("written"), "{f}");
+    }
+    // The tables are tidy: no NaN (an undefined value is an empty cell), and every number has
+    // a fixed count of decimals (at most 8: no unrounded floats).
+    for f in ["methods.csv", "strength.csv", "tests.csv"] {
+        let text = std::fs::read_to_string(a.join(f)).expect("written");
+        assert!(!text.contains("NaN") && !text.contains("inf"), "{f}: {text}");
+        for cell in text.lines().skip(1).flat_map(|l| l.split(',')) {
+            if let Some((_, decimals)) = cell.split_once('.') {
+                if cell.parse::<f64>().is_ok() {
+                    assert!(decimals.len() <= 8, "{f}: {cell}");
+                }
+            }
+        }
     }
     let _ = std::fs::remove_dir_all(&a);
     let _ = std::fs::remove_dir_all(&b);

@@ -76,6 +76,14 @@ pub struct CorrScene {
     pub pad_friction: f64,
     /// The experimenter puts the box back for each execution within ± this, m (1 cm).
     pub replace_jitter_m: f64,
+    /// Scales the arms' joint damping, friction and rotor inertia (1: the Panda's; below 1 an
+    /// arm lighter to drag by hand, a control).
+    #[serde(default = "one")]
+    pub arm_drag_scale: f64,
+}
+
+fn one() -> f64 {
+    1.0
 }
 
 /// The task (the `task` section).
@@ -93,9 +101,13 @@ pub struct CorrTask {
     /// way back, still put it within 4.8 cm of its place with two waypoints: inside the 5 cm
     /// success radius, so the negative control would not have failed).
     pub offset_m: [f64; 2],
-    /// In a demonstration the hands aim this far inside the box's faces, m: each squeezes
-    /// with the hand's force limit (as crate_sync).
-    pub demo_squeeze_m: f64,
+    /// In a demonstration each hand squeezes the box with this force, N, giving along the
+    /// squeeze and guiding the plate across it (30 N, our choice: the controller's saturated
+    /// pull, paper §V; far above the 1.6 N that keeps the 0.5 kg box from slipping between
+    /// pads of friction 1.5, m·g / 2μ, as people grip an unfamiliar load with a wide margin,
+    /// Johansson & Westling 1984). The hand's force is then the physics': the squeeze plus
+    /// what guiding the arm takes, bounded by the hand's limit.
+    pub demo_squeeze_n: f64,
     /// The box is carried this far above its place on the crate, m.
     pub carry_clearance_m: f64,
     /// The teacher steers the plates onto the box when they met it more than this off its
@@ -165,12 +177,13 @@ pub fn default_config(plan: &Plan) -> CorrConfig {
             crate_x_m: 0.22,
             pad_friction: 1.5,
             replace_jitter_m: 0.01,
+            arm_drag_scale: 1.0,
         },
         task: CorrTask {
             waypoints: if plan.quick { vec![0] } else { vec![0, 1, 2] },
             via_m: vec![[0.45, 0.12], [0.33, -0.12]],
             offset_m: [-0.10, 0.0],
-            demo_squeeze_m: 0.05,
+            demo_squeeze_n: 30.0,
             carry_clearance_m: 0.06,
             align_min_m: 0.02,
             press_force_n: 40.0,
@@ -207,6 +220,7 @@ impl CorrConfig {
                 half_size: [b[0] / 2.0, b[1] / 2.0, 0.002],
             }],
             pad_friction: s.pad_friction,
+            arm_drag_scale: s.arm_drag_scale,
             ..SceneParams::dual_panda()
         }
     }

@@ -43,11 +43,12 @@ mod config;
 mod report;
 mod summary;
 pub mod task;
+pub mod tests_rows;
 
 use std::path::Path;
 
 pub use config::{default_config, CorrConfig, CorrProtocol, CorrScene, CorrTask, TeacherPool};
-pub use report::{correlation, Correlation, MethodRow};
+pub use report::{at_limit, correlation, Correlation, MethodRow};
 pub use task::{box_strokes, run_pair, session_effort, PairSetup, BOX_BODY};
 
 use super::TaskError;
@@ -128,6 +129,10 @@ pub struct MethodOutcome {
     pub behaviours: String,
     /// The teacher's hands over all rounds: engaged time, work, peak force, touched path.
     pub effort: HandEffort,
+    /// The person's time on the task over all rounds: per round, from their first touch to
+    /// the task's end (the last moment a plate moved), s.
+    #[serde(default)]
+    pub span_s: f64,
     /// Whether the teacher's last check execution succeeded (the teaching ended on a success).
     pub accepted: bool,
     /// What failed in that check.
@@ -232,14 +237,23 @@ impl Study for UserCorrections {
         outcomes
             .iter()
             .flat_map(|o| {
+                let redo = o.methods.iter().find(|m| m.method == Method::Redemonstrate);
                 o.methods.iter().map(move |m| {
                     let rate = report::success_rate(m);
+                    // On the correcting row: whether correcting was the cheaper in this pair.
+                    let cheaper = |f: fn(&MethodOutcome) -> f64| {
+                        (m.method == Method::Correct)
+                            .then_some(redo)
+                            .flatten()
+                            .map(|r| f(m) < f(r))
+                    };
                     RunRow {
                         trial: Some(o.teacher),
                         item: Some(o.waypoints),
                         label: m.method.name().to_owned(),
                         metrics: vec![
-                            ("teaching_time_s", Metric::from(m.effort.engaged_s)),
+                            ("hands_on_time_s", Metric::from(m.effort.engaged_s)),
+                            ("touch_to_task_end_s", Metric::from(m.span_s)),
                             ("work_j", Metric::from(m.effort.work_j)),
                             ("peak_force_n", Metric::from(m.effort.peak_force_n)),
                             ("touched_path_m", Metric::from(m.effort.path_m)),
@@ -248,6 +262,18 @@ impl Study for UserCorrections {
                             ("accepted", Metric::Flag(m.accepted)),
                             ("control_success", Metric::Flag(o.control_success)),
                             ("force_max_n", Metric::from(o.abilities.force_max_n)),
+                            (
+                                "correcting_cheaper_hands_on",
+                                Metric::from(cheaper(|x| x.effort.engaged_s)),
+                            ),
+                            (
+                                "correcting_cheaper_touch_to_task_end",
+                                Metric::from(cheaper(|x| x.span_s)),
+                            ),
+                            (
+                                "correcting_cheaper_work",
+                                Metric::from(cheaper(|x| x.effort.work_j)),
+                            ),
                         ],
                     }
                 })
@@ -256,7 +282,7 @@ impl Study for UserCorrections {
     }
 
     fn headline(&self) -> &'static [&'static str] {
-        &["teaching_time_s", "work_j", "success_rate"]
+        &["hands_on_time_s", "touch_to_task_end_s", "work_j", "success_rate"]
     }
 
     fn seed_key(&self) -> Option<&'static str> {

@@ -5,6 +5,7 @@
 
 use super::{Method, MethodOutcome, PairOutcome};
 use crate::experiment::stats::{self, t_cdf, Z_975};
+use crate::io::csv::Fixed;
 
 /// One row of `methods.csv`.
 #[derive(Debug, Clone, PartialEq)]
@@ -25,26 +26,34 @@ crate::csv_record!(MethodRow as r {
     "teacher" => r.teacher,
     "waypoints" => r.waypoints,
     "method" => r.outcome.method.name(),
-    "force_max_n" => r.abilities.force_max_n,
-    "speed_factor" => r.abilities.speed_factor,
-    "grip_stiffness_n_per_m" => r.abilities.grip_stiffness_n_per_m,
+    "force_max_n" => Fixed(r.abilities.force_max_n, 3),
+    "speed_factor" => Fixed(r.abilities.speed_factor, 4),
+    "grip_stiffness_n_per_m" => Fixed(r.abilities.grip_stiffness_n_per_m, 1),
     "control_success" => r.control.0,
-    "control_error_m" => r.control.1,
+    "control_error_m" => Fixed(r.control.1, 4),
     "control_failures" => r.control.2.as_str(),
     "rounds" => r.outcome.rounds,
     "capped" => r.outcome.capped,
     "behaviours" => r.outcome.behaviours.as_str(),
-    "teaching_time_s" => r.outcome.effort.engaged_s,
-    "work_j" => r.outcome.effort.work_j,
-    "peak_force_n" => r.outcome.effort.peak_force_n,
-    "force_time_ns" => r.outcome.effort.impulse_ns,
-    "touched_path_m" => r.outcome.effort.path_m,
+    "hands_on_time_s" => Fixed(r.outcome.effort.engaged_s, 3),
+    "touch_to_task_end_s" => Fixed(r.outcome.span_s, 3),
+    "work_j" => Fixed(r.outcome.effort.work_j, 4),
+    "peak_force_n" => Fixed(r.outcome.effort.peak_force_n, 3),
+    "peak_at_force_limit" => at_limit(r.outcome.effort.peak_force_n, r.abilities.force_max_n),
+    "force_time_ns" => Fixed(r.outcome.effort.impulse_ns, 3),
+    "touched_path_m" => Fixed(r.outcome.effort.path_m, 4),
     "accepted" => r.outcome.accepted,
     "last_failures" => r.outcome.last_failures.as_str(),
     "executions" => r.outcome.executions.len(),
     "successes" => successes(&r.outcome),
-    "final_error_mean_m" => mean_error(&r.outcome),
+    "final_error_mean_m" => mean_error(&r.outcome).map(|e| Fixed(e, 4)),
 });
+
+/// Whether a peak force is the hand's limit (within 0.1 %): then it says how strong the hand
+/// is, not what the task took.
+pub fn at_limit(peak_n: f64, limit_n: f64) -> bool {
+    peak_n >= limit_n * (1.0 - 1e-3)
+}
 
 pub(super) fn successes(m: &MethodOutcome) -> usize {
     m.executions.iter().filter(|e| e.0).count()
@@ -147,6 +156,8 @@ pub fn correlation(x: &[f64], y: &[f64]) -> Correlation {
 pub(super) struct StrengthRow {
     pub(super) quantity: &'static str,
     pub(super) c: Correlation,
+    /// Teachers left out because the measure is their limit itself (a peak at the limit).
+    pub(super) excluded: usize,
     pub(super) weak: f64,
     pub(super) strong: f64,
 }
@@ -154,83 +165,88 @@ pub(super) struct StrengthRow {
 crate::csv_record!(StrengthRow as r {
     "quantity" => r.quantity,
     "teachers" => r.c.n,
-    "pearson_r" => r.c.pearson,
-    "pearson_p" => r.c.pearson_p,
-    "pearson_ci_low" => r.c.pearson_ci.0,
-    "pearson_ci_high" => r.c.pearson_ci.1,
-    "spearman_rho" => r.c.spearman,
-    "spearman_p" => r.c.spearman_p,
-    "weaker_half_mean" => r.weak,
-    "stronger_half_mean" => r.strong,
+    "teachers_excluded_at_limit" => r.excluded,
+    "pearson_r" => Fixed(r.c.pearson, 4),
+    "pearson_p" => Fixed(r.c.pearson_p, 8),
+    "pearson_ci_low" => Fixed(r.c.pearson_ci.0, 4),
+    "pearson_ci_high" => Fixed(r.c.pearson_ci.1, 4),
+    "spearman_rho" => Fixed(r.c.spearman, 4),
+    "spearman_p" => Fixed(r.c.spearman_p, 8),
+    "weaker_half_mean" => Fixed(r.weak, 4),
+    "stronger_half_mean" => Fixed(r.strong, 4),
 });
 
 pub(super) fn method<'a>(o: &'a PairOutcome, m: Method) -> Option<&'a MethodOutcome> {
     o.methods.iter().find(|x| x.method == m)
 }
 
-/// Per teacher (in teacher order): force limit, and the mean of `f` over their pairs.
-fn per_teacher(outcomes: &[PairOutcome], f: impl Fn(&PairOutcome) -> f64) -> Vec<(f64, f64)> {
+/// Per teacher (in teacher order): force limit, and the mean of `f` over their pairs (None
+/// where `f` is None for any of them).
+fn per_teacher(
+    outcomes: &[PairOutcome],
+    f: impl Fn(&PairOutcome) -> Option<f64>,
+) -> Vec<(f64, Option<f64>)> {
     let mut teachers: Vec<usize> = outcomes.iter().map(|o| o.teacher).collect();
     teachers.dedup();
     teachers
         .iter()
         .map(|&t| {
             let mine: Vec<&PairOutcome> = outcomes.iter().filter(|o| o.teacher == t).collect();
-            let v = mine.iter().map(|o| f(o)).sum::<f64>() / mine.len() as f64;
-            (mine[0].abilities.force_max_n, v)
+            let v: Option<Vec<f64>> = mine.iter().map(|o| f(o)).collect();
+            let mean = v.map(|v| v.iter().sum::<f64>() / v.len() as f64);
+            (mine[0].abilities.force_max_n, mean)
         })
         .collect()
 }
 
-pub(super) fn strength_rows(outcomes: &[PairOutcome]) -> Vec<StrengthRow> {
+/// A measure of one pair's correcting (None: not defined for it).
+type PairMeasure = Box<dyn Fn(&PairOutcome) -> Option<f64>>;
+
+/// The measures of correcting that `strength.csv` relates to the force limit. Only measures
+/// of what happened: no ratio with the limit or with a quantity the limit sets (those would
+/// correlate by their computation), and a peak force only where it stayed below the hand's
+/// limit (at the limit it is the limit).
+fn strength_measures() -> Vec<(&'static str, PairMeasure)> {
     let corr = |o: &PairOutcome| method(o, Method::Correct).cloned();
-    let quantities: [(&'static str, Box<dyn Fn(&PairOutcome) -> f64>); 8] = [
+    vec![
+        ("correction_rounds", Box::new(move |o| corr(o).map(|m| m.rounds as f64))),
         (
-            "correction_rounds",
-            Box::new(move |o| corr(o).map_or(f64::NAN, |m| m.rounds as f64)),
+            "correction_hands_on_time_s",
+            Box::new(move |o| corr(o).map(|m| m.effort.engaged_s)),
         ),
         (
-            "correction_time_s",
-            Box::new(move |o| corr(o).map_or(f64::NAN, |m| m.effort.engaged_s)),
+            "correction_touch_to_task_end_s",
+            Box::new(move |o| corr(o).map(|m| m.span_s)),
         ),
-        (
-            "correction_work_j",
-            Box::new(move |o| corr(o).map_or(f64::NAN, |m| m.effort.work_j)),
-        ),
-        (
-            "correction_peak_force_n",
-            Box::new(move |o| corr(o).map_or(f64::NAN, |m| m.effort.peak_force_n)),
-        ),
-        (
-            "correction_strength_share",
-            Box::new(move |o| {
-                corr(o).map_or(f64::NAN, |m| {
-                    m.effort.peak_force_n / o.abilities.force_max_n
-                })
-            }),
-        ),
+        ("correction_work_j", Box::new(move |o| corr(o).map(|m| m.effort.work_j))),
         (
             "correction_force_time_ns",
-            Box::new(move |o| corr(o).map_or(f64::NAN, |m| m.effort.impulse_ns)),
+            Box::new(move |o| corr(o).map(|m| m.effort.impulse_ns)),
+        ),
+        (
+            "correction_peak_force_below_limit_n",
+            Box::new(move |o| {
+                corr(o)
+                    .filter(|m| !at_limit(m.effort.peak_force_n, o.abilities.force_max_n))
+                    .map(|m| m.effort.peak_force_n)
+            }),
         ),
         (
             "correction_success_rate",
-            Box::new(move |o| corr(o).map_or(f64::NAN, |m| success_rate(&m))),
+            Box::new(move |o| corr(o).map(|m| success_rate(&m)).filter(|r| r.is_finite())),
         ),
-        (
-            "correction_over_redemo_work",
-            Box::new(move |o| match (corr(o), method(o, Method::Redemonstrate)) {
-                (Some(c), Some(r)) => c.effort.work_j / r.effort.work_j,
-                _ => f64::NAN,
-            }),
-        ),
-    ];
-    quantities
+    ]
+}
+
+pub(super) fn strength_rows(outcomes: &[PairOutcome]) -> Vec<StrengthRow> {
+    strength_measures()
         .iter()
         .map(|(name, f)| {
-            let pts = per_teacher(outcomes, f);
+            let all = per_teacher(outcomes, f);
+            let excluded = all.iter().filter(|p| p.1.is_none()).count();
+            let pts: Vec<(f64, f64)> = all.iter().filter_map(|&(x, y)| y.map(|y| (x, y))).collect();
             let (x, y): (Vec<f64>, Vec<f64>) = pts.iter().copied().unzip();
-            let mut sorted = x.clone();
+            let mut sorted: Vec<f64> = all.iter().map(|p| p.0).collect();
             sorted.sort_by(f64::total_cmp);
             let median = if sorted.is_empty() {
                 f64::NAN
@@ -253,6 +269,7 @@ pub(super) fn strength_rows(outcomes: &[PairOutcome]) -> Vec<StrengthRow> {
             StrengthRow {
                 quantity: name,
                 c: correlation(&x, &y),
+                excluded,
                 weak: half(true),
                 strong: half(false),
             }

@@ -4,8 +4,10 @@
 
 use std::path::Path;
 
-use super::report::{method, strength_rows, successes, MethodRow, StrengthRow};
+use super::report::{at_limit, method, strength_rows, successes, MethodRow, StrengthRow};
+use super::tests_rows::{comparison_rows, correlation_rows, pairs, MEASURES};
 use super::{CorrConfig, Method, MethodOutcome, PairOutcome, PAPER};
+use crate::experiment::bimanual::tests_table::{self, TestRow};
 use crate::experiment::plot::{Figure, Layer, Panel, BLUE, RED};
 use crate::experiment::stats;
 use crate::experiment::study::{FigureLink, ResultRow, StudyError, StudySummary};
@@ -59,11 +61,15 @@ fn panel(outcomes: &[PairOutcome], title: &str, y: &str, f: Measure) -> Panel {
 fn figure(outcomes: &[PairOutcome]) -> Figure {
     Figure {
         columns: 2,
-        panel_size: (380, 250),
+        panel_size: (380, 230),
         panels: vec![
-            panel(outcomes, "teaching time (hands on)", "time (s)", |m| {
-                m.effort.engaged_s
-            }),
+            panel(outcomes, "hands-on time", "time (s)", |m| m.effort.engaged_s),
+            panel(
+                outcomes,
+                "first touch to the task's end",
+                "time (s)",
+                |m| m.span_s,
+            ),
             panel(
                 outcomes,
                 "work of the hands, ∫|F·v| dt",
@@ -114,10 +120,18 @@ pub fn finish(
         .collect();
     crate::experiment::safety::write(dir, &safety)?;
     figure(outcomes).write(dir, "user_corrections")?;
+    let all: Vec<&PairOutcome> = outcomes.iter().collect();
+    let mut tests: Vec<TestRow> = MEASURES
+        .iter()
+        .flat_map(|m| comparison_rows(&all, m))
+        .collect();
+    tests.extend(strength.iter().flat_map(correlation_rows));
+    tests_table::write(dir, &tests)?;
     let about = serde_json::json!({
         "what": "a proxy of the paper's §V-E user study with simulated teachers: not human data",
-        "methods.csv": "one row per teacher × task × method; teaching_time_s: time the hands held the arms, over every round; work_j: ∫|F·v| dt of the hands' force on the end-effectors, both arms, at the 1 kHz cycle; force_time_ns: ∫|F| dt; peak_force_n; touched_path_m: end-effector path while held, both arms; successes of the final policy's executions (the teacher's last check first)",
-        "strength.csv": "per teacher (mean over their tasks) against their force limit: Pearson r (t-test p, Fisher-z 95 % interval), Spearman ρ (t approximation p), and the means of the teachers below and at or above the median force limit",
+        "methods.csv": "one row per teacher × task × method, over every round of the method; hands_on_time_s: time the hands held the arms; touch_to_task_end_s: per round from the person's first touch to the task's end (the last moment a plate moved faster than 1 cm/s), the same span for both methods; work_j: ∫|F·v| dt of the hands' force on the end-effectors, both arms, at the 1 kHz cycle; force_time_ns: ∫|F| dt; peak_force_n and whether it is the hand's force limit; touched_path_m: end-effector path while held, both arms; successes of the final policy's executions (the teacher's last check first)",
+        "strength.csv": "per teacher (mean over their tasks) against their force limit, for measures of correcting that are not computed from the limit: Pearson r (t-test p, Fisher-z 95 % interval), Spearman ρ (t approximation p), and the means of the teachers below and at or above the median force limit; the peak force only over teachers whose peaks stayed below their limit (teachers_excluded_at_limit)",
+        "tests.csv": "per measure, re-demonstrating − correcting by pair: paired t-test (Cohen's d_z, t interval of the mean difference) and sign test (share of pairs correcting cheaper, Wilson interval); then the force-limit correlations; p one-sided for the hypothesis named in one_sided_hypothesis; empty cells where undefined",
     });
     crate::io::write_manifest_about(dir, "user_corrections", config, Some(about))?;
     Ok(StudySummary {
@@ -137,19 +151,6 @@ pub fn finish(
     })
 }
 
-/// Pairs in which correcting cost less than re-demonstrating by `f`.
-fn cheaper(outcomes: &[&PairOutcome], f: Measure) -> usize {
-    outcomes
-        .iter()
-        .filter(
-            |o| match (method(o, Method::Correct), method(o, Method::Redemonstrate)) {
-                (Some(c), Some(r)) => f(c) < f(r),
-                _ => false,
-            },
-        )
-        .count()
-}
-
 fn mean_of(outcomes: &[&PairOutcome], m: Method, f: Measure) -> f64 {
     let v: Vec<f64> = outcomes
         .iter()
@@ -164,8 +165,13 @@ fn relation(s: &[StrengthRow], q: &str, what: &str, unit: &str) -> String {
     let Some(r) = s.iter().find(|r| r.quantity == q) else {
         return String::new();
     };
+    let left = if r.excluded > 0 {
+        format!(", {} teachers left out whose peaks were their limit", r.excluded)
+    } else {
+        String::new()
+    };
     if r.c.n < 3 {
-        return format!("{what}: too few teachers ({}) for a correlation", r.c.n);
+        return format!("{what}: too few teachers ({}) for a correlation{left}", r.c.n);
     }
     if r.c.spearman.is_nan() {
         return format!(
@@ -174,44 +180,43 @@ fn relation(s: &[StrengthRow], q: &str, what: &str, unit: &str) -> String {
         );
     }
     format!(
-        "{what}: Spearman ρ = {:.2} (p = {:.3}), Pearson r = {:.2} (95 % [{:.2}, {:.2}]); weaker \
-         half {:.2}{unit}, stronger half {:.2}{unit}",
+        "{what}: Spearman ρ = {:.2} (p = {:.3}), Pearson r = {:.2} (95 % [{:.2}, {:.2}]), n = \
+         {}{left}; weaker half {:.2}{unit}, stronger half {:.2}{unit}",
         r.c.spearman,
         r.c.spearman_p,
         r.c.pearson,
         r.c.pearson_ci.0,
         r.c.pearson_ci.1,
+        r.c.n,
         r.weak,
         r.strong
     )
 }
 
+/// "k of n" pairs in which correcting cost less than re-demonstrating by `f`, and the same by
+/// task.
+fn cheaper_text(all: &[&PairOutcome], tasks: &[usize], f: Measure) -> String {
+    let count = |o: &[&PairOutcome]| {
+        let p = pairs(o, f);
+        let k = p.iter().filter(|(c, r)| c < r).count();
+        format!("{k} of {}", p.len())
+    };
+    let by: Vec<String> = tasks
+        .iter()
+        .map(|&k| {
+            let of: Vec<&PairOutcome> = all.iter().copied().filter(|o| o.waypoints == k).collect();
+            count(&of)
+        })
+        .collect();
+    format!("{} ({})", count(all), by.join(", "))
+}
+
 fn summary_text(config: &CorrConfig, outcomes: &[PairOutcome], strength: &[StrengthRow]) -> String {
     let all: Vec<&PairOutcome> = outcomes.iter().collect();
     let n = all.len();
-    let time: Measure = |m| m.effort.engaged_s;
-    let work: Measure = |m| m.effort.work_j;
-    let force_time: Measure = |m| m.effort.impulse_ns;
     let mut tasks: Vec<usize> = all.iter().map(|o| o.waypoints).collect();
     tasks.sort_unstable();
     tasks.dedup();
-    let of = |k: usize| -> Vec<&PairOutcome> {
-        all.iter().copied().filter(|o| o.waypoints == k).collect()
-    };
-    let by_task = |f: Measure| -> String {
-        let parts: Vec<String> = tasks
-            .iter()
-            .map(|&k| format!("{} of {}", cheaper(&of(k), f), of(k).len()))
-            .collect();
-        parts.join(", ")
-    };
-    let means_by_task = |m: Method| -> String {
-        let parts: Vec<String> = tasks
-            .iter()
-            .map(|&k| format!("{:.1}", mean_of(&of(k), m, time)))
-            .collect();
-        parts.join("/")
-    };
     let names: Vec<String> = tasks.iter().map(|k| k.to_string()).collect();
     let controls = all.iter().filter(|o| o.control_success).count();
     let control_err = stats::mean_std(&all.iter().map(|o| o.control_error_m).collect::<Vec<_>>()).0;
@@ -230,63 +235,91 @@ fn summary_text(config: &CorrConfig, outcomes: &[PairOutcome], strength: &[Stren
             mean_of(&all, Method::Redemonstrate, f),
         )
     };
-    let (tc, tr) = mean2(time);
+    let hands: Measure = |m| m.effort.engaged_s;
+    let span: Measure = |m| m.span_s;
+    let work: Measure = |m| m.effort.work_j;
+    let force_time: Measure = |m| m.effort.impulse_ns;
+    let (tc, tr) = mean2(hands);
+    let (sc, sr) = mean2(span);
     let (wc, wr) = mean2(work);
     let (fc, fr) = mean2(force_time);
     let (pc, pr) = mean2(|m| m.effort.peak_force_n);
     let (lc, lr) = mean2(|m| m.effort.path_m);
     let (rc, rr) = mean2(|m| m.rounds as f64);
+    let limited = |m: Method| {
+        all.iter()
+            .filter(|o| method(o, m).is_some_and(|x| at_limit(x.effort.peak_force_n, o.abilities.force_max_n)))
+            .count()
+    };
     let off = config.task.offset_m[0].hypot(config.task.offset_m[1]);
-    // Why the physical measures can disagree with what the paper's users felt (Q4), said only
-    // when they do.
-    let why = if 2 * cheaper(&all, work) > n {
+    let majority = |f: Measure| {
+        let p = pairs(&all, f);
+        2 * p.iter().filter(|(c, r)| c < r).count() > p.len()
+    };
+    // What the measures say, whichever way they come out.
+    let verdict = |what: &str, f: Measure| {
+        if majority(f) {
+            format!("correcting was cheaper in {what} in most pairs")
+        } else {
+            format!("correcting was NOT cheaper in {what} in most pairs")
+        }
+    };
+    let why = if majority(work) {
         format!(
-            " Unlike the paper's users, who found corrections more physically tiring (Q4), the \
-             work and force–time measured here favour correcting: a correction steers the plates \
-             {off:.2} m along the box for a few seconds against an arm whose pull SIMPLe bounds \
-             (eq. 9, 14) and softens away from its demonstration (β, eq. 15), then lets go once \
-             the box is up, while a new demonstration drags both arms the whole way; what a \
-             person finds tiring beyond work and force (posture, attention, an arm that moves on \
-             its own) is not simulated."
+            " Unlike the paper's users, who found corrections more physically tiring (Q4), work \
+             and force–time favour correcting here: a correction steers the plates {off:.2} m \
+             along the box for a few seconds against an arm whose pull SIMPLe bounds (eq. 9, 14) \
+             and softens away from its demonstration (β, eq. 15), then lets go once the box is \
+             up, while a new demonstration drags both arms, with their joints' friction, the whole \
+             way; what a person finds tiring beyond work and force (posture, attention, an arm \
+             that moves on its own) is not simulated."
         )
     } else {
+        " As the paper's users found (Q4), correcting did not save physical work here.".to_owned()
+    };
+    let span_why = if majority(span) {
         String::new()
+    } else {
+        " Counted from the first touch to the task's end, a correction lasts as long as the \
+         robot's execution the person corrects and watches to its end, which is about as long \
+         as demonstrating the task again: the saving in hands-on time is not a saving in the \
+         person's time on the task."
+            .to_owned()
     };
     format!(
         "PROXY, simulated teachers, not human data. Negative control: the original policy at \
-         the moved start failed in {} of {n} pairs (box {control_err:.3} m off its place). \
-         Correcting was cheaper than re-demonstrating in hands-on time in {} of {n} pairs ({} \
-         with {} waypoints), in work ∫|F·v| dt in {} of {n} ({}), in force–time ∫|F| dt in {} \
-         of {n}; means correcting vs re-demonstrating: time {tc:.1} vs {tr:.1} s ({} vs {} s by \
-         waypoints), work {wc:.2} vs {wr:.1} J, force–time {fc:.0} vs {fr:.0} N·s, peak force \
-         {pc:.1} vs {pr:.1} N, touched path {lc:.2} vs {lr:.2} m, rounds {rc:.2} vs {rr:.2}; the \
-         final policies succeeded in {} executions correcting, {} re-demonstrating. Teacher \
-         strength (force limit) vs correcting, per teacher: {}; {}; {}; {}; {}.{why}",
+         the moved start ({off:.2} m) failed in {} of {n} pairs (box {control_err:.3} m off its \
+         place). {}; {}; {}. Correcting cheaper than re-demonstrating, pairs (by {} waypoints): \
+         hands-on time {}; first touch to the task's end {}; work ∫|F·v| dt {}; force–time \
+         ∫|F| dt {}. Means correcting vs re-demonstrating: hands-on {tc:.1} vs {tr:.1} s, first \
+         touch to task end {sc:.1} vs {sr:.1} s, work {wc:.2} vs {wr:.2} J, force–time {fc:.0} \
+         vs {fr:.0} N·s, peak force {pc:.1} vs {pr:.1} N (at the hand's limit in {} and {} of \
+         {n} pairs), touched path {lc:.2} vs {lr:.2} m, rounds {rc:.2} vs {rr:.2}; the final \
+         policies succeeded in {} executions correcting, {} re-demonstrating (paired t and sign \
+         tests in tests.csv; the three pairs of a teacher are not independent). Teacher \
+         strength (force limit) vs correcting, per teacher: {}; {}; {}; {}; {}.{why}{span_why}",
         n - controls,
-        cheaper(&all, time),
-        by_task(time),
+        verdict("hands-on time", hands),
+        verdict("time from first touch to the task's end", span),
+        verdict("work", work),
         names.join(", "),
-        cheaper(&all, work),
-        by_task(work),
-        cheaper(&all, force_time),
-        means_by_task(Method::Correct),
-        means_by_task(Method::Redemonstrate),
+        cheaper_text(&all, &tasks, hands),
+        cheaper_text(&all, &tasks, span),
+        cheaper_text(&all, &tasks, work),
+        cheaper_text(&all, &tasks, force_time),
+        limited(Method::Correct),
+        limited(Method::Redemonstrate),
         rate(Method::Correct),
         rate(Method::Redemonstrate),
         relation(strength, "correction_rounds", "rounds", ""),
-        relation(strength, "correction_success_rate", "success", ""),
+        relation(strength, "correction_hands_on_time_s", "hands-on time", " s"),
+        relation(strength, "correction_touch_to_task_end_s", "time on the task", " s"),
         relation(strength, "correction_work_j", "work", " J"),
         relation(
             strength,
-            "correction_strength_share",
-            "peak force as a share of the force limit",
-            ""
-        ),
-        relation(
-            strength,
-            "correction_over_redemo_work",
-            "work correcting / re-demonstrating",
-            ""
+            "correction_peak_force_below_limit_n",
+            "peak force",
+            " N"
         ),
     )
 }

@@ -43,14 +43,40 @@ pub fn session_effort(result: &SessionResult) -> HandEffort {
         })
 }
 
+/// A hand moving slower than this looks still, m/s (1 cm/s).
+const STILL_M_S: f64 = 0.01;
+
+/// When the task of a session ended as a person sees it: the last moment either plate moved
+/// (faster than 1 cm/s between two recorded samples), s of session time.
+pub fn task_end_s(result: &SessionResult) -> f64 {
+    let mut end: f64 = 0.0;
+    for path in &result.paths {
+        for w in path.windows(2) {
+            let dt = w[1].0 - w[0].0;
+            if dt > 0.0 && (w[1].1 - w[0].1).norm() / dt > STILL_M_S {
+                end = end.max(w[1].0);
+            }
+        }
+    }
+    end
+}
+
+/// The span of a session that the person spends on the task: from their first touch to the
+/// task's end ([`task_end_s`]), s (0 if they never touched).
+pub fn session_span_s(result: &SessionResult) -> f64 {
+    let first = session_effort(result).first_touch_s;
+    first.map_or(0.0, |f| (task_end_s(result) - f).max(0.0))
+}
+
 /// The strokes of one arm's demonstration: from beside the box at `c` (its centre, world),
-/// close the plate `squeeze` m inside its face, lift it to `carry_z`, pass the box through
-/// `via` (its centre's x, y at the carrying height, in order), lower it onto the crate at
-/// `place` (where its centre should end), open, and back away.
+/// bring the plate onto its face and squeeze it with `squeeze_n` N (the hand gives along the
+/// squeeze and holds the force, [`Stroke::Squeeze`]), lift it to `carry_z`, pass the box
+/// through `via` (its centre's x, y at the carrying height, in order), lower it onto the crate
+/// at `place` (where its centre should end), stop squeezing, open, and back away.
 pub fn box_strokes(
     side: Side,
     (c, width): (Vector3<f64>, f64),
-    squeeze: f64,
+    squeeze_n: f64,
     carry_z: f64,
     via: &[[f64; 2]],
     place: Vector3<f64>,
@@ -64,20 +90,23 @@ pub fn box_strokes(
             rot,
         })
     };
+    let inward = Vector3::new(0.0, -sy, 0.0);
     let mut s = vec![
         at(c.x, c.y, 0.12, c.z + 0.08),
         at(c.x, c.y, APPROACH_GAP_M, c.z),
-        at(c.x, c.y, -squeeze, c.z),
+        at(c.x, c.y, 0.0, c.z),
+        Stroke::Squeeze(Some((inward, squeeze_n))),
         Stroke::Dwell(0.6),
-        at(c.x, c.y, -squeeze, carry_z),
+        at(c.x, c.y, 0.0, carry_z),
     ];
     for w in via {
-        s.push(at(w[0], w[1], -squeeze, carry_z));
+        s.push(at(w[0], w[1], 0.0, carry_z));
     }
     s.extend([
-        at(place.x, place.y, -squeeze, carry_z),
-        at(place.x, place.y, -squeeze, place.z + 0.003),
+        at(place.x, place.y, 0.0, carry_z),
+        at(place.x, place.y, 0.0, place.z + 0.003),
         Stroke::Dwell(0.6),
+        Stroke::Squeeze(None),
         at(place.x, place.y, 0.10, place.z),
         at(place.x + 0.08, place.y, 0.16, place.z + 0.12),
     ]);
@@ -124,7 +153,7 @@ fn demonstrate(
             box_strokes(
                 s,
                 (c, size[1]),
-                task.demo_squeeze_m,
+                task.demo_squeeze_n,
                 place.z + task.carry_clearance_m,
                 via,
                 place,
@@ -256,6 +285,7 @@ pub fn correct(
 ) -> Result<Taught, TaskError> {
     let moved = moved_start(setup, config);
     let mut effort = HandEffort::default();
+    let mut span_s = 0.0;
     let mut scratch = TrialOutcome::new(usize::MAX);
     let mut rng = stream(config, setup, "correct");
     let rounds = correct_until_success(
@@ -271,6 +301,7 @@ pub fn correct(
             let a = run_at(setup, config, pol, (t, b), moved)?;
             if teaching {
                 effort = effort.plus(&session_effort(&a.result));
+                span_s += session_span_s(&a.result);
             }
             Ok(a)
         },
@@ -288,6 +319,7 @@ pub fn correct(
         capped: rounds.capped,
         behaviours: rounds.kinds(),
         effort,
+        span_s,
         accepted: rounds.last.success(),
         last_failures: failure_names(&rounds.last.failures),
         executions: vec![(rounds.last.success(), rounds.last.error_m)],
@@ -314,11 +346,13 @@ pub fn redemonstrate(
     let mut policy = original.clone();
     let mut last = control.clone();
     let mut effort = HandEffort::default();
+    let mut span_s = 0.0;
     let mut demos = 0usize;
     let session = config.session();
     while !last.success() && demos < config.protocol.max_rounds.max(1) {
         let (pol, res) = demonstrate(setup, config, &session, hand, &mut rng, moved)?;
         effort = effort.plus(&session_effort(&res));
+        span_s += session_span_s(&res);
         demos += 1;
         safety.add(setup, &format!("redemonstrate/demonstration_{demos}"), &res);
         policy = pol;
@@ -337,6 +371,7 @@ pub fn redemonstrate(
         capped: !last.success(),
         behaviours: names.join(";"),
         effort,
+        span_s,
         accepted: last.success(),
         last_failures: failure_names(&last.failures),
         executions: vec![(last.success(), last.error_m)],
