@@ -60,6 +60,13 @@ fn the_offset_defeats_the_original_policy_and_a_strong_teacher_corrects_it() {
     );
     assert!(corr.executions[0].1 < radius && corr.executions[0].1 < o.control_error_m);
     assert!(redo.rounds >= 1 && redo.accepted, "{redo:?}");
+    // With this teacher the default direction: correcting holds the plates for less time and
+    // does less work than demonstrating again (the two tests below turn it round); but from
+    // the first touch to the task's end a correction lasts the execution it corrects, and the
+    // person spends no less time on the task than re-demonstrating (within 20 %).
+    assert!(corr.effort.engaged_s < redo.effort.engaged_s, "{corr:?} {redo:?}");
+    assert!(corr.effort.work_j < redo.effort.work_j);
+    assert!(corr.span_s > 0.8 * redo.span_s, "{} vs {}", corr.span_s, redo.span_s);
     // Both methods had the hands on the arms, within the hand's force limit.
     for m in &o.methods {
         let e = &m.effort;
@@ -177,6 +184,55 @@ fn the_correlation_tests_match_the_student_t_distribution() {
     let c = correlation(&x, &y);
     assert!((c.spearman - 1.0).abs() < 1e-12 && c.spearman_p == 0.0);
     assert!(c.pearson < 0.99 && c.pearson > 0.8);
+}
+
+/// Teacher 0's pair without waypoints, with the configuration changed by `f`.
+fn pair_with(f: impl FnOnce(&mut CorrConfig)) -> user_corrections::PairOutcome {
+    let mut c = config();
+    f(&mut c);
+    let m = model(&c);
+    let setup = PairSetup {
+        model: &m,
+        nominal: c.nominal_start(),
+        teacher: 0,
+        waypoints: 0,
+    };
+    user_corrections::run_pair(&setup, &c).expect("the pair runs")
+}
+
+#[test]
+fn a_fast_demonstrator_spends_less_time_hands_on_demonstrating_again_than_correcting() {
+    // Correcting saves hands-on time when a demonstration takes longer than steering the
+    // plates until the box is up: a person who demonstrates 2.5 times as fast (the whole task
+    // in about 4 s) re-demonstrates in less time than a correction round holds the plates,
+    // so the comparison can come out the other way.
+    let o = pair_with(|c| c.teachers.speed_factor = [2.5, 2.5]);
+    let [corr, redo] = [&o.methods[0], &o.methods[1]];
+    assert!(
+        redo.effort.engaged_s < corr.effort.engaged_s,
+        "re-demonstrating {:.1} s, correcting {:.1} s",
+        redo.effort.engaged_s,
+        corr.effort.engaged_s
+    );
+    // Their time on the task: a correction lasts the execution it corrects.
+    assert!(corr.span_s >= corr.effort.engaged_s && redo.span_s >= redo.effort.engaged_s - 1e-9);
+}
+
+#[test]
+fn a_teacher_who_keeps_holding_on_pays_more_correcting_than_demonstrating_again() {
+    // A person who does not let go once the plates carry the box, but keeps steering while the
+    // robot carries it to the crate, holds against an arm that moves on its own: work,
+    // force-time and hands-on time of correcting then exceed those of a new demonstration
+    // (the paper's users found corrections more physically tiring, Q4). One round suffices.
+    let o = pair_with(|c| {
+        c.task.let_go_lift_m = 1.0;
+        c.protocol.max_rounds = 1;
+    });
+    let [corr, redo] = [&o.methods[0], &o.methods[1]];
+    let (c, r) = (&corr.effort, &redo.effort);
+    assert!(c.impulse_ns > r.impulse_ns, "force-time {} vs {}", c.impulse_ns, r.impulse_ns);
+    assert!(c.work_j > r.work_j, "work {} vs {}", c.work_j, r.work_j);
+    assert!(c.engaged_s > r.engaged_s, "hands on {} vs {}", c.engaged_s, r.engaged_s);
 }
 
 fn temp(name: &str) -> PathBuf {

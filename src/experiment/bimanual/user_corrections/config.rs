@@ -118,6 +118,15 @@ pub struct CorrTask {
     pub press_force_n: f64,
     /// Ramps in and out of the teacher's steering, s.
     pub ramp_s: f64,
+    /// The teacher lets go of the plates they steer once they see the box this far up, m
+    /// (0.03: the plates carry it then; a larger value is a teacher who keeps holding on
+    /// while the robot carries the box, up to 30 s).
+    #[serde(default = "let_go")]
+    pub let_go_lift_m: f64,
+}
+
+fn let_go() -> f64 {
+    0.03
 }
 
 /// The study's complete configuration.
@@ -188,6 +197,7 @@ pub fn default_config(plan: &Plan) -> CorrConfig {
             align_min_m: 0.02,
             press_force_n: 40.0,
             ramp_s: 0.5,
+            let_go_lift_m: 0.03,
         },
     }
 }

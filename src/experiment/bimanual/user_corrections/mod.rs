@@ -30,12 +30,16 @@
 //! (`experiments/sweeps/user_corrections_strength.toml` goes below the paper's range).
 //!
 //! Measured per method over all its rounds ([`HandEffort`], accumulated by the session at the
-//! 1 kHz cycle where the hand's force is applied): the time the hands are on the arms, the
-//! work ∫|F·v| dt, the force–time ∫|F| dt (what holding a force costs even without motion
-//! along it), the peak force, and the path the hands guided; then the final policy's success
+//! 1 kHz cycle where the hand's force is applied), over the same span for both methods: the
+//! time the hands are on the arms, and the time from the person's first touch to the task's end
+//! (the last moment a plate moved: a correction lasts the execution the person corrects, a
+//! demonstration the demonstration); the work ∫|F·v| dt, the force–time ∫|F| dt (what holding
+//! a force costs even without motion along it), the peak force (from the physics: the
+//! demonstrations squeeze with a set force, `task.demo_squeeze_n`, and the peak is flagged where
+//! it is the hand's limit), and the path the hands guided; then the final policy's success
 //! (the teacher's last check, plus `protocol.executions` more). Each pair takes six sessions of
 //! 10–15 s simulated (demonstration, control, correction and its check, new demonstration and
-//! its check), so the default run is about four CPU-minutes.
+//! its check), so the default run is about four to five CPU-minutes.
 //!
 //! [`AlignWithObject`]: crate::teacher::AlignWithObject
 

@@ -182,6 +182,7 @@ fn choose(config: &CorrConfig, last: &Verdict) -> Vec<Box<dyn Correction>> {
         if off[0].hypot(off[1]) > config.task.align_min_m {
             if let Some(mut a) = AlignWithObject::along(off) {
                 a.ramp_s = config.task.ramp_s;
+                a.off_m = config.task.let_go_lift_m;
                 out.push(Box::new(a));
             }
         }
