@@ -344,14 +344,15 @@ pub fn read_trajectory_csv(path: &Path) -> Result<Vec<LogRow>, ReplayError> {
         .headers()
         .map_err(|e| fmt(Some(1), e.to_string()))?
         .clone();
-    // Every column of the schema, by name (so that column order does not matter).
+    // Every column of the schema, by name (so that column order does not matter); the
+    // columns added since the first runs were written may be missing (read as empty).
     let names = super::log::FullRow::HEADER;
     let mut index = Vec::with_capacity(names.len());
     for name in names {
-        let k = header
-            .iter()
-            .position(|h| h == *name)
-            .ok_or_else(|| fmt(Some(1), format!("has no column {name}")))?;
+        let k = header.iter().position(|h| h == *name);
+        if k.is_none() && !super::log::FULL_ROW_ADDED.contains(name) {
+            return Err(fmt(Some(1), format!("has no column {name}")));
+        }
         index.push(k);
     }
     let at = |name: &str| index[names.iter().position(|n| *n == name).expect("a column")];
@@ -359,7 +360,7 @@ pub fn read_trajectory_csv(path: &Path) -> Result<Vec<LogRow>, ReplayError> {
     for (i, rec) in r.records().enumerate() {
         let line = i + 2;
         let rec = rec.map_err(|e| fmt(Some(line), e.to_string()))?;
-        let cell = |name: &str| rec.get(at(name)).unwrap_or("");
+        let cell = |name: &str| at(name).and_then(|k| rec.get(k)).unwrap_or("");
         let opt = |name: &str| -> Result<Option<f64>, ReplayError> {
             let c = cell(name);
             if c.is_empty() {
@@ -386,18 +387,29 @@ pub fn read_trajectory_csv(path: &Path) -> Result<Vec<LogRow>, ReplayError> {
             (Some(x), Some(y), Some(z)) => Some([x, y, z]),
             _ => None,
         };
+        let goal_quat = match (
+            opt("goal_qw")?,
+            opt("goal_qx")?,
+            opt("goal_qy")?,
+            opt("goal_qz")?,
+        ) {
+            (Some(w), Some(x), Some(y), Some(z)) => Some([w, x, y, z]),
+            _ => None,
+        };
         rows.push(LogRow {
             t_s: num("t_s")?,
             arm,
             pos: [num("x_m")?, num("y_m")?, num("z_m")?],
             quat: [num("qw")?, num("qx")?, num("qy")?, num("qz")?],
             goal: [num("goal_x_m")?, num("goal_y_m")?, num("goal_z_m")?],
+            goal_quat,
             k_lin_n_per_m: num("k_lin_n_per_m")?,
             sigma: opt("sigma")?,
             beta: opt("beta")?,
             time_belief_s: opt("time_belief_s")?,
             f_ext_n: num("f_ext_n")?,
             gripper_m: opt("gripper_m")?,
+            goal_gripper_m: opt("goal_gripper_m")?,
             phase,
             object,
         });

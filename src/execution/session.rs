@@ -13,7 +13,7 @@ use nalgebra::{Isometry3, Matrix3, UnitQuaternion, Vector3};
 
 use super::arm::SessionArm;
 use super::cycle::Cycle;
-use super::log::{LogRow, Logger, Phase};
+use super::log::{same_hemisphere, LogRow, Logger, Phase};
 use super::params::{Flow, SessionError, SessionParams, SessionResult};
 use super::policy::ArmPolicy;
 use super::replay::QposFrame;
@@ -594,12 +594,17 @@ impl<'m> Session<'m> {
             let gripper = plant.arms()[i]
                 .gripper
                 .map(|g| plant.data.actuator_length()[g.index()]);
+            let quat = self.log.continuous(i, quat_wxyz(&s.rot));
             let row = LogRow {
                 t_s: t,
                 arm: arm.side,
                 pos: s.pos.into(),
-                quat: quat_wxyz(&s.rot),
+                quat,
                 goal: command.goal_pos.into(),
+                goal_quat: Some(same_hemisphere(quat_wxyz(&command.goal_rot), &quat)),
+                goal_gripper_m: plant.arms()[i]
+                    .gripper
+                    .map(|g| plant.data.ctrl()[g.index()]),
                 k_lin_n_per_m: self.cycle.torques()[i].law.stiffness_linear.trace() / 3.0,
                 sigma: policy.map(|p| p.sigma),
                 beta: policy.map(|p| p.beta),
