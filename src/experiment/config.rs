@@ -317,6 +317,11 @@ pub struct Protocol {
     pub log_rate_hz: f64,
     /// Whether each execution's time series is written (off in sweeps, to keep them small).
     pub time_series: bool,
+    /// Whether every session of every trial (demonstrations, corrections, executions) is kept
+    /// as a run folder, trial_K/runs/NAME/, for `simple render` and `simple export lerobot`
+    /// (off: only trial 0's three runs of the video, to keep results/ small).
+    #[serde(default)]
+    pub keep_every_run: bool,
 }
 
 impl Default for Protocol {
@@ -331,6 +336,7 @@ impl Default for Protocol {
             max_rounds: default_rounds(),
             log_rate_hz: 50.0,
             time_series: true,
+            keep_every_run: false,
         }
     }
 }

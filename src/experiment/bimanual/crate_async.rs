@@ -16,6 +16,7 @@ use super::crate_task::{
     crate_criteria, crate_target, plate_facing, run_crate, CrateExecutions, CRATE_BODY,
     CRATE_LIFT_M,
 };
+use super::kept::RunKind;
 use super::objects::{jitter, place_free_body};
 use super::report::{TrialOutcome, TrialRecord};
 use super::rounds::{correct_until_success, Replays};
@@ -140,6 +141,8 @@ pub fn run_trial(
     let target = crate_target(crate_size[2]);
     let criteria = crate_criteria(target, size, p.sync_tolerance_s);
     let mut out = TrialOutcome::new(trial);
+    out.keep_all_runs = size.keep_every_run;
+    let scene = config.scene.low().name;
 
     // Teaching: the right arm alone (slower), then the left arm alone.
     let mut demos: Vec<ArmDemo> = Vec::new();
@@ -159,6 +162,8 @@ pub fn run_trial(
         })?;
         out.series(&format!("demo_{}", side.name()), &res.log);
         out.safety(&format!("demo_{}", side.name()), &res);
+        let name = format!("demo_{}", side.name());
+        out.keep(&name, RunKind::Demonstration, &scene, &res, None);
         let d = rec
             .arm(side)
             .cloned()
@@ -170,7 +175,6 @@ pub fn run_trial(
     let left = demos.remove(0);
 
     // Executed together: the negative control; then a correction round per failed execution.
-    let scene = config.scene.low().name;
     let rounds = correct_until_success(
         size.max_rounds,
         [left, right],

@@ -12,6 +12,7 @@ use std::path::Path;
 
 use super::crate_async::{self, grasp_failed};
 use super::crate_task::{crate_criteria, crate_target, run_crate, CrateExecutions, CRATE_BODY};
+use super::kept::RunKind;
 use super::objects::{jitter, place_free_body};
 use super::report::{TrialOutcome, TrialRecord};
 use super::rounds::{correct_until_success, Replays};
@@ -112,6 +113,8 @@ pub fn run_trial(
         ..crate_criteria(target, size, p.sync_tolerance_s)
     };
     let mut out = TrialOutcome::new(trial);
+    out.keep_all_runs = size.keep_every_run;
+    let low_scene = config.scene.low().name;
 
     // One bimanual demonstration, squeezing the crate.
     let t = teacher(&mut rng, hand, 1.0);
@@ -132,6 +135,7 @@ pub fn run_trial(
     )?;
     out.series("demo_both", &res.log);
     out.safety("demo_both", &res);
+    out.keep("demo_both", RunKind::Demonstration, &low_scene, &res, None);
     out.recording("demo_both", &rec);
     let policy = super::crate_task::both(&rec)?;
 
@@ -139,6 +143,14 @@ pub fn run_trial(
     let idle = (Teacher::idle(), Vec::new());
     let check = run_crate(scenes.low, &session, &policy, idle, c, criteria)?;
     out.safety("demo_check", &check.result);
+    let verdict = Some(&check.verdict);
+    out.keep(
+        "demo_check",
+        RunKind::Attempt,
+        &low_scene,
+        &check.result,
+        verdict,
+    );
 
     // The higher crate: the original policy (the negative control), then corrections.
     let ch = high + offset;
@@ -263,7 +275,7 @@ impl Study for CrateSync {
         outcomes: Vec<TrialOutcome>,
         dir: &Path,
     ) -> Result<StudySummary, StudyError> {
-        let scenes = [config.scene.high()];
+        let scenes = [config.scene.low(), config.scene.high()];
         super::finish_trials(&PRESENTATION, config, &scenes, outcomes, dir, |outcomes| {
             let worst = outcomes
                 .iter()

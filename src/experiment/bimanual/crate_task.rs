@@ -4,6 +4,7 @@
 
 use nalgebra::{UnitQuaternion, Vector3};
 
+use super::kept::RunKind;
 use super::objects::jitter;
 use super::report::{ExecutionRecord, TrialOutcome};
 use super::rounds::{attempt, Attempt};
@@ -115,6 +116,8 @@ impl CrateExecutions<'_> {
             )?;
             out.execution_log(j, &r.result.log, size.time_series);
             out.safety(&format!("execution_{j}"), &r.result);
+            let (name, verdict) = (format!("execution_{j}"), Some(&r.verdict));
+            out.keep(&name, RunKind::Execution, self.scene, &r.result, verdict);
             if j == 0 {
                 out.replay(
                     "execution_0",

@@ -22,6 +22,7 @@ pub mod crate_async;
 pub mod crate_sync;
 pub mod crate_task;
 pub mod handover;
+pub mod kept;
 pub mod objects;
 pub mod report;
 pub mod rounds;
@@ -437,7 +438,8 @@ pub struct Presentation {
 /// Writes a dual-arm study's files from its trials and returns its README row and figures,
 /// with `extra` appended to the row (study-specific findings): the CSV files and figure, then
 /// trial 0's kept runs (`trial_0/runs/NAME/`: trajectory.csv, qpos.csv, the scene as
-/// scene.xml and manifest.json, each a folder `simple render` takes) and, if the `video`
+/// scene.xml and manifest.json, each a folder `simple render` takes; with
+/// `protocol.keep_every_run`, every session of every trial instead, see [`kept`]) and, if the `video`
 /// section asks for it, their video `NAME.mp4` with a still `NAME_video.png`. `scenes` are the
 /// study's scenes as configured, which the runs name.
 pub fn finish_trials<T: serde::Serialize, S: serde::Serialize>(
@@ -471,7 +473,11 @@ pub fn finish_trials<T: serde::Serialize, S: serde::Serialize>(
         path: format!("{0}/{0}.png", p.name),
     }];
     let models = replay_models(&replays, scenes)?;
-    write_replays(dir, p.name, &replays, &models)?;
+    if parameters.protocol.keep_every_run {
+        kept::write_kept(dir, p.name, &report.outcomes, scenes)?;
+    } else {
+        kept::write_replays(dir, p.name, &replays, &models)?;
+    }
     let video = &parameters.video;
     if video.enabled && !replays.is_empty() {
         let (file, still) = (format!("{}.mp4", p.name), format!("{}_video.png", p.name));
@@ -555,35 +561,6 @@ fn replay_models(
             Ok((Model::from_xml_str(&xml)?, xml))
         })
         .collect()
-}
-
-/// Writes each kept run into `dir/trial_0/runs/NAME/`: trajectory.csv, qpos.csv, the scene it
-/// ran in (scene.xml, as configured) and a manifest naming it.
-fn write_replays(
-    dir: &Path,
-    study: &str,
-    replays: &[ReplayRun],
-    models: &[(Model, String)],
-) -> Result<(), StudyError> {
-    for (r, (model, xml)) in replays.iter().zip(models) {
-        let run_dir = dir.join("trial_0").join("runs").join(&r.name);
-        std::fs::create_dir_all(&run_dir).map_err(|e| crate::io::IoError::new(&run_dir, e))?;
-        crate::execution::replay::write_run_files(&run_dir, model, &r.log, &r.frames)?;
-        crate::io::write_atomic(&run_dir.join(RUN_SCENE_FILE), xml.as_bytes())?;
-        let parameters = serde_json::json!({
-            "scene": RUN_SCENE_FILE,
-            "scene_name": r.scene,
-            "trial": 0,
-            "run": r.name,
-            "title": r.title,
-        });
-        crate::io::write_manifest(
-            &run_dir,
-            &format!("{study}/trial_0/{}", r.name),
-            &parameters,
-        )?;
-    }
-    Ok(())
 }
 
 /// The scene of a kept run, in its folder.

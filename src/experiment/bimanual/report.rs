@@ -204,6 +204,14 @@ pub struct TrialOutcome {
     /// The safety peaks of every session of the trial, per arm (safety.csv).
     #[serde(default)]
     pub safety: Vec<SafetyRow>,
+    /// Every session of the trial, kept as run folders when the study keeps every run
+    /// (`protocol.keep_every_run`; empty otherwise; see [`super::kept`]).
+    #[serde(default)]
+    pub kept: Vec<super::kept::KeptRun>,
+    /// Whether [`TrialOutcome::keep`] keeps sessions (set by the study from
+    /// `protocol.keep_every_run`).
+    #[serde(skip)]
+    pub keep_all_runs: bool,
 }
 
 /// A run of trial 0 kept for the study's video and for `simple render`: the scene preset it
@@ -245,6 +253,8 @@ impl TrialOutcome {
             series: Vec::new(),
             replays: Vec::new(),
             safety: Vec::new(),
+            kept: Vec::new(),
+            keep_all_runs: false,
         }
     }
 

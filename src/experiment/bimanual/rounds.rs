@@ -8,6 +8,7 @@
 use nalgebra::Vector3;
 
 use super::crate_task::both;
+use super::kept::RunKind;
 use super::report::TrialOutcome;
 use super::TaskError;
 use crate::execution::{Flow, Session, SessionParams, SessionResult};
@@ -147,6 +148,14 @@ pub fn correct_until_success(
     let first = run(&policy, Teacher::idle(), Vec::new())?;
     out.series("uncorrected", &first.result.log);
     out.safety("uncorrected", &first.result);
+    let attempt = RunKind::Attempt;
+    out.keep(
+        "uncorrected",
+        attempt,
+        replays.scene,
+        &first.result,
+        Some(&first.verdict),
+    );
     out.replay(
         "uncorrected",
         replays.uncorrected,
@@ -174,6 +183,14 @@ pub fn correct_until_success(
         policy = both(&corr.result.recording)?;
         out.safety(&format!("correction_{k}"), &corr.result);
         out.recording(&format!("correction_{k}_{kinds}"), &corr.result.recording);
+        let (name, verdict) = (format!("correction_{k}_{kinds}"), Some(&corr.verdict));
+        out.keep(
+            &name,
+            RunKind::Correction,
+            replays.scene,
+            &corr.result,
+            verdict,
+        );
         if k == 1 {
             out.series("correction_1", &corr.result.log);
             out.replay(
@@ -194,6 +211,8 @@ pub fn correct_until_success(
         reference = Some(corr.verdict);
         let after = run(&policy, Teacher::idle(), Vec::new())?;
         out.safety(&format!("after_correction_{k}"), &after.result);
+        let (name, verdict) = (format!("after_correction_{k}"), Some(&after.verdict));
+        out.keep(&name, attempt, replays.scene, &after.result, verdict);
         last = after.verdict;
     }
     Ok(Rounds {

@@ -18,6 +18,7 @@ mod repeat;
 
 use repeat::Repeat;
 
+use super::kept::RunKind;
 use super::objects::{jitter, place_free_body};
 use super::report::{ExecutionRecord, TrialOutcome, TrialRecord};
 use super::rounds::{attempt, correct_until_success, Replays};
@@ -223,6 +224,8 @@ pub fn run_trial(
     let offset = jitter(&mut rng, p.object_jitter_m);
     let start = spots.start + offset;
     let mut out = TrialOutcome::new(trial);
+    out.keep_all_runs = size.keep_every_run;
+    let scene = config.scene.scene().name;
     let home = Side::BOTH.map(|s| Some((ready(s), grasp_orientation())));
 
     // The right arm: from the start to the centre line.
@@ -238,6 +241,7 @@ pub fn run_trial(
     )?;
     out.series("demo_right", &res.log);
     out.safety("demo_right", &res);
+    out.keep("demo_right", RunKind::Demonstration, &scene, &res, None);
     out.recording("demo_right", &rec_r);
     // The left arm: the box put on the centre line for it.
     let left_strokes = pick_place_strokes(spots.handover, spots.place, rest(Side::Left), p.carry_z);
@@ -247,6 +251,7 @@ pub fn run_trial(
     })?;
     out.series("demo_left", &res.log);
     out.safety("demo_left", &res);
+    out.keep("demo_left", RunKind::Demonstration, &scene, &res, None);
     out.recording("demo_left", &rec_l);
     let get = |rec: &crate::policy::Recording, side| {
         rec.arm(side).cloned().ok_or(TaskError::MissingArm { side })
@@ -266,7 +271,6 @@ pub fn run_trial(
     let run = |pol: &[ArmDemo; 2], t: Teacher, c: Vec<Box<dyn Correction>>| {
         attempt(model, &session, pol, t, c, (start, 0.0), criteria)
     };
-    let scene = config.scene.scene().name;
     let rounds = correct_until_success(
         size.max_rounds,
         policy,
@@ -327,6 +331,8 @@ pub fn run_trial(
             .copied()
             .collect();
         out.execution_log(j, &part, size.time_series);
+        let (name, verdict) = (format!("execution_{j}"), state.verdicts.get(j));
+        out.keep_part(&name, RunKind::Execution, &scene, &result, verdict, (a, b));
     }
     for (j, v) in state.verdicts.iter().enumerate() {
         out.executions.push(ExecutionRecord::new(

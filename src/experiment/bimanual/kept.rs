@@ -1,0 +1,283 @@
+//! Every session of a dual-arm study kept as a run folder (`protocol.keep_every_run`, off by
+//! default so that `results/` stays small): each demonstration, correction and execution of
+//! every trial becomes `trial_K/runs/NAME/` with `trajectory.csv`, `qpos.csv`, the scene it
+//! ran in (`scene.xml`) and a manifest that says what the run was ([`RunKind`]), where it
+//! came in the trial, and how the person judged it ([`RunVerdict`]). These are the folders
+//! `simple render` replays and `simple export lerobot` turns into episodes.
+//!
+//! Keeping draws nothing from any random stream, so the CSV results do not depend on it.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use super::report::{ReplayRun, TrialOutcome};
+use super::RUN_SCENE_FILE;
+use crate::execution::SessionResult;
+use crate::experiment::study::StudyError;
+use crate::mujoco::{MjError, Model};
+use crate::scene::SceneParams;
+use crate::teacher::{failure_names, Verdict};
+
+/// What a run was, for a learner choosing its episodes.
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
+)]
+#[serde(rename_all = "lowercase")]
+pub enum RunKind {
+    /// Kinesthetic teaching: the teacher moved the arm in teaching mode.
+    Demonstration,
+    /// Active teaching: the policy executed while the teacher corrected it; its recording is
+    /// the new demonstration.
+    Correction,
+    /// An autonomous run of an intermediate policy: the uncorrected negative control, the
+    /// check after each correction round, the demonstration executed where it was taught.
+    Attempt,
+    /// An autonomous execution of the final policy (or a `simple execute` run).
+    Execution,
+}
+
+impl RunKind {
+    /// Every kind, in the order above.
+    pub const ALL: [RunKind; 4] = [
+        RunKind::Demonstration,
+        RunKind::Correction,
+        RunKind::Attempt,
+        RunKind::Execution,
+    ];
+
+    /// The kind's name in manifests and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            RunKind::Demonstration => "demonstration",
+            RunKind::Correction => "correction",
+            RunKind::Attempt => "attempt",
+            RunKind::Execution => "execution",
+        }
+    }
+
+    /// The kind named `name`.
+    pub fn parse(name: &str) -> Option<RunKind> {
+        RunKind::ALL.into_iter().find(|k| k.name() == name)
+    }
+
+    /// The kind of a study's run from its folder name, for folders written before manifests
+    /// named it: `demo_check` and `uncorrected`, `after_correction_K` are attempts, other
+    /// `demo_*` demonstrations, `correction_*` corrections, the rest executions.
+    pub fn of_name(name: &str) -> RunKind {
+        if name == "demo_check" || name == "uncorrected" || name.starts_with("after_correction") {
+            RunKind::Attempt
+        } else if name.starts_with("demo_") {
+            RunKind::Demonstration
+        } else if name.starts_with("correction") {
+            RunKind::Correction
+        } else {
+            RunKind::Execution
+        }
+    }
+}
+
+/// How the person judged a run (`teacher::TaskJudge`), as its manifest records it.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct RunVerdict {
+    /// Nothing failed: the object ended upright within the radius of the task's target.
+    pub success: bool,
+    /// What failed (`+` between failures; empty for a success).
+    pub failures: String,
+    /// The object's final distance from the task's target, m.
+    pub error_m: f64,
+    /// Its final tilt from upright, degrees.
+    pub tilt_deg: f64,
+    /// Where it ended, world frame, m.
+    pub final_pos: [f64; 3],
+}
+
+impl From<&Verdict> for RunVerdict {
+    fn from(v: &Verdict) -> RunVerdict {
+        RunVerdict {
+            success: v.success(),
+            failures: failure_names(&v.failures),
+            error_m: v.error_m,
+            tilt_deg: v.tilt_rad.to_degrees(),
+            final_pos: v.final_pos.into(),
+        }
+    }
+}
+
+/// One kept session of a trial.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct KeptRun {
+    /// Its name (the folder), scene, whole log and joint positions.
+    pub run: ReplayRun,
+    /// What it was.
+    pub kind: RunKind,
+    /// Its place among the trial's kept runs, from 0 (the order they ran in).
+    pub order: usize,
+    /// How the person judged it (None for a demonstration).
+    pub verdict: Option<RunVerdict>,
+}
+
+impl TrialOutcome {
+    /// Keeps a whole session as a run folder if the study keeps every run
+    /// (`keep_all_runs`; a no-op otherwise).
+    pub fn keep(
+        &mut self,
+        name: &str,
+        kind: RunKind,
+        scene: &str,
+        result: &SessionResult,
+        verdict: Option<&Verdict>,
+    ) {
+        let all = (f64::NEG_INFINITY, f64::INFINITY);
+        self.keep_part(name, kind, scene, result, verdict, all);
+    }
+
+    /// [`TrialOutcome::keep`] of the part of a session with simulation time in
+    /// [`from_s`, `until_s`) (the hand-over's executions share one session).
+    pub fn keep_part(
+        &mut self,
+        name: &str,
+        kind: RunKind,
+        scene: &str,
+        result: &SessionResult,
+        verdict: Option<&Verdict>,
+        (from_s, until_s): (f64, f64),
+    ) {
+        if !self.keep_all_runs {
+            return;
+        }
+        let inside = |t: f64| t >= from_s - 1e-9 && t < until_s - 1e-9;
+        let run = ReplayRun {
+            name: name.to_owned(),
+            title: name.replace('_', " "),
+            scene: scene.to_owned(),
+            log: result
+                .log
+                .iter()
+                .filter(|r| inside(r.t_s))
+                .copied()
+                .collect(),
+            frames: result
+                .frames
+                .iter()
+                .filter(|f| inside(f.t_s))
+                .cloned()
+                .collect(),
+        };
+        self.kept.push(KeptRun {
+            run,
+            kind,
+            order: self.kept.len(),
+            verdict: verdict.map(RunVerdict::from),
+        });
+    }
+}
+
+/// The manifest parameters of a run folder of trial `trial`.
+pub fn run_parameters(
+    run: &ReplayRun,
+    trial: usize,
+    kind: RunKind,
+    order: Option<usize>,
+    verdict: Option<&RunVerdict>,
+) -> serde_json::Value {
+    let mut p = serde_json::json!({
+        "scene": RUN_SCENE_FILE,
+        "scene_name": run.scene,
+        "trial": trial,
+        "run": run.name,
+        "title": run.title,
+        "kind": kind.name(),
+    });
+    if let Some(order) = order {
+        p["order"] = order.into();
+    }
+    if let Some(v) = verdict {
+        p["verdict"] = serde_json::to_value(v).expect("plain data serialises");
+    }
+    p
+}
+
+/// Writes a run into `dir/trial_K/runs/NAME/`: trajectory.csv, qpos.csv, the scene it ran in
+/// (scene.xml, as configured) and a manifest naming it.
+pub(super) fn write_run(
+    dir: &Path,
+    study: &str,
+    trial: usize,
+    run: &ReplayRun,
+    (model, xml): (&Model, &str),
+    parameters: &serde_json::Value,
+) -> Result<(), StudyError> {
+    let run_dir = dir
+        .join(format!("trial_{trial}"))
+        .join("runs")
+        .join(&run.name);
+    std::fs::create_dir_all(&run_dir).map_err(|e| crate::io::IoError::new(&run_dir, e))?;
+    crate::execution::replay::write_run_files(&run_dir, model, &run.log, &run.frames)?;
+    crate::io::write_atomic(&run_dir.join(RUN_SCENE_FILE), xml.as_bytes())?;
+    crate::io::write_manifest(
+        &run_dir,
+        &format!("{study}/trial_{trial}/{}", run.name),
+        parameters,
+    )?;
+    Ok(())
+}
+
+/// The compiled scenes (with their MJCF) that `runs` name, from the study's `scenes`.
+pub fn scene_models<'a>(
+    runs: impl Iterator<Item = &'a ReplayRun>,
+    scenes: &[SceneParams],
+) -> Result<BTreeMap<String, (Model, String)>, StudyError> {
+    let mut models = BTreeMap::new();
+    for r in runs {
+        if models.contains_key(&r.scene) {
+            continue;
+        }
+        let scene = scenes.iter().find(|s| s.name == r.scene).ok_or_else(|| {
+            MjError::InvalidInput(format!("the study has no scene named {:?}", r.scene))
+        })?;
+        let xml = scene.to_mjcf();
+        models.insert(r.scene.clone(), (Model::from_xml_str(&xml)?, xml));
+    }
+    Ok(models)
+}
+
+/// Writes every kept run of every trial as its run folder.
+pub(super) fn write_kept(
+    dir: &Path,
+    study: &str,
+    outcomes: &[TrialOutcome],
+    scenes: &[SceneParams],
+) -> Result<(), StudyError> {
+    let models = scene_models(
+        outcomes.iter().flat_map(|o| &o.kept).map(|k| &k.run),
+        scenes,
+    )?;
+    for o in outcomes {
+        for k in &o.kept {
+            let (model, xml) = &models[&k.run.scene];
+            let p = run_parameters(
+                &k.run,
+                o.trial.trial,
+                k.kind,
+                Some(k.order),
+                k.verdict.as_ref(),
+            );
+            write_run(dir, study, o.trial.trial, &k.run, (model, xml), &p)?;
+        }
+    }
+    Ok(())
+}
+
+/// Writes trial 0's replays (the runs its video shows) as run folders.
+pub(super) fn write_replays(
+    dir: &Path,
+    study: &str,
+    replays: &[ReplayRun],
+    models: &[(Model, String)],
+) -> Result<(), StudyError> {
+    for (r, (model, xml)) in replays.iter().zip(models) {
+        let p = run_parameters(r, 0, RunKind::of_name(&r.name), None, None);
+        write_run(dir, study, 0, r, (model, xml), &p)?;
+    }
+    Ok(())
+}
