@@ -9,7 +9,8 @@ use clap::{Parser, Subcommand};
 use super::reproduce_cmd::ReproduceInputs;
 use super::run_cmd::{ConfigArgs, RunInputs};
 use super::session_cmd::{
-    ActionArg, CorrectInputs, DemoArg, ExecuteInputs, SessionArgs, TeachInputs,
+    ActionArg, CorrectFlags, CorrectInputs, DemoArg, ExecuteInputs, RunFolderArgs, SessionArgs,
+    TeachInputs,
 };
 use super::{validate, CliError};
 use crate::experiment::engine::Shard;
@@ -163,6 +164,15 @@ pub enum Command {
         /// Output demonstration file (.csv or .npz).
         #[arg(long)]
         out: PathBuf,
+        /// Also write the whole session as a run folder DIR: trajectory.csv, qpos.csv,
+        /// safety.csv and manifest.json (the scene, kind, flags and parameters), which
+        /// `simple render` replays and `simple export lerobot` exports.
+        #[arg(long)]
+        run: Option<PathBuf>,
+        /// Rate of the run folder's trajectory.csv and qpos.csv, Hz; 1000 logs every control
+        /// step (`simple export lerobot` needs at least its --fps).
+        #[arg(long, default_value_t = 50.0, value_parser = validate::rate_hz)]
+        log_rate: f64,
     },
     /// Execute demonstrations with the SIMPLe policy (pose + time-belief GGP at --rate,
     /// impedance control at 1 kHz), each arm from its demonstration's start pose. Writes
@@ -218,6 +228,15 @@ pub enum Command {
         /// Output demonstration file.
         #[arg(long)]
         out: PathBuf,
+        /// Also write the whole session as a run folder DIR: trajectory.csv, qpos.csv,
+        /// safety.csv and manifest.json (the scene, kind, flags and parameters), which
+        /// `simple render` replays and `simple export lerobot` exports.
+        #[arg(long)]
+        run: Option<PathBuf>,
+        /// Rate of the run folder's trajectory.csv and qpos.csv, Hz; 1000 logs every control
+        /// step (`simple export lerobot` needs at least its --fps).
+        #[arg(long, default_value_t = 50.0, value_parser = validate::rate_hz)]
+        log_rate: f64,
     },
     /// Render a logged run into an MP4 (H.264 through Debian's ffmpeg) and/or PNG frames: the
     /// run's joint positions replayed in its scene from a named camera, with an overlay of the
@@ -348,13 +367,19 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
             seed,
             rate,
             out,
+            run,
+            log_rate,
         } => {
             let session = SessionArgs {
                 scene,
                 rate,
                 coupled: false,
             };
-            super::session_cmd::teach(TeachInputs::new(&session, arm, &path, seed, &out)?)
+            let run = RunFolderArgs {
+                dir: run,
+                log_rate_hz: log_rate,
+            };
+            super::session_cmd::teach(TeachInputs::new(&session, arm, &path, seed, &out, &run)?)
         }
         Command::Execute {
             scene,
@@ -380,15 +405,25 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
             rate,
             coupled,
             out,
+            run,
+            log_rate,
         } => {
             let session = SessionArgs {
                 scene,
                 rate,
                 coupled,
             };
-            super::session_cmd::correct(CorrectInputs::new(
-                &session, &demos, &pushes, &holds, seed, &out,
-            )?)
+            let flags = CorrectFlags {
+                demos: &demos,
+                pushes: &pushes,
+                holds: &holds,
+                seed,
+            };
+            let run = RunFolderArgs {
+                dir: run,
+                log_rate_hz: log_rate,
+            };
+            super::session_cmd::correct(CorrectInputs::new(&session, flags, &out, &run)?)
         }
     }
 }

@@ -1,6 +1,8 @@
 //! `simple teach`, `simple execute` and `simple correct`: Algorithm 1 from the command line.
 //! Each takes its flags as plain values (`*Args`), validates them into typed inputs (files
-//! loaded, rates checked), then runs.
+//! loaded, rates checked), then runs. Each can write its session as a run folder
+//! ([`write_run_folder`]: what `simple render` replays and `simple export lerobot` exports);
+//! `simple execute` always does, `simple teach` and `simple correct` with `--run DIR`.
 
 use std::path::{Path, PathBuf};
 
@@ -13,6 +15,7 @@ pub use super::session_args::{
 use super::{ArgError, CliError};
 use crate::execution::log::trajectory_csv;
 use crate::execution::{Session, SessionParams, SessionResult};
+use crate::experiment::bimanual::kept::RunKind;
 use crate::mujoco::Model;
 use crate::policy::{ArmDemo, Recording};
 use crate::rng::Rng;
@@ -39,6 +42,41 @@ fn write_recording(rec: &Recording, path: &Path) -> Result<(), CliError> {
     } else {
         rec.write_csv(path).map_err(CliError::bad_input)
     }
+}
+
+/// Writes the session `result` as the run folder `dir`: trajectory.csv (the log, approach
+/// included), qpos.csv (the scene's joint positions at the same instants), safety.csv (its
+/// safety peaks, for `simple check-safety`) and manifest.json (written by `command`, with the
+/// scene, the run's `kind`, the session parameters and `config`'s entries).
+fn write_run_folder(
+    dir: &Path,
+    command: &str,
+    kind: RunKind,
+    session: &SessionInputs,
+    result: &SessionResult,
+    config: serde_json::Value,
+) -> Result<(), CliError> {
+    super::check_writable(dir)?;
+    let io = CliError::bad_input;
+    crate::io::write_atomic(&dir.join("trajectory.csv"), &trajectory_csv(&result.log))
+        .map_err(io)?;
+    crate::io::write_atomic(
+        &dir.join("qpos.csv"),
+        &crate::execution::replay::qpos_csv(&session.model, &result.frames),
+    )
+    .map_err(io)?;
+    let safety = crate::experiment::safety::session_rows(None, command, result);
+    crate::experiment::safety::write(dir, &safety).map_err(io)?;
+    let mut manifest = serde_json::json!({
+        "scene": session.scene.display().to_string(),
+        "kind": kind.name(),
+    });
+    if let (Some(m), serde_json::Value::Object(extra)) = (manifest.as_object_mut(), config) {
+        m.extend(extra);
+    }
+    manifest["parameters"] = serde_json::to_value(&session.params).unwrap_or_default();
+    crate::io::write_manifest(dir, command, &manifest).map_err(io)?;
+    Ok(())
 }
 
 /// `simple execute`, validated: the scene, the demonstrations, the parameters, the folder.
@@ -89,32 +127,47 @@ pub fn execute(inputs: ExecuteInputs) -> Result<String, CliError> {
         Teacher::idle(),
         session.params.clone(),
     )?;
-    super::check_writable(&out)?;
-    let io = CliError::bad_input;
-    crate::io::write_atomic(&out.join("trajectory.csv"), &trajectory_csv(&result.log))
-        .map_err(io)?;
-    // The full joint positions at the log's instants: what `simple render OUT` replays.
-    crate::io::write_atomic(
-        &out.join("qpos.csv"),
-        &crate::execution::replay::qpos_csv(&session.model, &result.frames),
-    )
-    .map_err(io)?;
-    write_recording(&result.recording, &out.join("executed.csv"))?;
-    let safety = crate::experiment::safety::session_rows(None, "execute", &result);
-    crate::experiment::safety::write(&out, &safety).map_err(io)?;
-    let manifest = serde_json::json!({
-        "scene": session.scene.display().to_string(),
+    let config = serde_json::json!({
         "demos": demo_files.iter().map(|d| serde_json::json!({"arm": d.side.name(), "file": d.path.display().to_string()})).collect::<Vec<_>>(),
         "finished": result.finished,
-        "parameters": session.params,
     });
-    crate::io::write_manifest(&out, "execute", &manifest).map_err(io)?;
+    write_run_folder(
+        &out,
+        "execute",
+        RunKind::Execution,
+        &session,
+        &result,
+        config,
+    )?;
+    write_recording(&result.recording, &out.join("executed.csv"))?;
     Ok(format!(
         "executed {:.2} s; finished per arm (left, right): {:?}; wrote {}\n",
         result.duration,
         result.finished,
         out.join("trajectory.csv").display()
     ))
+}
+
+/// `--run DIR` and `--log-rate` of `simple teach` and `simple correct`: the session also
+/// written as a run folder, logged at this rate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunFolderArgs {
+    /// The run folder to write, if any.
+    pub dir: Option<PathBuf>,
+    /// Rate of its trajectory.csv, Hz.
+    pub log_rate_hz: f64,
+}
+
+impl RunFolderArgs {
+    /// Sets the session's log rate and checks that the folder can be written (exit 2 before
+    /// the session runs).
+    fn apply(&self, session: &mut SessionInputs) -> Result<Option<PathBuf>, CliError> {
+        session.params.log_rate_hz = self.log_rate_hz;
+        if let Some(d) = &self.dir {
+            super::check_writable(d)?;
+        }
+        Ok(self.dir.clone())
+    }
 }
 
 /// `simple teach`, validated.
@@ -129,6 +182,10 @@ pub struct TeachInputs {
     pub seed: u64,
     /// The demonstration file to write.
     pub out: PathBuf,
+    /// The waypoints file, for the run folder's manifest.
+    pub path: PathBuf,
+    /// The run folder to write, if any.
+    pub run: Option<PathBuf>,
 }
 
 impl TeachInputs {
@@ -139,13 +196,18 @@ impl TeachInputs {
         waypoints: &Path,
         seed: u64,
         out: &Path,
+        run: &RunFolderArgs,
     ) -> Result<TeachInputs, CliError> {
+        let mut s = session.validate()?;
+        let waypoint_rows = read_waypoints(waypoints)?;
         Ok(TeachInputs {
-            session: session.validate()?,
+            run: run.apply(&mut s)?,
+            session: s,
             side,
-            waypoints: read_waypoints(waypoints)?,
+            waypoints: waypoint_rows,
             seed,
             out: out.to_owned(),
+            path: waypoints.to_owned(),
         })
     }
 }
@@ -154,16 +216,19 @@ impl TeachInputs {
 /// recording of that drag is the demonstration.
 pub fn teach(inputs: TeachInputs) -> Result<String, CliError> {
     let TeachInputs {
-        session: SessionInputs { model, params, .. },
+        session,
         side,
         waypoints,
         seed,
         out,
+        path,
+        run,
     } = inputs;
+    let (model, params) = (&session.model, session.params.clone());
     let arm = side.index();
     // The base frame of the arm, and where its end-effector starts.
     let probe = Session::new(
-        &model,
+        model,
         &Side::BOTH,
         vec![None, None],
         Teacher::idle(),
@@ -194,7 +259,7 @@ pub fn teach(inputs: TeachInputs) -> Result<String, CliError> {
         end_s: end,
         kind: ActionKind::Demonstrate { waypoints: wps },
     });
-    let result = run_session(&model, vec![None, None], teacher, params)?;
+    let result = run_session(model, vec![None, None], teacher, params)?;
     let full = result
         .recording
         .arm(side)
@@ -207,10 +272,31 @@ pub fn teach(inputs: TeachInputs) -> Result<String, CliError> {
         arms: vec![(side, demo)],
     };
     write_recording(&rec, &out)?;
+    if let Some(dir) = &run {
+        let config = serde_json::json!({
+            "arm": side.name(),
+            "waypoints": path.display().to_string(),
+            "seed": seed,
+            "demonstration": out.display().to_string(),
+            "demonstration_window_s": [begin, end],
+        });
+        write_run_folder(
+            dir,
+            "teach",
+            RunKind::Demonstration,
+            &session,
+            &result,
+            config,
+        )?;
+    }
     Ok(format!(
-        "taught {samples} samples over {:.2} s; wrote {}\n",
+        "taught {samples} samples over {:.2} s; wrote {}{}\n",
         end - begin,
-        out.display()
+        out.display(),
+        run.map_or(String::new(), |d| format!(
+            " and the run folder {}",
+            d.display()
+        ))
     ))
 }
 
@@ -226,19 +312,40 @@ pub struct CorrectInputs {
     pub teacher: Teacher,
     /// The new demonstration file.
     pub out: PathBuf,
+    /// The run folder to write, if any.
+    pub run: Option<PathBuf>,
+    /// What the manifest records of the flags: demonstrations, pushes, holds, seed.
+    pub flags: serde_json::Value,
+}
+
+/// The teacher's actions and seed as given, for a manifest.
+pub struct CorrectFlags<'a> {
+    /// ARM=FILE per arm.
+    pub demos: &'a [DemoArg],
+    /// The pushes.
+    pub pushes: &'a [ActionArg],
+    /// The holds.
+    pub holds: &'a [ActionArg],
+    /// The teacher's seed.
+    pub seed: u64,
 }
 
 impl CorrectInputs {
     /// Validates `simple correct`'s flags into the teacher's script.
     pub fn new(
         session: &SessionArgs,
-        demos: &[DemoArg],
-        pushes: &[ActionArg],
-        holds: &[ActionArg],
-        seed: u64,
+        flags: CorrectFlags<'_>,
         out: &Path,
+        run: &RunFolderArgs,
     ) -> Result<CorrectInputs, CliError> {
-        let session = session.validate()?;
+        let CorrectFlags {
+            demos,
+            pushes,
+            holds,
+            seed,
+        } = flags;
+        let mut session = session.validate()?;
+        let run = run.apply(&mut session)?;
         let arm_demos = load_demos(demos, session.params.rate_hz)?;
         let mut teacher = Teacher::new(
             HandParams::default(),
@@ -267,12 +374,22 @@ impl CorrectInputs {
                 kind: ActionKind::Hold,
             });
         }
+        let texts = |a: &[ActionArg]| a.iter().map(|x| x.text.clone()).collect::<Vec<_>>();
+        let flags = serde_json::json!({
+            "demos": demos.iter().map(|d| serde_json::json!({"arm": d.side.name(), "file": d.path.display().to_string()})).collect::<Vec<_>>(),
+            "pushes": texts(pushes),
+            "holds": texts(holds),
+            "seed": seed,
+            "correction": out.display().to_string(),
+        });
         Ok(CorrectInputs {
             session,
             demos: arm_demos,
             sides: demos.iter().map(|d| d.side).collect(),
             teacher,
             out: out.to_owned(),
+            run,
+            flags,
         })
     }
 }
@@ -286,20 +403,37 @@ pub fn correct(inputs: CorrectInputs) -> Result<String, CliError> {
         sides,
         teacher,
         out,
+        run,
+        flags,
     } = inputs;
-    let result = run_session(&session.model, demos, teacher, session.params)?;
+    let result = run_session(&session.model, demos, teacher, session.params.clone())?;
     let rec = Recording {
         arms: result
             .recording
             .arms
-            .into_iter()
+            .iter()
             .filter(|(s, _)| sides.contains(s))
+            .cloned()
             .collect(),
     };
     write_recording(&rec, &out)?;
+    if let Some(dir) = &run {
+        write_run_folder(
+            dir,
+            "correct",
+            RunKind::Correction,
+            &session,
+            &result,
+            flags,
+        )?;
+    }
     Ok(format!(
-        "corrected over {:.2} s; wrote {}\n",
+        "corrected over {:.2} s; wrote {}{}\n",
         result.duration,
-        out.display()
+        out.display(),
+        run.map_or(String::new(), |d| format!(
+            " and the run folder {}",
+            d.display()
+        ))
     ))
 }
