@@ -42,7 +42,9 @@ pub enum Command {
     /// vector_fields (paper Figs. 3, 5), rollouts (Fig. 6), and the three dual-arm experiments
     /// of §V, crate_async (Fig. 7), crate_sync (Fig. 8) and handover (Fig. 9), and the
     /// simulated-person proxies of the two user studies, user_teleop (§V-D) and
-    /// user_corrections (§V-E), each with CSV, figures and manifest.json, plus OUT/README.md. Units of work run in parallel and write their
+    /// user_corrections (§V-E), each with CSV, figures and manifest.json, and lerobot
+    /// (crate_sync's executions as a LeRobotDataset v3.0, the example `simple export
+    /// lerobot` writes), plus OUT/README.md. Units of work run in parallel and write their
     /// fragments atomically into OUT/.units, so the bytes do not depend on --jobs, a killed run
     /// can be resumed, and shards can be merged. Timings go to OUT/run.log. On SIGINT, SIGTERM
     /// or SIGHUP it stops at once, keeps the finished units for --resume and exits with 130.
@@ -78,7 +80,7 @@ pub enum Command {
     /// and the nearest valid key. --print-config shows every key with its value. Writes
     /// OUT (default results/STUDY) as a whole: the study's CSV, figures and manifest.json.
     /// Studies: controller_checks, vector_fields, rollouts, crate_async, crate_sync, handover,
-    /// user_teleop, user_corrections.
+    /// user_teleop, user_corrections, lerobot.
     Run {
         /// The study.
         study: String,
@@ -254,6 +256,12 @@ pub enum Command {
     /// simulation runs at 1 kHz paced to real time; the real-time factor is shown and printed.
     /// F1 lists the keys. What it does is printed on stderr as `studio: ...` lines.
     Studio(super::studio::StudioArgs),
+    /// Export runs for other tools. `simple export lerobot RUN_DIR... --out DATASET_DIR`
+    /// writes a LeRobotDataset v3.0 (lerobot 0.4.0–0.6.1: ACT, Diffusion Policy, pi0) from
+    /// run folders or study folders: one episode per run, its execution phase resampled at
+    /// --fps (never above the run's log rate), videos rendered headless at one frame per row.
+    #[command(subcommand)]
+    Export(super::export_cmd::ExportCommand),
 }
 
 /// The subcommands of `simple model`.
@@ -357,6 +365,9 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
         Command::Merge { dirs, out } => super::reproduce_cmd::merge(&dirs, &out),
         Command::CheckSafety { dirs } => super::run_cmd::check_safety(&dirs),
         Command::Studio(args) => super::studio::studio(args),
+        Command::Export(super::export_cmd::ExportCommand::Lerobot(args)) => {
+            super::export_cmd::lerobot(args)
+        }
         Command::Render(args) => {
             super::render_cmd::render(super::render_cmd::RenderInputs::new(args)?)
         }

@@ -5,6 +5,7 @@
 
 pub mod bimanual_cmd;
 pub mod cli;
+pub mod export_cmd;
 pub mod model_cmd;
 pub mod render_cmd;
 pub mod reproduce_cmd;

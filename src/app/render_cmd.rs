@@ -64,7 +64,7 @@ fn speed(s: &str) -> Result<f64, ArgError> {
 }
 
 /// `WIDTHxHEIGHT` with both even and at least 2, and at most H.264's largest frame.
-fn resolution(s: &str) -> Result<(u32, u32), ArgError> {
+pub(crate) fn resolution(s: &str) -> Result<(u32, u32), ArgError> {
     let bad = || ArgError::Number {
         value: s.to_owned(),
         expected: "WIDTHxHEIGHT in pixels, both even, e.g. 640x480 or 1280x720",

@@ -1,14 +1,15 @@
 //! Experiments, sixth floor: one module per study, each behind the one [`Study`] trait, and
 //! the batch engine that runs their units of work in parallel, deterministically, resumably
 //! and in shards ([`engine`], [`fragments`], [`progress`]), with the results README composed
-//! from the studies' typed summaries ([`results_readme`]), figures drawn by [`plot`] and videos
-//! of replayed runs by [`movie`].
+//! from the studies' typed summaries ([`results_readme`]), figures drawn by [`plot`], videos
+//! of replayed runs by [`movie`], and runs exported as LeRobotDatasets by [`lerobot`].
 
 pub mod bimanual;
 pub mod config;
 pub mod controller_checks;
 pub mod engine;
 pub mod fragments;
+pub mod lerobot;
 pub mod movie;
 pub mod parallel;
 pub mod plot;

@@ -3,7 +3,7 @@
 use super::study::DynStudy;
 
 /// The studies `simple reproduce` runs, in the order of `results/README.md`.
-pub fn all() -> [&'static dyn DynStudy; 8] {
+pub fn all() -> [&'static dyn DynStudy; 9] {
     [
         &super::controller_checks::ControllerChecks,
         &super::vector_fields::VectorFields,
@@ -13,6 +13,7 @@ pub fn all() -> [&'static dyn DynStudy; 8] {
         &super::bimanual::handover::Handover,
         &super::bimanual::user_teleop::UserTeleop,
         &super::bimanual::user_corrections::UserCorrections,
+        &super::lerobot::study::LerobotExample,
     ]
 }
 

@@ -54,6 +54,9 @@ pub enum StudyError {
     /// A video could not be rendered or encoded (no headless OpenGL, no ffmpeg).
     #[error("cannot make the study's video: {0}")]
     Video(#[from] super::movie::MovieError),
+    /// A dataset could not be exported.
+    #[error(transparent)]
+    Export(#[from] super::lerobot::ExportError),
     /// A unit's fragment could not be read back.
     #[error("fragment {unit} of {study}: {source}")]
     Fragment {

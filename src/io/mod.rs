@@ -1,11 +1,13 @@
 //! Files, lowest floor: atomic writes that never leave a half-written file, CSV records whose
 //! header (with units) and cells come from one schema, number formatting, JSON, manifests,
+//! the LeRobotDataset format (`lerobot`),
 //! video through ffmpeg, and a reader with caps for text files from users.
 
 mod atomic;
 pub mod csv;
 pub mod json;
 pub mod layered;
+pub mod lerobot;
 mod limited;
 mod manifest;
 pub mod number;

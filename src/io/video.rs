@@ -117,6 +117,10 @@ pub struct VideoSettings {
     pub crf: u8,
     /// libx264's speed/size trade-off.
     pub preset: Preset,
+    /// A keyframe every this many frames and no B-frames (`-g N -bf 0`, so that every
+    /// frame's presentation and decoding times agree): random access for datasets (LeRobot
+    /// uses 2). None: libx264's defaults, the smallest files for watching.
+    pub keyframe_interval: Option<u32>,
     /// The ffmpeg executable: a name looked up in PATH, or a path.
     pub ffmpeg: OsString,
 }
@@ -127,6 +131,7 @@ impl Default for VideoSettings {
             fps: 30,
             crf: 23,
             preset: Preset::Veryfast,
+            keyframe_interval: None,
             ffmpeg: OsString::from("ffmpeg"),
         }
     }
@@ -213,7 +218,14 @@ impl VideoWriter {
         if !is_mp4 {
             return bad(format!("{} does not end in .mp4", path.display()));
         }
+        if settings.keyframe_interval == Some(0) {
+            return bad("the keyframe interval must be at least 1 frame".to_owned());
+        }
         let tmp = temporary_path(path)?;
+        let gop: Vec<String> = settings
+            .keyframe_interval
+            .map(|g| vec!["-g".into(), g.to_string(), "-bf".into(), "0".into()])
+            .unwrap_or_default();
         let mut child = Command::new(&settings.ffmpeg)
             .args(["-hide_banner", "-loglevel", "error", "-y"])
             .args(["-f", "rawvideo", "-pix_fmt", "rgb24"])
@@ -225,6 +237,7 @@ impl VideoWriter {
             .args(["-preset", settings.preset.name()])
             .arg("-crf")
             .arg(settings.crf.to_string())
+            .args(&gop)
             // The container is named explicitly: the temporary file has no .mp4 extension.
             .args(["-f", "mp4"])
             .arg(&tmp)

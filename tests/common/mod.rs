@@ -3,6 +3,7 @@
 #![allow(dead_code)]
 
 pub mod fuzz;
+pub mod lerobot;
 
 /// A 3-link pendulum with motors, and a free box that falls onto a plane and tumbles against
 /// the pendulum: enough joints, contacts and constraints to exercise a full step.

@@ -1,0 +1,293 @@
+//! SIMPLe's runs as a LeRobotDataset v3.0 (`simple export lerobot`, and the committed example
+//! of [`study`]): one episode per run, its execution phase resampled at an integer frame rate
+//! ([`episode`]), the features of [`features`], a video per camera rendered from the logged
+//! joint positions at exactly one frame per row ([`video`]), the Parquet files and metadata
+//! through `io::lerobot`, and `meta/simple_bimanual.json` with each episode's source run,
+//! manifest and verdict plus a dataset card `README.md` ([`provenance`]).
+//!
+//! Everything is checked before anything is written (a log below the frame rate, a camera
+//! the scene lacks: [`ExportError::is_bad_input`]), and the dataset folder is written whole
+//! or not at all ([`export`] stages it and renames it into place).
+
+pub mod episode;
+pub mod features;
+pub mod provenance;
+pub mod study;
+pub mod video;
+
+use std::path::Path;
+use std::sync::Arc;
+
+use crate::execution::{LogRow, QposFrame};
+use crate::experiment::bimanual::kept::RunKind;
+use crate::experiment::movie::MovieError;
+use crate::io::lerobot::{self as format, Dataset, Episode, LerobotError, Video};
+use crate::mujoco::Model;
+pub use episode::{EpisodeError, Resampled};
+pub use features::{ActionRule, StateProfile};
+
+/// The task text of each study's runs (a dataset holds one task string per episode).
+pub fn study_task(study: &str) -> Option<&'static str> {
+    Some(match study {
+        "crate_sync" => "lift the crate with both plates and put it on the target",
+        "crate_async" => "squeeze the crate between both plates, lift it and put it on the target",
+        "handover" => "hand the box from the right gripper to the left gripper and place it",
+        _ => return None,
+    })
+}
+
+/// One run to become an episode.
+#[derive(Debug, Clone)]
+pub struct EpisodeSource {
+    /// Where it came from: the run folder as given, or `STUDY/trial_K/runs/NAME`.
+    pub source: String,
+    /// What the run was.
+    pub kind: RunKind,
+    /// The episode's task text.
+    pub task: String,
+    /// The scene it ran in.
+    pub model: Arc<Model>,
+    /// Its log, both arms (the approach is dropped here).
+    pub log: Vec<LogRow>,
+    /// The scene's joint positions at the log's instants.
+    pub frames: Vec<QposFrame>,
+    /// Its manifest (what made it, with which parameters; its verdict, if judged).
+    pub manifest: serde_json::Value,
+}
+
+/// How to export.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExportOptions {
+    /// Frames per second.
+    pub fps: u32,
+    /// Cameras of the scene to render (`observation.images.<camera>`); none: no video.
+    pub cameras: Vec<String>,
+    /// Video frame size, pixels (even).
+    pub width: u32,
+    /// See `width`.
+    pub height: u32,
+    /// libx264's constant rate factor of the videos.
+    pub crf: u8,
+    /// What `observation.state` and `action` hold.
+    pub state: StateProfile,
+    /// `robot_type` in info.json.
+    pub robot_type: String,
+}
+
+/// What the export needs from lerobot's `robot_type` for our arms.
+pub const ROBOT_TYPE: &str = "bimanual_panda";
+
+/// Why an export failed.
+#[derive(Debug, thiserror::Error)]
+pub enum ExportError {
+    /// A run cannot be an episode.
+    #[error("{run}: {error}")]
+    Episode {
+        /// The run.
+        run: String,
+        /// Why.
+        error: EpisodeError,
+    },
+    /// Nothing to export.
+    #[error("no runs to export")]
+    NoEpisodes,
+    /// A camera a run's scene does not have (or a free camera, which has no name).
+    #[error("{run}: {error}")]
+    Camera {
+        /// The run.
+        run: String,
+        /// Why.
+        error: MovieError,
+    },
+    /// Rendering or encoding a video failed.
+    #[error("rendering the videos: {0}")]
+    Render(#[from] MovieError),
+    /// Writing the dataset failed.
+    #[error(transparent)]
+    Write(#[from] LerobotError),
+    /// A file-system failure.
+    #[error(transparent)]
+    Io(#[from] crate::io::IoError),
+}
+
+impl ExportError {
+    /// Whether the input is at fault (exit code 2), not the tool or the machine.
+    pub fn is_bad_input(&self) -> bool {
+        matches!(
+            self,
+            ExportError::Episode { .. } | ExportError::NoEpisodes | ExportError::Camera { .. }
+        )
+    }
+}
+
+/// Runs checked and resampled, ready to write.
+pub struct Prepared {
+    sources: Vec<EpisodeSource>,
+    episodes: Vec<(Resampled, ActionRule)>,
+}
+
+impl Prepared {
+    /// Frames in all.
+    pub fn frames(&self) -> usize {
+        self.episodes.iter().map(|(e, _)| e.times.len()).sum()
+    }
+
+    /// Episodes.
+    pub fn len(&self) -> usize {
+        self.episodes.len()
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.episodes.is_empty()
+    }
+}
+
+/// Checks and resamples every run: all input errors surface here, before anything is
+/// written.
+pub fn prepare(sources: Vec<EpisodeSource>, opts: &ExportOptions) -> Result<Prepared, ExportError> {
+    if sources.is_empty() {
+        return Err(ExportError::NoEpisodes);
+    }
+    let mut episodes = Vec::with_capacity(sources.len());
+    for s in &sources {
+        let e = episode::resample(&s.model, &s.log, &s.frames, opts.fps).map_err(|error| {
+            ExportError::Episode {
+                run: s.source.clone(),
+                error,
+            }
+        })?;
+        for cam in &opts.cameras {
+            let named = if cam.starts_with("free") {
+                Err(MovieError::NoCamera {
+                    name: cam.clone(),
+                    available: "a named camera of the scene (a free camera has no name for \
+                                the feature key)"
+                        .to_owned(),
+                })
+            } else {
+                crate::experiment::movie::camera(&s.model, cam).map(|_| ())
+            };
+            named.map_err(|error| ExportError::Camera {
+                run: s.source.clone(),
+                error,
+            })?;
+        }
+        let rule = match (opts.state, s.kind) {
+            (StateProfile::Joints, _) => ActionRule::NextFrame,
+            (_, RunKind::Demonstration | RunKind::Correction) => ActionRule::NextFrame,
+            _ => ActionRule::Attractor,
+        };
+        episodes.push((e, rule));
+    }
+    Ok(Prepared { sources, episodes })
+}
+
+/// What an export wrote.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExportReport {
+    /// Episodes.
+    pub episodes: usize,
+    /// Frames (rows).
+    pub frames: usize,
+    /// Video frames encoded (frames × cameras).
+    pub video_frames: usize,
+}
+
+/// Writes the dataset into `dir` (an empty folder the caller stages): the videos, the
+/// Parquet files and metadata, `meta/simple_bimanual.json` and `README.md`. `progress`
+/// hears one line per rendered video.
+pub fn write_into(
+    dir: &Path,
+    p: &Prepared,
+    opts: &ExportOptions,
+    progress: &dyn Fn(String),
+) -> Result<ExportReport, ExportError> {
+    let mut tasks: Vec<String> = Vec::new();
+    let mut episodes = Vec::with_capacity(p.episodes.len());
+    for (s, (e, _)) in p.sources.iter().zip(&p.episodes) {
+        let task_index = match tasks.iter().position(|t| *t == s.task) {
+            Some(k) => k,
+            None => {
+                tasks.push(s.task.clone());
+                tasks.len() - 1
+            }
+        };
+        episodes.push(Episode {
+            length: e.times.len(),
+            task_index,
+        });
+    }
+    let resampled: Vec<&Resampled> = p.episodes.iter().map(|(e, _)| e).collect();
+    let layout = features::Layout::of(&resampled, opts.state);
+    let pairs: Vec<(&Resampled, ActionRule)> = p.episodes.iter().map(|(e, r)| (e, *r)).collect();
+    let columns = features::columns(&pairs, layout);
+    let mut videos = Vec::new();
+    let mut video_frames = 0;
+    if !opts.cameras.is_empty() {
+        let ctx = crate::mujoco::render::EglContext::new().map_err(MovieError::from)?;
+        let spec = video::VideoSpec {
+            width: opts.width,
+            height: opts.height,
+            fps: opts.fps,
+            crf: opts.crf,
+        };
+        for cam in &opts.cameras {
+            let key = format!("observation.images.{cam}");
+            let mut histograms = Vec::with_capacity(p.sources.len());
+            for (n, (s, (e, _))) in p.sources.iter().zip(&p.episodes).enumerate() {
+                let path = dir.join(format::video_file(&key, n));
+                let folder = path.parent().expect("a video file is in a folder");
+                std::fs::create_dir_all(folder).map_err(|e| crate::io::IoError::new(folder, e))?;
+                let h =
+                    video::render_episode(&ctx, &s.model, &s.frames, &e.times, cam, &spec, &path)?;
+                video_frames += e.times.len();
+                progress(format!(
+                    "export: {key} episode {}/{} ({} frames)",
+                    n + 1,
+                    p.sources.len(),
+                    e.times.len()
+                ));
+                histograms.push(h);
+            }
+            videos.push(Video {
+                key,
+                width: opts.width,
+                height: opts.height,
+                crf: opts.crf,
+                histograms,
+            });
+        }
+    }
+    let ds = Dataset {
+        fps: opts.fps,
+        robot_type: opts.robot_type.clone(),
+        tasks,
+        episodes,
+        columns,
+        videos,
+    };
+    let written = format::write(dir, &ds)?;
+    provenance::write(dir, p, opts, &ds, layout)?;
+    Ok(ExportReport {
+        episodes: ds.episodes.len(),
+        frames: written.frames,
+        video_frames,
+    })
+}
+
+/// Writes the dataset as the folder `out`, whole or not at all: staged beside it and renamed
+/// into place (a previous `out` is replaced only once the new one is complete).
+pub fn export(
+    out: &Path,
+    p: &Prepared,
+    opts: &ExportOptions,
+    progress: &dyn Fn(String),
+) -> Result<ExportReport, ExportError> {
+    let mut report = None;
+    crate::io::replace_dir(out, |dir| -> Result<(), ExportError> {
+        report = Some(write_into(dir, p, opts, progress)?);
+        Ok(())
+    })?;
+    Ok(report.expect("written"))
+}
