@@ -10,6 +10,7 @@ pub mod controller_checks;
 pub mod engine;
 pub mod fragments;
 pub mod lerobot;
+pub mod merge;
 pub mod movie;
 pub mod parallel;
 pub mod plot;

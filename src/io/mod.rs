@@ -15,7 +15,7 @@ pub mod video;
 
 pub use atomic::{remove_stale_temporaries, replace_dir, stop_writes, write_atomic, IoError};
 pub use limited::{LimitedRead, ReadLimits};
-pub use manifest::{write_manifest, write_manifest_about, Manifest};
+pub use manifest::{git_revision, write_manifest, write_manifest_about, Manifest};
 
 /// The process's peak resident memory so far (VmHWM of /proc/self/status), bytes; None where
 /// that file does not exist.

@@ -83,7 +83,7 @@ pub(super) fn write(
         "written_by": {
             "program": "simple-bimanual",
             "crate_version": env!("CARGO_PKG_VERSION"),
-            "git_revision": env!("SIMPLE_GIT_REVISION"),
+            "git_revision": crate::io::git_revision(),
             "mujoco_version": crate::mujoco::library_version(),
         },
         "fps": opts.fps,
@@ -197,7 +197,7 @@ fn card(p: &Prepared, opts: &ExportOptions, ds: &Dataset, layout: Layout) -> Str
         ds.total_frames(),
         ds.fps,
         env!("CARGO_PKG_VERSION"),
-        env!("SIMPLE_GIT_REVISION"),
+        crate::io::git_revision(),
         rows.join("\n"),
     )
 }

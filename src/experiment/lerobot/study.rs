@@ -143,7 +143,7 @@ impl Study for LerobotExample {
                 let manifest = crate::io::Manifest {
                     experiment: &name,
                     crate_version: env!("CARGO_PKG_VERSION"),
-                    git_revision: env!("SIMPLE_GIT_REVISION"),
+                    git_revision: crate::io::git_revision(),
                     mujoco_version: crate::mujoco::library_version(),
                     config: &params,
                     about: None,
