@@ -64,7 +64,6 @@ fn bad_inputs_exit_2_and_a_failed_export_leaves_nothing_behind() {
         ))
         .args(["--log-rate", "10", "--out"])
         .arg(&slow)));
-    let before = names(&dir);
     let out = dir.join("dataset");
     let code = |o: &std::process::Output| {
         (
@@ -77,6 +76,29 @@ fn bad_inputs_exit_2_and_a_failed_export_leaves_nothing_behind() {
     let (c, e) = code(&export(&[&slow], &out, 25, &["--no-video"]));
     assert_eq!(c, Some(2), "{e}");
     assert!(e.contains("--log-rate") && e.contains("10.0 Hz"), "{e}");
+    // Logged at 10 Hz but with a gap of a second: refused at 10 fps too (a frame would be
+    // more than a log interval from any logged row).
+    let gappy = dir.join("gappy");
+    std::fs::create_dir_all(&gappy).unwrap();
+    for f in ["qpos.csv", "manifest.json"] {
+        std::fs::copy(slow.join(f), gappy.join(f)).unwrap();
+    }
+    let log = std::fs::read_to_string(slow.join("trajectory.csv")).unwrap();
+    let lines: Vec<&str> = log.lines().collect();
+    // Ten instants (two rows each) cut from the middle of the execution phase.
+    let first = lines.iter().position(|l| l.contains(",execute,")).unwrap();
+    let cut = first + 40;
+    let kept: Vec<&str> = lines[..cut]
+        .iter()
+        .chain(&lines[cut + 20..])
+        .copied()
+        .collect();
+    std::fs::write(gappy.join("trajectory.csv"), kept.join("\n") + "\n").unwrap();
+    let before = names(&dir);
+    let (c, e) = code(&export(&[&gappy], &out, 10, &["--no-video"]));
+    assert_eq!(c, Some(2), "{e}");
+    assert!(e.contains("below the export's 10 fps"), "{e}");
+
     // A camera the scene lacks, a folder that is no run, a kind that does not exist.
     let (c, e) = code(&run(simple()
         .args(["export", "lerobot"])

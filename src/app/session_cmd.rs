@@ -1,7 +1,7 @@
 //! `simple teach`, `simple execute` and `simple correct`: Algorithm 1 from the command line.
 //! Each takes its flags as plain values (`*Args`), validates them into typed inputs (files
 //! loaded, rates checked), then runs. Each can write its session as a run folder
-//! ([`write_run_folder`]: what `simple render` replays and `simple export lerobot` exports);
+//! (`write_run_folder`: what `simple render` replays and `simple export lerobot` exports);
 //! `simple execute` always does, `simple teach` and `simple correct` with `--run DIR`.
 
 use std::path::{Path, PathBuf};

@@ -9,7 +9,7 @@
 //! each row to w ≥ 0 flips the sign between rows whenever w crosses 0 (a Panda hand pointing
 //! down has w ≈ 0), which a learner reading the columns would see as a jump of about 2. So
 //! each arm's first row has w ≥ 0 and every later row is in the hemisphere of the one before
-//! ([`Logger::continuous`]); the attractor's orientation is in the hemisphere of the pose's.
+//! (`Logger::continuous`); the attractor's orientation is in the hemisphere of the pose's.
 
 use crate::io::csv::Fixed;
 use crate::io::number::fixed;

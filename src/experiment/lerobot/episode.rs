@@ -26,14 +26,14 @@ pub enum EpisodeError {
     /// Fewer than two rows: no rate, no motion.
     #[error("the execution phase has fewer than two logged instants")]
     TooShort,
-    /// The log's rate is below the frame rate.
+    /// The log's rate (its slowest interval) is below the frame rate.
     #[error(
         "logged at {log_rate_hz:.1} Hz, below the export's {fps} fps: rerun with --log-rate \
          {fps} or more (--log-rate 1000 logs every control step; for a study, --set \
          protocol.log_rate_hz={fps}), or export with --fps {floor}"
     )]
     BelowFps {
-        /// The log's rate, Hz (from the median interval).
+        /// The log's rate, Hz (from its slowest interval).
         log_rate_hz: f64,
         /// The frame rate asked for.
         fps: u32,
@@ -185,11 +185,18 @@ pub fn resample(
     let mut dts: Vec<f64> = left.windows(2).map(|w| w[1].t_s - w[0].t_s).collect();
     dts.sort_by(f64::total_cmp);
     let log_rate_hz = 1.0 / dts[dts.len() / 2];
-    if log_rate_hz < f64::from(fps) * (1.0 - 1e-9) {
+    // Every interval, not only the typical one, must be at most a frame: no frame is ever
+    // more than one log interval from a logged row (this also bounds the frames by the rows).
+    let slowest = rows
+        .iter()
+        .flat_map(|r| r.windows(2).map(|w| w[1].t_s - w[0].t_s))
+        .fold(0.0f64, f64::max);
+    if slowest > (1.0 + 1e-9) / f64::from(fps) + TIME_EPS_S {
+        let rate = 1.0 / slowest;
         return Err(EpisodeError::BelowFps {
-            log_rate_hz,
+            log_rate_hz: rate,
             fps,
-            floor: (log_rate_hz + 1e-9).floor().max(1.0) as u32,
+            floor: (rate + 1e-9).floor().max(1.0) as u32,
         });
     }
     let t_first = rows[0][0].t_s.max(rows[1][0].t_s);

@@ -2,7 +2,7 @@
 //! columns: the frames' Parquet file(s), `meta/info.json`, `meta/stats.json`,
 //! `meta/tasks.parquet` and `meta/episodes/…parquet`. Pure file writing: which features a
 //! dataset has and where their numbers come from is the caller's (`experiment::lerobot`),
-//! and so are the videos, which the caller encodes into [`video_file`] before [`write`].
+//! and so are the videos, which the caller encodes into [`video_file`] before [`write()`].
 //!
 //! The rules the loader enforces, each kept here:
 //! - `timestamp` is exactly `frame_index / fps` as float32, never a logged time (the video
@@ -172,7 +172,7 @@ pub struct Dataset {
     pub tasks: Vec<String>,
     /// The episodes, in order.
     pub episodes: Vec<Episode>,
-    /// The non-video features (the default index columns are added by [`write`]).
+    /// The non-video features (the default index columns are added by [`write()`]).
     pub columns: Vec<Column>,
     /// The video features.
     pub videos: Vec<Video>,
@@ -254,7 +254,7 @@ pub fn video_file(key: &str, episode: usize) -> String {
     )
 }
 
-/// What [`write`] wrote.
+/// What [`write()`] wrote.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Written {
     /// Data files.
