@@ -27,14 +27,44 @@ pub struct ExampleExport {
     pub kinds: Vec<String>,
 }
 
-/// The example's configuration: crate_sync's, and the export's.
+/// The example's configuration: crate_sync's, and the export's (checked when read: known
+/// kinds, and a frame rate the log rate allows).
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, try_from = "ExampleFields")]
 pub struct ExampleConfig {
     /// The export.
     pub export: ExampleExport,
     /// The study run (its `protocol.keep_every_run` is set, its video off).
     pub crate_sync: SyncConfig,
+}
+
+/// [`ExampleConfig`] as read, before its check.
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ExampleFields {
+    export: ExampleExport,
+    crate_sync: SyncConfig,
+}
+
+impl TryFrom<ExampleFields> for ExampleConfig {
+    type Error = String;
+
+    fn try_from(f: ExampleFields) -> Result<ExampleConfig, String> {
+        let c = ExampleConfig {
+            export: f.export,
+            crate_sync: f.crate_sync,
+        };
+        c.kinds().map_err(|e| e.to_string())?;
+        let log = c.crate_sync.protocol.log_rate_hz;
+        if c.export.fps == 0 || f64::from(c.export.fps) > log * (1.0 + 1e-9) {
+            return Err(format!(
+                "export.fps = {} must be in 1 ..= crate_sync.protocol.log_rate_hz ({log}): \
+                 frames are never invented between logged rows",
+                c.export.fps
+            ));
+        }
+        Ok(c)
+    }
 }
 
 /// The example: crate_sync's executions as a LeRobotDataset.
@@ -88,14 +118,6 @@ impl Study for LerobotExample {
     }
 
     fn prepare(&self, config: &ExampleConfig) -> Result<OwnedScenes, StudyError> {
-        config.kinds()?;
-        let log = config.crate_sync.protocol.log_rate_hz;
-        if f64::from(config.export.fps) > log * (1.0 + 1e-9) || config.export.fps == 0 {
-            return Err(StudyError::Engine(MjError::InvalidInput(format!(
-                "export.fps = {} must be in 1 ..= crate_sync.protocol.log_rate_hz ({log})",
-                config.export.fps
-            ))));
-        }
         CrateSync.prepare(&config.crate_sync)
     }
 
