@@ -1,11 +1,13 @@
 //! Files, lowest floor: atomic writes that never leave a half-written file, CSV records whose
 //! header (with units) and cells come from one schema, number formatting, JSON, manifests,
+//! the LeRobotDataset format (`lerobot`),
 //! video through ffmpeg, and a reader with caps for text files from users.
 
 mod atomic;
 pub mod csv;
 pub mod json;
 pub mod layered;
+pub mod lerobot;
 mod limited;
 mod manifest;
 pub mod number;
@@ -13,7 +15,7 @@ pub mod video;
 
 pub use atomic::{remove_stale_temporaries, replace_dir, stop_writes, write_atomic, IoError};
 pub use limited::{LimitedRead, ReadLimits};
-pub use manifest::{write_manifest, write_manifest_about, Manifest};
+pub use manifest::{git_revision, write_manifest, write_manifest_about, Manifest};
 
 /// The process's peak resident memory so far (VmHWM of /proc/self/status), bytes; None where
 /// that file does not exist.
