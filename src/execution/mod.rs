@@ -2,23 +2,29 @@
 //! each arm's pose + time-belief policy ([`ArmPolicy`]), Algorithm 1 of the paper as a
 //! [`Session`] with the simulated teacher, the typed time series it logs ([`log`]) and the
 //! full joint positions a replay needs ([`replay`]), and teleoperation as an input
-//! ([`teleop`]: rate commands integrated into the attractors).
+//! ([`teleop`]: rate commands integrated into the attractors), and the simulation driven one
+//! policy step at a time from outside ([`Stepper`]: a Gymnasium environment's step, with
+//! SIMPLe's policies as one actor among others, [`PolicyDriver`]).
 
 mod arm;
 mod cycle;
+mod driver;
 pub mod log;
 mod params;
 mod policy;
 pub mod replay;
 pub mod safety;
 mod session;
+mod stepper;
 pub mod teleop;
 
 pub use arm::SessionArm;
 pub use cycle::Cycle;
+pub use driver::{PolicyDriver, Pose};
 pub use log::{LogRow, Phase};
 pub use params::{Flow, HandEffort, SessionError, SessionParams, SessionResult, GRASP_BELOW_M};
 pub use policy::{ArmPolicy, PolicyOut};
 pub use replay::{QposFrame, RunScene};
 pub use safety::SafetyPeaks;
 pub use session::{Session, World};
+pub use stepper::{ActionError, ArmAction, StepError, Stepper};

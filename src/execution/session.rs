@@ -25,11 +25,11 @@ use crate::teacher::{HandView, ObjectView, Observation, Reflex, Teacher};
 
 /// The object a session follows: its body, its free joint's addresses and its half-sizes.
 #[derive(Debug, Clone, Copy)]
-struct Followed {
-    body: BodyId,
+pub(super) struct Followed {
+    pub(super) body: BodyId,
     /// qpos and qvel addresses of its free joint, if it has one.
-    free: Option<(usize, usize)>,
-    half: [f64; 3],
+    pub(super) free: Option<(usize, usize)>,
+    pub(super) half: [f64; 3],
 }
 
 /// An attractor pose set from outside the session: position (world, m) and orientation.
@@ -651,7 +651,7 @@ impl<'m> Session<'m> {
 }
 
 /// The object named `name` in `model`: its body, its free joint and its box's half-sizes.
-fn follow(model: &Model, name: &str) -> Result<Followed, SessionError> {
+pub(super) fn follow(model: &Model, name: &str) -> Result<Followed, SessionError> {
     let missing = || SessionError::NoObject {
         name: name.to_owned(),
     };

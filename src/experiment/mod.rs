@@ -2,12 +2,13 @@
 //! the batch engine that runs their units of work in parallel, deterministically, resumably
 //! and in shards ([`engine`], [`fragments`], [`progress`]), with the results README composed
 //! from the studies' typed summaries ([`results_readme`]), figures drawn by [`plot`] and videos
-//! of replayed runs by [`movie`].
+//! of replayed runs by [`movie`]; the dual-arm tasks as step-at-a-time environments ([`env`]).
 
 pub mod bimanual;
 pub mod config;
 pub mod controller_checks;
 pub mod engine;
+pub mod env;
 pub mod fragments;
 pub mod movie;
 pub mod parallel;

@@ -129,7 +129,7 @@ pub fn grasp_orientation() -> UnitQuaternion<f64> {
 /// The hand's height (its TCP, between the fingertips) when grasping on the table, m: the
 /// pads reach 4 mm beyond the TCP, so their lower ends are 3 mm above the table and they
 /// hold the box by its lower part.
-const GRASP_Z: f64 = 0.007;
+pub const GRASP_Z: f64 = 0.007;
 
 /// The pick-and-place strokes: open, above `from`, wait, down, wait, close, up, above `to`,
 /// wait, down, wait, open, up, and the rest pose `rest`.

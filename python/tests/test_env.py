@@ -1,0 +1,122 @@
+"""The Gymnasium environments: Gymnasium's own checker, determinism per seed, bad actions
+refused without touching the simulation, the images."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import simple_bimanual as sb
+
+
+def near_home(env, rng, scale=0.02):
+    """An action a few cm from the home poses (a plausible policy's output)."""
+    a = env.unwrapped.home().copy()
+    for k in (0, 8):
+        a[k : k + 3] += rng.uniform(-scale, scale, 3)
+    return a
+
+
+@pytest.mark.parametrize("task", sb.TASKS)
+def test_gymnasium_env_checker_passes(task):
+    env = gym.make(f"SimpleBimanual/{task}", disable_env_checker=True)
+    # check_env raises on any failure of the API (spaces, seeding, step and reset results).
+    check_env(env.unwrapped, skip_render_check=True)
+    assert env.observation_space["agent_pos"].shape == (16,)
+    assert env.observation_space["environment_state"].shape == (7,)
+    assert env.action_space.shape == (16,)
+
+
+def test_env_checker_with_pixels_and_render():
+    env = gym.make(
+        "SimpleBimanual/CrateSync-v0",
+        obs_type="pixels_agent_pos",
+        render_mode="rgb_array",
+        observation_width=96,
+        observation_height=64,
+        disable_env_checker=True,
+    )
+    check_env(env.unwrapped, skip_render_check=False)
+    obs, _ = env.reset(seed=3)
+    (cam,) = env.unwrapped.cameras
+    img = obs["pixels"][cam]
+    assert img.shape == (64, 96, 3) and img.dtype == np.uint8
+    # A picture of the scene, not a blank buffer: the table, arms and crate differ in colour.
+    assert img.reshape(-1, 3).std(axis=0).max() > 10
+    # render() shows what the observation shows.
+    assert np.array_equal(env.render(), img)
+
+
+def run(env, seed, steps=20, action_seed=7):
+    rng = np.random.default_rng(action_seed)
+    obs, _ = env.reset(seed=seed)
+    out = [obs["agent_pos"].tobytes() + obs["environment_state"].tobytes()]
+    for _ in range(steps):
+        obs, *_ = env.step(near_home(env, rng))
+        out.append(obs["agent_pos"].tobytes() + obs["environment_state"].tobytes())
+    return out
+
+
+@pytest.mark.parametrize("task", ["CrateSync-v0", "Handover-v0"])
+def test_same_seed_same_bytes_other_seed_other_start(task):
+    a = gym.make(f"SimpleBimanual/{task}")
+    b = gym.make(f"SimpleBimanual/{task}")
+    first, again, other = run(a, 11), run(b, 11), run(a, 12)
+    assert first == again
+    # The control: another seed puts the object elsewhere (uniform within ±1 cm), so the
+    # comparison above could fail.
+    assert first[0] != other[0]
+    # The same environment reset to the first seed again repeats itself too.
+    assert run(a, 11) == first
+
+
+def test_bad_actions_raise_and_change_nothing():
+    env = gym.make("SimpleBimanual/CrateSync-v0")
+    ref = gym.make("SimpleBimanual/CrateSync-v0")
+    rng = np.random.default_rng(0)
+    good = [near_home(env, rng) for _ in range(3)]
+    env.reset(seed=5)
+    ref.reset(seed=5)
+    env.step(good[0])
+    ref.step(good[0])
+    nan = good[1].copy()
+    nan[2] = np.nan
+    inf = good[1].copy()
+    inf[9] = np.inf
+    zero_quat = good[1].copy()
+    zero_quat[3:7] = 0.0
+    for bad in (nan, inf, zero_quat, good[1][:15], np.concatenate([good[1], [0.5]]), good[1].reshape(2, 8)):
+        with pytest.raises(ValueError):
+            env.step(bad)
+    for a in good[1:]:
+        o1, r1, t1, tr1, i1 = env.step(a)
+        o2, r2, t2, tr2, i2 = ref.step(a)
+        assert o1["agent_pos"].tobytes() == o2["agent_pos"].tobytes()
+        assert o1["environment_state"].tobytes() == o2["environment_state"].tobytes()
+        assert i1 == i2
+
+
+def test_stiffness_action_bounds_are_checked():
+    env = gym.make("SimpleBimanual/CrateSync-v0", stiffness_action=True)
+    env.reset(seed=0)
+    a = np.concatenate([env.unwrapped.home(), [1.0, 1.2]])
+    with pytest.raises(ValueError, match="β"):
+        env.step(a)
+    a[-1] = 0.5
+    env.step(a)
+
+
+def test_unknown_config_key_names_the_nearest():
+    with pytest.raises(ValueError, match="stiffness_linear_n_per_m"):
+        sb.Config.env("CrateSync-v0", controller__stiffness_lineal_n_per_m=400)
+    with pytest.raises(ValueError, match="unknown task"):
+        sb.Config.env("Crate-v9")
+
+
+def test_truncated_at_max_steps():
+    cfg = sb.Config.env("CrateAsync-v0", env__max_steps=3)
+    env = gym.make("SimpleBimanual/CrateAsync-v0", config=cfg)
+    env.reset(seed=0)
+    home = env.unwrapped.home()
+    flags = [env.step(home)[3] for _ in range(3)]
+    assert flags == [False, False, True]

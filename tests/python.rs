@@ -1,0 +1,177 @@
+//! The Python package (`python/`): builds it with maturin into a virtual environment of the
+//! system Python 3.11 (Debian's `/usr/bin/python3`), cached under `~/.cache`, and runs its
+//! pytest suite (`python/tests/`: Gymnasium's checker, determinism, bad actions, SIMPLe through
+//! the environment against the `simple execute` binary built for this test run). Then, where
+//! a LeRobot environment exists (`SIMPLE_LEROBOT_VENV`, or the cached one of
+//! `scripts/lerobot-roundtrip`), the lerobot plugin's tests in it.
+//!
+//! The packages come from PyPI (maturin, numpy, gymnasium, pandas, pytest). Without PyPI this
+//! test says loudly that it skipped, as tests/studio.rs does without a display.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// What the Python tests need, besides the package itself.
+const REQUIREMENTS: &[&str] = &[
+    "maturin>=1.8,<2",
+    "pytest>=7",
+    "numpy>=1.24",
+    "gymnasium>=1.0",
+    "pandas>=2",
+    "matplotlib>=3.6",
+];
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn cache_dir() -> PathBuf {
+    let home = std::env::var_os("HOME").map_or_else(std::env::temp_dir, PathBuf::from);
+    home.join(".cache")
+}
+
+/// Debian's Python 3.11 if there, else the first python3 on PATH.
+fn system_python() -> PathBuf {
+    let debian = Path::new("/usr/bin/python3");
+    if debian.exists() {
+        debian.to_owned()
+    } else {
+        PathBuf::from("python3")
+    }
+}
+
+fn run(cmd: &mut Command) -> Output {
+    let shown = format!("{cmd:?}");
+    match cmd.output() {
+        Ok(o) => o,
+        Err(e) => panic!("could not run {shown}: {e}"),
+    }
+}
+
+fn text(o: &Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+/// Says so on the process's own stderr, which the test harness does not capture.
+fn skipped(why: &str) {
+    use std::io::Write;
+    let _ = writeln!(
+        std::io::stderr(),
+        "\n************************************************************************\n\
+         SKIPPED: tests/python.rs could not install the Python test packages from PyPI.\n\
+         {why}\n\
+         ************************************************************************\n"
+    );
+}
+
+/// Whether pip's failure is a missing network, not a wrong requirement.
+fn offline(o: &Output) -> bool {
+    let t = text(o);
+    [
+        "Network is unreachable",
+        "Temporary failure in name resolution",
+        "Failed to establish a new connection",
+        "No matching distribution found",
+        "ConnectTimeoutError",
+        "ReadTimeoutError",
+    ]
+    .iter()
+    .any(|m| t.contains(m))
+}
+
+/// The cached environment with the requirements installed (None: PyPI unreachable).
+fn venv() -> Option<PathBuf> {
+    let python = system_python();
+    let version = run(
+        Command::new(&python).args(["-c", "import sys; print('%d.%d' % sys.version_info[:2])"])
+    );
+    assert!(version.status.success(), "{}", text(&version));
+    let version = String::from_utf8_lossy(&version.stdout).trim().to_owned();
+    let dir = std::env::var_os("SIMPLE_PYTHON_VENV")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| cache_dir().join(format!("simple-bimanual-py{version}")));
+    let bin = dir.join("bin").join("python");
+    if !bin.exists() {
+        let made = run(Command::new(&python).arg("-m").arg("venv").arg(&dir));
+        assert!(
+            made.status.success(),
+            "python3 -m venv failed (Debian needs python3-venv, which scripts/setup installs): {}",
+            text(&made)
+        );
+    }
+    let pip = run(Command::new(&bin)
+        .args([
+            "-m",
+            "pip",
+            "install",
+            "--quiet",
+            "--disable-pip-version-check",
+        ])
+        .args(REQUIREMENTS));
+    if !pip.status.success() {
+        if offline(&pip) {
+            skipped(&format!(
+                "pip said: {}",
+                text(&pip).lines().last().unwrap_or("")
+            ));
+            return None;
+        }
+        panic!("pip install failed: {}", text(&pip));
+    }
+    Some(bin)
+}
+
+/// Builds and installs the package from the checkout (pip → maturin → cargo, into this
+/// workspace's target directory, so the library is compiled once per profile).
+fn install(python: &Path) {
+    let started = std::time::Instant::now();
+    let o = run(Command::new(python)
+        .args([
+            "-m",
+            "pip",
+            "install",
+            "--quiet",
+            "--disable-pip-version-check",
+            "--no-build-isolation",
+            "--no-deps",
+            "--force-reinstall",
+        ])
+        .arg(root().join("python"))
+        .env("CARGO_TARGET_DIR", root().join("target")));
+    assert!(
+        o.status.success(),
+        "pip install ./python failed: {}",
+        text(&o)
+    );
+    eprintln!(
+        "python: built and installed the wheel in {:.0} s",
+        started.elapsed().as_secs_f64()
+    );
+}
+
+#[test]
+fn the_python_package_passes_its_tests() {
+    let Some(python) = venv() else { return };
+    install(&python);
+    let versions = run(Command::new(&python).args([
+        "-c",
+        "import sys, numpy, gymnasium, simple_bimanual as s; \
+         print(sys.version.split()[0], 'numpy', numpy.__version__, 'gymnasium', gymnasium.__version__, 'mujoco', s.mujoco_version())",
+    ]));
+    assert!(versions.status.success(), "{}", text(&versions));
+    eprintln!(
+        "python: {}",
+        String::from_utf8_lossy(&versions.stdout).trim()
+    );
+    let o = run(Command::new(&python)
+        .args(["-m", "pytest", "-q", "-p", "no:cacheprovider", "-rs"])
+        .arg(root().join("python").join("tests"))
+        .env("SIMPLE_BIN", env!("CARGO_BIN_EXE_simple"))
+        .current_dir(root()));
+    eprintln!("{}", text(&o));
+    assert!(o.status.success(), "the Python tests failed (output above)");
+}
