@@ -56,6 +56,7 @@ def main() -> None:
         print(f"numpy env: skipped ({e})")
     times = {"rust": [], "python": [], "numpy": []}
     cycles_per_step = None
+    removed = []
     for r in range(args.repeats):
         env.reset(seed=0)
         t0 = time.perf_counter()
@@ -73,6 +74,7 @@ def main() -> None:
             cycles_per_step = info["t_s"] / args.steps * 1000.0
         if mujoco is not None:
             np_env = NumpyDualArmEnv(mujoco, env.scene_xml(), coupled=args.task == "CrateSync-v0")
+            removed = np_env.removed
             t0 = time.perf_counter()
             for a in acts[: args.numpy_steps]:
                 np_env.step(a)
@@ -81,6 +83,8 @@ def main() -> None:
     med = {k: statistics.median(v) for k, v in times.items() if v}
     print(f"task {args.task}: {args.steps} policy steps of {cycles_per_step:.2f} control cycles (1 kHz) each, {args.repeats} repetitions, interleaved")
     print(f"MuJoCo: simple_bimanual {sb.mujoco_version()} (Debian 2.2.2)" + (f", PyPI mujoco {mujoco.__version__} for the numpy env" if mujoco else ""))
+    if removed:
+        print(f"  (the numpy env's scene: our MJCF without {', '.join(removed)}, which MuJoCo {mujoco.__version__} no longer accepts)")
     print(f"{'':8} {'median ms/step':>15} {'steps/s':>10} {'min':>8} {'max':>8}")
     for k, v in times.items():
         if v:

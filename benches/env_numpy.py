@@ -13,6 +13,8 @@ trajectories differ in detail; the point is the cost of the same work done from 
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 
 # Parameters (the Rust defaults, src/control/ and src/robot/panda.rs).
@@ -60,12 +62,30 @@ def block(k_nominal, v_max, f_max, beta, dx, vel):
     return k * dx - d * vel
 
 
+def loadable(mujoco, xml: str) -> tuple[str, list[str]]:
+    """Our MJCF with the attributes the installed MuJoCo no longer knows taken out (MuJoCo 4
+    dropped geom `solmix`, which our foam pads use), and their names."""
+    removed = []
+    for _ in range(20):
+        try:
+            mujoco.MjModel.from_xml_string(xml)
+            return xml, removed
+        except ValueError as e:
+            m = re.search(r"unrecognized attribute: '(\w+)'", str(e))
+            if not m:
+                raise
+            removed.append(m.group(1))
+            xml = re.sub(r'\s%s="[^"]*"' % m.group(1), "", xml)
+    raise ValueError(f"the scene does not load in MuJoCo {mujoco.__version__}")
+
+
 class NumpyDualArmEnv:
     """The same scene stepped from Python: `step(action16, beta=(1, 1))` runs the control
     cycles of one 30 Hz policy step."""
 
     def __init__(self, mujoco, xml: str, coupled: bool = True, rate_hz: float = 30.0):
         self.mj = mujoco
+        xml, self.removed = loadable(mujoco, xml)
         self.m = mujoco.MjModel.from_xml_string(xml)
         self.d = mujoco.MjData(self.m)
         key = mujoco.mj_name2id(self.m, mujoco.mjtObj.mjOBJ_KEY, "ready")
@@ -130,7 +150,11 @@ class NumpyDualArmEnv:
         dt = m.opt.timestep
         while True:
             mj.mj_step1(m, d)
-            mj.mj_fullM(m, self.full_m, d.qM)
+            # The dense inertia: mj_fullM(m, dst, qM) up to MuJoCo 3, mj_fullM(m, d, dst) in 4.
+            if hasattr(d, "qM"):
+                mj.mj_fullM(m, self.full_m, d.qM)
+            else:
+                mj.mj_fullM(m, d, self.full_m)
             states = [self._state(arm) for arm in self.arms]
             fc = [np.zeros(3), np.zeros(3)]
             if self.coupled:

@@ -125,6 +125,14 @@ fn venv() -> Option<PathBuf> {
     Some(bin)
 }
 
+/// PATH with the environment's bin/ first.
+fn with_bin(python: &Path) -> std::ffi::OsString {
+    let bin = python.parent().map(Path::to_path_buf).unwrap_or_default();
+    let mut paths = vec![bin];
+    paths.extend(std::env::split_paths(&std::env::var_os("PATH").unwrap_or_default()));
+    std::env::join_paths(paths).unwrap_or_default()
+}
+
 /// Builds and installs the package from the checkout (pip → maturin → cargo, into this
 /// workspace's target directory, so the library is compiled once per profile).
 fn install(python: &Path) {
@@ -141,6 +149,8 @@ fn install(python: &Path) {
             "--force-reinstall",
         ])
         .arg(root().join("python"))
+        // pip runs the environment's maturin (no build isolation: the cached one).
+        .env("PATH", with_bin(python))
         .env("CARGO_TARGET_DIR", root().join("target")));
     assert!(
         o.status.success(),
