@@ -1,10 +1,11 @@
 """The benchmark's plain-Python baseline: a dual-arm environment written with PyPI's `mujoco`
 bindings and numpy, stepping the same scene (our generated MJCF) with the same 1 kHz law as
-the Rust controller (src/control/): per arm τ = Jᵀ(K Δx − D ẋ) + Nᵀ τ_posture + τ_limits +
-qfrc_bias with K saturated (eq. 14) and scaled by β (eq. 15), Δx saturated so that |D⁻¹KΔx| ≤
-v_max (eq. 9), D = 2√K (the paper's), Λ = (J M⁻¹ Jᵀ)⁻¹ damped (ρ = 1e-3), the dynamically
-consistent nullspace projector, the joint-limit repulsion, torque clamping and the torque-rate
-limit; the coupling (eq. 16–17) between the arms. Only the isotropic stiffness the
+the Rust controller's defaults (src/control/): per arm τ = Jᵀ(K Δx − D ẋ) + Nᵀ τ_posture +
+τ_limits + qfrc_bias with K saturated (eq. 14) and scaled by β (eq. 15), Δx saturated so that
+|D⁻¹KΔx| ≤ v_max (eq. 9) and |KΔx| ≤ F_max, D = 2√K (the paper's), Λ = (J M⁻¹ Jᵀ)⁻¹ damped
+(ρ = 1e-3, computed as the Rust state does although the default kinematic projector does not
+use it), the kinematic nullspace projector, the joint-limit repulsion, torque clamping and the
+torque-rate limit; the coupling (eq. 16–17) between the arms, regulated by β. Only the isotropic stiffness the
 environments use is implemented (K = k I).
 
 PyPI's `mujoco` is a newer MuJoCo than Debian's 2.2.2 (the version is printed), so the
@@ -53,12 +54,14 @@ def orientation_error(goal, cur):
 
 
 def block(k_nominal, v_max, f_max, beta, dx, vel):
-    """Eq. 14, 15, 9 and the paper's damping for an isotropic block: the wrench K Δx − D ẋ."""
+    """Eq. 14, 15, 9 and the paper's damping (ζ = 1) for an isotropic block: the wrench
+    K Δx − D ẋ, with Δx shrunk until both the speed it drives, |D⁻¹KΔx|, is at most v_max and
+    the static force |KΔx| at most F_max (the library's default "norm" saturation)."""
     k = min(k_nominal, (f_max / (2 * v_max)) ** 2) * beta
     d = 2 * np.sqrt(k)
     n = np.linalg.norm(dx)
-    if k > 0 and n * k / d > v_max:
-        dx = dx * (v_max * d / (k * n))
+    if k > 0 and n > 0:
+        dx = dx * min(1.0, v_max * d / (k * n), f_max / (k * n))
     return k * dx - d * vel
 
 
@@ -132,7 +135,9 @@ class NumpyDualArmEnv:
         f = block(K_LIN, V_MAX, F_MAX, beta, pos - s["pos"], s["twist"][:3])
         mom = block(K_ANG, W_MAX, T_MAX, beta, orientation_error(quat, s["quat"]), s["twist"][3:])
         posture = (q_null - s["q"]) * NULL_K - s["dq"] * NULL_D
-        n_t = np.eye(7) - s["jac"].T @ (s["lam"] @ s["minv_jt"].T)
+        # The kinematic projector I − Jᵀ (J Jᵀ)⁻¹ J (the library's default).
+        jac = s["jac"]
+        n_t = np.eye(7) - jac.T @ np.linalg.solve(jac @ jac.T, jac)
         lo, hi = Q_RANGE[:, 0], Q_RANGE[:, 1]
         push = lambda depth: np.where(depth > 0, np.minimum(REP_GAIN * (np.exp(np.maximum(depth, 0) / REP_LEN) - 1), REP_MAX), 0.0)
         rep = push(lo + REP_MARGIN - s["q"]) - push(s["q"] - (hi - REP_MARGIN))
@@ -158,7 +163,8 @@ class NumpyDualArmEnv:
             states = [self._state(arm) for arm in self.arms]
             fc = [np.zeros(3), np.zeros(3)]
             if self.coupled:
-                # K_c = 800 N/m is at its own saturation (the limits are made from it), then β.
+                # K_c = 800 N/m is at its own saturation (the limits are made from it), then
+                # regulated by the smaller β (eq. 15; the library's default).
                 k = K_C * min(beta)
                 err = states[1]["pos"] - states[0]["pos"] - desired_rel
                 dmp = 2 * np.sqrt(k)

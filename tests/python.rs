@@ -93,7 +93,11 @@ fn venv() -> Option<PathBuf> {
     let version = String::from_utf8_lossy(&version.stdout).trim().to_owned();
     let dir = std::env::var_os("SIMPLE_PYTHON_VENV")
         .map(PathBuf::from)
-        .unwrap_or_else(|| cache_dir().join(format!("simple-bimanual-py{version}")));
+        .unwrap_or_else(|| {
+            cache_dir()
+                .join("simple-bimanual")
+                .join(format!("python-py{version}"))
+        });
     let bin = dir.join("bin").join("python");
     if !bin.exists() {
         let made = run(Command::new(&python).arg("-m").arg("venv").arg(&dir));
@@ -129,7 +133,9 @@ fn venv() -> Option<PathBuf> {
 fn with_bin(python: &Path) -> std::ffi::OsString {
     let bin = python.parent().map(Path::to_path_buf).unwrap_or_default();
     let mut paths = vec![bin];
-    paths.extend(std::env::split_paths(&std::env::var_os("PATH").unwrap_or_default()));
+    paths.extend(std::env::split_paths(
+        &std::env::var_os("PATH").unwrap_or_default(),
+    ));
     std::env::join_paths(paths).unwrap_or_default()
 }
 
@@ -184,4 +190,89 @@ fn the_python_package_passes_its_tests() {
         .current_dir(root()));
     eprintln!("{}", text(&o));
     assert!(o.status.success(), "the Python tests failed (output above)");
+}
+
+/// The cached lerobot environment, if one exists: `SIMPLE_LEROBOT_VENV`, else the one
+/// `scripts/lerobot-roundtrip` makes (lerobot 0.6.1 on Python 3.12, else 0.4.4 on 3.11). This
+/// test never installs lerobot itself (about 3 GB).
+fn lerobot_venv() -> Option<PathBuf> {
+    let candidates: Vec<PathBuf> = match std::env::var_os("SIMPLE_LEROBOT_VENV") {
+        Some(v) => vec![PathBuf::from(v)],
+        None => ["lerobot-0.6.1-py3.12", "lerobot-0.4.4-py3.11"]
+            .iter()
+            .map(|n| cache_dir().join("simple-bimanual").join(n))
+            .collect(),
+    };
+    candidates
+        .into_iter()
+        .map(|d| d.join("bin").join("python"))
+        .find(|p| {
+            p.exists()
+                && Command::new(p)
+                    .args(["-c", "import lerobot"])
+                    .output()
+                    .is_ok_and(|o| o.status.success())
+        })
+}
+
+#[test]
+fn the_lerobot_plugin_works_in_lerobot() {
+    use std::io::Write;
+    let Some(python) = lerobot_venv() else {
+        let _ = writeln!(
+            std::io::stderr(),
+            "\n************************************************************************\n\
+             SKIPPED: tests/python.rs found no lerobot venv for the plugin's tests\n\
+             (SIMPLE_LEROBOT_VENV, or ~/.cache/simple-bimanual/lerobot-*; \
+             scripts/lerobot-roundtrip makes one).\n\
+             ************************************************************************\n"
+        );
+        return;
+    };
+    // Into the shared venv: maturin and pytest (small), then the wheel and the plugin.
+    let pip = run(Command::new(&python)
+        .args([
+            "-m",
+            "pip",
+            "install",
+            "--quiet",
+            "--disable-pip-version-check",
+        ])
+        .args(["maturin>=1.8,<2", "pytest>=7"]));
+    if !pip.status.success() {
+        if offline(&pip) {
+            skipped(&format!(
+                "pip said: {}",
+                text(&pip).lines().last().unwrap_or("")
+            ));
+            return;
+        }
+        panic!("pip install failed: {}", text(&pip));
+    }
+    let o = run(Command::new(&python)
+        .args([
+            "-m",
+            "pip",
+            "install",
+            "--quiet",
+            "--disable-pip-version-check",
+            "--no-build-isolation",
+            "--no-deps",
+            "--force-reinstall",
+        ])
+        .arg(root().join("python"))
+        .arg(root().join("python").join("lerobot_env_simple_bimanual"))
+        .env("PATH", with_bin(&python))
+        .env("CARGO_TARGET_DIR", root().join("target")));
+    assert!(o.status.success(), "pip install failed: {}", text(&o));
+    let o = run(Command::new(&python)
+        .args(["-m", "pytest", "-q", "-p", "no:cacheprovider", "-rs"])
+        .arg(root().join("python").join("tests").join("test_lerobot.py"))
+        .env("HF_HUB_OFFLINE", "1")
+        .current_dir(root()));
+    eprintln!("{}", text(&o));
+    assert!(
+        o.status.success(),
+        "the lerobot plugin's tests failed (output above)"
+    );
 }

@@ -151,3 +151,28 @@ def test_a_learned_policy_runs_through_the_same_loop():
     assert len(out["actions"]) == 30
     assert out["info"]["is_success"] is False
     assert "not_lifted" in out["info"]["failures"]
+
+
+def study_policy(root, name):
+    found = sorted((root / "results" / "crate_sync" / "trial_0").glob(name))
+    if not found:
+        pytest.skip(f"results/crate_sync/trial_0/{name} is not there (rerun simple reproduce)")
+    return sb.load_demo(found[0])
+
+
+def test_the_studys_corrected_policy_succeeds_in_the_env_and_its_demonstration_fails(root):
+    """The environment judges as the study does: crate_sync's final policy of trial 0 (its
+    correction round's recording, which the study's executions run on the crate's support)
+    succeeds in CrateSync-v0, and the uncorrected table demonstration, the study's negative
+    control, fails there."""
+    corrected = study_policy(root, "correction_1_*.csv")
+    original = study_policy(root, "demo_both.csv")
+    outcomes = {}
+    for name, demo in (("corrected", corrected), ("original", original)):
+        env = gym.make("SimpleBimanual/CrateSync-v0", stiffness_action=True, max_steps=600)
+        out = sb.rollout(env, sb.SimplePolicyAdapter(env, demo), seed=1)
+        outcomes[name] = out["info"]
+    assert outcomes["corrected"]["is_success"], outcomes["corrected"]
+    # The study's criterion: within 5 cm of the target.
+    assert outcomes["corrected"]["error_m"] < 0.05
+    assert not outcomes["original"]["is_success"], outcomes["original"]

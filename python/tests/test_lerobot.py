@@ -1,0 +1,73 @@
+"""The lerobot plugin (python/lerobot_env_simple_bimanual), in lerobot itself: found by lerobot's
+third-party plugin discovery, its vector environments made by lerobot's factory, its
+observations mapped to the policy features lerobot expects, its success reported where
+lerobot-eval reads it. Runs only where lerobot is installed (tests/python.rs runs it in the
+cached lerobot venv)."""
+
+import numpy as np
+import pytest
+
+lerobot = pytest.importorskip("lerobot")
+
+from lerobot.envs.configs import EnvConfig  # noqa: E402
+from lerobot.envs.factory import make_env, make_env_config  # noqa: E402
+from lerobot.envs.utils import env_to_policy_features, preprocess_observation  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def plugin():
+    from lerobot.utils.import_utils import register_third_party_plugins
+
+    major, minor = (int(x) for x in lerobot.__version__.split(".")[:2])
+    if (major, minor) < (0, 5):
+        pytest.skip(f"lerobot {lerobot.__version__}: env plugins are discovered and made by gym_id from 0.5 on")
+    register_third_party_plugins()
+    return EnvConfig.get_choice_class("simple_bimanual")
+
+
+def test_lerobot_discovers_the_plugin(plugin):
+    assert plugin.__module__ == "lerobot_env_simple_bimanual"
+    cfg = make_env_config("simple_bimanual", task="Handover-v0")
+    assert cfg.gym_id == "SimpleBimanual/Handover-v0"
+    features = env_to_policy_features(cfg)
+    assert features["observation.state"].shape == (16,)
+    assert features["observation.environment_state"].shape == (7,)
+    assert features["action"].shape == (16,)
+
+
+def test_lerobot_steps_the_env_and_reads_its_judge(plugin):
+    cfg = make_env_config("simple_bimanual", task="CrateSync-v0", episode_length=4)
+    envs = make_env(cfg, n_envs=1)
+    vec = envs["simple_bimanual"][0]
+    obs, _ = vec.reset(seed=[3])
+    batch = preprocess_observation(obs)
+    # What the policy is given is the environment's observation, as float32.
+    assert np.array_equal(batch["observation.state"].numpy(), obs["agent_pos"].astype(np.float32))
+    assert batch["observation.environment_state"].shape == (1, 7)
+    assert vec.call("_max_episode_steps")[0] == 4
+    assert "crate" in vec.call("task_description")[0]
+    home = vec.call("home")[0]
+    for k in range(4):
+        obs, reward, terminated, truncated, info = vec.step(home[None, :].astype(np.float32))
+    # Truncated at the episode's length; holding the home poses lifts nothing: the judge says
+    # so where lerobot-eval looks (the info of the last step).
+    assert truncated[0] and not terminated[0]
+    assert not info["is_success"][0]
+    assert reward[0] == 0.0
+    vec.close()
+
+
+def test_lerobot_renders_the_pixels_it_declares(plugin):
+    cfg = make_env_config(
+        "simple_bimanual", task="CrateAsync-v0", obs_type="pixels_agent_pos",
+        observation_width=64, observation_height=48, episode_length=2,
+    )
+    features = env_to_policy_features(cfg)
+    assert features["observation.images.front"].shape == (3, 48, 64)
+    vec = make_env(cfg, n_envs=1)["simple_bimanual"][0]
+    obs, _ = vec.reset(seed=[0])
+    batch = preprocess_observation(obs)
+    img = batch["observation.images.front"]
+    assert tuple(img.shape) == (1, 3, 48, 64)
+    assert 0.0 <= float(img.min()) and float(img.max()) <= 1.0 and float(img.std()) > 0.02
+    vec.close()
