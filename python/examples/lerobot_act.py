@@ -80,7 +80,9 @@ def run(cmd: list[str], log: Path) -> None:
     print("$ " + " ".join(cmd), flush=True)
     t0 = time.time()
     with open(log, "w") as f:
-        r = subprocess.run(cmd, stdout=f, stderr=subprocess.STDOUT, env={**os.environ, "HF_HUB_OFFLINE": "1"})
+        # One thread: on a shared two-core machine torch's thread pool only contends.
+        env = {**os.environ, "HF_HUB_OFFLINE": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+        r = subprocess.run(cmd, stdout=f, stderr=subprocess.STDOUT, env=env)
     print(f"  ({time.time() - t0:.0f} s, log {log})", flush=True)
     if r.returncode != 0:
         sys.stdout.write(log.read_text()[-4000:])
@@ -97,11 +99,20 @@ def main() -> None:
     a = p.parse_args()
     a.out.mkdir(parents=True, exist_ok=True)
     bin_dir = Path(sys.executable).parent
-    simple = collect(a.policy_csv, a.out / "dataset", a.episodes)
+    record = a.out / "simple_episodes.json"
+    if (a.out / "dataset").exists() and record.exists():  # collected by an earlier run
+        simple = json.loads(record.read_text())
+    else:
+        simple = collect(a.policy_csv, a.out / "dataset", a.episodes)
+        record.write_text(json.dumps(simple))
     run([str(bin_dir / "lerobot-train"), "--policy.type=act", "--dataset.repo_id=local/simple_bimanual_crate_sync",
          f"--dataset.root={a.out / 'dataset'}", f"--steps={a.steps}", "--batch_size=16", "--policy.device=cpu",
          "--wandb.enable=false", "--policy.push_to_hub=false", "--policy.pretrained_backbone_weights=null",
          "--policy.chunk_size=20", "--policy.n_action_steps=20", "--num_workers=0", f"--save_freq={a.steps}",
+         # A small ACT (0.3 M parameters instead of 40 M), so that it trains on two CPU cores in
+         # minutes: no images, so no vision backbone; no VAE.
+         "--policy.dim_model=64", "--policy.n_heads=4", "--policy.dim_feedforward=256",
+         "--policy.n_encoder_layers=2", "--policy.n_decoder_layers=1", "--policy.use_vae=false",
          f"--output_dir={a.out / 'train'}", "--seed=0"], a.out / "train.log")
     ckpt = a.out / "train" / "checkpoints" / "last" / "pretrained_model"
     run([str(bin_dir / "lerobot-eval"), f"--policy.path={ckpt}", "--env.type=simple_bimanual", f"--env.task={TASK}",

@@ -176,3 +176,20 @@ def test_the_studys_corrected_policy_succeeds_in_the_env_and_its_demonstration_f
     # The study's criterion: within 5 cm of the target.
     assert outcomes["corrected"]["error_m"] < 0.05
     assert not outcomes["original"]["is_success"], outcomes["original"]
+
+
+def test_run_study_writes_the_studys_tables(tmp_path):
+    """`run_study` is `simple run`: the vector-field study's table, where (paper Fig. 3) the
+    GP's field fades away from the demonstration while the GGP's keeps pointing back."""
+    res = sb.run_study("vector_fields", tmp_path / "vf", quick=True)
+    field = res.table("field.csv")
+    demo = res.table("demo.csv")
+    gp, ggp = field[field["field"] == "gp"], field[field["field"] == "ggp"]
+    # The grid point farthest from every demonstration sample.
+    d = np.min(np.hypot(gp["x"].to_numpy()[:, None] - demo["x"].to_numpy()[None, :],
+                        gp["y"].to_numpy()[:, None] - demo["y"].to_numpy()[None, :]), axis=1)
+    far = int(np.argmax(d))
+    speed = lambda t: float(np.hypot(t["u"].iloc[far], t["v"].iloc[far]))
+    assert speed(gp) < 0.01 * speed(ggp), (speed(gp), speed(ggp))
+    with pytest.raises(ValueError, match="lambda_pose_m"):
+        sb.run_study("crate_sync", tmp_path / "x", config=sb.Config.study("crate_sync", quick=True).with_sets({"policy.lambda_pose": 1.0}))
