@@ -86,7 +86,9 @@ class SimpleBimanualEnv(gym.Env):
         # What lerobot-eval reads of an environment: its instruction and episode length.
         self.task_description = self._core.task()[2]
         self._max_episode_steps = self.max_steps
-        self.metadata = {**self.metadata, "render_fps": rate_hz}
+        # An int where it is one: video writers (PyAV, in lerobot-eval) take no float rate.
+        fps = int(rate_hz) if float(rate_hz).is_integer() else rate_hz
+        self.metadata = {**self.metadata, "render_fps": fps}
         self.cameras = list(cameras) if cameras else [camera]
         self.obs_type, self.render_mode = obs_type, render_mode
         self.stiffness_action = stiffness_action
