@@ -183,7 +183,10 @@ fn a_named_ggp_setting_fixes_its_keys_and_custom_frees_them() {
     };
     // The study's default is the authors' code; naming the paper's text rewrites all four keys.
     let authors = ok(&print(&[]));
-    assert!(authors.contains("uncertainty = \"authors_code\"") && authors.contains("goal_lookahead = 3"));
+    assert!(
+        authors.contains("uncertainty = \"authors_code\"")
+            && authors.contains("goal_lookahead = 3")
+    );
     let text = ok(&print(&["policy.uncertainty=paper_text"]));
     for key in [
         "time_cost_cap = 2.0",
@@ -198,7 +201,10 @@ fn a_named_ggp_setting_fixes_its_keys_and_custom_frees_them() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("\"custom\""), "{err}");
-    let custom = ok(&print(&["policy.uncertainty=custom", "policy.goal_lookahead=2"]));
+    let custom = ok(&print(&[
+        "policy.uncertainty=custom",
+        "policy.goal_lookahead=2",
+    ]));
     assert!(custom.contains("goal_lookahead = 2") && custom.contains("time_cost_cap = 1.0"));
 }
 

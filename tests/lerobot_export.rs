@@ -275,12 +275,12 @@ fn the_log_and_the_dataset_layout_are_what_lerobot_requires() {
 
     // Indices, and timestamp = frame_index / fps as float32, bit for bit.
     let (index, frame, episode): (&Int64Array, &Int64Array, &Int64Array) = (
-        col(&data, "index"),
-        col(&data, "frame_index"),
-        col(&data, "episode_index"),
+        col(data, "index"),
+        col(data, "frame_index"),
+        col(data, "episode_index"),
     );
-    let ts: &Float32Array = col(&data, "timestamp");
-    let done: &BooleanArray = col(&data, "next.done");
+    let ts: &Float32Array = col(data, "timestamp");
+    let done: &BooleanArray = col(data, "next.done");
     for i in 0..total {
         let e = episode.value(i) as usize;
         let k = i as i64 - from.value(e);
@@ -313,8 +313,8 @@ fn the_values_are_the_runs_logged_rows_and_sign_continuous() {
         );
         for k in 0..n {
             let i = spans[e].0 + k;
-            let state = vector(&data, "observation.state", i);
-            let action = vector(&data, "action", i);
+            let state = vector(data, "observation.state", i);
+            let action = vector(data, "action", i);
             for a in 0..2 {
                 let row = &arms[a][2 * k];
                 let s = &state[8 * a..8 * a + 8];
@@ -333,7 +333,7 @@ fn the_values_are_the_runs_logged_rows_and_sign_continuous() {
                 let act = &action[8 * a..8 * a + 8];
                 if e == 0 {
                     // A demonstration: the next frame's state.
-                    let next = vector(&data, "observation.state", (i + 1).min(spans[e].0 + n - 1));
+                    let next = vector(data, "observation.state", (i + 1).min(spans[e].0 + n - 1));
                     assert_eq!(act, &next[8 * a..8 * a + 8]);
                 } else {
                     assert_eq!(&act[..3], &row.goal.map(|v| v as f32)[..], "the attractor");
@@ -348,7 +348,7 @@ fn the_values_are_the_runs_logged_rows_and_sign_continuous() {
                 let qa: Vec<f64> = act[3..7].iter().map(|&v| f64::from(v)).collect();
                 assert!(dot(&q, &qa) >= 0.0, "episode {e} frame {k}");
                 if k > 0 {
-                    let prev = vector(&data, "observation.state", i - 1);
+                    let prev = vector(data, "observation.state", i - 1);
                     let p: Vec<f64> = prev[8 * a + 3..8 * a + 7]
                         .iter()
                         .map(|&v| f64::from(v))
@@ -411,7 +411,7 @@ fn tasks_carry_the_pandas_index_and_stats_are_exact() {
                         if key == "timestamp" {
                             f64::from(ts.value(i))
                         } else {
-                            f64::from(vector(&data, key, i)[d])
+                            f64::from(vector(data, key, i)[d])
                         }
                     })
                     .collect();
@@ -434,7 +434,7 @@ fn tasks_carry_the_pandas_index_and_stats_are_exact() {
                         None => s[name][d].as_f64().unwrap(),
                         Some(e) => {
                             let l: &arrow_array::ListArray =
-                                col(&episodes, &format!("stats/{key}/{name}"));
+                                col(episodes, &format!("stats/{key}/{name}"));
                             let v = l.value(e);
                             v.as_any()
                                 .downcast_ref::<arrow_array::Float64Array>()
@@ -476,7 +476,7 @@ fn videos_have_one_frame_per_row_and_provenance_names_each_run() {
     // Videos: one per episode and camera, exactly one frame per row, from t = 0, H.264
     // yuv420p, a keyframe every 2 frames; the episodes table's time span.
     let to_ts: &arrow_array::Float64Array =
-        col(&episodes, "videos/observation.images.front/to_timestamp");
+        col(episodes, "videos/observation.images.front/to_timestamp");
     for cam in ["front", "top"] {
         for e in 0..2 {
             let path = out.join(format!(

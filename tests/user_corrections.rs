@@ -64,9 +64,17 @@ fn the_offset_defeats_the_original_policy_and_a_strong_teacher_corrects_it() {
     // does less work than demonstrating again (the two tests below turn it round); but from
     // the first touch to the task's end a correction lasts the execution it corrects, and the
     // person spends no less time on the task than re-demonstrating (within 20 %).
-    assert!(corr.effort.engaged_s < redo.effort.engaged_s, "{corr:?} {redo:?}");
+    assert!(
+        corr.effort.engaged_s < redo.effort.engaged_s,
+        "{corr:?} {redo:?}"
+    );
     assert!(corr.effort.work_j < redo.effort.work_j);
-    assert!(corr.span_s > 0.8 * redo.span_s, "{} vs {}", corr.span_s, redo.span_s);
+    assert!(
+        corr.span_s > 0.8 * redo.span_s,
+        "{} vs {}",
+        corr.span_s,
+        redo.span_s
+    );
     // Both methods had the hands on the arms, within the hand's force limit.
     for m in &o.methods {
         let e = &m.effort;
@@ -230,9 +238,19 @@ fn a_teacher_who_keeps_holding_on_pays_more_correcting_than_demonstrating_again(
     });
     let [corr, redo] = [&o.methods[0], &o.methods[1]];
     let (c, r) = (&corr.effort, &redo.effort);
-    assert!(c.impulse_ns > r.impulse_ns, "force-time {} vs {}", c.impulse_ns, r.impulse_ns);
+    assert!(
+        c.impulse_ns > r.impulse_ns,
+        "force-time {} vs {}",
+        c.impulse_ns,
+        r.impulse_ns
+    );
     assert!(c.work_j > r.work_j, "work {} vs {}", c.work_j, r.work_j);
-    assert!(c.engaged_s > r.engaged_s, "hands on {} vs {}", c.engaged_s, r.engaged_s);
+    assert!(
+        c.engaged_s > r.engaged_s,
+        "hands on {} vs {}",
+        c.engaged_s,
+        r.engaged_s
+    );
 }
 
 fn temp(name: &str) -> PathBuf {
@@ -276,7 +294,10 @@ fn the_same_seed_writes_the_same_bytes_with_one_or_two_jobs() {
     // a fixed count of decimals (at most 8: no unrounded floats).
     for f in ["methods.csv", "strength.csv", "tests.csv"] {
         let text = std::fs::read_to_string(a.join(f)).expect("written");
-        assert!(!text.contains("NaN") && !text.contains("inf"), "{f}: {text}");
+        assert!(
+            !text.contains("NaN") && !text.contains("inf"),
+            "{f}: {text}"
+        );
         for cell in text.lines().skip(1).flat_map(|l| l.split(',')) {
             if let Some((_, decimals)) = cell.split_once('.') {
                 if cell.parse::<f64>().is_ok() {

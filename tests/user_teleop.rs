@@ -438,7 +438,11 @@ fn failed_kinesthetic_attempts_are_restarted_up_to_the_cap() {
     assert_eq!(kin.attempts.len(), 3, "{kin:?}");
     assert!(!kin.taught() && kin.attempts.iter().all(|a| a.failure.is_some()));
     assert!(kin.attempts.iter().all(|a| a.peak_force_n <= 8.0 + 1e-9));
-    assert!(of(Method::Teleoperation).taught(), "{:?}", of(Method::Teleoperation));
+    assert!(
+        of(Method::Teleoperation).taught(),
+        "{:?}",
+        of(Method::Teleoperation)
+    );
 }
 
 #[test]

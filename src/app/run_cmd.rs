@@ -100,7 +100,7 @@ pub fn run(inputs: RunInputs) -> Result<String, CliError> {
     let summary = engine::run_bound(bound.as_ref(), inputs.jobs, &inputs.out, &|_| {
         let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
         let secs = start.elapsed().as_secs_f64();
-        if total >= 10 && n % (total / 10).max(1) != 0 && n != total {
+        if total >= 10 && !n.is_multiple_of((total / 10).max(1)) && n != total {
             return;
         }
         eprintln!(

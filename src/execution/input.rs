@@ -25,7 +25,9 @@ use super::params::{Flow, SessionResult};
 use super::session::Session;
 use crate::mujoco::MjError;
 use crate::teacher::operator::{bounded, Feel, Operator, Rate, SpeedLimits};
-use crate::teacher::{Action, ActionKind, HandParams, HandView, Observation, Reflex, UNTIL_RELEASED};
+use crate::teacher::{
+    Action, ActionKind, HandParams, HandView, Observation, Reflex, UNTIL_RELEASED,
+};
 
 /// An input's limits.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]

@@ -11,6 +11,7 @@ mod cycle;
 mod driver;
 pub mod input;
 pub mod log;
+mod logger;
 mod params;
 mod policy;
 pub mod replay;

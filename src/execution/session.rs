@@ -13,7 +13,8 @@ use nalgebra::{Isometry3, Matrix3, UnitQuaternion, Vector3};
 
 use super::arm::SessionArm;
 use super::cycle::Cycle;
-use super::log::{same_hemisphere, LogRow, Logger, Phase};
+use super::log::{same_hemisphere, LogRow, Phase};
+use super::logger::Logger;
 use super::params::{Clock, Flow, SessionError, SessionParams, SessionResult};
 use super::policy::ArmPolicy;
 use super::replay::QposFrame;

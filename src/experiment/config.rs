@@ -19,6 +19,10 @@ use crate::execution::{Clock, SessionParams, GRASP_BELOW_M};
 use crate::policy::{GgpParams, Kernel, StateKind};
 use crate::robot::panda;
 
+/// The success radius around the reference object position, m (5 cm, our choice: the
+/// paper reports the placements, not a radius): the default of `protocol.success_radius_m`.
+pub const SUCCESS_RADIUS_M: f64 = 0.05;
+
 /// Which reading of the GGP's uncertainty and time belief a policy runs: the four keys
 /// `time_cost_capped`/`time_cost_cap`, `sigma_threshold`, `goal_lookahead` and
 /// `belief_update` as one named setting.
@@ -634,7 +638,7 @@ impl Default for Protocol {
             trials: 5,
             executions: 5,
             seed: 0,
-            success_radius_m: super::bimanual::SUCCESS_RADIUS_M,
+            success_radius_m: SUCCESS_RADIUS_M,
             success_tilt_deg: default_tilt(),
             slip_max_m: default_slip(),
             max_rounds: default_rounds(),

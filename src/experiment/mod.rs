@@ -3,7 +3,7 @@
 //! and in shards ([`engine`], [`fragments`], [`progress`]), with the results README composed
 //! from the studies' typed summaries ([`results_readme`]), figures drawn by [`plot`], videos
 //! of replayed runs by [`movie`], runs exported as LeRobotDatasets by [`lerobot`], and the
-//! dual-arm tasks as step-at-a-time environments ([`env`]).
+//! dual-arm tasks as step-at-a-time environments ([`env`](mod@env)).
 
 pub mod bimanual;
 pub mod config;

@@ -38,7 +38,7 @@ pub enum StudyError {
     Session(#[from] SessionError),
     /// A task could not be done as planned.
     #[error(transparent)]
-    Task(#[from] super::bimanual::TaskError),
+    Task(#[from] super::bimanual::error::TaskError),
     /// A GGP could not be built.
     #[error(transparent)]
     Ggp(#[from] crate::policy::GgpError),
@@ -56,7 +56,7 @@ pub enum StudyError {
     Video(#[from] super::movie::MovieError),
     /// A dataset could not be exported.
     #[error(transparent)]
-    Export(#[from] super::lerobot::ExportError),
+    Export(#[from] super::lerobot::error::ExportError),
     /// A unit's fragment could not be read back.
     #[error("fragment {unit} of {study}: {source}")]
     Fragment {
@@ -77,7 +77,7 @@ impl StudyError {
     /// Whether the simulation diverged (MuJoCo reported instability), directly or inside a
     /// session or a task.
     pub fn diverged(&self) -> bool {
-        use super::bimanual::TaskError;
+        use super::bimanual::error::TaskError;
         use crate::execution::SessionError;
         use crate::robot::RobotError;
         let unstable = |m: &MjError| matches!(m, MjError::Unstable { .. });

@@ -592,9 +592,15 @@ mod tests {
         }
         // (At μ = 12 nodes 10 and 15 cost the same, up to rounding: μ goes back and forth
         // between 12 and its neighbour.)
-        assert!((14..=16).contains(&sel.label), "the attractor is node {}", sel.label);
         assert!(
-            [11, 12, 13].iter().any(|&k| (tb - g.times()[k]).abs() < 1e-12),
+            (14..=16).contains(&sel.label),
+            "the attractor is node {}",
+            sel.label
+        );
+        assert!(
+            [11, 12, 13]
+                .iter()
+                .any(|&k| (tb - g.times()[k]).abs() < 1e-12),
             "the belief is at {tb} s"
         );
         let far = g.step(&[0.40, 0.30], &mut tb);

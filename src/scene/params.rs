@@ -254,11 +254,6 @@ impl SceneParams {
     pub fn base_pos(&self, side: Side) -> [f64; 3] {
         [0.0, side.y_sign() * self.arm_separation / 2.0, 0.0]
     }
-
-    /// The MJCF text of this scene.
-    pub fn to_mjcf(&self) -> String {
-        super::world::scene_xml(self)
-    }
 }
 
 /// The crate of the crate scenes: its size, mass and surface friction.

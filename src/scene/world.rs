@@ -8,6 +8,13 @@ use super::params::{EndEffector, SceneParams};
 use crate::robot::panda;
 use crate::robot::Side;
 
+impl SceneParams {
+    /// The MJCF text of this scene.
+    pub fn to_mjcf(&self) -> String {
+        scene_xml(self)
+    }
+}
+
 /// Gripper servo gains: stiffness on the opening width, N/m, and damping, N·s/m, with the force
 /// limited to the Franka Hand's continuous grasping force, 70 N (Franka Emika's product data
 /// for the Franka Hand: 70 N continuous, 140 N maximum): closing fully on a 5 cm box squeezes

@@ -286,7 +286,10 @@ impl Teacher {
                 if a.arm == arm && t >= a.start_s && t < a.end_s =>
             {
                 let r = ramp_s.max(1e-9);
-                Some((axis, min_jerk((t - a.start_s) / r).min(min_jerk((a.end_s - t) / r))))
+                Some((
+                    axis,
+                    min_jerk((t - a.start_s) / r).min(min_jerk((a.end_s - t) / r)),
+                ))
             }
             _ => None,
         });

@@ -328,7 +328,8 @@ impl Operator {
                     self.active_since_s = t;
                     self.felt_ref[a] = None;
                     // A new choice: which hand now.
-                    self.ready_at_s[1 - a] = self.ready_at_s[1 - a].max(t + self.person.choice_time(1));
+                    self.ready_at_s[1 - a] =
+                        self.ready_at_s[1 - a].max(t + self.person.choice_time(1));
                 }
                 let a = self.active;
                 let p = 1 - a;

@@ -21,6 +21,7 @@
 pub mod crate_async;
 pub mod crate_sync;
 pub mod crate_task;
+pub mod error;
 pub mod handover;
 pub mod kept;
 pub mod objects;
@@ -39,38 +40,13 @@ pub use report::{
 
 use super::config::{self, ControllerConfig, ExecutionConfig, PolicyConfig, Protocol};
 use super::study::{FigureLink, Metric, Plan, ResultRow, RunRow, StudyError, StudySummary};
-use crate::execution::{SessionError, SessionParams};
+use crate::execution::SessionParams;
 use crate::mujoco::{MjError, Model};
-use crate::robot::Side;
 use crate::scene::{CrateSpec, SceneParams};
 use crate::teacher::HandParams;
 
-/// Problems of a dual-arm task.
-#[derive(Debug, thiserror::Error)]
-pub enum TaskError {
-    /// MuJoCo failed, or a name is not in the scene.
-    #[error(transparent)]
-    Engine(#[from] MjError),
-    /// A session could not be set up.
-    #[error(transparent)]
-    Session(#[from] SessionError),
-    /// A recording lacks an arm the task needs.
-    #[error("the recording has no {side} arm")]
-    MissingArm {
-        /// The arm.
-        side: Side,
-    },
-    /// The demonstration never opened the gripper again after grasping.
-    #[error("the {side} demonstration never released the object")]
-    NeverReleased {
-        /// The arm.
-        side: Side,
-    },
-}
-
-/// The success radius around the reference object position, m (5 cm, our choice: the
-/// paper reports the placements, not a radius): the default of `protocol.success_radius_m`.
-pub const SUCCESS_RADIUS_M: f64 = 0.05;
+pub use crate::experiment::config::SUCCESS_RADIUS_M;
+pub use error::TaskError;
 
 /// The complete configuration of a dual-arm study: the shared sections, the video and the
 /// study's own scene and task parameters.

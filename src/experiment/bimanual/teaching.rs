@@ -73,7 +73,9 @@ pub fn demonstration_actions(
                     waypoints.push(last);
                 }
             }
-            Stroke::Squeeze(Some((axis, force))) => squeezes.push((waypoints.len(), axis, force, None)),
+            Stroke::Squeeze(Some((axis, force))) => {
+                squeezes.push((waypoints.len(), axis, force, None))
+            }
             Stroke::Squeeze(None) => {
                 if let Some(s) = squeezes.last_mut() {
                     s.3.get_or_insert(waypoints.len());

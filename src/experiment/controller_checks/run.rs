@@ -49,7 +49,13 @@ pub struct CheckRow {
 }
 
 impl CheckRow {
-    pub(super) fn new(name: &str, measured: f64, kind: BoundKind, bound: f64, unit: &str) -> CheckRow {
+    pub(super) fn new(
+        name: &str,
+        measured: f64,
+        kind: BoundKind,
+        bound: f64,
+        unit: &str,
+    ) -> CheckRow {
         CheckRow {
             name: name.to_owned(),
             measured,
@@ -133,4 +139,3 @@ pub fn rows_of(runs: &[CheckRun]) -> Vec<CheckRow> {
     ));
     rows
 }
-

@@ -63,7 +63,7 @@ pub enum EngineError {
         unit: String,
         /// Why.
         #[source]
-        source: StudyError,
+        source: Box<StudyError>,
     },
     /// A study could not be finished from its fragments.
     #[error("{study}: {source}")]
@@ -72,7 +72,7 @@ pub enum EngineError {
         study: String,
         /// Why.
         #[source]
-        source: StudyError,
+        source: Box<StudyError>,
     },
     /// The output's filesystem is full (or over quota): the run stopped starting units.
     #[error(
@@ -93,23 +93,28 @@ impl EngineError {
     pub fn or_disk_full(self, out: &Path) -> EngineError {
         let full = match &self {
             EngineError::Io(e) => storage_full(e),
-            EngineError::Finish {
-                source: StudyError::Io(e),
-                ..
-            } => storage_full(e),
+            EngineError::Finish { source, .. } => {
+                matches!(&**source, StudyError::Io(e) if storage_full(e))
+            }
             _ => false,
         };
         if !full {
             return self;
         }
         match self {
-            EngineError::Io(source)
-            | EngineError::Finish {
-                source: StudyError::Io(source),
-                ..
-            } => EngineError::DiskFull {
+            EngineError::Io(source) => EngineError::DiskFull {
                 dir: out.to_owned(),
                 source,
+            },
+            EngineError::Finish { source, study } => match *source {
+                StudyError::Io(source) => EngineError::DiskFull {
+                    dir: out.to_owned(),
+                    source,
+                },
+                other => EngineError::Finish {
+                    study,
+                    source: Box::new(other),
+                },
             },
             other => other,
         }

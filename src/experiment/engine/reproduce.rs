@@ -111,7 +111,7 @@ pub(super) fn finish_reproduce(
                 .finish(fragments, dir)
                 .map_err(|source| EngineError::Finish {
                     study: job.label.clone(),
-                    source,
+                    source: Box::new(source),
                 })?;
             Ok(())
         })?;
@@ -178,7 +178,7 @@ pub fn run_bound(
             r.map_err(|source| EngineError::Unit {
                 study: bound.name(),
                 unit: units[k].clone(),
-                source,
+                source: Box::new(source),
             })
         })
         .collect::<Result<Vec<_>, _>>()?;
@@ -188,7 +188,7 @@ pub fn run_bound(
             .finish(fragments, dir)
             .map_err(|source| EngineError::Finish {
                 study: bound.name().to_owned(),
-                source,
+                source: Box::new(source),
             })?;
         Ok(())
     })?;

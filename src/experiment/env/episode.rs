@@ -160,8 +160,7 @@ impl<'m> Episode<'m> {
 
     fn refresh(&mut self) {
         let states = self.stepper.cycle().states();
-        for i in 0..2 {
-            let s = &states[i];
+        for (i, s) in states.iter().enumerate().take(2) {
             let pose = continuous(s.pos.into(), quat_wxyz(&s.rot), &mut self.prev_quat[i]);
             self.agent_pos[8 * i..8 * i + 7].copy_from_slice(&pose);
             self.agent_pos[8 * i + 7] = self.stepper.gripper_measured(i);

@@ -29,6 +29,9 @@ use crate::robot::Side;
 use crate::scene::SceneParams;
 use crate::teacher::Criteria;
 
+/// An arm's home pose: the hand's position (world frame, m) and orientation.
+pub type HomePose = (Vector3<f64>, UnitQuaternion<f64>);
+
 /// One of the dual-arm tasks.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Task {
@@ -268,7 +271,7 @@ impl TaskSpec {
     }
 
     /// The arms' home poses, where the study's demonstrations start (left, right).
-    pub fn home(&self, model: &Model) -> Result<[(Vector3<f64>, UnitQuaternion<f64>); 2], MjError> {
+    pub fn home(&self, model: &Model) -> Result<[HomePose; 2], MjError> {
         Ok(match self.task {
             Task::Handover => Side::BOTH.map(|s| (ready(s), grasp_orientation())),
             _ => {

@@ -10,6 +10,7 @@
 //! or not at all ([`export`] stages it and renames it into place).
 
 pub mod episode;
+pub mod error;
 pub mod features;
 pub mod provenance;
 pub mod study;
@@ -21,9 +22,10 @@ use std::sync::Arc;
 use crate::execution::{LogRow, QposFrame};
 use crate::experiment::bimanual::kept::RunKind;
 use crate::experiment::movie::MovieError;
-use crate::io::lerobot::{self as format, Dataset, Episode, LerobotError, Video};
+use crate::io::lerobot::{self as format, Dataset, Episode, Video};
 use crate::mujoco::Model;
 pub use episode::{EpisodeError, Resampled};
+pub use error::ExportError;
 pub use features::{ActionRule, StateProfile};
 
 /// The task text of each study's runs (a dataset holds one task string per episode).
@@ -76,49 +78,6 @@ pub struct ExportOptions {
 
 /// What the export needs from lerobot's `robot_type` for our arms.
 pub const ROBOT_TYPE: &str = "bimanual_panda";
-
-/// Why an export failed.
-#[derive(Debug, thiserror::Error)]
-pub enum ExportError {
-    /// A run cannot be an episode.
-    #[error("{run}: {error}")]
-    Episode {
-        /// The run.
-        run: String,
-        /// Why.
-        error: EpisodeError,
-    },
-    /// Nothing to export.
-    #[error("no runs to export")]
-    NoEpisodes,
-    /// A camera a run's scene does not have (or a free camera, which has no name).
-    #[error("{run}: {error}")]
-    Camera {
-        /// The run.
-        run: String,
-        /// Why.
-        error: MovieError,
-    },
-    /// Rendering or encoding a video failed.
-    #[error("rendering the videos: {0}")]
-    Render(#[from] MovieError),
-    /// Writing the dataset failed.
-    #[error(transparent)]
-    Write(#[from] LerobotError),
-    /// A file-system failure.
-    #[error(transparent)]
-    Io(#[from] crate::io::IoError),
-}
-
-impl ExportError {
-    /// Whether the input is at fault (exit code 2), not the tool or the machine.
-    pub fn is_bad_input(&self) -> bool {
-        matches!(
-            self,
-            ExportError::Episode { .. } | ExportError::NoEpisodes | ExportError::Camera { .. }
-        )
-    }
-}
 
 /// Runs checked and resampled, ready to write.
 pub struct Prepared {

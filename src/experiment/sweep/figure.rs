@@ -4,8 +4,8 @@
 
 use std::path::Path;
 
-use super::tables::{stat, Runs};
 use super::spec::{cell, Sweep};
+use super::tables::{stat, Runs};
 use crate::experiment::plot::{
     Figure, FigureError, Layer, Panel, Rgb, BLACK, BLUE, GREEN, GREY, RED,
 };

@@ -78,7 +78,7 @@ fn finish(sweep: &Sweep, batch: &Batch<'_>, out: &Path) -> Result<Vec<String>, E
             .runs(&fragments)
             .map_err(|source| EngineError::Finish {
                 study: job.label.clone(),
-                source,
+                source: Box::new(source),
             })?;
         runs.push((v, seed, rows));
         if sweep.spec.keep_runs {
@@ -88,7 +88,7 @@ fn finish(sweep: &Sweep, batch: &Batch<'_>, out: &Path) -> Result<Vec<String>, E
                     .finish(fragments, d)
                     .map_err(|source| EngineError::Finish {
                         study: job.label.clone(),
-                        source,
+                        source: Box::new(source),
                     })?;
                 Ok(())
             })?;
@@ -98,7 +98,7 @@ fn finish(sweep: &Sweep, batch: &Batch<'_>, out: &Path) -> Result<Vec<String>, E
     tables::write(sweep, &runs, &missing, headline, out).map_err(EngineError::Io)?;
     figure::write(sweep, &runs, headline, out).map_err(|e| EngineError::Finish {
         study: sweep.spec.study.clone(),
-        source: e.into(),
+        source: Box::new(e.into()),
     })?;
     let configs: Vec<serde_json::Value> = batch
         .jobs

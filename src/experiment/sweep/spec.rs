@@ -424,4 +424,3 @@ fn expand(axes: &[Axis], grid_axes: usize) -> Vec<Variant> {
         })
         .collect()
 }
-

@@ -3,9 +3,11 @@
 
 use std::path::Path;
 
+use super::dataset::{
+    Column, Dataset, LerobotError, CHUNKS_SIZE, CODEBASE_VERSION, DATA_FILE_MB, VIDEO_FILE_MB,
+    VIDEO_GOP,
+};
 use super::stats::Stats;
-use super::{Column, Dataset, LerobotError, CHUNKS_SIZE, CODEBASE_VERSION, DATA_FILE_MB};
-use super::{VIDEO_FILE_MB, VIDEO_GOP};
 
 /// The data files' path template (lerobot's `DEFAULT_DATA_PATH`).
 const DATA_PATH: &str = "data/chunk-{chunk_index:03d}/file-{file_index:03d}.parquet";

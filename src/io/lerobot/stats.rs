@@ -11,7 +11,7 @@
 //! divided by 255, from a 256-bin histogram per channel, which gives the exact quantiles of
 //! 8-bit data.
 
-use super::{Column, Dataset};
+use super::dataset::{Column, Dataset, ImageHistogram};
 
 /// The quantiles written, with their names.
 pub const QUANTILES: [(&str, f64); 5] = [
@@ -143,45 +143,7 @@ impl Stats {
     }
 }
 
-/// Counts of each 8-bit value per colour channel over some frames.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ImageHistogram {
-    /// Per channel (R, G, B), how many pixels had each value.
-    pub counts: [[u64; 256]; 3],
-    /// Frames added.
-    pub frames: u64,
-}
-
-impl Default for ImageHistogram {
-    fn default() -> ImageHistogram {
-        ImageHistogram {
-            counts: [[0; 256]; 3],
-            frames: 0,
-        }
-    }
-}
-
 impl ImageHistogram {
-    /// Adds one frame of RGB24 pixels.
-    pub fn add_rgb(&mut self, rgb: &[u8]) {
-        for px in rgb.chunks_exact(3) {
-            for c in 0..3 {
-                self.counts[c][usize::from(px[c])] += 1;
-            }
-        }
-        self.frames += 1;
-    }
-
-    /// Adds another histogram's frames.
-    pub fn merge(&mut self, other: &ImageHistogram) {
-        for c in 0..3 {
-            for v in 0..256 {
-                self.counts[c][v] += other.counts[c][v];
-            }
-        }
-        self.frames += other.frames;
-    }
-
     /// The statistics of the pixel values / 255, per channel; `count` is the frames.
     pub fn stats(&self) -> Stats {
         let mut s = Stats::empty(3, self.frames, true);

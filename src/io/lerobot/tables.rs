@@ -18,19 +18,10 @@ use parquet::file::metadata::KeyValue;
 use parquet::file::properties::{EnabledStatistics, WriterProperties};
 use parquet::schema::types::ColumnPath;
 
-use super::stats::{Stats, STAT_NAMES};
-use super::{
+use super::dataset::{
     data_file, video_file, Column, Dataset, LerobotError, Values, CHUNKS_SIZE, DATA_FILE_MB,
 };
-
-/// The index columns every dataset has (lerobot's `DEFAULT_FEATURES`), after the features.
-pub(super) const DEFAULT_KEYS: [&str; 5] = [
-    "timestamp",
-    "frame_index",
-    "episode_index",
-    "index",
-    "task_index",
-];
+use super::stats::{Stats, STAT_NAMES};
 
 /// The dataset's columns followed by the default ones: `timestamp` = frame_index / fps as
 /// float32, `frame_index` from 0 in each episode, `episode_index`, `index` (the row number)

@@ -6,7 +6,7 @@
 
 use nalgebra::Vector3;
 
-use super::HandoverParams;
+use super::params::HandoverParams;
 use crate::execution::{Flow, SessionResult, World};
 use crate::experiment::bimanual::objects::jitter;
 use crate::rng::Rng;

@@ -3,12 +3,14 @@
 
 use nalgebra::Vector3;
 
-use super::BOX_BODY;
+/// The box's body and its free joint.
+pub const BOX_BODY: (&str, &str) = ("box", "box_free");
+
 use crate::execution::SessionParams;
 use crate::experiment::config::{self, ControllerConfig, ExecutionConfig, PolicyConfig};
 use crate::experiment::study::Plan;
 use crate::scene::{Fixture, FreeBox, SceneParams, Target};
-use crate::teacher::{Criteria, HandParams};
+use crate::teacher::HandParams;
 
 /// How each execution is run and judged (the `protocol` section).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -154,8 +156,10 @@ pub struct CorrConfig {
 
 /// The study's defaults: 12 teachers × 3 tasks, or 2 × 1 in the quick plan.
 pub fn default_config(plan: &Plan) -> CorrConfig {
-    let mut controller = ControllerConfig::default();
-    controller.coupling = true;
+    let controller = ControllerConfig {
+        coupling: true,
+        ..ControllerConfig::default()
+    };
     CorrConfig {
         protocol: CorrProtocol {
             seed: plan.seed,
@@ -254,18 +258,6 @@ impl CorrConfig {
             &self.execution,
             self.protocol.log_rate_hz,
             Some(BOX_BODY.0),
-        )
-    }
-
-    /// How a person judges an execution.
-    pub fn criteria(&self) -> Criteria {
-        let p = &self.protocol;
-        super::task::box_criteria(
-            self.place_target(),
-            p.success_radius_m,
-            p.success_tilt_deg,
-            p.slip_max_m,
-            p.sync_tolerance_s,
         )
     }
 

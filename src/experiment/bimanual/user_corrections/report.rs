@@ -3,7 +3,7 @@
 //! correcting took them: Pearson and Spearman correlations with p-values and Pearson's 95 %
 //! interval, and the weaker and stronger halves), with the statistics behind them.
 
-use super::{Method, MethodOutcome, PairOutcome};
+use super::outcome::{Abilities, Method, MethodOutcome, PairOutcome};
 use crate::experiment::stats::{self, t_cdf, Z_975};
 use crate::io::csv::Fixed;
 
@@ -15,7 +15,7 @@ pub struct MethodRow {
     /// The task's waypoints.
     pub waypoints: usize,
     /// The teacher's abilities.
-    pub abilities: super::Abilities,
+    pub abilities: Abilities,
     /// The negative control: the original policy at the new start.
     pub control: (bool, f64, String),
     /// What the method gave.
@@ -176,7 +176,7 @@ crate::csv_record!(StrengthRow as r {
     "stronger_half_mean" => Fixed(r.strong, 4),
 });
 
-pub(super) fn method<'a>(o: &'a PairOutcome, m: Method) -> Option<&'a MethodOutcome> {
+pub(super) fn method(o: &PairOutcome, m: Method) -> Option<&MethodOutcome> {
     o.methods.iter().find(|x| x.method == m)
 }
 
@@ -209,7 +209,10 @@ type PairMeasure = Box<dyn Fn(&PairOutcome) -> Option<f64>>;
 fn strength_measures() -> Vec<(&'static str, PairMeasure)> {
     let corr = |o: &PairOutcome| method(o, Method::Correct).cloned();
     vec![
-        ("correction_rounds", Box::new(move |o| corr(o).map(|m| m.rounds as f64))),
+        (
+            "correction_rounds",
+            Box::new(move |o| corr(o).map(|m| m.rounds as f64)),
+        ),
         (
             "correction_hands_on_time_s",
             Box::new(move |o| corr(o).map(|m| m.effort.engaged_s)),
@@ -218,7 +221,10 @@ fn strength_measures() -> Vec<(&'static str, PairMeasure)> {
             "correction_touch_to_task_end_s",
             Box::new(move |o| corr(o).map(|m| m.span_s)),
         ),
-        ("correction_work_j", Box::new(move |o| corr(o).map(|m| m.effort.work_j))),
+        (
+            "correction_work_j",
+            Box::new(move |o| corr(o).map(|m| m.effort.work_j)),
+        ),
         (
             "correction_force_time_ns",
             Box::new(move |o| corr(o).map(|m| m.effort.impulse_ns)),

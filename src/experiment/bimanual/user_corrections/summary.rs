@@ -4,9 +4,10 @@
 
 use std::path::Path;
 
+use super::config::CorrConfig;
+use super::outcome::{Method, MethodOutcome, PairOutcome, PAPER};
 use super::report::{at_limit, method, strength_rows, successes, MethodRow, StrengthRow};
 use super::tests_rows::{comparison_rows, correlation_rows, pairs, MEASURES};
-use super::{CorrConfig, Method, MethodOutcome, PairOutcome, PAPER};
 use crate::experiment::bimanual::tests_table::{self, TestRow};
 use crate::experiment::plot::{Figure, Layer, Panel, BLUE, RED};
 use crate::experiment::stats;
@@ -63,13 +64,12 @@ fn figure(outcomes: &[PairOutcome]) -> Figure {
         columns: 2,
         panel_size: (380, 230),
         panels: vec![
-            panel(outcomes, "hands-on time", "time (s)", |m| m.effort.engaged_s),
-            panel(
-                outcomes,
-                "first touch to the task's end",
-                "time (s)",
-                |m| m.span_s,
-            ),
+            panel(outcomes, "hands-on time", "time (s)", |m| {
+                m.effort.engaged_s
+            }),
+            panel(outcomes, "first touch to the task's end", "time (s)", |m| {
+                m.span_s
+            }),
             panel(
                 outcomes,
                 "work of the hands, ∫|F·v| dt",
@@ -166,12 +166,18 @@ fn relation(s: &[StrengthRow], q: &str, what: &str, unit: &str) -> String {
         return String::new();
     };
     let left = if r.excluded > 0 {
-        format!(", {} teachers left out whose peaks were their limit", r.excluded)
+        format!(
+            ", {} teachers left out whose peaks were their limit",
+            r.excluded
+        )
     } else {
         String::new()
     };
     if r.c.n < 3 {
-        return format!("{what}: too few teachers ({}) for a correlation{left}", r.c.n);
+        return format!(
+            "{what}: too few teachers ({}) for a correlation{left}",
+            r.c.n
+        );
     }
     if r.c.spearman.is_nan() {
         return format!(
@@ -248,7 +254,10 @@ fn summary_text(config: &CorrConfig, outcomes: &[PairOutcome], strength: &[Stren
     let (rc, rr) = mean2(|m| m.rounds as f64);
     let limited = |m: Method| {
         all.iter()
-            .filter(|o| method(o, m).is_some_and(|x| at_limit(x.effort.peak_force_n, o.abilities.force_max_n)))
+            .filter(|o| {
+                method(o, m)
+                    .is_some_and(|x| at_limit(x.effort.peak_force_n, o.abilities.force_max_n))
+            })
             .count()
     };
     let off = config.task.offset_m[0].hypot(config.task.offset_m[1]);
@@ -312,8 +321,18 @@ fn summary_text(config: &CorrConfig, outcomes: &[PairOutcome], strength: &[Stren
         rate(Method::Correct),
         rate(Method::Redemonstrate),
         relation(strength, "correction_rounds", "rounds", ""),
-        relation(strength, "correction_hands_on_time_s", "hands-on time", " s"),
-        relation(strength, "correction_touch_to_task_end_s", "time on the task", " s"),
+        relation(
+            strength,
+            "correction_hands_on_time_s",
+            "hands-on time",
+            " s"
+        ),
+        relation(
+            strength,
+            "correction_touch_to_task_end_s",
+            "time on the task",
+            " s"
+        ),
         relation(strength, "correction_work_j", "work", " J"),
         relation(
             strength,

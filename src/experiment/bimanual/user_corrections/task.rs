@@ -7,7 +7,8 @@
 
 use nalgebra::Vector3;
 
-use super::{Abilities, CorrConfig, Method, MethodOutcome, PairOutcome};
+use super::config::{CorrConfig, BOX_BODY};
+use super::outcome::{Abilities, Method, MethodOutcome, PairOutcome};
 use crate::execution::{HandEffort, SessionParams, SessionResult};
 use crate::experiment::bimanual::crate_async::grasp_failed;
 use crate::experiment::bimanual::crate_task::{both, plate_facing, run_crate};
@@ -24,9 +25,6 @@ use crate::teacher::{
     failure_names, AlignWithObject, Correction, Criteria, HandParams, PressInward, Teacher,
     Verdict, Waypoint,
 };
-
-/// The box's body and its free joint.
-pub const BOX_BODY: (&str, &str) = ("box", "box_free");
 
 /// The plates aim this far outside the box's faces before closing in on it, m.
 const APPROACH_GAP_M: f64 = 0.08;
@@ -451,5 +449,19 @@ pub fn box_criteria(
         slip_max_m: slip_m,
         step_tolerance_s: Some(sync_s),
         arrive_m: 0.01,
+    }
+}
+
+impl CorrConfig {
+    /// How a person judges an execution.
+    pub fn criteria(&self) -> Criteria {
+        let p = &self.protocol;
+        box_criteria(
+            self.place_target(),
+            p.success_radius_m,
+            p.success_tilt_deg,
+            p.slip_max_m,
+            p.sync_tolerance_s,
+        )
     }
 }

@@ -4,8 +4,8 @@
 //! Spearman). The pairs of one teacher share that teacher, so the tests' independence is an
 //! approximation (stated in the README row).
 
+use super::outcome::{Method, MethodOutcome, PairOutcome};
 use super::report::{method, StrengthRow};
-use super::{Method, MethodOutcome, PairOutcome};
 use crate::experiment::bimanual::tests_table::TestRow;
 use crate::experiment::bimanual::user_teleop::paired_t_test;
 use crate::experiment::stats::{t_quantile, wilson_95};
@@ -95,7 +95,10 @@ pub fn comparison_rows(outcomes: &[&PairOutcome], m: &Measure) -> [TestRow; 2] {
     let m_n = n - ties;
     let upper = binomial_upper(cheaper, m_n);
     let lower = binomial_upper(dearer, m_n);
-    let hyp = format!("re-demonstrating - correcting > 0 (correcting cheaper in {})", m.name);
+    let hyp = format!(
+        "re-demonstrating - correcting > 0 (correcting cheaper in {})",
+        m.name
+    );
     [
         TestRow {
             test: format!("paired_t_{}", m.name),

@@ -2,7 +2,9 @@
 //! successes, restarts and their causes, the distribution of teaching times over the
 //! participants, the paired t-test, and the learned policies' executions.
 
-use super::{Method, MethodOutcome, OperatorOutcome, PairedT, UserTeleopConfig};
+use super::outcome::{Method, MethodOutcome, OperatorOutcome};
+use super::settings::UserTeleopConfig;
+use super::ttest::PairedT;
 use crate::experiment::stats::{mean_std, t_quantile};
 use crate::experiment::study::ResultRow;
 
@@ -27,7 +29,11 @@ fn summary(xs: &[&MethodOutcome], m: Method, n: usize) -> String {
     let restarts: usize = xs.iter().map(|x| x.restarts()).sum();
     let mut causes: Vec<&str> = xs
         .iter()
-        .flat_map(|x| x.attempts.iter().filter_map(|a| a.failure.map(|c| c.name())))
+        .flat_map(|x| {
+            x.attempts
+                .iter()
+                .filter_map(|a| a.failure.map(|c| c.name()))
+        })
         .collect();
     causes.sort_unstable();
     let mut counted: Vec<String> = Vec::new();
@@ -77,7 +83,7 @@ pub fn row(
     };
     let one_at_a_time = outcomes
         .iter()
-        .filter(|o| o.person.attention == super::Attention::OneAtATime)
+        .filter(|o| o.person.attention == crate::teacher::operator::Attention::OneAtATime)
         .count();
     let faster = test.is_some_and(|t| t.mean_diff > 0.0 && t.p_one_sided < 0.05);
     let test_text = match test {

@@ -2,10 +2,11 @@
 //! (one person each, the same for both methods), their prior practice, the two interfaces, and
 //! the shared sections, each key with its unit and where its value comes from.
 
+use super::outcome::Method;
 use super::task::{PlanParams, StackScene};
+use crate::execution::input::{Input, InputLimits, MICE};
 use crate::experiment::config::{ControllerConfig, ExecutionConfig, PolicyConfig};
 use crate::experiment::study::Plan;
-use crate::execution::input::{Input, InputLimits, MICE};
 use crate::teacher::operator::{Feel, SpeedLimits};
 use crate::teacher::person::PersonRanges;
 use crate::teacher::HandParams;
@@ -79,19 +80,19 @@ impl Default for Interfaces {
 
 impl Interfaces {
     /// What the person feels through the input of `method`, and how fast they know it goes.
-    pub fn sense(&self, method: super::Method, input: &Input) -> (Feel, SpeedLimits) {
+    pub fn sense(&self, method: Method, input: &Input) -> (Feel, SpeedLimits) {
         let (feel, limits) = input.sense();
         match method {
-            super::Method::Kinesthetic if !self.hand_force_feedback => (Feel::Nothing, limits),
+            Method::Kinesthetic if !self.hand_force_feedback => (Feel::Nothing, limits),
             _ => (feel, limits),
         }
     }
 
     /// The input of `method` for a person with `hand`.
-    pub fn input(&self, method: super::Method, hand: &HandParams) -> Input {
+    pub fn input(&self, method: Method, hand: &HandParams) -> Input {
         match method {
-            super::Method::Teleoperation => Input::Mice(self.mice),
-            super::Method::Kinesthetic => Input::Hands(InputLimits::hand(
+            Method::Teleoperation => Input::Mice(self.mice),
+            Method::Kinesthetic => Input::Hands(InputLimits::hand(
                 hand,
                 self.hand_speed_max_m_per_s,
                 self.hand_rate_max_rad_per_s,
@@ -117,10 +118,10 @@ pub struct Practice {
 
 impl Practice {
     /// The prior attempts with `method`.
-    pub fn of(&self, method: super::Method) -> f64 {
+    pub fn of(&self, method: Method) -> f64 {
         match method {
-            super::Method::Teleoperation => self.teleoperation,
-            super::Method::Kinesthetic => self.kinesthetic,
+            Method::Teleoperation => self.teleoperation,
+            Method::Kinesthetic => self.kinesthetic,
         }
         .max(0.0)
     }
@@ -159,8 +160,10 @@ pub struct UserTeleopConfig {
 /// The study's defaults; quick (a smoke test of a few seconds): 2 operators, no restarts,
 /// teleoperation attempts cut at 40 s, 1 execution of each policy.
 pub fn default_config(plan: &Plan) -> UserTeleopConfig {
-    let mut controller = ControllerConfig::default();
-    controller.coupling = true;
+    let controller = ControllerConfig {
+        coupling: true,
+        ..ControllerConfig::default()
+    };
     UserTeleopConfig {
         protocol: UserProtocol {
             operators: if plan.quick { 2 } else { 7 },
