@@ -285,8 +285,9 @@ fn teach_execute_and_correct_from_the_command_line() {
     let header = text.lines().next().unwrap();
     assert_eq!(
         header,
-        "t_s,arm,x_m,y_m,z_m,qw,qx,qy,qz,goal_x_m,goal_y_m,goal_z_m,k_lin_n_per_m,sigma,beta,\
-         time_belief_s,f_ext_n,gripper_m,phase,object_x_m,object_y_m,object_z_m"
+        "t_s,arm,x_m,y_m,z_m,qw,qx,qy,qz,goal_x_m,goal_y_m,goal_z_m,goal_qw,goal_qx,goal_qy,\
+         goal_qz,k_lin_n_per_m,sigma,beta,time_belief_s,f_ext_n,gripper_m,goal_gripper_m,phase,\
+         object_x_m,object_y_m,object_z_m"
     );
     assert!(text.lines().count() > 100);
     assert!(run.join("manifest.json").is_file() && run.join("executed.csv").is_file());
