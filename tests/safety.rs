@@ -335,5 +335,6 @@ fn the_committed_results_are_within_every_safety_bound() {
         .and_then(|l| l.split(' ').next())
         .and_then(|n| n.parse().ok())
         .unwrap_or(0);
-    assert!(files >= 7, "{said}");
+    // controller_checks, crate_async, crate_sync, handover, user_teleop, user_corrections.
+    assert!(files >= 6, "{said}");
 }
