@@ -222,8 +222,9 @@ fn a_fast_demonstrator_spends_less_time_hands_on_demonstrating_again_than_correc
         redo.effort.engaged_s,
         corr.effort.engaged_s
     );
-    // Their time on the task: a correction lasts the execution it corrects.
-    assert!(corr.span_s >= corr.effort.engaged_s && redo.span_s >= redo.effort.engaged_s - 1e-9);
+    // (Their time on the task is not bounded below by the hands-on time: it ends at the plates'
+    // last motion, and a person may keep hold of still plates after it.)
+    assert!(corr.span_s > 0.0 && redo.span_s > 0.0);
 }
 
 #[test]
