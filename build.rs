@@ -13,12 +13,29 @@ const DEBIAN_PACKAGES: &str = "libmujoco-dev libclang-dev clang";
 /// Debian packages with the EGL header and library (glvnd's libEGL, which dispatches to Mesa).
 const EGL_PACKAGES: &str = "libegl-dev libegl1 libegl-mesa0 libgl1-mesa-dri";
 
+/// Sets `cfg(built_as_root)` when the build runs as root, so that a test that needs root (the
+/// full-disk test mounts a tmpfs) is `#[ignore]`d with its reason elsewhere, and the test
+/// summary counts it as ignored rather than passed.
+fn built_as_root() {
+    println!("cargo:rustc-check-cfg=cfg(built_as_root)");
+    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+    let root = status
+        .lines()
+        .find_map(|l| l.strip_prefix("Uid:"))
+        .and_then(|ids| ids.split_whitespace().nth(1))
+        == Some("0");
+    if root {
+        println!("cargo:rustc-cfg=built_as_root");
+    }
+}
+
 /// Where Debian's `libmujoco-dev` puts the headers. Overridable for other layouts.
 const DEFAULT_INCLUDE_DIR: &str = "/usr/include";
 
 fn main() {
     println!("cargo:rerun-if-changed=build.rs");
     println!("cargo:rerun-if-env-changed=MUJOCO_INCLUDE_DIR");
+    built_as_root();
 
     let include_dir =
         env::var("MUJOCO_INCLUDE_DIR").unwrap_or_else(|_| DEFAULT_INCLUDE_DIR.to_owned());

@@ -10,7 +10,10 @@
 //! trajectory); `mj_step_replay` steps MuJoCo from each recorded state with its recorded
 //! controls, so the physics does the same work (same contacts, same solver iterations) and
 //! the difference is what the policy and the controller add. Restoring a state costs the raw
-//! side a copy of 2 nv + nq + nu numbers per step (about 0.1 % of a step).
+//! side a copy of 2 nv + nq + nu numbers per step (about 0.1 % of a step). The interleaved
+//! comparison also steps the recorded states as `mj_step1` + `mj_step2` with nothing in
+//! between (the cycle's split), which separates what the split costs MuJoCo from what the
+//! cycle's own code costs.
 
 mod common;
 
@@ -225,11 +228,18 @@ fn bench(c: &mut Criterion) {
                 data.step().unwrap();
             }
             let t1 = Instant::now();
+            for snap in block {
+                restore(&mut data, snap);
+                data.step1().unwrap();
+                data.step2().unwrap();
+            }
+            let t2 = Instant::now();
             for _ in 0..block.len() {
                 step(&mut cycle, &mut s);
             }
             round.raw += (t1 - t0).as_secs_f64();
-            round.cosim += t1.elapsed().as_secs_f64();
+            round.split += (t2 - t1).as_secs_f64();
+            round.cosim += t2.elapsed().as_secs_f64();
         }
         rounds.push(round);
     }
@@ -239,6 +249,13 @@ fn bench(c: &mut Criterion) {
         v[((v.len() - 1) as f64 * f).round() as usize]
     };
     let ratios: Vec<f64> = rounds.iter().map(|r| r.raw / r.cosim).collect();
+    // Where the loss is: the cycle steps MuJoCo in two halves (mj_step1, then the policy, the
+    // state and the controller, then mj_step2) where the raw side calls mj_step; the third
+    // side replays the same states through the two halves with the recorded controls and
+    // nothing between them. raw / split is what splitting costs MuJoCo, split / cosim what the
+    // cycle's own code costs (both as throughputs, 1 = free).
+    let split: Vec<f64> = rounds.iter().map(|r| r.raw / r.split).collect();
+    let ours: Vec<f64> = rounds.iter().map(|r| r.split / r.cosim).collect();
     println!(
         "\ninterleaved, {ROUNDS} rounds of {SEGMENT} steps in blocks of {BLOCK}: mj_step {:.2} µs, \
          co-simulation cycle {:.2} µs (medians) → throughput {:.3} of raw (median over rounds; \
@@ -249,15 +266,29 @@ fn bench(c: &mut Criterion) {
         median(ratios.clone(), 0.25),
         median(ratios, 0.75),
     );
+    println!(
+        "of which: mj_step1 + mj_step2 {:.2} µs, {:.3} of mj_step (median over rounds; quartiles \
+         {:.3}–{:.3}); the cycle's throughput against the split step (what its own code costs: \
+         policy, state, controller) {:.3} (quartiles {:.3}–{:.3})",
+        median(rounds.iter().map(|r| per_step(r.split)).collect(), 0.5),
+        median(split.clone(), 0.5),
+        median(split.clone(), 0.25),
+        median(split, 0.75),
+        median(ours.clone(), 0.5),
+        median(ours.clone(), 0.25),
+        median(ours, 0.75),
+    );
 }
 
 /// Steps per block of the interleaved comparison (about 10 ms of each kind).
 const BLOCK: usize = 200;
 
-/// One round of the interleaved comparison: seconds spent on each side.
+/// One round of the interleaved comparison: seconds spent on each side (mj_step, mj_step1 +
+/// mj_step2, the co-simulation cycle).
 #[derive(Default)]
 struct Round {
     raw: f64,
+    split: f64,
     cosim: f64,
 }
 

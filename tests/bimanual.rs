@@ -1,6 +1,10 @@
 //! The paper's dual-arm experiments (§V): what each must show, on one trial each (the full
 //! 5 × 5 runs are `simple reproduce`'s), and the experiment binaries' contract.
 
+mod common;
+
+use common::scratch;
+
 use std::path::PathBuf;
 use std::process::Command;
 
@@ -288,12 +292,6 @@ fn the_handover_needs_its_hold_and_then_repeats_when_the_arms_are_dragged_back()
     );
 }
 
-fn temp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("simple-bimanual-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
-
 fn files(dir: &std::path::Path) -> Vec<(String, Vec<u8>)> {
     let mut out = Vec::new();
     let mut stack = vec![dir.to_owned()];
@@ -314,7 +312,7 @@ fn files(dir: &std::path::Path) -> Vec<(String, Vec<u8>)> {
 #[test]
 fn jobs_do_not_change_a_byte_and_bad_input_exits_2() {
     let bin = env!("CARGO_BIN_EXE_crate_sync");
-    let (a, b) = (temp("sync-j1"), temp("sync-j2"));
+    let (a, b) = (scratch("sync-j1"), scratch("sync-j2"));
     for (dir, jobs) in [(&a, "1"), (&b, "2")] {
         let o = Command::new(bin)
             .args([
@@ -381,7 +379,7 @@ fn jobs_do_not_change_a_byte_and_bad_input_exits_2() {
 fn the_log_rate_changes_only_the_time_series() {
     // The teacher decides from what it sees at every step, not from the log.
     let bin = env!("CARGO_BIN_EXE_crate_async");
-    let dirs = [temp("rate10"), temp("rate50")];
+    let dirs = [scratch("rate10"), scratch("rate50")];
     for (dir, rate) in dirs.iter().zip(["10", "50"]) {
         let o = Command::new(bin)
             .args([

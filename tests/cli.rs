@@ -2,13 +2,11 @@
 
 mod common;
 
-use std::io::Read;
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use common::simple;
 
-fn simple() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_simple"))
-}
+use std::io::Read;
+use std::process::Stdio;
+use std::time::{Duration, Instant};
 
 fn temp_file(name: &str, contents: &str) -> std::path::PathBuf {
     let dir = std::env::temp_dir().join(format!("simple-cli-{}", std::process::id()));

@@ -4,22 +4,14 @@
 
 mod common;
 
-use std::path::{Path, PathBuf};
+use common::{scratch, simple};
+
+use std::path::Path;
 use std::process::{Command, Output};
 
 use simple_bimanual::experiment::bimanual::crate_async::CrateAsync;
 use simple_bimanual::experiment::{Plan, Study};
 use simple_bimanual::io::layered::Layers;
-
-fn simple() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_simple"))
-}
-
-fn temp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("simple-config-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
 
 fn ok(o: &Output) -> String {
     assert_eq!(
@@ -62,7 +54,7 @@ fn assert_same(a: &Path, b: &Path) {
 
 #[test]
 fn a_manifest_given_back_reruns_the_study_byte_for_byte() {
-    let (a, b) = (temp("a"), temp("b"));
+    let (a, b) = (scratch("a"), scratch("b"));
     ok(&simple()
         .args(["run", "rollouts", "--quick", "--set", "rollouts=7"])
         .args([
@@ -94,7 +86,7 @@ fn a_manifest_given_back_reruns_the_study_byte_for_byte() {
 
 #[test]
 fn a_dual_arm_manifest_given_back_reruns_the_trial_byte_for_byte() {
-    let (a, b) = (temp("da"), temp("db"));
+    let (a, b) = (scratch("da"), scratch("db"));
     ok(&simple()
         .args(["run", "handover", "--set", "protocol.trials=1"])
         .args(["--set", "protocol.executions=1", "--set", "protocol.seed=3"])
@@ -123,7 +115,7 @@ fn a_dual_arm_manifest_given_back_reruns_the_trial_byte_for_byte() {
 
 #[test]
 fn bad_keys_and_types_exit_2_naming_the_key_the_line_and_the_nearest_key() {
-    let dir = temp("bad");
+    let dir = scratch("bad");
     std::fs::create_dir_all(&dir).unwrap();
     let cfg = dir.join("c.toml");
     std::fs::write(
@@ -210,7 +202,7 @@ fn a_named_ggp_setting_fixes_its_keys_and_custom_frees_them() {
 
 #[test]
 fn the_printed_configuration_reads_back_as_the_same_configuration() {
-    let dir = temp("print");
+    let dir = scratch("print");
     std::fs::create_dir_all(&dir).unwrap();
     let first = ok(&simple()
         .args([

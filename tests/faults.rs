@@ -4,27 +4,12 @@
 //! with a clear error naming the folder, leaves every fragment whole or absent, and
 //! `--resume` after space is freed ends with the bytes of a run that never ran out.
 
+mod common;
+
+use common::{scratch_dir, simple, text};
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn simple() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_simple"))
-}
-
-fn temp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("simple-faults-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
+use std::process::Command;
 
 /// Every file below `dir` (relative path → bytes), except the ones that record the run
 /// rather than its results (`run.log`, manifests, which carry timings and the wall clock).
@@ -93,7 +78,7 @@ teacher.force_max_n = 1e12
 
 #[test]
 fn a_diverging_unit_is_recorded_the_rest_completes_and_resume_retries_only_it() {
-    let dir = temp("diverge");
+    let dir = scratch_dir("diverge");
     let spec = dir.join("diverge.toml");
     std::fs::write(&spec, DIVERGING_SWEEP).unwrap();
     let out = dir.join("out");
@@ -223,13 +208,17 @@ fn is_root() -> bool {
 }
 
 #[test]
+#[cfg_attr(
+    not(built_as_root),
+    ignore = "mounting a size-limited tmpfs needs root (CI runs as root)"
+)]
 fn a_full_disk_stops_the_run_cleanly_and_resume_after_freeing_space_gives_the_same_bytes() {
-    if !is_root() {
-        // Mounting a size-limited tmpfs needs root; CI runs as root (so does its Slurm test).
-        eprintln!("skipped: mounting a tmpfs needs root");
-        return;
-    }
-    let dir = temp("disk");
+    assert!(
+        is_root(),
+        "this test binary was built as root but runs as another user, and mounting a tmpfs \
+         needs root: run it as root, or rebuild as this user (`touch build.rs`) to have it ignored"
+    );
+    let dir = scratch_dir("disk");
     let spec = dir.join("rollouts.toml");
     std::fs::write(&spec, ROLLOUT_SWEEP).unwrap();
 
@@ -332,7 +321,7 @@ fn a_full_disk_stops_the_run_cleanly_and_resume_after_freeing_space_gives_the_sa
 /// sweep of 160,000 variants is over the cap of 100,000 runs.
 #[test]
 fn absurd_sizes_are_refused_as_bad_input_naming_the_key() {
-    let dir = temp("sizes");
+    let dir = scratch_dir("sizes");
     for (set, key) in [
         ("protocol.trials=1000000000", "protocol.trials"),
         ("protocol.executions=5000", "protocol.executions"),

@@ -548,15 +548,9 @@ fn every_import_points_down_and_no_files_import_each_other() {
     }
 }
 
-/// Import circles that exist today and are to be removed, not added to.
-const KNOWN_CIRCLES: &[&str] = &[
-    // The dual-arm studies' shared machinery: a trial's rounds, its report and the kept run
-    // folders use each other's types, and mod.rs's (TaskError, TrialConfig).
-    "experiment/bimanual/crate_task.rs ↔ experiment/bimanual/kept.rs ↔ experiment/bimanual/mod.rs \
-     ↔ experiment/bimanual/report.rs ↔ experiment/bimanual/rounds.rs",
-    // `provenance::write` takes mod.rs's `Prepared` and `ExportOptions`.
-    "experiment/lerobot/mod.rs ↔ experiment/lerobot/provenance.rs",
-];
+/// Import circles that exist today and are to be removed, not added to (none since the dual-arm
+/// studies' machinery and the LeRobot export were layered, issue 26).
+const KNOWN_CIRCLES: &[&str] = &[];
 
 fn planted(files: &[(&str, &str)]) -> Findings {
     let sources: Vec<Source> = files.iter().map(|(r, t)| Source::new(r, t)).collect();

@@ -6,6 +6,8 @@
 
 mod common;
 
+use common::simple;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -16,10 +18,6 @@ use simple_bimanual::execution::replay::read_trajectory_csv;
 use simple_bimanual::robot::Side;
 
 const FPS: u32 = 25;
-
-fn simple() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_simple"))
-}
 
 /// A fresh folder under cargo's scratch space for integration tests (target/tmp): the shared
 /// fixture outlives every test, so it is left there for the next run to replace.

@@ -7,16 +7,14 @@
 
 mod common;
 
+use common::simple;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use common::lerobot::{json, names, read, rows, vector};
 use simple_bimanual::execution::replay::read_trajectory_csv;
 use simple_bimanual::robot::Side;
-
-fn simple() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_simple"))
-}
 
 fn scratch(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("simple-lerobot-{name}-{}", std::process::id()));

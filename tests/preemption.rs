@@ -3,19 +3,13 @@
 //! leaves no temporary file, exits 130, and `--resume` then ends with the bytes of an
 //! uninterrupted run.
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use common::{scratch, simple};
+
+use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
-
-fn simple() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_simple"))
-}
-
-fn temp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("simple-preempt-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
 
 /// Every file below `dir`, relative path → bytes.
 fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
@@ -64,7 +58,7 @@ const RUN: [&str; 6] = ["reproduce", "--quick", "--jobs", "2", "--shard", "1/4"]
 
 #[test]
 fn sigterm_stops_at_once_keeps_fragments_and_resumes_to_the_same_bytes() {
-    let (whole, cut) = (temp("whole"), temp("cut"));
+    let (whole, cut) = (scratch("whole"), scratch("cut"));
     // The uninterrupted run, meanwhile.
     let mut reference = simple()
         .args(RUN)

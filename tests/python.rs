@@ -6,7 +6,11 @@
 //! `scripts/lerobot-roundtrip`), the lerobot plugin's tests in it.
 //!
 //! The packages come from PyPI (maturin, numpy, gymnasium, pandas, pytest). Without PyPI this
-//! test says loudly that it skipped, as tests/studio.rs does without a display.
+//! test says loudly that it skipped.
+
+mod common;
+
+use common::text;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -46,14 +50,6 @@ fn run(cmd: &mut Command) -> Output {
         Ok(o) => o,
         Err(e) => panic!("could not run {shown}: {e}"),
     }
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
 }
 
 /// Says so on the process's own stderr, which the test harness does not capture.

@@ -5,16 +5,14 @@
 
 mod common;
 
+use common::simple;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use simple_bimanual::execution::replay::{read_qpos_csv, read_trajectory_csv};
 use simple_bimanual::mujoco::{Data, Model};
 use simple_bimanual::robot::Side;
-
-fn simple() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_simple"))
-}
 
 fn scratch(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("simple-replay-{name}-{}", std::process::id()));

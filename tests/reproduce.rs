@@ -1,19 +1,12 @@
 //! `simple reproduce`: the same bytes for any --jobs, for shards merged, and for a run killed
 //! halfway and resumed (every file except run.log, the timings).
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
+
+use common::{scratch, simple};
+
+use std::path::Path;
 use std::time::{Duration, Instant};
-
-fn simple() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_simple"))
-}
-
-fn temp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("simple-repro-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
 
 fn reproduce(out: &Path, extra: &[&str]) {
     let o = simple()
@@ -63,7 +56,7 @@ fn assert_same(a: &Path, b: &Path) {
 
 #[test]
 fn jobs_1_and_jobs_2_write_the_same_bytes() {
-    let (a, b) = (temp("j1"), temp("j2"));
+    let (a, b) = (scratch("j1"), scratch("j2"));
     reproduce(&a, &["--jobs", "1"]);
     reproduce(&b, &["--jobs", "2"]);
     assert_same(&a, &b);
@@ -75,7 +68,12 @@ fn jobs_1_and_jobs_2_write_the_same_bytes() {
 
 #[test]
 fn shards_merged_equal_the_full_run() {
-    let (full, s0, s1, merged) = (temp("full"), temp("s0"), temp("s1"), temp("merged"));
+    let (full, s0, s1, merged) = (
+        scratch("full"),
+        scratch("s0"),
+        scratch("s1"),
+        scratch("merged"),
+    );
     reproduce(&full, &[]);
     reproduce(&s0, &["--shard", "0/2"]);
     reproduce(&s1, &["--shard", "1/2"]);
@@ -101,7 +99,7 @@ fn shards_merged_equal_the_full_run() {
         .arg("merge")
         .arg(&s0)
         .arg("--out")
-        .arg(temp("half"))
+        .arg(scratch("half"))
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
@@ -112,7 +110,7 @@ fn shards_merged_equal_the_full_run() {
 
 #[test]
 fn a_killed_run_resumes_to_the_same_bytes() {
-    let (full, killed) = (temp("whole"), temp("killed"));
+    let (full, killed) = (scratch("whole"), scratch("killed"));
     reproduce(&full, &["--jobs", "1"]);
     let mut child = simple()
         .args(["reproduce", "--quick", "--jobs", "1", "--out"])
@@ -168,7 +166,7 @@ fn bad_arguments_exit_2() {
     ] {
         let o = simple()
             .args(["reproduce", "--quick", "--out"])
-            .arg(temp("bad"))
+            .arg(scratch("bad"))
             .args(&args)
             .output()
             .unwrap();

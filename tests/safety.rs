@@ -3,28 +3,12 @@
 //! stay within the Panda's limits and 1 Nm/ms, and `simple check-safety` names a run over a
 //! bound (exit 1) and refuses a malformed file (exit 2).
 
+mod common;
+
+use common::{scratch_dir, simple, text};
+
 use std::collections::HashMap;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn simple() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_simple"))
-}
-
-fn temp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("simple-safety-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
+use std::path::Path;
 
 /// A CSV as rows of column → cell.
 fn table(path: &Path) -> Vec<HashMap<String, String>> {
@@ -50,7 +34,7 @@ fn num(row: &HashMap<String, String>, key: &str) -> f64 {
 
 #[test]
 fn the_peaks_of_every_cycle_bound_the_logged_series_and_the_torques_stay_within_the_limits() {
-    let dir = temp("checks");
+    let dir = scratch_dir("checks");
     let out = dir.join("cc");
     let o = simple()
         .args(["run", "controller_checks", "--out"])
@@ -186,7 +170,7 @@ fn check(dir: &Path, rows: &[String]) -> (Option<i32>, String) {
 
 #[test]
 fn check_safety_names_the_run_over_a_bound_and_refuses_malformed_input() {
-    let dir = temp("check");
+    let dir = scratch_dir("check");
     // 1.09 v_max, the spring at F_max and τ_max, a 39 N total force of which 11 N damping
     // (the total is reported, not bounded), a static press at 1.09 F_max: within.
     let (code, said) = check(

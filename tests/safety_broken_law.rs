@@ -4,7 +4,10 @@
 //! coupling unsaturated), and the check must exit 1 naming the bound that law breaks — while
 //! the same scenario under the law as shipped passes.
 
-use std::path::PathBuf;
+mod common;
+
+use common::scratch_dir;
+
 use std::process::Command;
 
 use simple_bimanual::control::stiffness::Saturation;
@@ -12,16 +15,9 @@ use simple_bimanual::experiment::config::DampingChoice;
 use simple_bimanual::experiment::controller_checks::{checks, CheckParams, CheckRun};
 use simple_bimanual::experiment::safety;
 
-fn temp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("simple-broken-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
 /// Writes the runs' safety rows and runs `simple check-safety` on them: (exit code, output).
 fn check(name: &str, runs: &[CheckRun]) -> (Option<i32>, String) {
-    let dir = temp(name);
+    let dir = scratch_dir(name);
     let rows: Vec<_> = runs.iter().flat_map(|r| r.safety.iter().cloned()).collect();
     safety::write(&dir, &rows).unwrap();
     let o = Command::new(env!("CARGO_BIN_EXE_simple"))

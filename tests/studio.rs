@@ -1,9 +1,10 @@
-//! `simple studio` in a real window on the X display in DISPLAY (Xvfb in CI: `.ci/run` starts
-//! one): xdotool double-clicks the right hand where the `front` camera's projection puts it,
+//! `simple studio` in a real window on the X display in DISPLAY, or on a virtual X server
+//! (Xvfb, which `scripts/setup` installs) that the test starts itself when DISPLAY is unset:
+//! xdotool double-clicks the right hand where the `front` camera's projection puts it,
 //! starts a recording, pulls the hand up with Ctrl + right drag in stepped moves, stops the
 //! recording, releases and saves. The saved demonstration moved by what the mouse asked, and
 //! a screenshot taken during the drag differs from one before it where the hand was, and
-//! nowhere else. Without DISPLAY the test says loudly that it did not run.
+//! nowhere else.
 
 mod common;
 
@@ -24,8 +25,61 @@ const H: u32 = 720;
 const STEPS: i64 = 6;
 const STEP_PX: i64 = 10;
 
-fn display() -> Option<String> {
-    std::env::var("DISPLAY").ok().filter(|d| !d.is_empty())
+/// A virtual X server the test started, stopped when dropped (SIGTERM, so that it removes its
+/// lock file and socket; SIGKILL only if it has not gone within 5 s).
+struct Xvfb(Child);
+
+impl Drop for Xvfb {
+    fn drop(&mut self) {
+        let _ = Command::new("kill").arg(self.0.id().to_string()).status();
+        let t0 = Instant::now();
+        while t0.elapsed() < Duration::from_secs(5) {
+            if matches!(self.0.try_wait(), Ok(Some(_))) {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+/// The X display to test on: DISPLAY if set, else a virtual X server started here on a free
+/// display (`-displayfd` has Xvfb pick one and print its number once it accepts clients; it
+/// must within 30 s), with DISPLAY set for the studio and xdotool.
+fn display() -> (String, Option<Xvfb>) {
+    if let Some(d) = std::env::var("DISPLAY").ok().filter(|d| !d.is_empty()) {
+        return (d, None);
+    }
+    let size = format!("{W}x{H}x24");
+    let log = std::env::temp_dir().join(format!("simple-studio-xvfb-{}.log", std::process::id()));
+    let mut child = Command::new("Xvfb")
+        .args(["-displayfd", "1", "-screen", "0", &size, "-nolisten", "tcp"])
+        .stdout(Stdio::piped())
+        .stderr(std::fs::File::create(&log).unwrap())
+        .spawn()
+        .unwrap_or_else(|e| {
+            panic!("DISPLAY is not set and Xvfb did not start: {e} (./scripts/setup installs it)")
+        });
+    let stdout = child.stdout.take().unwrap();
+    let xvfb = Xvfb(child);
+    let (tx, rx) = channel();
+    std::thread::spawn(move || {
+        let mut line = String::new();
+        let _ = BufReader::new(stdout).read_line(&mut line);
+        let _ = tx.send(line);
+    });
+    let line = rx.recv_timeout(Duration::from_secs(30)).unwrap_or_default();
+    let number = line.trim();
+    assert!(
+        !number.is_empty() && number.bytes().all(|b| b.is_ascii_digit()),
+        "Xvfb gave no display number within 30 s (it printed {line:?}); its log:\n{}",
+        std::fs::read_to_string(&log).unwrap_or_default()
+    );
+    let display = format!(":{number}");
+    // The only test of this binary: nothing else reads the environment concurrently.
+    std::env::set_var("DISPLAY", &display);
+    (display, Some(xvfb))
 }
 
 fn run(program: &str, args: &[&str]) {
@@ -138,16 +192,7 @@ impl Drop for Studio {
 
 #[test]
 fn dragging_the_right_hand_while_recording_moves_the_saved_demonstration() {
-    let Some(display) = display() else {
-        eprintln!(
-            "\n************************************************************************\n\
-             SKIPPED: tests/studio.rs needs an X display and DISPLAY is not set.\n\
-             Run it under Xvfb (`.ci/run` starts one), e.g.\n\
-             Xvfb :99 -screen 0 1280x720x24 & DISPLAY=:99 cargo test --release --test studio\n\
-             ************************************************************************\n"
-        );
-        return;
-    };
+    let (display, _xvfb) = display();
     let dir: PathBuf =
         std::env::temp_dir().join(format!("simple-studio-test-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);

@@ -2,18 +2,12 @@
 //! as an uninterrupted one, its statistics follow from its rows, and a bad spec exits 2 and
 //! writes nothing.
 
+mod common;
+
+use common::{scratch, simple};
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn simple() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_simple"))
-}
-
-fn temp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("simple-sweep-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
+use std::process::Output;
 
 /// A small sweep: two policies × two time length scales, zipped with two perturbations,
 /// two seeds, 30 rollouts each.
@@ -85,7 +79,7 @@ fn assert_same(a: &Path, b: &Path) {
 
 #[test]
 fn jobs_shards_and_resume_give_the_same_bytes() {
-    let dir = temp("bytes");
+    let dir = scratch("bytes");
     let s = spec(&dir, "small.toml", SPEC);
     let (one, two) = (dir.join("j1"), dir.join("j2"));
     ok(&sweep(&s, &one, &["--jobs", "1"]));
@@ -133,7 +127,7 @@ fn jobs_shards_and_resume_give_the_same_bytes() {
 
 #[test]
 fn the_tables_hold_every_row_and_statistics_that_follow_from_them() {
-    let dir = temp("stats");
+    let dir = scratch("stats");
     let s = spec(&dir, "small.toml", SPEC);
     let out = dir.join("out");
     ok(&sweep(&s, &out, &[]));
@@ -225,7 +219,7 @@ fn the_tables_hold_every_row_and_statistics_that_follow_from_them() {
 
 #[test]
 fn bad_specs_exit_2_and_write_nothing() {
-    let dir = temp("bad");
+    let dir = scratch("bad");
     let cases = [
         (
             "unknown_key",

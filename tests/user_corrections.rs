@@ -3,7 +3,11 @@
 //! the work of physics for a constant push; a hand too weak for the robot's impedance cannot
 //! correct as a strong one does; the statistics; the same bytes whatever `--jobs`.
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use common::scratch;
+
+use std::path::Path;
 use std::process::Command;
 
 use nalgebra::Vector3;
@@ -254,12 +258,6 @@ fn a_teacher_who_keeps_holding_on_pays_more_correcting_than_demonstrating_again(
     );
 }
 
-fn temp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("user_corrections_{name}_{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
-
 fn run(out: &Path, jobs: &str) {
     let status = Command::new(env!("CARGO_BIN_EXE_simple"))
         .args([
@@ -278,7 +276,7 @@ fn run(out: &Path, jobs: &str) {
 
 #[test]
 fn the_same_seed_writes_the_same_bytes_with_one_or_two_jobs() {
-    let (a, b) = (temp("jobs1"), temp("jobs2"));
+    let (a, b) = (scratch("jobs1"), scratch("jobs2"));
     run(&a, "1");
     run(&b, "2");
     for f in [

@@ -1,7 +1,10 @@
 //! The §V-D user-study proxy (simulated operators, not people): teleoperation as an input
 //! (rate bounds, attention, the robot's safety reflex) and the study's t-test and determinism.
 
-use std::path::PathBuf;
+mod common;
+
+use common::scratch;
+
 use std::process::Command;
 
 use nalgebra::{UnitQuaternion, Vector3};
@@ -351,16 +354,10 @@ fn the_paired_t_test_is_the_one_sample_test_on_the_differences() {
     assert!(paired_t_test(&[2.0, 3.0], &[1.0]).is_none());
 }
 
-fn temp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("simple-teleop-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
-
 #[test]
 fn jobs_do_not_change_a_byte() {
     let bin = env!("CARGO_BIN_EXE_simple");
-    let (a, b) = (temp("j1"), temp("j2"));
+    let (a, b) = (scratch("j1"), scratch("j2"));
     for (dir, jobs) in [(&a, "1"), (&b, "2")] {
         let o = Command::new(bin)
             .args(["run", "user_teleop", "--quick", "--jobs", jobs])

@@ -34,7 +34,7 @@ leaves the previous one in place. Exit code 2 for bad input.";
 #[derive(Parser, Debug)]
 #[command(version)]
 struct Args {
-    /// Output folder [default: results/<study>].
+    /// Output folder [default: results/STUDY].
     #[arg(long)]
     out: Option<PathBuf>,
     /// Seed: trial k draws its teacher and object poses from (seed, k) (protocol.seed).

@@ -11,7 +11,7 @@ use clap::{Args, Subcommand, ValueEnum};
 
 use super::{ArgError, CliError};
 use crate::execution::replay::{self, RunScene};
-use crate::experiment::bimanual::kept::RunKind;
+use crate::experiment::bimanual::RunKind;
 use crate::experiment::lerobot::{self, EpisodeSource, ExportOptions, StateProfile};
 use crate::mujoco::Model;
 

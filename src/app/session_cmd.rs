@@ -15,7 +15,7 @@ pub use super::session_args::{
 use super::{ArgError, CliError};
 use crate::execution::log::trajectory_csv;
 use crate::execution::{Session, SessionParams, SessionResult};
-use crate::experiment::bimanual::kept::RunKind;
+use crate::experiment::bimanual::RunKind;
 use crate::mujoco::Model;
 use crate::policy::{ArmDemo, Recording};
 use crate::rng::Rng;

@@ -18,6 +18,17 @@ pub struct CouplingCommand {
     pub beta: f64,
 }
 
+impl CouplingCommand {
+    /// The coupling of two arms commanded `left` and `right`: Δx_rel^des from their goals
+    /// (eq. 16), regulated by the smaller of their β (the more uncertain arm, eq. 15).
+    pub fn between(left: &ArmCommand, right: &ArmCommand) -> CouplingCommand {
+        CouplingCommand {
+            desired_rel: right.goal_pos - left.goal_pos,
+            beta: left.beta.min(right.beta),
+        }
+    }
+}
+
 /// What the controller sends to one arm at one step.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ArmTorque {

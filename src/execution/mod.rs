@@ -16,6 +16,7 @@ mod params;
 mod policy;
 pub mod replay;
 pub mod safety;
+mod scene_view;
 mod session;
 mod stepper;
 

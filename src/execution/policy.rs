@@ -5,6 +5,7 @@ use nalgebra::{Isometry3, Point3, Quaternion, UnitQuaternion, Vector3};
 
 use crate::control::regulation_factor;
 use crate::policy::{ArmDemo, Ggp, GgpError, GgpParams};
+use crate::robot::ArmState;
 
 /// What the policy commands after an update.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -159,5 +160,14 @@ impl ArmPolicy {
     /// Whether the last update's goal is the demonstration's final node.
     pub fn at_end(&self) -> bool {
         self.last.label + 1 >= self.demo.len()
+    }
+
+    /// Whether the arm in `state` has finished this policy: at its last node and within
+    /// `tolerance_m` and `tolerance_rad` of the demonstration's end pose.
+    pub fn finished(&self, state: &ArmState, tolerance_m: f64, tolerance_rad: f64) -> bool {
+        let (end, end_rot) = self.end_pose_world();
+        self.at_end()
+            && (state.pos - end).norm() < tolerance_m
+            && state.rot.angle_to(&end_rot) < tolerance_rad
     }
 }

@@ -8,15 +8,15 @@
 //! A step's action is checked whole before anything is changed, so a refused action leaves
 //! the simulation exactly as it was.
 
-use nalgebra::{Isometry3, Matrix3, Quaternion, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Quaternion, UnitQuaternion, Vector3};
 
 use super::cycle::Cycle;
 use super::params::{SessionError, SessionParams};
-use super::session::{follow, Followed};
+use super::scene_view::{self, follow, Followed};
 use crate::control::{ArmCommand, Controller, CouplingCommand, CouplingParams};
 use crate::mujoco::{MjError, Model};
 use crate::robot::{panda, Plant, Side};
-use crate::teacher::{HandView, ObjectView, Observation};
+use crate::teacher::Observation;
 
 /// What one arm is commanded for one policy step.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -116,12 +116,7 @@ impl<'m> Stepper<'m> {
             .as_deref()
             .map(|name| follow(model, name))
             .transpose()?;
-        let body_arm = (0..model.nbody())
-            .map(|b| {
-                let name = model.name(crate::mujoco::ObjKind::Body, b).unwrap_or("");
-                Side::BOTH.iter().position(|s| name.starts_with(s.prefix()))
-            })
-            .collect();
+        let body_arm = scene_view::body_arms(model, &Side::BOTH);
         let mut s = Stepper {
             cycle,
             params,
@@ -139,31 +134,15 @@ impl<'m> Stepper<'m> {
     /// Puts the followed object at `pos` (world, m), upright, turned by `yaw` rad about z, at
     /// rest, as [`Session::place_object`](super::Session::place_object) does.
     pub fn place_object(&mut self, pos: Vector3<f64>, yaw: f64) -> Result<(), MjError> {
-        let Some(Followed {
-            free: Some((qa, va)),
-            ..
-        }) = self.object
-        else {
-            return Ok(());
-        };
-        let plant = self.cycle.plant_mut();
-        let q = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw);
-        let qpos = plant.data.qpos_mut();
-        qpos[qa..qa + 3].copy_from_slice(pos.as_slice());
-        qpos[qa + 3..qa + 7].copy_from_slice(&[q.w, q.i, q.j, q.k]);
-        plant.data.qvel_mut()[va..va + 6].fill(0.0);
-        plant.refresh()?;
-        self.observe(self.obs.t_s);
+        if scene_view::place(self.cycle.plant_mut(), self.object, pos, yaw)? {
+            self.observe(self.obs.t_s);
+        }
         Ok(())
     }
 
     /// Holding `pos`, `rot` with the nominal stiffness, nullspace at arm `i`'s posture now.
     fn hold_command(&self, i: usize, pos: Vector3<f64>, rot: UnitQuaternion<f64>) -> ArmCommand {
-        ArmCommand {
-            stiffness_linear: Matrix3::identity() * self.params.stiffness_linear,
-            stiffness_angular: Matrix3::identity() * self.params.stiffness_angular,
-            ..ArmCommand::hold(pos, rot, self.cycle.q(i))
-        }
+        scene_view::hold(&self.params, self.cycle.q(i), pos, rot)
     }
 
     /// Moves the arms to `targets` (None: hold where it is) as a session's approach does,
@@ -174,16 +153,7 @@ impl<'m> Stepper<'m> {
         &mut self,
         targets: &[Option<(Vector3<f64>, UnitQuaternion<f64>)>; 2],
     ) -> Result<bool, MjError> {
-        for (i, target) in targets.iter().enumerate() {
-            let s = &self.cycle.states()[i];
-            let mut command = self.hold_command(i, s.pos, s.rot);
-            if let Some((pos, rot)) = target {
-                command.goal_pos = *pos;
-                command.goal_rot = *rot;
-            }
-            *self.cycle.command_mut(i) = command;
-        }
-        self.cycle.set_coupling(None);
+        scene_view::aim(&mut self.cycle, &self.params, targets);
         let dt = self.cycle.dt();
         let steps = (self.params.approach_timeout_s / dt) as usize;
         let settle_steps = (0.2 / dt) as usize;
@@ -217,13 +187,7 @@ impl<'m> Stepper<'m> {
 
     /// Whether every arm is within the approach tolerance of its goal and at rest.
     fn arms_at_their_goals(&self) -> bool {
-        (0..2).all(|i| {
-            let s = &self.cycle.states()[i];
-            let c = self.cycle.command(i);
-            (s.pos - c.goal_pos).norm() < self.params.approach_tolerance_m
-                && s.rot.angle_to(&c.goal_rot) < self.params.finish_tolerance_rad
-                && s.twist.norm() < 0.02
-        })
+        scene_view::at_goals(&self.cycle, &self.params)
     }
 
     /// One policy step: commands both arms as a session's policy tick does (the attractor,
@@ -246,13 +210,10 @@ impl<'m> Stepper<'m> {
             };
             self.set_gripper(i, self.gripper_width(a.gripper_m));
         }
-        let coupling = self.params.coupling.map(|_| {
-            let (l, r) = (self.cycle.command(0), self.cycle.command(1));
-            CouplingCommand {
-                desired_rel: r.goal_pos - l.goal_pos,
-                beta: l.beta.min(r.beta),
-            }
-        });
+        let coupling = self
+            .params
+            .coupling
+            .map(|_| CouplingCommand::between(self.cycle.command(0), self.cycle.command(1)));
         self.cycle.set_coupling(coupling);
         self.next_tick += 1.0 / self.params.rate_hz;
         let dt = self.cycle.dt();
@@ -303,43 +264,13 @@ impl<'m> Stepper<'m> {
 
     /// What a person sees now, from the state just stepped (the same views a session builds).
     fn observe(&mut self, t: f64) {
-        let plant = self.cycle.plant();
-        self.obs.t_s = t;
-        for (i, s) in plant.states().iter().enumerate() {
-            self.obs.hands[i] = HandView {
-                pos: s.pos,
-                rot: s.rot,
-                vel: s.twist.fixed_rows::<3>(0).into_owned(),
-                omega: s.twist.fixed_rows::<3>(3).into_owned(),
-            };
-            self.obs.touching[i] = false;
-        }
-        self.obs.object = self.object.map(|o| {
-            let q = plant.data.body_quat(o.body);
-            let v = plant.data.body_cvel(o.body);
-            ObjectView {
-                pos: Vector3::from(plant.data.body_pos(o.body)),
-                rot: UnitQuaternion::from_quaternion(Quaternion::new(q[0], q[1], q[2], q[3])),
-                // cvel is [rotation; translation] at the subtree's centre of mass.
-                vel: Vector3::new(v[3], v[4], v[5]),
-                half: o.half,
-            }
-        });
-        if let Some(o) = self.object {
-            let model = plant.data.model();
-            for c in plant.data.contacts() {
-                let (g1, g2) = c.geoms();
-                let (b1, b2) = (model.geom_body(g1), model.geom_body(g2));
-                let other = match (b1 == o.body, b2 == o.body) {
-                    (true, _) => b2,
-                    (_, true) => b1,
-                    _ => continue,
-                };
-                if let Some(Some(arm)) = self.body_arm.get(other.index()) {
-                    self.obs.touching[*arm] = true;
-                }
-            }
-        }
+        scene_view::see(
+            self.cycle.plant(),
+            self.object,
+            &self.body_arm,
+            t,
+            &mut self.obs,
+        );
     }
 
     /// What a person sees now.

@@ -130,6 +130,8 @@ pub struct StudySummary {
 pub enum Metric {
     /// A number.
     Number(f64),
+    /// A count (correction rounds, restarts): written as an integer, averaged as a number.
+    Count(usize),
     /// A success or failure.
     Flag(bool),
     /// Not measured in this row.
@@ -143,6 +145,12 @@ impl From<f64> for Metric {
         } else {
             Metric::Number(v)
         }
+    }
+}
+
+impl From<usize> for Metric {
+    fn from(v: usize) -> Metric {
+        Metric::Count(v)
     }
 }
 

@@ -2,52 +2,89 @@
 //! column name (`_m`, `_s`, `_n`, `_n_per_m`, ...), and the same declaration writes the header
 //! and every row, so the two cannot drift apart. Text is made only here, at the writer.
 //!
+//! Every number is written with fixed decimals: a column's unit sets how many
+//! ([`decimals_for`]: 6 for metres, i.e. µm; 3 for seconds, one 1 kHz cycle; ...), unless its
+//! declaration says otherwise with [`Fixed`]. A value that is not defined (NaN, infinite) is an
+//! empty cell, which pandas, polars and R read as missing.
+//!
 //! ```
 //! use simple_bimanual::io::csv::{self, Fixed};
-//! struct Sample { t: f64, x: f64, ok: bool }
+//! struct Sample { t: f64, x: f64, sigma: f64, ok: bool }
 //! simple_bimanual::csv_record!(Sample as s {
-//!     "t_s" => Fixed(s.t, 3),
+//!     "t_s" => s.t,
 //!     "x_m" => s.x,
+//!     "sigma" => Fixed(s.sigma, 3),
 //!     "ok" => s.ok,
 //! });
-//! let rows = [Sample { t: 0.5, x: 0.25, ok: true }];
-//! assert_eq!(csv::to_bytes(&rows), b"t_s,x_m,ok\n0.500,0.25,true\n");
+//! let rows = [Sample { t: 0.5, x: 0.25, sigma: f64::NAN, ok: true }];
+//! assert_eq!(csv::to_bytes(&rows), b"t_s,x_m,sigma,ok\n0.500,0.250000,,true\n");
 //! ```
 
 use std::path::Path;
 
 use super::atomic::{write_atomic, IoError};
-use super::number::{exact, fixed};
+use super::number::fixed;
+
+/// The decimals of a number in a column named `column`, from the unit its name ends with: the
+/// resolution the quantity has in this simulation (1 µm, 1 ms = one control cycle, 1 mN,
+/// 0.1 mm/s, ...). A name without a unit (a ratio, a rate, σ, β) gets 6.
+pub fn decimals_for(column: &str) -> usize {
+    // Longest suffixes first: "_n_per_m" also ends with "_m", "_m_per_s" with "_s".
+    const UNITS: &[(&str, usize)] = &[
+        ("_nm_per_ms", 4),
+        ("_n_per_m", 1),
+        ("_nm_per_rad", 2),
+        ("_m_per_s", 4),
+        ("_rad_per_s", 4),
+        ("_ns", 3),
+        ("_nm", 4),
+        ("_n", 3),
+        ("_j", 4),
+        ("_kg", 4),
+        ("_deg", 3),
+        ("_rad", 5),
+        ("_hz", 3),
+        ("_mb", 2),
+        ("_s", 3),
+        ("_m", 6),
+    ];
+    UNITS
+        .iter()
+        .find(|(suffix, _)| column.ends_with(suffix))
+        .map_or(6, |(_, d)| *d)
+}
 
 /// A value that can fill one CSV cell.
 pub trait Cell {
-    /// Appends the cell's text (without quoting: the writer quotes).
-    fn write_cell(&self, out: &mut String);
+    /// Appends the cell's text (without quoting: the writer quotes); a plain number takes
+    /// `decimals`, its column's (see [`decimals_for`]).
+    fn write_cell(&self, out: &mut String, decimals: usize);
 }
 
-/// A number written with a fixed count of decimals (see [`fixed`]); NaN writes an empty cell.
+/// A number written with its own count of decimals instead of its column's (see [`fixed`]);
+/// NaN writes an empty cell.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Fixed(pub f64, pub usize);
 
 impl Cell for Fixed {
-    fn write_cell(&self, out: &mut String) {
-        if !self.0.is_nan() {
-            out.push_str(&fixed(self.0, self.1));
-        }
+    fn write_cell(&self, out: &mut String, _decimals: usize) {
+        self.0.write_cell(out, self.1);
     }
 }
 
-/// Floats are written in the shortest form that reads back exactly.
+/// A number with its column's decimals; NaN and ±∞ write an empty cell.
 impl Cell for f64 {
-    fn write_cell(&self, out: &mut String) {
-        out.push_str(&exact(*self));
+    fn write_cell(&self, out: &mut String, decimals: usize) {
+        if self.is_finite() {
+            out.push_str(&fixed(*self, decimals));
+        }
     }
 }
 
 macro_rules! display_cell {
     ($($t:ty),*) => {$(
         impl Cell for $t {
-            fn write_cell(&self, out: &mut String) {
+            fn write_cell(&self, out: &mut String, _decimals: usize) {
                 use std::fmt::Write as _;
                 let _ = write!(out, "{self}");
             }
@@ -57,16 +94,16 @@ macro_rules! display_cell {
 display_cell!(usize, u64, u32, i64, i32, bool, str, String);
 
 impl<T: Cell + ?Sized> Cell for &T {
-    fn write_cell(&self, out: &mut String) {
-        (**self).write_cell(out)
+    fn write_cell(&self, out: &mut String, decimals: usize) {
+        (**self).write_cell(out, decimals)
     }
 }
 
 /// A missing value is an empty cell (pandas and polars read it as null).
 impl<T: Cell> Cell for Option<T> {
-    fn write_cell(&self, out: &mut String) {
+    fn write_cell(&self, out: &mut String, decimals: usize) {
         if let Some(v) = self {
-            v.write_cell(out);
+            v.write_cell(out, decimals);
         }
     }
 }
@@ -121,6 +158,7 @@ fn push_line(out: &mut Vec<u8>, fields: &[String]) {
 /// The CSV text of `rows`, header first.
 pub fn to_bytes<R: Record>(rows: &[R]) -> Vec<u8> {
     let header: Vec<String> = R::HEADER.iter().map(|h| h.to_string()).collect();
+    let decimals: Vec<usize> = R::HEADER.iter().map(|h| decimals_for(h)).collect();
     let mut out = Vec::new();
     push_line(&mut out, &header);
     let mut fields: Vec<String> = Vec::with_capacity(header.len());
@@ -128,7 +166,7 @@ pub fn to_bytes<R: Record>(rows: &[R]) -> Vec<u8> {
         fields.clear();
         row.cells(&mut |c| {
             let mut s = String::new();
-            c.write_cell(&mut s);
+            c.write_cell(&mut s, decimals.get(fields.len()).copied().unwrap_or(6));
             fields.push(s);
         });
         debug_assert_eq!(fields.len(), header.len(), "one cell per column");
@@ -181,9 +219,28 @@ mod tests {
         ];
         assert_eq!(
             String::from_utf8(to_bytes(&rows)).unwrap(),
-            "name,v_m,n,mm\n\"a,b\",0.1,3,100.0\nc,,0,\n"
+            "name,v_m,n,mm\n\"a,b\",0.100000,3,100.0\nc,,0,\n"
         );
         let empty: [Row; 0] = [];
         assert_eq!(to_bytes(&empty), b"name,v_m,n,mm\n");
+    }
+
+    #[test]
+    fn a_columns_unit_sets_its_decimals_longest_suffix_first() {
+        assert_eq!(decimals_for("error_m"), 6);
+        assert_eq!(decimals_for("stiffness_n_per_m"), 1);
+        assert_eq!(decimals_for("speed_m_per_s"), 4);
+        assert_eq!(decimals_for("duration_s"), 3);
+        assert_eq!(decimals_for("force_n"), 3);
+        assert_eq!(decimals_for("torque_rate_max_nm_per_ms"), 4);
+        assert_eq!(decimals_for("success_rate"), 6);
+        struct Undefined(usize, f64);
+        crate::csv_record!(Undefined as u { "i" => u.0, "x_m" => u.1 });
+        let rows = [
+            Undefined(0, f64::NAN),
+            Undefined(1, f64::INFINITY),
+            Undefined(2, -1e-9),
+        ];
+        assert_eq!(to_bytes(&rows), b"i,x_m\n0,\n1,\n2,0.000000\n");
     }
 }

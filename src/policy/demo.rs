@@ -280,15 +280,16 @@ impl<const D: usize> Demonstration<D> {
         Ok(demo)
     }
 
-    /// The CSV text: `t,x,y[,z]`, the format `read_csv` takes.
+    /// The CSV text: `t,x,y[,z]`, the format `read_csv` takes, with 6 fixed decimals.
     pub fn to_csv(&self) -> Vec<u8> {
+        use crate::io::number::fixed;
         let mut w = csv::Writer::from_writer(Vec::new());
         let mut header = vec!["t".to_owned()];
         header.extend(AXES[..D].iter().map(|s| s.to_string()));
         w.write_record(&header).expect("in-memory CSV");
         for (t, p) in self.times.iter().zip(&self.positions) {
-            let mut row = vec![format!("{t}")];
-            row.extend(p.iter().map(|v| format!("{v}")));
+            let mut row = vec![fixed(*t, 6)];
+            row.extend(p.iter().map(|v| fixed(*v, 6)));
             w.write_record(&row).expect("in-memory CSV");
         }
         w.into_inner().expect("in-memory CSV")
@@ -315,7 +316,17 @@ mod tests {
         let path = dir.join("d.csv");
         demo.write_csv(&path).unwrap();
         let back = Demonstration::<2>::read_csv(&path).unwrap();
-        assert_eq!(back, demo);
+        // Six fixed decimals: each value back within half of the last one (5e-7), and a value
+        // that rounds to zero is written as zero, not "-0.000000".
+        assert_eq!(back.times, demo.times);
+        for (b, d) in back.positions.iter().zip(&demo.positions) {
+            for k in 0..2 {
+                assert!((b[k] - d[k]).abs() <= 5e-7, "{b:?} vs {d:?}");
+            }
+        }
+        assert!(std::fs::read_to_string(&path)
+            .unwrap()
+            .contains("0.250000,0.000000"));
         std::fs::write(&path, "t_s,x_m,y_m,extra\n0,1,2,a\n1,3,4,b\n").unwrap();
         let d = Demonstration::<2>::read_csv(&path).unwrap();
         assert_eq!(d.positions, vec![[1.0, 2.0], [3.0, 4.0]]);

@@ -7,6 +7,7 @@ pub mod gp;
 pub mod kdtree;
 pub mod kernel;
 pub mod letters;
+pub mod npz;
 pub mod recording;
 
 pub use demo::{DemoError, Demonstration};

@@ -16,14 +16,16 @@ mod observation;
 pub mod operator;
 mod path;
 pub mod person;
+pub mod press;
 pub mod sync;
 
-pub use corrections::{Correction, HoldEarlyArm, HoldUntilPlaced, KeepAbove, PressInward};
+pub use corrections::{Correction, HoldEarlyArm, HoldUntilPlaced, KeepAbove};
 pub use guide::AlignWithObject;
 pub use hand::HandParams;
 pub use judge::{failure_names, Criteria, Failure, TaskJudge, Verdict};
 pub use observation::{HandView, ObjectView, Observation, Reflex};
 pub use path::{min_jerk, TimedPath, Waypoint};
+pub use press::PressInward;
 pub use sync::KeepInStep;
 
 use nalgebra::{UnitQuaternion, Vector3};

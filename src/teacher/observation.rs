@@ -119,3 +119,38 @@ impl Observation {
         self.hands.iter().all(|h| h.vel.norm() < speed)
     }
 }
+
+/// For the teacher's unit tests: two hands at `left` and `right` (world, m) moving at `vel`
+/// (m/s), beside a 0.2 m cube centred at (0, 0, 0.1) at time `t` (s); nothing touched or felt.
+#[cfg(test)]
+pub(crate) fn two_hands_at(
+    t: f64,
+    left: Vector3<f64>,
+    right: Vector3<f64>,
+    vel: Vector3<f64>,
+) -> Observation {
+    let hand = |pos| HandView {
+        pos,
+        vel,
+        ..HandView::default()
+    };
+    Observation {
+        t_s: t,
+        hands: vec![hand(left), hand(right)],
+        object: Some(ObjectView {
+            pos: Vector3::new(0.0, 0.0, 0.1),
+            half: [0.1, 0.1, 0.1],
+            ..ObjectView::default()
+        }),
+        touching: vec![false; 2],
+        felt: vec![Vector3::zeros(); 2],
+        reflex: None,
+    }
+}
+
+/// [`two_hands_at`] with the hands at rest at y = `left_y` and `right_y`, 0.1 m up.
+#[cfg(test)]
+pub(crate) fn two_hands_beside(t: f64, left_y: f64, right_y: f64) -> Observation {
+    let at = |y| Vector3::new(0.0, y, 0.1);
+    two_hands_at(t, at(left_y), at(right_y), Vector3::zeros())
+}

@@ -157,26 +157,10 @@ impl Correction for KeepInStep {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::teacher::{HandView, ObjectView};
+    use crate::teacher::observation::two_hands_at;
 
     fn seen(t: f64, left: Vector3<f64>, right: Vector3<f64>, vel: Vector3<f64>) -> Observation {
-        let hand = |pos| HandView {
-            pos,
-            vel,
-            ..HandView::default()
-        };
-        Observation {
-            t_s: t,
-            hands: vec![hand(left), hand(right)],
-            object: Some(ObjectView {
-                pos: Vector3::new(0.0, 0.0, 0.1),
-                half: [0.1, 0.1, 0.1],
-                ..ObjectView::default()
-            }),
-            touching: vec![false; 2],
-            felt: vec![Vector3::zeros(); 2],
-            reflex: None,
-        }
+        two_hands_at(t, left, right, vel)
     }
 
     #[test]

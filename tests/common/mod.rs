@@ -1,5 +1,5 @@
-//! Small MJCF models shared by the integration tests, and the loaders' fuzzing harness
-//! ([`fuzz`]).
+//! What the integration tests share: the `simple` binary and scratch folders, small MJCF
+//! models, the loaders' fuzzing harness ([`fuzz`]) and the LeRobot readers ([`lerobot`]).
 #![allow(dead_code)]
 
 pub mod fuzz;
@@ -108,4 +108,37 @@ pub fn bad_recording_files() -> Vec<(&'static str, String, &'static str)> {
             "time",
         ),
     ]
+}
+
+/// The `simple` binary of this build.
+pub fn simple() -> std::process::Command {
+    std::process::Command::new(env!("CARGO_BIN_EXE_simple"))
+}
+
+/// A fresh path in the temporary folder for this test binary's `name`, not yet created (removed
+/// if a run of the same process id left it).
+pub fn scratch(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!(
+        "simple-{}-{name}-{}",
+        env!("CARGO_CRATE_NAME"),
+        std::process::id()
+    ));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// [`scratch`], created empty.
+pub fn scratch_dir(name: &str) -> std::path::PathBuf {
+    let d = scratch(name);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A finished process's stdout and stderr, one after the other.
+pub fn text(o: &std::process::Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
 }

@@ -14,23 +14,23 @@
 
 use nalgebra::Vector3;
 
-use std::path::Path;
-
 use super::crate_task::{
     crate_criteria, crate_target, plate_facing, run_crate, CrateExecutions, CRATE_BODY,
     CRATE_LIFT_M,
 };
-use super::kept::RunKind;
 use super::objects::{jitter, place_free_body};
-use super::report::{TrialOutcome, TrialRecord};
+use super::outcome::RunKind;
+use super::outcome::{TrialOutcome, TrialRecord};
 use super::rounds::{correct_until_success, Replays};
+use super::scaffold::DualArmTask;
 use super::teaching::{teach, teacher, Pose, Stroke};
 use super::{CrateScene, Presentation, TaskError, TrialConfig};
-use crate::experiment::study::{Plan, Study, StudyError, StudySummary};
+use crate::experiment::study::{Plan, StudyError};
 use crate::mujoco::Model;
 use crate::policy::ArmDemo;
 use crate::rng::Rng;
 use crate::robot::Side;
+use crate::scene::SceneParams;
 use crate::teacher::{
     Correction, Failure, HoldEarlyArm, KeepInStep, PressInward, Teacher, Verdict, Waypoint,
 };
@@ -300,78 +300,50 @@ const PRESENTATION: Presentation = Presentation {
 /// The study: one unit per trial.
 pub struct CrateAsync;
 
-impl Study for CrateAsync {
-    type Config = AsyncConfig;
+impl DualArmTask for CrateAsync {
+    type Task = AsyncTask;
+    type Scene = CrateScene;
     /// The crate scene.
     type Context = Model;
-    type Fragment = TrialOutcome;
 
-    fn name(&self) -> &'static str {
-        PRESENTATION.name
+    fn presentation(&self) -> &'static Presentation {
+        &PRESENTATION
     }
 
-    fn config(&self, plan: &Plan) -> Self::Config {
+    fn config(&self, plan: &Plan) -> AsyncConfig {
         TrialConfig::of_plan(plan)
     }
 
-    fn units(&self, config: &Self::Config) -> Vec<String> {
-        super::trial_units(&config.protocol)
+    fn scenes(&self, config: &AsyncConfig) -> Vec<SceneParams> {
+        vec![config.scene.low()]
     }
 
-    fn unit_cost(&self) -> u32 {
-        10_000
-    }
-
-    fn prepare(&self, config: &Self::Config) -> Result<Model, StudyError> {
+    fn prepare(&self, config: &AsyncConfig) -> Result<Model, StudyError> {
         let model = super::compile(config.scene.low())?;
         config.video.check_camera(&model)?;
         Ok(model)
     }
 
-    fn run_unit(
+    fn run_trial(
         &self,
         model: &Model,
-        config: &Self::Config,
-        index: usize,
-    ) -> Result<TrialOutcome, StudyError> {
-        Ok(run_trial(model, config, index)?)
+        config: &AsyncConfig,
+        trial: usize,
+    ) -> Result<TrialOutcome, TaskError> {
+        run_trial(model, config, trial)
     }
 
-    fn finish(
-        &self,
-        config: &Self::Config,
-        outcomes: Vec<TrialOutcome>,
-        dir: &Path,
-    ) -> Result<StudySummary, StudyError> {
-        let scenes = [config.scene.low()];
-        super::finish_trials(&PRESENTATION, config, &scenes, outcomes, dir, |outcomes| {
-            let gap = |f: fn(&TrialRecord) -> Option<f64>| {
-                outcomes
-                    .iter()
-                    .map(|o| f(&o.trial).map_or(f64::INFINITY, f64::abs))
-                    .fold(0.0f64, f64::max)
-            };
-            format!(
-                "; plates arrive up to {:.2} s apart uncorrected, {:.2} s after the corrections",
-                gap(|t| t.control_arrival_gap_s),
-                gap(|t| t.arrival_gap_after_s)
-            )
-        })
-    }
-
-    fn runs(
-        &self,
-        _config: &AsyncConfig,
-        outcomes: &[TrialOutcome],
-    ) -> Vec<crate::experiment::RunRow> {
-        super::trial_runs(PRESENTATION.name, outcomes)
-    }
-
-    fn headline(&self) -> &'static [&'static str] {
-        super::TRIAL_HEADLINE
-    }
-
-    fn seed_key(&self) -> Option<&'static str> {
-        Some("protocol.seed")
+    fn finding(&self, outcomes: &[TrialOutcome]) -> String {
+        let gap = |f: fn(&TrialRecord) -> Option<f64>| {
+            outcomes
+                .iter()
+                .map(|o| f(&o.trial).map_or(f64::INFINITY, f64::abs))
+                .fold(0.0f64, f64::max)
+        };
+        format!(
+            "; plates arrive up to {:.2} s apart uncorrected, {:.2} s after the corrections",
+            gap(|t| t.control_arrival_gap_s),
+            gap(|t| t.arrival_gap_after_s)
+        )
     }
 }

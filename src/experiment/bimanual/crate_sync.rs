@@ -8,20 +8,20 @@
 //! recording replaces the policy, which afterwards follows the original motion: lift, carry,
 //! place on the table. Rounds repeat while executions fail, up to the protocol's cap.
 
-use std::path::Path;
-
 use super::crate_async::{self, grasp_failed};
 use super::crate_task::{crate_criteria, crate_target, run_crate, CrateExecutions, CRATE_BODY};
-use super::kept::RunKind;
 use super::objects::{jitter, place_free_body};
-use super::report::{TrialOutcome, TrialRecord};
+use super::outcome::RunKind;
+use super::outcome::{TrialOutcome, TrialRecord};
 use super::rounds::{correct_until_success, Replays};
+use super::scaffold::DualArmTask;
 use super::teaching::{teach, teacher, Stroke};
 use super::{CrateScene, Presentation, TaskError, TrialConfig};
-use crate::experiment::study::{Plan, Study, StudyError, StudySummary};
+use crate::experiment::study::{Plan, StudyError};
 use crate::mujoco::Model;
 use crate::rng::Rng;
 use crate::robot::Side;
+use crate::scene::SceneParams;
 use crate::teacher::{Correction, Criteria, KeepAbove, PressInward, Teacher};
 
 /// The study's own parameters (the `task` section of its configuration).
@@ -159,7 +159,7 @@ pub fn run_trial(
     out.safety("demo_both", &res);
     out.keep("demo_both", RunKind::Demonstration, &low_scene, &res, None);
     out.recording("demo_both", &rec);
-    let policy = super::crate_task::both(&rec)?;
+    let policy = super::teaching::both(&rec)?;
 
     // The demonstration executed where it was taught (the crate on the table).
     let idle = (Teacher::idle(), Vec::new());
@@ -259,28 +259,24 @@ const PRESENTATION: Presentation = Presentation {
 /// The study: one unit per trial.
 pub struct CrateSync;
 
-impl Study for CrateSync {
-    type Config = SyncConfig;
+impl DualArmTask for CrateSync {
+    type Task = SyncTask;
+    type Scene = CrateScene;
     type Context = OwnedScenes;
-    type Fragment = TrialOutcome;
 
-    fn name(&self) -> &'static str {
-        PRESENTATION.name
+    fn presentation(&self) -> &'static Presentation {
+        &PRESENTATION
     }
 
-    fn config(&self, plan: &Plan) -> Self::Config {
+    fn config(&self, plan: &Plan) -> SyncConfig {
         default_config(plan)
     }
 
-    fn units(&self, config: &Self::Config) -> Vec<String> {
-        super::trial_units(&config.protocol)
+    fn scenes(&self, config: &SyncConfig) -> Vec<SceneParams> {
+        vec![config.scene.low(), config.scene.high()]
     }
 
-    fn unit_cost(&self) -> u32 {
-        10_000
-    }
-
-    fn prepare(&self, config: &Self::Config) -> Result<OwnedScenes, StudyError> {
+    fn prepare(&self, config: &SyncConfig) -> Result<OwnedScenes, StudyError> {
         let scenes = OwnedScenes {
             low: super::compile(config.scene.low())?,
             high: super::compile(config.scene.high())?,
@@ -289,48 +285,24 @@ impl Study for CrateSync {
         Ok(scenes)
     }
 
-    fn run_unit(
+    fn run_trial(
         &self,
         scenes: &OwnedScenes,
-        config: &Self::Config,
-        index: usize,
-    ) -> Result<TrialOutcome, StudyError> {
+        config: &SyncConfig,
+        trial: usize,
+    ) -> Result<TrialOutcome, TaskError> {
         let scenes = Scenes {
             low: &scenes.low,
             high: &scenes.high,
         };
-        Ok(run_trial(&scenes, config, index)?)
+        run_trial(&scenes, config, trial)
     }
 
-    fn finish(
-        &self,
-        config: &Self::Config,
-        outcomes: Vec<TrialOutcome>,
-        dir: &Path,
-    ) -> Result<StudySummary, StudyError> {
-        let scenes = [config.scene.low(), config.scene.high()];
-        super::finish_trials(&PRESENTATION, config, &scenes, outcomes, dir, |outcomes| {
-            let worst = outcomes
-                .iter()
-                .filter_map(|o| o.trial.demo_check_error_m)
-                .fold(0.0f64, f64::max);
-            format!("; the demonstration on the table ends within {worst:.3} m of its target")
-        })
-    }
-
-    fn runs(
-        &self,
-        _config: &SyncConfig,
-        outcomes: &[TrialOutcome],
-    ) -> Vec<crate::experiment::RunRow> {
-        super::trial_runs(PRESENTATION.name, outcomes)
-    }
-
-    fn headline(&self) -> &'static [&'static str] {
-        super::TRIAL_HEADLINE
-    }
-
-    fn seed_key(&self) -> Option<&'static str> {
-        Some("protocol.seed")
+    fn finding(&self, outcomes: &[TrialOutcome]) -> String {
+        let worst = outcomes
+            .iter()
+            .filter_map(|o| o.trial.demo_check_error_m)
+            .fold(0.0f64, f64::max);
+        format!("; the demonstration on the table ends within {worst:.3} m of its target")
     }
 }

@@ -4,15 +4,14 @@
 
 use nalgebra::{UnitQuaternion, Vector3};
 
-use super::kept::RunKind;
+use super::error::TaskError;
 use super::objects::jitter;
-use super::report::{ExecutionRecord, TrialOutcome};
+use super::outcome::{ExecutionRecord, RunKind, TrialOutcome};
 use super::rounds::{attempt, Attempt};
-use super::TaskError;
 use crate::execution::SessionParams;
 use crate::experiment::config::Protocol;
 use crate::mujoco::Model;
-use crate::policy::{ArmDemo, Recording};
+use crate::policy::ArmDemo;
 use crate::rng::Rng;
 use crate::robot::Side;
 use crate::scene::CRATE_PLACE_X;
@@ -136,10 +135,4 @@ impl CrateExecutions<'_> {
         }
         Ok(())
     }
-}
-
-/// Both arms' demonstrations of a recording, left then right.
-pub fn both(rec: &Recording) -> Result<[ArmDemo; 2], TaskError> {
-    let get = |side| rec.arm(side).cloned().ok_or(TaskError::MissingArm { side });
-    Ok([get(Side::Left)?, get(Side::Right)?])
 }

@@ -10,111 +10,15 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use super::report::{ReplayRun, TrialOutcome};
-use super::RUN_SCENE_FILE;
+use super::outcome::{KeptRun, ReplayRun, RunKind, RunVerdict, TrialOutcome};
 use crate::execution::SessionResult;
 use crate::experiment::study::StudyError;
 use crate::mujoco::{MjError, Model};
 use crate::scene::SceneParams;
-use crate::teacher::{failure_names, Verdict};
+use crate::teacher::Verdict;
 
-/// What a run was, for a learner choosing its episodes.
-#[derive(
-    Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
-)]
-#[serde(rename_all = "lowercase")]
-pub enum RunKind {
-    /// Kinesthetic teaching: the teacher moved the arm in teaching mode.
-    Demonstration,
-    /// Active teaching: the policy executed while the teacher corrected it; its recording is
-    /// the new demonstration.
-    Correction,
-    /// An autonomous run of an intermediate policy: the uncorrected negative control, the
-    /// check after each correction round, the demonstration executed where it was taught.
-    Attempt,
-    /// An autonomous execution of the final policy (or a `simple execute` run).
-    Execution,
-}
-
-impl RunKind {
-    /// Every kind, in the order above.
-    pub const ALL: [RunKind; 4] = [
-        RunKind::Demonstration,
-        RunKind::Correction,
-        RunKind::Attempt,
-        RunKind::Execution,
-    ];
-
-    /// The kind's name in manifests and on the command line.
-    pub fn name(self) -> &'static str {
-        match self {
-            RunKind::Demonstration => "demonstration",
-            RunKind::Correction => "correction",
-            RunKind::Attempt => "attempt",
-            RunKind::Execution => "execution",
-        }
-    }
-
-    /// The kind named `name`.
-    pub fn parse(name: &str) -> Option<RunKind> {
-        RunKind::ALL.into_iter().find(|k| k.name() == name)
-    }
-
-    /// The kind of a study's run from its folder name, for folders written before manifests
-    /// named it: `demo_check` and `uncorrected`, `after_correction_K` are attempts, other
-    /// `demo_*` demonstrations, `correction_*` corrections, the rest executions.
-    pub fn of_name(name: &str) -> RunKind {
-        if name == "demo_check" || name == "uncorrected" || name.starts_with("after_correction") {
-            RunKind::Attempt
-        } else if name.starts_with("demo_") {
-            RunKind::Demonstration
-        } else if name.starts_with("correction") {
-            RunKind::Correction
-        } else {
-            RunKind::Execution
-        }
-    }
-}
-
-/// How the person judged a run (`teacher::TaskJudge`), as its manifest records it.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct RunVerdict {
-    /// Nothing failed: the object ended upright within the radius of the task's target.
-    pub success: bool,
-    /// What failed (`+` between failures; empty for a success).
-    pub failures: String,
-    /// The object's final distance from the task's target, m.
-    pub error_m: f64,
-    /// Its final tilt from upright, degrees.
-    pub tilt_deg: f64,
-    /// Where it ended, world frame, m.
-    pub final_pos: [f64; 3],
-}
-
-impl From<&Verdict> for RunVerdict {
-    fn from(v: &Verdict) -> RunVerdict {
-        RunVerdict {
-            success: v.success(),
-            failures: failure_names(&v.failures),
-            error_m: v.error_m,
-            tilt_deg: v.tilt_rad.to_degrees(),
-            final_pos: v.final_pos.into(),
-        }
-    }
-}
-
-/// One kept session of a trial.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct KeptRun {
-    /// Its name (the folder), scene, whole log and joint positions.
-    pub run: ReplayRun,
-    /// What it was.
-    pub kind: RunKind,
-    /// Its place among the trial's kept runs, from 0 (the order they ran in).
-    pub order: usize,
-    /// How the person judged it (None for a demonstration).
-    pub verdict: Option<RunVerdict>,
-}
+/// The scene of a kept run, in its folder.
+pub const RUN_SCENE_FILE: &str = "scene.xml";
 
 impl TrialOutcome {
     /// Keeps a whole session as a run folder if the study keeps every run

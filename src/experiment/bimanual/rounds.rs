@@ -7,10 +7,9 @@
 
 use nalgebra::Vector3;
 
-use super::crate_task::both;
-use super::kept::RunKind;
-use super::report::TrialOutcome;
-use super::TaskError;
+use super::error::TaskError;
+use super::outcome::{RunKind, TrialOutcome, TrialRecord};
+use super::teaching::both;
 use crate::execution::{Flow, Session, SessionParams, SessionResult};
 use crate::mujoco::Model;
 use crate::policy::ArmDemo;
@@ -223,4 +222,31 @@ pub fn correct_until_success(
         capped: gave_up || !last.success(),
         last,
     })
+}
+
+impl TrialRecord {
+    /// The record of trial `trial` (the object put down at `offset` from nominal for the
+    /// teaching) from its correction rounds.
+    pub fn of_rounds(trial: usize, offset: Vector3<f64>, r: &Rounds) -> TrialRecord {
+        let reference = r.reference.as_ref().unwrap_or(&r.control);
+        TrialRecord {
+            trial,
+            object_dx_m: offset.x,
+            object_dy_m: offset.y,
+            correction_rounds: r.rounds.len(),
+            round_triggers: r.triggers(),
+            round_kinds: r.kinds(),
+            round_failures: r.during(),
+            capped: r.capped,
+            control_success: r.control.success(),
+            control_error_m: r.control.error_m,
+            control_failures: failure_names(&r.control.failures),
+            control_arrival_gap_s: r.control.arrival_gap_s,
+            arrival_gap_after_s: r.last.arrival_gap_s,
+            reference: reference.final_pos.into(),
+            reference_error_m: reference.error_m,
+            reference_tilt_deg: reference.tilt_rad.to_degrees(),
+            ..TrialRecord::default()
+        }
+    }
 }

@@ -5,10 +5,10 @@
 
 use nalgebra::{UnitQuaternion, Vector3};
 
-use super::TaskError;
+use super::error::TaskError;
 use crate::execution::{Flow, Session, SessionParams, SessionResult};
 use crate::mujoco::Model;
-use crate::policy::Recording;
+use crate::policy::{ArmDemo, Recording};
 use crate::rng::Rng;
 use crate::robot::Side;
 use crate::teacher::{Action, ActionKind, HandParams, Teacher, Waypoint};
@@ -175,4 +175,10 @@ pub fn teach(
         .filter_map(|((side, (_, demo)), s)| s.map(|_| (*side, demo.window(start_s, end))))
         .collect();
     Ok((Recording { arms }, result))
+}
+
+/// Both arms' demonstrations of a recording, left then right.
+pub fn both(rec: &Recording) -> Result<[ArmDemo; 2], TaskError> {
+    let get = |side| rec.arm(side).cloned().ok_or(TaskError::MissingArm { side });
+    Ok([get(Side::Left)?, get(Side::Right)?])
 }

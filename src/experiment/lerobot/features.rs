@@ -67,7 +67,7 @@ impl Layout {
     }
 }
 
-/// The names of a pose (per arm x, y, z, quaternion, [gripper]) or joint vector.
+/// The names of a pose (per arm x, y, z, quaternion, optionally the gripper) or joint vector.
 fn names(profile: StateProfile, gripper: bool) -> Vec<String> {
     let mut out = Vec::new();
     for side in Side::BOTH {

@@ -12,21 +12,19 @@
 pub mod episode;
 pub mod error;
 pub mod features;
+pub mod prepare;
 pub mod provenance;
 pub mod study;
 pub mod video;
 
 use std::path::Path;
-use std::sync::Arc;
 
-use crate::execution::{LogRow, QposFrame};
-use crate::experiment::bimanual::kept::RunKind;
 use crate::experiment::movie::MovieError;
 use crate::io::lerobot::{self as format, Dataset, Episode, Video};
-use crate::mujoco::Model;
 pub use episode::{EpisodeError, Resampled};
 pub use error::ExportError;
 pub use features::{ActionRule, StateProfile};
+pub use prepare::{prepare, EpisodeSource, ExportOptions, ExportReport, Prepared, ROBOT_TYPE};
 
 /// The task text of each study's runs (a dataset holds one task string per episode).
 pub fn study_task(study: &str) -> Option<&'static str> {
@@ -36,121 +34,6 @@ pub fn study_task(study: &str) -> Option<&'static str> {
         "handover" => "hand the box from the right gripper to the left gripper and place it",
         _ => return None,
     })
-}
-
-/// One run to become an episode.
-#[derive(Debug, Clone)]
-pub struct EpisodeSource {
-    /// Where it came from: the run folder as given, or `STUDY/trial_K/runs/NAME`.
-    pub source: String,
-    /// What the run was.
-    pub kind: RunKind,
-    /// The episode's task text.
-    pub task: String,
-    /// The scene it ran in.
-    pub model: Arc<Model>,
-    /// Its log, both arms (the approach is dropped here).
-    pub log: Vec<LogRow>,
-    /// The scene's joint positions at the log's instants.
-    pub frames: Vec<QposFrame>,
-    /// Its manifest (what made it, with which parameters; its verdict, if judged).
-    pub manifest: serde_json::Value,
-}
-
-/// How to export.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ExportOptions {
-    /// Frames per second.
-    pub fps: u32,
-    /// Cameras of the scene to render (`observation.images.<camera>`); none: no video.
-    pub cameras: Vec<String>,
-    /// Video frame size, pixels (even).
-    pub width: u32,
-    /// See `width`.
-    pub height: u32,
-    /// libx264's constant rate factor of the videos.
-    pub crf: u8,
-    /// What `observation.state` and `action` hold.
-    pub state: StateProfile,
-    /// `robot_type` in info.json.
-    pub robot_type: String,
-}
-
-/// What the export needs from lerobot's `robot_type` for our arms.
-pub const ROBOT_TYPE: &str = "bimanual_panda";
-
-/// Runs checked and resampled, ready to write.
-pub struct Prepared {
-    sources: Vec<EpisodeSource>,
-    episodes: Vec<(Resampled, ActionRule)>,
-}
-
-impl Prepared {
-    /// Frames in all.
-    pub fn frames(&self) -> usize {
-        self.episodes.iter().map(|(e, _)| e.times.len()).sum()
-    }
-
-    /// Episodes.
-    pub fn len(&self) -> usize {
-        self.episodes.len()
-    }
-
-    /// Whether there are none.
-    pub fn is_empty(&self) -> bool {
-        self.episodes.is_empty()
-    }
-}
-
-/// Checks and resamples every run: all input errors surface here, before anything is
-/// written.
-pub fn prepare(sources: Vec<EpisodeSource>, opts: &ExportOptions) -> Result<Prepared, ExportError> {
-    if sources.is_empty() {
-        return Err(ExportError::NoEpisodes);
-    }
-    let mut episodes = Vec::with_capacity(sources.len());
-    for s in &sources {
-        let e = episode::resample(&s.model, &s.log, &s.frames, opts.fps).map_err(|error| {
-            ExportError::Episode {
-                run: s.source.clone(),
-                error,
-            }
-        })?;
-        for cam in &opts.cameras {
-            let named = if cam.starts_with("free") {
-                Err(MovieError::NoCamera {
-                    name: cam.clone(),
-                    available: "a named camera of the scene (a free camera has no name for \
-                                the feature key)"
-                        .to_owned(),
-                })
-            } else {
-                crate::experiment::movie::camera(&s.model, cam).map(|_| ())
-            };
-            named.map_err(|error| ExportError::Camera {
-                run: s.source.clone(),
-                error,
-            })?;
-        }
-        let rule = match (opts.state, s.kind) {
-            (StateProfile::Joints, _) => ActionRule::NextFrame,
-            (_, RunKind::Demonstration | RunKind::Correction) => ActionRule::NextFrame,
-            _ => ActionRule::Attractor,
-        };
-        episodes.push((e, rule));
-    }
-    Ok(Prepared { sources, episodes })
-}
-
-/// What an export wrote.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ExportReport {
-    /// Episodes.
-    pub episodes: usize,
-    /// Frames (rows).
-    pub frames: usize,
-    /// Video frames encoded (frames × cameras).
-    pub video_frames: usize,
 }
 
 /// Writes the dataset into `dir` (an empty folder the caller stages): the videos, the

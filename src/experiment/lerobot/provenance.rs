@@ -5,8 +5,8 @@
 
 use std::path::Path;
 
-use super::features::{ActionRule, Layout};
-use super::{ExportOptions, Prepared};
+use super::features::{ActionRule, Layout, StateProfile};
+use super::prepare::{ExportOptions, Prepared};
 use crate::io::lerobot::Dataset;
 use crate::io::write_atomic;
 
@@ -128,7 +128,7 @@ fn card(p: &Prepared, opts: &ExportOptions, ds: &Dataset, layout: Layout) -> Str
         .join("; ");
     let per_arm = if layout.gripper { 8 } else { 7 };
     let state = match opts.state {
-        super::StateProfile::Pose => format!(
+        StateProfile::Pose => format!(
             "per arm x, y, z (m), qw, qx, qy, qz{}: the tool pose",
             if layout.gripper {
                 ", gripper opening (m)"
@@ -136,7 +136,7 @@ fn card(p: &Prepared, opts: &ExportOptions, ds: &Dataset, layout: Layout) -> Str
                 ""
             }
         ),
-        super::StateProfile::Joints => format!(
+        StateProfile::Joints => format!(
             "per arm the seven joint angles (rad){}",
             if layout.gripper {
                 " and the gripper opening (m)"

@@ -10,7 +10,8 @@ use std::sync::Arc;
 
 use super::{EpisodeSource, ExportOptions, StateProfile};
 use crate::experiment::bimanual::crate_sync::{self, CrateSync, OwnedScenes, SyncConfig};
-use crate::experiment::bimanual::kept::{self, RunKind};
+use crate::experiment::bimanual::kept;
+use crate::experiment::bimanual::RunKind;
 use crate::experiment::bimanual::{self, TrialOutcome};
 use crate::experiment::study::{Plan, ResultRow, RunRow, Study, StudyError, StudySummary};
 use crate::mujoco::MjError;

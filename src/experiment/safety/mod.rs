@@ -1,6 +1,6 @@
 //! `safety.csv`: the safety peaks of every run a study made, one row per run and arm, from the
 //! [`SafetyPeaks`] measured at every 1 kHz control cycle; and the check of a results folder
-//! against what the paper and the Panda bound ([`check`], `simple check-safety`).
+//! against what the paper and the Panda bound ([`check()`](fn@check), `simple check-safety`).
 
 mod check;
 

@@ -9,8 +9,8 @@ use std::path::Path;
 use super::spec::{cell, Sweep, Variant};
 use crate::experiment::stats::{mean_std, t_interval_95, wilson_95};
 use crate::experiment::{Metric, RunRow};
-use crate::io::csv::table_bytes;
-use crate::io::number::exact;
+use crate::io::csv::{decimals_for, table_bytes};
+use crate::io::number::fixed;
 use crate::io::{write_atomic, IoError};
 
 /// Every run's rows, with its variant and seed.
@@ -39,6 +39,7 @@ pub fn stat<'a>(rows: impl Iterator<Item = &'a RunRow>, name: &str) -> Option<St
     for r in rows {
         match r.metrics.iter().find(|(n, _)| *n == name).map(|(_, m)| *m) {
             Some(Metric::Number(v)) => numbers.push(v),
+            Some(Metric::Count(c)) => numbers.push(c as f64),
             Some(Metric::Flag(b)) => flags.push(b),
             _ => {}
         }
@@ -68,17 +69,19 @@ pub fn stat<'a>(rows: impl Iterator<Item = &'a RunRow>, name: &str) -> Option<St
     })
 }
 
-fn num(v: f64) -> String {
-    if v.is_nan() {
-        String::new()
+/// `v` with the decimals of metric `name`'s unit (see [`decimals_for`]); empty if undefined.
+fn num(v: f64, name: &str) -> String {
+    if v.is_finite() {
+        fixed(v, decimals_for(name))
     } else {
-        exact(v)
+        String::new()
     }
 }
 
-fn metric_cell(m: &Metric) -> String {
+fn metric_cell(m: &Metric, name: &str) -> String {
     match m {
-        Metric::Number(v) => num(*v),
+        Metric::Number(v) => num(*v, name),
+        Metric::Count(c) => c.to_string(),
         Metric::Flag(b) => b.to_string(),
         Metric::Missing => String::new(),
     }
@@ -178,7 +181,7 @@ pub fn write(
                     r.metrics
                         .iter()
                         .find(|(n, _)| n == m)
-                        .map_or(String::new(), |(_, x)| metric_cell(x)),
+                        .map_or(String::new(), |(_, x)| metric_cell(x, m)),
                 );
             }
             rows.push(row);
@@ -221,10 +224,10 @@ pub fn write(
                     m.to_string(),
                     s.kind.to_owned(),
                     s.n.to_string(),
-                    num(s.mean),
-                    num(s.sd),
-                    s.ci.map_or(String::new(), |c| num(c.0)),
-                    s.ci.map_or(String::new(), |c| num(c.1)),
+                    num(s.mean, m),
+                    num(s.sd, m),
+                    s.ci.map_or(String::new(), |c| num(c.0, m)),
+                    s.ci.map_or(String::new(), |c| num(c.1, m)),
                     s.method.to_owned(),
                 ]);
                 rows.push(row);

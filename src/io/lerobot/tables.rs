@@ -275,8 +275,8 @@ fn ints(v: impl IntoIterator<Item = usize>) -> ArrayRef {
     ))
 }
 
-/// A per-episode statistic: list<double> per episode (an image's list<list<list<double>>>,
-/// 3 × 1 × 1), `count` list<int64>.
+/// A per-episode statistic: `list<double>` per episode (an image's `list<list<list<double>>>`,
+/// 3 × 1 × 1), `count` `list<int64>`.
 fn stat_column(per_episode: &[&Stats], name: &str) -> ArrayRef {
     if name == "count" {
         let mut b = ListBuilder::new(Int64Builder::new());

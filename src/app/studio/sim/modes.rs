@@ -257,13 +257,9 @@ impl Sim<'_> {
             self.set_gripper(i, width);
         }
         let coupling = match (self.coupled, &self.arms[..]) {
-            (true, [l, r]) if l.policy.is_some() && r.policy.is_some() => {
-                let (cl, cr) = (self.cycle.command(0), self.cycle.command(1));
-                Some(CouplingCommand {
-                    desired_rel: cr.goal_pos - cl.goal_pos,
-                    beta: cl.beta.min(cr.beta),
-                })
-            }
+            (true, [l, r]) if l.policy.is_some() && r.policy.is_some() => Some(
+                CouplingCommand::between(self.cycle.command(0), self.cycle.command(1)),
+            ),
             _ => None,
         };
         self.cycle.set_coupling(coupling);
@@ -277,13 +273,11 @@ impl Sim<'_> {
     fn finished(&self, i: usize) -> bool {
         match &self.arms[i].policy {
             None => true,
-            Some(p) => {
-                let (end, end_rot) = p.end_pose_world();
-                let s = &self.cycle.states()[i];
-                p.at_end()
-                    && (s.pos - end).norm() < self.params.finish_tolerance_m
-                    && s.rot.angle_to(&end_rot) < self.params.finish_tolerance_rad
-            }
+            Some(p) => p.finished(
+                &self.cycle.states()[i],
+                self.params.finish_tolerance_m,
+                self.params.finish_tolerance_rad,
+            ),
         }
     }
 }

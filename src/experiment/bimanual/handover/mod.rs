@@ -13,8 +13,6 @@
 
 use nalgebra::{UnitQuaternion, Vector3};
 
-use std::path::Path;
-
 mod params;
 mod repeat;
 
@@ -24,18 +22,20 @@ pub use params::{
 
 use repeat::Repeat;
 
-use super::kept::RunKind;
 use super::objects::{jitter, place_free_body};
-use super::report::{ExecutionRecord, TrialOutcome, TrialRecord};
+use super::outcome::RunKind;
+use super::outcome::{ExecutionRecord, TrialOutcome, TrialRecord};
 use super::rounds::{attempt, correct_until_success, Replays};
+use super::scaffold::DualArmTask;
 use super::teaching::{teach, teacher, Stroke};
-use super::{Presentation, TaskError};
+use super::{BoxScene, Presentation, TaskError};
 use crate::execution::Session;
-use crate::experiment::study::{Plan, Study, StudyError, StudySummary};
+use crate::experiment::study::{Plan, StudyError};
 use crate::mujoco::Model;
 use crate::policy::ArmDemo;
 use crate::rng::Rng;
 use crate::robot::{panda, Side};
+use crate::scene::SceneParams;
 use crate::teacher::{Correction, Criteria, Failure, HoldUntilPlaced, Teacher, Waypoint};
 
 /// The gripper pointing down with its fingers closing along y (across the box's faces).
@@ -306,72 +306,44 @@ const PRESENTATION: Presentation = Presentation {
 /// The study: one unit per trial.
 pub struct Handover;
 
-impl Study for Handover {
-    type Config = HandoverConfig;
+impl DualArmTask for Handover {
+    type Task = HandoverTask;
+    type Scene = BoxScene;
     /// The hand-over scene.
     type Context = Model;
-    type Fragment = TrialOutcome;
 
-    fn name(&self) -> &'static str {
-        PRESENTATION.name
+    fn presentation(&self) -> &'static Presentation {
+        &PRESENTATION
     }
 
-    fn config(&self, plan: &Plan) -> Self::Config {
+    fn config(&self, plan: &Plan) -> HandoverConfig {
         default_config(plan)
     }
 
-    fn units(&self, config: &Self::Config) -> Vec<String> {
-        super::trial_units(&config.protocol)
+    fn scenes(&self, config: &HandoverConfig) -> Vec<SceneParams> {
+        vec![config.scene.scene()]
     }
 
-    fn unit_cost(&self) -> u32 {
-        10_000
-    }
-
-    fn prepare(&self, config: &Self::Config) -> Result<Model, StudyError> {
+    fn prepare(&self, config: &HandoverConfig) -> Result<Model, StudyError> {
         let model = super::compile(config.scene.scene())?;
         config.video.check_camera(&model)?;
         Ok(model)
     }
 
-    fn run_unit(
+    fn run_trial(
         &self,
         model: &Model,
-        config: &Self::Config,
-        index: usize,
-    ) -> Result<TrialOutcome, StudyError> {
-        Ok(run_trial(model, config, index)?)
+        config: &HandoverConfig,
+        trial: usize,
+    ) -> Result<TrialOutcome, TaskError> {
+        run_trial(model, config, trial)
     }
 
-    fn finish(
-        &self,
-        config: &Self::Config,
-        outcomes: Vec<TrialOutcome>,
-        dir: &Path,
-    ) -> Result<StudySummary, StudyError> {
-        let scenes = [config.scene.scene()];
-        super::finish_trials(&PRESENTATION, config, &scenes, outcomes, dir, |outcomes| {
-            let b = outcomes
-                .iter()
-                .filter_map(|o| o.trial.drag_beta_min)
-                .fold(f64::INFINITY, f64::min);
-            format!("; stiffness fell to β = {b:.2} while dragged back")
-        })
-    }
-
-    fn runs(
-        &self,
-        _config: &HandoverConfig,
-        outcomes: &[TrialOutcome],
-    ) -> Vec<crate::experiment::RunRow> {
-        crate::experiment::bimanual::trial_runs(PRESENTATION.name, outcomes)
-    }
-
-    fn headline(&self) -> &'static [&'static str] {
-        crate::experiment::bimanual::TRIAL_HEADLINE
-    }
-
-    fn seed_key(&self) -> Option<&'static str> {
-        Some("protocol.seed")
+    fn finding(&self, outcomes: &[TrialOutcome]) -> String {
+        let b = outcomes
+            .iter()
+            .filter_map(|o| o.trial.drag_beta_min)
+            .fold(f64::INFINITY, f64::min);
+        format!("; stiffness fell to β = {b:.2} while dragged back")
     }
 }

@@ -147,7 +147,7 @@ impl Study for UserCorrections {
                             ("work_j", Metric::from(m.effort.work_j)),
                             ("peak_force_n", Metric::from(m.effort.peak_force_n)),
                             ("touched_path_m", Metric::from(m.effort.path_m)),
-                            ("rounds", Metric::from(m.rounds as f64)),
+                            ("rounds", Metric::from(m.rounds)),
                             ("success_rate", Metric::from(rate)),
                             ("accepted", Metric::Flag(m.accepted)),
                             ("control_success", Metric::Flag(o.control_success)),

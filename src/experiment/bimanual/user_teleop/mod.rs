@@ -43,8 +43,8 @@ use std::path::Path;
 
 use nalgebra::Vector3;
 
-use super::crate_task::both;
 use super::objects::jitter;
+use super::teaching::both;
 use crate::experiment::config;
 use crate::experiment::study::{Metric, Plan, RunRow, Study, StudyError, StudySummary};
 use crate::mujoco::Model;
@@ -237,7 +237,7 @@ impl Study for UserTeleop {
                         metrics: vec![
                             ("taught", Metric::Flag(m.taught())),
                             ("teaching_time_s", Metric::from(m.teaching_time_s())),
-                            ("restarts", Metric::from(m.restarts() as f64)),
+                            ("restarts", Metric::from(m.restarts())),
                             (
                                 "policy_success_rate",
                                 Metric::from((n > 0).then(|| ok as f64 / n as f64)),

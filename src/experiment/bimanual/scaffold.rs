@@ -1,0 +1,109 @@
+//! One scaffold for the dual-arm studies: a [`DualArmTask`] gives only what is its own (its
+//! task and scene sections, its compiled scenes, one trial: teaching, corrections and the
+//! judge's criteria, and the finding its README row adds), and is a [`Study`] through the
+//! impl below: one unit per trial, the files, figure, run folders and video of
+//! [`finish_trials`], the sweep rows of [`trial_runs`], seeded by `protocol.seed`.
+
+use std::path::Path;
+
+use serde::de::DeserializeOwned;
+use serde::Serialize;
+
+use super::error::TaskError;
+use super::finish::{finish_trials, trial_runs, trial_units, Presentation, TRIAL_HEADLINE};
+use super::outcome::TrialOutcome;
+use super::settings::TrialConfig;
+use crate::experiment::study::{Plan, RunRow, Study, StudyError, StudySummary};
+use crate::scene::SceneParams;
+
+/// What one dual-arm study is made of beside the shared machinery.
+pub trait DualArmTask: Sync {
+    /// The study's `task` section.
+    type Task: Serialize + DeserializeOwned + Clone + Send + Sync;
+    /// The study's `scene` section.
+    type Scene: Serialize + DeserializeOwned + Clone + Send + Sync;
+    /// What every trial shares (the compiled scenes).
+    type Context: Send + Sync;
+
+    /// How the README and the figure present it (its name is the study's).
+    fn presentation(&self) -> &'static Presentation;
+    /// The configuration a plan asks for.
+    fn config(&self, plan: &Plan) -> TrialConfig<Self::Task, Self::Scene>;
+    /// The scenes its runs ran in, as configured (the kept runs name them).
+    fn scenes(&self, config: &TrialConfig<Self::Task, Self::Scene>) -> Vec<SceneParams>;
+    /// Compiles what every trial shares, and checks the video's camera against it.
+    fn prepare(
+        &self,
+        config: &TrialConfig<Self::Task, Self::Scene>,
+    ) -> Result<Self::Context, StudyError>;
+    /// Trial `trial`: its teaching, the uncorrected control, the correction rounds and the
+    /// executions of the final policy.
+    fn run_trial(
+        &self,
+        context: &Self::Context,
+        config: &TrialConfig<Self::Task, Self::Scene>,
+        trial: usize,
+    ) -> Result<TrialOutcome, TaskError>;
+    /// What the study's README row adds to the shared columns (e.g. "; plates arrive up to
+    /// 1.51 s apart uncorrected, …").
+    fn finding(&self, outcomes: &[TrialOutcome]) -> String;
+}
+
+impl<X: DualArmTask> Study for X {
+    type Config = TrialConfig<X::Task, X::Scene>;
+    type Context = X::Context;
+    type Fragment = TrialOutcome;
+
+    fn name(&self) -> &'static str {
+        self.presentation().name
+    }
+
+    fn config(&self, plan: &Plan) -> Self::Config {
+        DualArmTask::config(self, plan)
+    }
+
+    fn units(&self, config: &Self::Config) -> Vec<String> {
+        trial_units(&config.protocol)
+    }
+
+    fn unit_cost(&self) -> u32 {
+        10_000
+    }
+
+    fn prepare(&self, config: &Self::Config) -> Result<X::Context, StudyError> {
+        DualArmTask::prepare(self, config)
+    }
+
+    fn run_unit(
+        &self,
+        context: &X::Context,
+        config: &Self::Config,
+        index: usize,
+    ) -> Result<TrialOutcome, StudyError> {
+        Ok(self.run_trial(context, config, index)?)
+    }
+
+    fn finish(
+        &self,
+        config: &Self::Config,
+        outcomes: Vec<TrialOutcome>,
+        dir: &Path,
+    ) -> Result<StudySummary, StudyError> {
+        let scenes = self.scenes(config);
+        finish_trials(self.presentation(), config, &scenes, outcomes, dir, |o| {
+            self.finding(o)
+        })
+    }
+
+    fn runs(&self, _config: &Self::Config, outcomes: &[TrialOutcome]) -> Vec<RunRow> {
+        trial_runs(self.presentation().name, outcomes)
+    }
+
+    fn headline(&self) -> &'static [&'static str] {
+        TRIAL_HEADLINE
+    }
+
+    fn seed_key(&self) -> Option<&'static str> {
+        Some("protocol.seed")
+    }
+}
