@@ -1,8 +1,12 @@
 //! The committed `results/` are tidy data for pandas, polars and R: in every CSV, an undefined
 //! value is an empty cell (never `NaN` or `inf`), and every numeric column has one fixed count
-//! of decimals (at most 8), so no unrounded float (`5.284000000000099`) is left. Columns named
-//! after a swept configuration key (`scene.crate.mass_kg`) echo the sweep file's values as the
+//! of decimals (at most 8), so no unrounded float (`5.284000000000099`) is left. In a long
+//! table with a `metric` column (a sweep's `variants.csv`) the unit is the metric's, so the
+//! count is fixed per column and metric. A sweep's key columns (between `variant` and
+//! `seed` or `label`: `scene.crate.mass_kg`, `noise_std`) echo the sweep file's values as the
 //! user wrote them and are exempt.
+
+use std::collections::BTreeMap;
 
 use std::path::{Path, PathBuf};
 
@@ -30,8 +34,18 @@ fn faults(name: &str, text: &str) -> Vec<String> {
         Ok(h) => h.iter().map(str::to_owned).collect(),
         Err(e) => return vec![format!("{name}: unreadable header: {e}")],
     };
-    // Per column: the decimals of its first number, and the row where it was seen.
-    let mut decimals: Vec<Option<(usize, usize)>> = vec![None; header.len()];
+    let metric = header.iter().position(|h| h == "metric");
+    // A sweep table: `variant`, then one column per swept key, then `seed` or `label`.
+    let keys_end = if header.first().is_some_and(|h| h == "variant") {
+        header
+            .iter()
+            .position(|h| h == "seed" || h == "label")
+            .unwrap_or(1)
+    } else {
+        1
+    };
+    // Per column (and metric): the decimals of its first number, and the row where it was seen.
+    let mut decimals: BTreeMap<(usize, String), (usize, usize)> = BTreeMap::new();
     let mut found = Vec::new();
     for (row, record) in rows.records().enumerate() {
         let record = match record {
@@ -50,7 +64,7 @@ fn faults(name: &str, text: &str) -> Vec<String> {
                 ));
                 continue;
             }
-            if column.contains('.') || cell.parse::<f64>().is_err() {
+            if (1..keys_end).contains(&col) || cell.parse::<f64>().is_err() {
                 continue;
             }
             let d = cell.split_once('.').map_or(0, |(_, f)| f.len());
@@ -59,13 +73,16 @@ fn faults(name: &str, text: &str) -> Vec<String> {
                     "{name}: {column}, row {row}: {cell} has {d} decimals"
                 ));
             }
-            match decimals[col] {
-                None => decimals[col] = Some((d, row)),
-                Some((first, at)) if first != d => {
+            let of = metric.and_then(|m| record.get(m)).unwrap_or("").to_owned();
+            match decimals.get(&(col, of.clone())) {
+                None => {
+                    decimals.insert((col, of), (d, row));
+                }
+                Some(&(first, at)) if first != d => {
                     found.push(format!(
                         "{name}: {column}: {d} decimals in row {row}, {first} in row {at}"
                     ));
-                    decimals[col] = Some((d, row));
+                    decimals.insert((col, of), (d, row));
                 }
                 Some(_) => {}
             }
@@ -77,7 +94,12 @@ fn faults(name: &str, text: &str) -> Vec<String> {
 #[test]
 fn the_check_sees_an_unrounded_float_a_nan_and_mixed_decimals() {
     assert!(faults("ok", "a_m,b,label\n0.100000,1,x\n0.250000,2,y\n").is_empty());
-    assert!(faults("key", "scene.mass_kg,b\n1,2\n1.5,3\n").is_empty());
+    assert!(faults(
+        "key",
+        "variant,scene.mass_kg,seed,b\nv0,1,0,2\nv1,1.5,0,3\n"
+    )
+    .is_empty());
+    assert_eq!(faults("no key", "scene.mass_kg,b\n1,2\n1.5,3\n").len(), 1);
     let unrounded = faults("t", "a_m,b\n5.284000000000099,1\n");
     assert_eq!(unrounded.len(), 1, "{unrounded:?}");
     assert!(unrounded[0].contains("15 decimals"), "{unrounded:?}");
@@ -87,6 +109,14 @@ fn the_check_sees_an_unrounded_float_a_nan_and_mixed_decimals() {
     assert!(
         mixed[0].contains("2 decimals in row 1, 1 in row 0"),
         "{mixed:?}"
+    );
+    // In a long table each metric has its own unit, hence its own decimals.
+    let long = "metric,mean\nerror_m,0.001000\nduration_s,1.500\nerror_m,0.002000\n";
+    assert!(faults("long", long).is_empty());
+    let wrong = faults("long", &format!("{long}duration_s,1.5\n"));
+    assert!(
+        wrong[0].contains("1 decimals in row 3, 3 in row 1"),
+        "{wrong:?}"
     );
 }
 

@@ -175,18 +175,22 @@ fn the_tables_hold_every_row_and_statistics_that_follow_from_them() {
             .find(|r| r[0] == "v001" && r[vcol("metric")] == metric)
             .unwrap()
     };
+    // Both tables hold 6 decimals (a number without a unit): each cell within 5e-7 of its
+    // value, so the mean of the rounded rows is within 5e-7 of the mean, and the rounded mean,
+    // interval ends and rate within another 5e-7.
+    let tol = 1.0e-6 + 1e-12;
     let m = find("final_err");
     assert_eq!(m[vcol("n")], "60");
-    assert!((m[vcol("mean")].parse::<f64>().unwrap() - mean).abs() < 1e-12);
+    assert!((m[vcol("mean")].parse::<f64>().unwrap() - mean).abs() < tol);
     assert_eq!(m[vcol("ci_method")], "t");
     let (lo, hi): (f64, f64) = (
         m[vcol("ci95_low")].parse().unwrap(),
         m[vcol("ci95_high")].parse().unwrap(),
     );
-    assert!(lo < mean && mean < hi && (hi + lo - 2.0 * mean).abs() < 1e-12);
+    assert!(lo < mean && mean < hi && (hi + lo - 2.0 * mean).abs() < 3.0 * tol);
     let c = find("converged");
     assert_eq!(c[vcol("kind")], "rate");
-    assert!((c[vcol("mean")].parse::<f64>().unwrap() - k as f64 / 60.0).abs() < 1e-12);
+    assert!((c[vcol("mean")].parse::<f64>().unwrap() - k as f64 / 60.0).abs() <= 5e-7);
     assert_eq!(c[vcol("ci_method")], "wilson");
     // The time belief of a held pose + time policy virtually stops (a 1 s hold moves it by a
     // fraction of that), a time-only one runs on for the whole second.

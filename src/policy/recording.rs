@@ -175,21 +175,23 @@ impl Recording {
         Ok(rec)
     }
 
-    /// Our CSV text (prefixed columns for every arm) with 6 fixed decimals: 1 µs, 1 µm and
-    /// 1e-6 of a quaternion, far below what the Panda senses, so a recording read back is the
-    /// same demonstration.
+    /// Our CSV text (prefixed columns for every arm), every number in the shortest form that
+    /// reads back exactly: a demonstration saved by `simple teach` or the studio is, once
+    /// loaded, the same demonstration bit for bit (its executions are the same).
     pub fn to_csv(&self) -> Vec<u8> {
-        self.csv_with(6, 6)
+        self.csv_with(crate::io::number::exact, crate::io::number::exact)
     }
 
     /// Our CSV text with `decimals` fixed decimals (6: µm and 1e-6 of a quaternion), for
     /// result files; times with 3 (1 ms, the control cycle on whose grid the runs record).
     pub fn to_csv_fixed(&self, decimals: usize) -> Vec<u8> {
-        self.csv_with(3, decimals)
+        self.csv_with(
+            |t| crate::io::number::fixed(t, 3),
+            |v| crate::io::number::fixed(v, decimals),
+        )
     }
 
-    fn csv_with(&self, time_decimals: usize, decimals: usize) -> Vec<u8> {
-        let num = |v: f64| crate::io::number::fixed(v, decimals);
+    fn csv_with(&self, time: impl Fn(f64) -> String, num: impl Fn(f64) -> String) -> Vec<u8> {
         let mut w = csv::Writer::from_writer(Vec::new());
         let mut header = vec!["t_s".to_owned()];
         for (side, _) in &self.arms {
@@ -200,10 +202,7 @@ impl Recording {
         w.write_record(&header).expect("in-memory CSV");
         let n = self.arms.first().map_or(0, |(_, d)| d.len());
         for i in 0..n {
-            let mut row = vec![crate::io::number::fixed(
-                self.arms[0].1.times[i],
-                time_decimals,
-            )];
+            let mut row = vec![time(self.arms[0].1.times[i])];
             for (_, d) in &self.arms {
                 let p = d.positions[i];
                 let q = d
