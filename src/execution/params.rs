@@ -91,6 +91,24 @@ pub struct SessionParams {
     pub gripper_speed_m_per_s: Option<f64>,
 }
 
+impl SessionParams {
+    /// Holding `pos`, `rot` with the nominal stiffness, the nullspace at the arm's posture
+    /// `q_null` now: what an arm does that no policy and no hand moves (the session, the
+    /// stepper and the studio alike).
+    pub fn hold_command(
+        &self,
+        q_null: crate::robot::Vector7,
+        pos: Vector3<f64>,
+        rot: nalgebra::UnitQuaternion<f64>,
+    ) -> crate::control::ArmCommand {
+        crate::control::ArmCommand {
+            stiffness_linear: nalgebra::Matrix3::identity() * self.stiffness_linear,
+            stiffness_angular: nalgebra::Matrix3::identity() * self.stiffness_angular,
+            ..crate::control::ArmCommand::hold(pos, rot, q_null)
+        }
+    }
+}
+
 impl Default for SessionParams {
     fn default() -> SessionParams {
         SessionParams {

@@ -7,9 +7,8 @@ use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
 use super::cycle::Cycle;
 use super::params::{SessionError, SessionParams};
-use crate::control::ArmCommand;
 use crate::mujoco::{BodyId, MjError, Model};
-use crate::robot::{Plant, Side, Vector7};
+use crate::robot::{Plant, Side};
 use crate::teacher::{HandView, ObjectView, Observation};
 
 /// The object a session follows: its body, its free joint's addresses and its half-sizes.
@@ -125,21 +124,6 @@ pub(super) fn place(
     Ok(true)
 }
 
-/// Holding `pos`, `rot` with the nominal stiffness of `params`, the nullspace at the arm's
-/// posture `q_null` now.
-pub(super) fn hold(
-    params: &SessionParams,
-    q_null: Vector7,
-    pos: Vector3<f64>,
-    rot: UnitQuaternion<f64>,
-) -> ArmCommand {
-    ArmCommand {
-        stiffness_linear: nalgebra::Matrix3::identity() * params.stiffness_linear,
-        stiffness_angular: nalgebra::Matrix3::identity() * params.stiffness_angular,
-        ..ArmCommand::hold(pos, rot, q_null)
-    }
-}
-
 /// A world pose an arm is sent to: position (m) and orientation.
 pub(super) type Target = (Vector3<f64>, UnitQuaternion<f64>);
 
@@ -149,7 +133,7 @@ pub(super) type Target = (Vector3<f64>, UnitQuaternion<f64>);
 pub(super) fn aim(cycle: &mut Cycle, params: &SessionParams, targets: &[Option<Target>]) {
     for i in 0..cycle.states().len() {
         let s = &cycle.states()[i];
-        let mut command = hold(params, cycle.q(i), s.pos, s.rot);
+        let mut command = params.hold_command(cycle.q(i), s.pos, s.rot);
         if let Some(Some((pos, rot))) = targets.get(i) {
             command.goal_pos = *pos;
             command.goal_rot = *rot;

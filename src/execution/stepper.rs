@@ -142,7 +142,7 @@ impl<'m> Stepper<'m> {
 
     /// Holding `pos`, `rot` with the nominal stiffness, nullspace at arm `i`'s posture now.
     fn hold_command(&self, i: usize, pos: Vector3<f64>, rot: UnitQuaternion<f64>) -> ArmCommand {
-        scene_view::hold(&self.params, self.cycle.q(i), pos, rot)
+        self.params.hold_command(self.cycle.q(i), pos, rot)
     }
 
     /// Moves the arms to `targets` (None: hold where it is) as a session's approach does,

@@ -21,7 +21,7 @@ impl Session<'_> {
         pos: Vector3<f64>,
         rot: UnitQuaternion<f64>,
     ) -> ArmCommand {
-        scene_view::hold(&self.params, self.cycle.q(i), pos, rot)
+        self.params.hold_command(self.cycle.q(i), pos, rot)
     }
 
     /// Moves the arms to the given world poses (None: hold where it is) with the nominal

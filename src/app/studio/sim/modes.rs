@@ -3,7 +3,7 @@
 //! end, where a drag during the run becomes the new demonstration (Algorithm 1b); starting
 //! and stopping a recording.
 
-use nalgebra::{Matrix3, UnitQuaternion, Vector3};
+use nalgebra::{UnitQuaternion, Vector3};
 
 use super::recorder::{Execution, Recorder};
 use super::{Mode, Sim, TAUGHT_MIN_TRAVEL_M};
@@ -38,11 +38,7 @@ impl Sim<'_> {
         pos: Vector3<f64>,
         rot: UnitQuaternion<f64>,
     ) -> ArmCommand {
-        ArmCommand {
-            stiffness_linear: Matrix3::identity() * self.params.stiffness_linear,
-            stiffness_angular: Matrix3::identity() * self.params.stiffness_angular,
-            ..ArmCommand::hold(pos, rot, self.cycle.q(i))
-        }
+        self.params.hold_command(self.cycle.q(i), pos, rot)
     }
 
     /// The commands of the teaching, teleoperation and hold modes.
