@@ -10,6 +10,7 @@ use nalgebra::Vector3;
 
 use super::judge::{pair_drift, surface_distance};
 use super::observation::Observation;
+use super::person::Person;
 use super::{Action, ActionKind, Teacher, UNTIL_RELEASED};
 
 /// A hand is at the object (as a person sees it) within this distance of its surface, m.
@@ -21,6 +22,13 @@ pub trait Correction {
     fn name(&self) -> &'static str;
     /// Looks at the scene and acts (or lets go) through the teacher's hand.
     fn step(&mut self, obs: &Observation, teacher: &mut Teacher);
+    /// Takes its thresholds from what `person` can tell apart (each threshold the task sets
+    /// stays the least) and how often they look; called once, before the session, by
+    /// whoever steps it with that person's percepts ([`Perception`](super::Perception)).
+    /// Without it (the default) it decides as an ideal observer would.
+    fn fit(&mut self, person: &Person) {
+        let _ = person;
+    }
 }
 
 /// Keeps two arms in step, as a person does with the arm that runs ahead: before they reach the
@@ -37,6 +45,8 @@ pub struct HoldEarlyArm {
     pub margin_m: f64,
     /// While carrying, a hand this far ahead is held, m.
     pub drift_m: f64,
+    /// On the way, the other hand is "as close" within this, m.
+    pub close_m: f64,
     /// A person gives up holding after this long, s.
     pub max_hold_s: f64,
     held: Option<(usize, f64)>,
@@ -50,6 +60,7 @@ impl Default for HoldEarlyArm {
             near_m: 0.03,
             margin_m: 0.02,
             drift_m: 0.02,
+            close_m: 0.005,
             max_hold_s: 15.0,
             held: None,
             arrived: false,
@@ -61,6 +72,12 @@ impl Default for HoldEarlyArm {
 impl Correction for HoldEarlyArm {
     fn name(&self) -> &'static str {
         "hold_early_arm"
+    }
+
+    fn fit(&mut self, person: &Person) {
+        // Caught up is a quarter of the drift: the drift must be four times what they see.
+        self.drift_m = 4.0 * person.tells_apart_m(0.25 * self.drift_m);
+        self.close_m = person.tells_apart_m(self.close_m);
     }
 
     fn step(&mut self, obs: &Observation, teacher: &mut Teacher) {
@@ -112,7 +129,7 @@ impl Correction for HoldEarlyArm {
                         .is_some_and(|r0| pair_drift(&r, &r0) < 0.25 * self.drift_m)
                 } else {
                     // As close, give or take what a person can tell apart.
-                    d[1 - i] <= d[i] + 0.005
+                    d[1 - i] <= d[i] + self.close_m
                 };
                 if caught_up || !both && self.arrived || t - since > self.max_hold_s {
                     teacher.release(i, t);

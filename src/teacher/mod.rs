@@ -15,6 +15,7 @@ pub mod judge;
 mod observation;
 pub mod operator;
 mod path;
+pub mod perception;
 pub mod person;
 pub mod press;
 pub mod sync;
@@ -25,6 +26,8 @@ pub use hand::HandParams;
 pub use judge::{failure_names, Criteria, Failure, TaskJudge, Verdict};
 pub use observation::{HandView, ObjectView, Observation, Reflex};
 pub use path::{min_jerk, TimedPath, Waypoint};
+pub use perception::Perception;
+pub use person::Person;
 pub use press::PressInward;
 pub use sync::KeepInStep;
 
@@ -110,6 +113,10 @@ pub enum ActionKind {
     },
 }
 
+/// How far ahead along its path a person looks for the way it goes on, s (the direction of
+/// the resistance the pace answers to; our choice, a tenth of a second).
+const PACE_LOOKAHEAD_S: f64 = 0.1;
+
 /// The end time of an action that lasts until the teacher lets go ([`Teacher::release`]), s.
 pub const UNTIL_RELEASED: f64 = 1e9;
 
@@ -141,6 +148,20 @@ pub struct Teacher {
     tremor_phase: [f64; 3],
     /// Per action: where the hand grasped, and the path it follows (set at the action's start).
     grasp: Vec<Option<Grasp>>,
+    /// Per action: how far its path has fallen behind its plan, s (the person slowed down).
+    behind_s: Vec<f64>,
+    /// The person whose hand this is, if the study has one: their eyes for the corrections
+    /// ([`Teacher::take_eyes`]) and their pace ([`Person::pace`]); None: the hand keeps its
+    /// plan's pace and the corrections see the scene as it is.
+    person: Option<Person>,
+    eyes: Option<Perception>,
+    /// The pace's clock: the last step's time, and the largest force a path needed on any arm
+    /// in the current step and in the last one, N.
+    pace_t: Option<f64>,
+    path_force_n: [f64; 2],
+    /// Per arm: where the plate stood along a squeeze it let go of, from its path, m (kept
+    /// for the rest of the demonstration).
+    squeezed_off: Vec<Option<Vector3<f64>>>,
 }
 
 impl Teacher {
@@ -151,12 +172,19 @@ impl Teacher {
         let speed_factor = rng.uniform_in(1.0 - s, 1.0 + s);
         let tremor_phase = [0.0; 3].map(|_: f64| rng.uniform_in(0.0, std::f64::consts::TAU));
         let grasp = vec![None; script.len()];
+        let behind_s = vec![0.0; script.len()];
         Teacher {
             hand,
             script,
             speed_factor,
             tremor_phase,
             grasp,
+            behind_s,
+            person: None,
+            eyes: None,
+            pace_t: None,
+            path_force_n: [0.0; 2],
+            squeezed_off: Vec::new(),
         }
     }
 
@@ -168,6 +196,91 @@ impl Teacher {
             speed_factor: 1.0,
             tremor_phase: [0.0; 3],
             grasp: Vec::new(),
+            behind_s: Vec::new(),
+            person: None,
+            eyes: None,
+            pace_t: None,
+            path_force_n: [0.0; 2],
+            squeezed_off: Vec::new(),
+        }
+    }
+
+    /// This teacher as `person`'s hand: their corrections see through their eyes (the errors
+    /// of which are drawn from a stream seeded from `rng`), and their paths slow down past
+    /// their comfort force.
+    pub fn with_person(mut self, person: Person, rng: &mut Rng) -> Teacher {
+        let eyes = Rng::for_unit(rng.next_u64(), "teacher/eyes", 0);
+        self.eyes = Some(Perception::new(person, eyes));
+        self.person = Some(person);
+        self
+    }
+
+    /// The person whose hand this is, if any.
+    pub fn person(&self) -> Option<&Person> {
+        self.person.as_ref()
+    }
+
+    /// Takes the person's eyes out of the teacher, for the caller that steps the corrections
+    /// with what they see (None: the teacher has no person, and the corrections see the
+    /// scene as it is, every cycle).
+    pub fn take_eyes(&mut self) -> Option<Perception> {
+        self.eyes.take()
+    }
+
+    /// When the last demonstration of the script ends, as planned and as far as the person
+    /// has slowed down so far, s (None: the script has none).
+    pub fn demonstration_end(&self) -> Option<f64> {
+        self.script
+            .iter()
+            .filter(|a| matches!(a.kind, ActionKind::Demonstrate { .. }))
+            .map(|a| a.end_s)
+            .reduce(f64::max)
+    }
+
+    /// Moves the person's plan on to time `t`: if their paths needed more than their comfort
+    /// force in the last step, everything they had planned (the paths, the gripper button, a
+    /// squeeze) slips by the time they lost (`dt · (1 − pace)`); what they do in reaction to
+    /// what they see (a hold, a press) is not planned and does not slip.
+    fn keep_pace(&mut self, t: f64) {
+        let Some(person) = self.person else {
+            return;
+        };
+        let last = match self.pace_t {
+            Some(last) if t > last => last,
+            Some(_) => return,
+            None => {
+                self.pace_t = Some(t);
+                return;
+            }
+        };
+        self.pace_t = Some(t);
+        self.path_force_n = [self.path_force_n[1], 0.0];
+        let slip = (t - last) * (1.0 - person.pace(self.path_force_n[0]));
+        if slip <= 0.0 {
+            return;
+        }
+        for (a, behind) in self.script.iter_mut().zip(&mut self.behind_s) {
+            let path = matches!(
+                a.kind,
+                ActionKind::Demonstrate { .. } | ActionKind::DragTo { .. }
+            );
+            let planned = path
+                || matches!(
+                    a.kind,
+                    ActionKind::Gripper { .. } | ActionKind::Squeeze { .. }
+                );
+            if !planned || a.end_s >= UNTIL_RELEASED {
+                continue;
+            }
+            if a.start_s > last {
+                a.start_s += slip;
+                a.end_s += slip;
+            } else if last < a.end_s {
+                a.end_s += slip;
+                if path {
+                    *behind += slip;
+                }
+            }
         }
     }
 
@@ -175,6 +288,7 @@ impl Teacher {
     pub fn push(&mut self, action: Action) {
         self.script.push(action);
         self.grasp.push(None);
+        self.behind_s.push(0.0);
     }
 
     /// The script so far.
@@ -278,6 +392,7 @@ impl Teacher {
     /// the person sees of that hand.
     pub fn wrench(&mut self, arm: usize, obs: &Observation) -> (Vector3<f64>, Vector3<f64>) {
         let t = obs.t_s;
+        self.keep_pace(t);
         let s = obs.hands[arm];
         let mut force = Vector3::zeros();
         let mut torque = Vector3::zeros();
@@ -288,19 +403,24 @@ impl Teacher {
                 if a.arm == arm && t >= a.start_s && t < a.end_s =>
             {
                 let r = ramp_s.max(1e-9);
-                Some((
-                    axis,
-                    min_jerk((t - a.start_s) / r).min(min_jerk((a.end_s - t) / r)),
-                ))
+                let (w_in, w_out) = (min_jerk((t - a.start_s) / r), min_jerk((a.end_s - t) / r));
+                Some((axis, w_in.min(w_out), w_out < w_in))
             }
             _ => None,
         });
+        if self.squeezed_off.len() <= arm {
+            self.squeezed_off.resize(arm + 1, None);
+        }
+        if matches!(gives, Some((_, _, false))) {
+            // A new squeeze: nothing latched yet.
+            self.squeezed_off[arm] = None;
+        }
         for i in 0..self.script.len() {
             let a = &self.script[i];
             if a.arm != arm || t < a.start_s || t >= a.end_s {
                 continue;
             }
-            let local = t - a.start_s;
+            let local = t - a.start_s - self.behind_s[i];
             if self.grasp[i].is_none() {
                 let path = match &a.kind {
                     ActionKind::Demonstrate { waypoints } => {
@@ -345,7 +465,17 @@ impl Teacher {
             let (target, target_rot) = match &a.kind {
                 ActionKind::Demonstrate { .. } | ActionKind::DragTo { .. } => {
                     let w = path.as_ref().expect("paths are set for these").at(local);
-                    (w.pos, w.rot.unwrap_or(*grab_rot))
+                    // Letting go of a squeeze, a person's hand goes on from where the plate
+                    // stands along the squeeze (where it gave), not from where its path had
+                    // it (the hand of earlier versions, without a person, springs back).
+                    let person = self.person.is_some();
+                    if let (true, Some((ax, _, true)), None) =
+                        (person, gives, self.squeezed_off[arm])
+                    {
+                        self.squeezed_off[arm] = Some(ax * ax.dot(&(s.pos - w.pos)));
+                    }
+                    let off = self.squeezed_off[arm].unwrap_or_default();
+                    (w.pos + off, w.rot.unwrap_or(*grab_rot))
                 }
                 ActionKind::Hold => (*grab_pos, *grab_rot),
                 ActionKind::Guide { pos, rot } => (*pos, *rot),
@@ -389,8 +519,18 @@ impl Teacher {
             };
             let mut spring =
                 (target + self.tremor(t) - s.pos) * self.hand.stiffness - s.vel * self.hand.damping;
-            if let Some((ax, w)) = gives {
+            if let Some((ax, w, _)) = gives {
                 spring -= ax * ax.dot(&spring) * w;
+            }
+            if let Some(path) = path {
+                // What the arm resists them with: the spring's pull along the way the path
+                // goes on (a squeeze or a push across it is theirs, not resistance). It is
+                // what the pace answers to.
+                let ahead = path.at(local + PACE_LOOKAHEAD_S).pos - path.at(local).pos;
+                if let Some(way) = ahead.try_normalize(1e-9) {
+                    let resisted = spring.dot(&way).clamp(0.0, self.hand.force_max);
+                    self.path_force_n[1] = self.path_force_n[1].max(resisted);
+                }
             }
             force += spring;
             torque += orientation_error(&target_rot, &s.rot) * self.hand.rot_stiffness

@@ -114,6 +114,17 @@ impl Observation {
         }
     }
 
+    /// Makes this a copy of `other`, reusing this one's storage (no allocation once the
+    /// sizes match).
+    pub fn copy_from(&mut self, other: &Observation) {
+        self.t_s = other.t_s;
+        self.hands.clone_from(&other.hands);
+        self.object = other.object;
+        self.touching.clone_from(&other.touching);
+        self.felt.clone_from(&other.felt);
+        self.reflex = other.reflex;
+    }
+
     /// Whether every hand moves slower than `speed` m/s.
     pub fn hands_at_rest(&self, speed: f64) -> bool {
         self.hands.iter().all(|h| h.vel.norm() < speed)

@@ -160,6 +160,8 @@ pub struct Operator {
     rng: Rng,
     planned: usize,
     finished_at_s: Option<f64>,
+    /// The time of the last call, s (the pace's step).
+    last_t_s: Option<f64>,
 }
 
 impl Operator {
@@ -195,6 +197,7 @@ impl Operator {
             rng,
             planned: 0,
             finished_at_s: None,
+            last_t_s: None,
         }
     }
 
@@ -245,6 +248,8 @@ impl Operator {
     /// The velocities the person imparts to the inputs now (left, right), from what they see.
     pub fn rates(&mut self, obs: &Observation) -> [Rate; 2] {
         let t = obs.t_s;
+        let dt = self.last_t_s.map_or(0.0, |l| (t - l).max(0.0));
+        self.last_t_s = Some(t);
         let seen = self.seen(obs);
         if self.finished() {
             return [Rate::default(); 2];
@@ -283,10 +288,17 @@ impl Operator {
             if self.moves[i].is_none() && t >= self.ready_at_s[i] && self.looked(i, t, &seen) {
                 self.aim(i, t, &seen);
             }
+            // Past their comfort force (felt through the hand on this input, at once) they
+            // slow down: the movement's profile runs at their pace, and it ends later.
+            let felt = obs.felt.get(i).map_or(0.0, |f| f.norm());
+            let pace = self.person.pace(felt);
+            if let Some(m) = &mut self.moves[i] {
+                m.start_s += dt * (1.0 - pace);
+            }
             if let Some(m) = self.moves[i] {
                 let u = ((t - m.start_s) / m.duration_s).clamp(0.0, 1.0);
-                // d/du of 10u³ − 15u⁴ + 6u⁵ (Flash & Hogan 1985).
-                let speed = 30.0 * u * u * (1.0 - u) * (1.0 - u) / m.duration_s;
+                // d/du of 10u³ − 15u⁴ + 6u⁵ (Flash & Hogan 1985), at their pace.
+                let speed = pace * 30.0 * u * u * (1.0 - u) * (1.0 - u) / m.duration_s;
                 *rate = Rate {
                     lin: m.lin * speed,
                     ang: m.ang * speed,

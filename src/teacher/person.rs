@@ -68,6 +68,24 @@ pub struct Person {
     /// A carried object counts as there when they see its centre within this of where they
     /// want it, m.
     pub object_tolerance_m: f64,
+    /// The standard deviation of where they see a hand or an object, per axis, at one look,
+    /// m (0: exactly).
+    #[serde(default)]
+    pub position_sd_m: f64,
+    /// The standard deviation of the offset they see between two things in view (the two
+    /// hands, a hand and the object), per axis, at one look, m: an error shared by
+    /// everything they see (where they look from) cancels in it; where this is more than √2
+    /// times `position_sd_m`, nothing is shared and each position's error is this / √2
+    /// (0: exactly).
+    #[serde(default)]
+    pub relative_sd_m: f64,
+    /// How often they look and decide, s between decisions (0: every control cycle).
+    #[serde(default)]
+    pub look_s: f64,
+    /// The force they keep to on their own path: past it they slow down, N (None: they keep
+    /// their pace, whatever they feel).
+    #[serde(default)]
+    pub comfort_force_n: Option<f64>,
 }
 
 impl Default for Person {
@@ -87,9 +105,18 @@ impl Default for Person {
             tolerance_m: 0.01,
             tolerance_rad: 0.1,
             object_tolerance_m: 0.03,
+            position_sd_m: 0.0,
+            relative_sd_m: 0.0,
+            look_s: 0.0,
+            comfort_force_n: None,
         }
     }
 }
+
+/// A difference a person tells from none at one look is this many standard deviations of
+/// their seen offset (2: one look shows it the right way round 98 % of the time, Φ(2); our
+/// choice of criterion).
+pub const TELLS_APART_SD: f64 = 2.0;
 
 /// The ratio of the effective target width to the endpoints' standard deviation that Fitts'
 /// law takes (W_e = 4.133 σ: 96 % of endpoints within the width, MacKenzie 1992).
@@ -128,7 +155,35 @@ impl Person {
     pub fn choice_time(&self, hands: usize) -> f64 {
         self.choice_s_per_bit * ((hands + 1) as f64).log2()
     }
+
+    /// The smallest difference of two distances (or of an offset from none) they tell apart
+    /// at one look, m: [`TELLS_APART_SD`] standard deviations of their relative error; at
+    /// least `floor_m`, what the task itself lets pass.
+    pub fn tells_apart_m(&self, floor_m: f64) -> f64 {
+        (TELLS_APART_SD * self.relative_sd_m).max(floor_m)
+    }
+
+    /// How fast they go on along their own path when their hand needs `force_n` to keep it
+    /// there: 1 up to their comfort force, then slower, linearly down to
+    /// [`SLOWEST_PACE`] at [`PACE_STOP_RATIO`] times it (our choice of shape: a person eases
+    /// off as the arm resists, and never stops altogether while they mean to go on).
+    pub fn pace(&self, force_n: f64) -> f64 {
+        match self.comfort_force_n {
+            Some(c) if force_n > c => {
+                let over = (force_n - c) / (c * (PACE_STOP_RATIO - 1.0)).max(1e-9);
+                (1.0 - over).max(SLOWEST_PACE)
+            }
+            _ => 1.0,
+        }
+    }
 }
+
+/// The slowest pace a person keeps while the arm resists, as a fraction of their own (our
+/// choice).
+pub const SLOWEST_PACE: f64 = 0.1;
+
+/// At this multiple of their comfort force they go at [`SLOWEST_PACE`] (our choice).
+pub const PACE_STOP_RATIO: f64 = 1.5;
 
 /// The ranges a population's persons are drawn from, uniformly and each from a seeded stream
 /// (the `people` section of a study's configuration).
@@ -168,6 +223,50 @@ pub struct PersonRanges {
     pub tolerance_rad: f64,
     /// A carried object counts as there within this, m (3 cm: by eye, on a 30 × 40 cm box).
     pub object_tolerance_m: f64,
+    /// Where they see a hand or an object, SD per axis at one look, m (0.003–0.008: the
+    /// variable error of localising a seen target at arm's length is a few millimetres
+    /// across the line of sight and larger along it, van Beers, Sittig & Denier van der Gon
+    /// 1999, J. Neurophysiol. 81:1355; the range is our choice within it).
+    #[serde(default = "default_position_sd")]
+    pub position_sd_m: [f64; 2],
+    /// The offset they see between two things in view, SD per axis at one look, m
+    /// (0.002–0.006: for plates 0.3–0.4 m apart, 0.5–2 % of their separation; judgements of
+    /// the relative position of widely separated features follow Weber's law with fractions
+    /// of about that size, Burbeck 1987, Vision Res. 27:417; the range is our choice).
+    #[serde(default = "default_relative_sd")]
+    pub relative_sd_m: [f64; 2],
+    /// Time between their decisions, s (0.2–0.4: manual tracking proceeds by discrete
+    /// corrections about two to three times a second, Craik 1947, Br. J. Psychol. 38:56; the
+    /// psychological refractory period, Welford 1952, keeps a second decision at least
+    /// 0.2–0.3 s after a first; the range is our choice).
+    #[serde(default = "default_look")]
+    pub look_s: [f64; 2],
+    /// The force they keep to on their own path before they slow down, N (15–30: our
+    /// choice, below the 50 N a hand applies at most, `teacher.force_max_n`; people guiding
+    /// an arm by hand ease off as it resists rather than push to their limit).
+    #[serde(default = "default_comfort")]
+    pub comfort_force_n: [f64; 2],
+    /// The person of earlier versions, as a control: they see exactly, at once and every
+    /// control cycle, and keep their pace whatever they feel (false: the person drawn
+    /// from the ranges above).
+    #[serde(default)]
+    pub ideal: bool,
+}
+
+fn default_position_sd() -> [f64; 2] {
+    [0.003, 0.008]
+}
+
+fn default_relative_sd() -> [f64; 2] {
+    [0.002, 0.006]
+}
+
+fn default_look() -> [f64; 2] {
+    [0.2, 0.4]
+}
+
+fn default_comfort() -> [f64; 2] {
+    [15.0, 30.0]
 }
 
 impl Default for PersonRanges {
@@ -185,6 +284,11 @@ impl Default for PersonRanges {
             tolerance_m: 0.01,
             tolerance_rad: 0.1,
             object_tolerance_m: 0.03,
+            position_sd_m: default_position_sd(),
+            relative_sd_m: default_relative_sd(),
+            look_s: default_look(),
+            comfort_force_n: default_comfort(),
+            ideal: false,
         }
     }
 }
@@ -207,6 +311,11 @@ impl PersonRanges {
         } else {
             Attention::Both
         };
+        // Drawn after the earlier traits, so that those stay what they were.
+        let mut u = |r: [f64; 2]| rng.uniform_in(r[0], r[1]);
+        let (position_sd_m, relative_sd_m) = (u(self.position_sd_m), u(self.relative_sd_m));
+        let (look_s, comfort) = (u(self.look_s), u(self.comfort_force_n));
+        let ideal = self.ideal;
         Person {
             fitts_a_s,
             fitts_b_s_per_bit,
@@ -220,7 +329,34 @@ impl PersonRanges {
             tolerance_m: self.tolerance_m,
             tolerance_rad: self.tolerance_rad,
             object_tolerance_m: self.object_tolerance_m,
+            position_sd_m: if ideal { 0.0 } else { position_sd_m },
+            relative_sd_m: if ideal { 0.0 } else { relative_sd_m },
+            look_s: if ideal { 0.0 } else { look_s },
+            comfort_force_n: (!ideal).then_some(comfort),
         }
+    }
+
+    /// Whether the ranges are valid: each [lo, hi] finite, non-negative and in order, and a
+    /// positive comfort force.
+    pub fn check(&self) -> Result<(), String> {
+        let ranges = [
+            ("position_sd_m", self.position_sd_m),
+            ("relative_sd_m", self.relative_sd_m),
+            ("look_s", self.look_s),
+            ("comfort_force_n", self.comfort_force_n),
+            ("reaction_s", self.reaction_s),
+        ];
+        for (name, [lo, hi]) in ranges {
+            if !(lo.is_finite() && hi.is_finite() && 0.0 <= lo && lo <= hi) {
+                return Err(format!(
+                    "people.{name} must be [lo, hi] with 0 <= lo <= hi, not [{lo}, {hi}]"
+                ));
+            }
+        }
+        if self.comfort_force_n[0] <= 0.0 {
+            return Err("people.comfort_force_n must be positive".to_owned());
+        }
+        Ok(())
     }
 }
 

@@ -4,6 +4,7 @@
 use super::corrections::{Correction, AT_OBJECT_M};
 use super::judge::surface_distance;
 use super::observation::Observation;
+use super::person::Person;
 use super::{Action, ActionKind, Teacher, UNTIL_RELEASED};
 
 /// Squeezes the object between the hands: once every hand is within `near_m` of the object's
@@ -25,6 +26,13 @@ pub struct PressInward {
     pub near_m: f64,
     /// ... and level with the object's centre.
     pub level: bool,
+    /// A plate away from the object for this long has lost it, s.
+    pub lost_s: f64,
+    /// How far ahead a person times the start of the press, s: they start when the plates
+    /// will be within `near_m` by the time their hands act, from their seen speed (0: at
+    /// once; a person's: their reaction time and half a look, as
+    /// [`KeepInStep::anticipate_s`](super::KeepInStep::anticipate_s)).
+    pub anticipate_s: f64,
     pressing: Option<f64>,
     /// Whether every hand has touched the object since the press started.
     touched: bool,
@@ -40,7 +48,9 @@ pub struct PressInward {
 /// The person stops pressing an arm that has not moved for this long, s.
 const STOPPED_S: f64 = 3.0;
 
-/// A plate that has been away from the object for this long has lost it, s.
+/// A plate that has been away from the object for this long has lost it, s (an ideal
+/// observer's; a person's is at least the time between two of their looks: they call it lost
+/// when they have seen it away twice).
 const LOST_S: f64 = 0.05;
 
 /// The object is in the air this far above where it stood, m: a person pressing it then
@@ -65,6 +75,8 @@ impl PressInward {
             ramp_s: 0.3,
             near_m: 0.01,
             level: false,
+            lost_s: LOST_S,
+            anticipate_s: 0.0,
             pressing: None,
             touched: false,
             done: false,
@@ -81,6 +93,11 @@ impl Correction for PressInward {
         "press_inward"
     }
 
+    fn fit(&mut self, person: &Person) {
+        self.lost_s = self.lost_s.max(person.look_s);
+        self.anticipate_s = person.reaction_s + 0.5 * person.look_s;
+    }
+
     fn step(&mut self, obs: &Observation, teacher: &mut Teacher) {
         let (Some(o), false) = (obs.object, self.done) else {
             return;
@@ -95,7 +112,7 @@ impl Correction for PressInward {
             .iter()
             .all(|h| surface_distance(&o, &h.pos) < AT_OBJECT_M);
         let ready = obs.hands.iter().all(|h| {
-            surface_distance(&o, &h.pos) < self.near_m
+            surface_distance(&o, &h.pos) < self.near_m + h.vel.norm() * self.anticipate_s
                 && (!self.level || (h.pos.z - o.pos.z).abs() < 0.5 * o.half[2])
         });
         match self.pressing {
@@ -131,7 +148,7 @@ impl Correction for PressInward {
                     Some(self.lost_since.unwrap_or(t))
                 };
                 let stopped = self.rest_since.is_some_and(|s| t - s > STOPPED_S);
-                let lost = self.lost_since.is_some_and(|s| t - s >= LOST_S)
+                let lost = self.lost_since.is_some_and(|s| t - s >= self.lost_s)
                     || (!self.touched && self.pressing.is_some_and(|s| t - s > 3.0));
                 let in_air = lift > IN_AIR_M;
                 if set_down || (!in_air && (stopped || lost)) {

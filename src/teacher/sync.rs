@@ -12,6 +12,7 @@ use nalgebra::Vector3;
 use super::corrections::{Correction, AT_OBJECT_M};
 use super::judge::{pair_drift, surface_distance};
 use super::observation::Observation;
+use super::person::Person;
 use super::{Action, ActionKind, Teacher, UNTIL_RELEASED};
 
 /// Keeps the two hands in step from the approach to the release (see the module's text).
@@ -26,6 +27,14 @@ pub struct KeepInStep {
     pub drift_m: f64,
     /// ... and let go when the drift is back under this, m.
     pub caught_up_m: f64,
+    /// On the way, the other hand is "as close" as the held one within this, m.
+    pub close_m: f64,
+    /// How far ahead a person times their letting go, s: they let the held hand go when the
+    /// other will be as close by the time their hand acts, from its seen speed (0: an ideal
+    /// observer, who acts at once; a person's is their reaction time and half a look,
+    /// [`Correction::fit`]: anticipating a moving hand's arrival is how people time an
+    /// action to it, as in coincidence-anticipation tasks, Lee 1976's time to contact).
+    pub anticipate_s: f64,
     /// The pair must move at least this fast for a person to tell which hand leads, m/s.
     pub moving_m_per_s: f64,
     /// The hands have opened apart (the object let go) when their distance has grown this
@@ -47,6 +56,8 @@ impl Default for KeepInStep {
             margin_m: 0.02,
             drift_m: 0.015,
             caught_up_m: 0.004,
+            close_m: 0.005,
+            anticipate_s: 0.0,
             moving_m_per_s: 0.01,
             opened_m: 0.05,
             max_hold_s: 15.0,
@@ -89,6 +100,16 @@ impl Correction for KeepInStep {
         "keep_in_step"
     }
 
+    fn fit(&mut self, person: &Person) {
+        // What they tell apart: a drift smaller than that is not seen, a hand within it has
+        // caught up, and two distances within it are as close.
+        self.margin_m = person.tells_apart_m(self.margin_m);
+        self.drift_m = person.tells_apart_m(self.drift_m);
+        self.caught_up_m = person.tells_apart_m(self.caught_up_m);
+        self.close_m = person.tells_apart_m(self.close_m);
+        self.anticipate_s = person.reaction_s + 0.5 * person.look_s;
+    }
+
     fn step(&mut self, obs: &Observation, teacher: &mut Teacher) {
         let (Some(o), 2, false) = (obs.object, obs.hands.len(), self.done) else {
             return;
@@ -110,8 +131,10 @@ impl Correction for KeepInStep {
                     }
                 }
                 Some((i, _, _)) => {
-                    // As close, give or take what a person can tell apart.
-                    if d[1 - i] <= d[i] + 0.005 || gave_up {
+                    // As close, give or take what a person can tell apart, by the time
+                    // their hand lets go (the other hand keeps coming at its seen speed).
+                    let coming = obs.hands[1 - i].vel.norm() * self.anticipate_s;
+                    if d[1 - i] <= d[i] + self.close_m + coming || gave_up {
                         self.let_go(teacher, t);
                     }
                 }
@@ -130,6 +153,12 @@ impl Correction for KeepInStep {
             return;
         }
         // How far the left hand is ahead of the right along `dir`, from their arrival.
+        // ... as the person expects it to be by the time their hand acts: the drift they see
+        // carried on at the hands' seen relative speed for their delay (a person compensates
+        // a known delay by predicting, Miall, Weir, Wolpert & Stein 1993, J. Mot. Behav.
+        // 25:203; 0 for an ideal observer).
+        let rel_vel = obs.hands[0].vel - obs.hands[1].vel;
+        let r = r + rel_vel * self.anticipate_s;
         let lead = |dir: &Vector3<f64>| (r - r0).dot(dir);
         match self.held {
             None => {

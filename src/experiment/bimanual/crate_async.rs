@@ -32,7 +32,7 @@ use crate::rng::Rng;
 use crate::robot::Side;
 use crate::scene::SceneParams;
 use crate::teacher::{
-    Correction, Failure, HoldEarlyArm, KeepInStep, PressInward, Teacher, Verdict, Waypoint,
+    Correction, Failure, HoldEarlyArm, KeepInStep, PressInward, Verdict, Waypoint,
 };
 
 /// The study's own parameters (the `task` section of its configuration).
@@ -45,17 +45,34 @@ pub struct AsyncTask {
     /// In step: the plates arrive at the crate within this time of each other, s (0.5: what
     /// a person sees as out of step; our choice).
     pub sync_tolerance_s: f64,
-    /// The teacher grips the plate that arrives first this far from the crate's face, m (8 cm,
-    /// about a hand's width, our choice: a person stops the early arm on its way rather than
-    /// at the last instant. Measured: gripped at 3 or 5 cm, the released plate cut the rest
-    /// of its approach and stayed about 1 cm off the face, since a held arm's attractor runs
-    /// up to λ_x ahead along its path, issue 22).
-    pub hold_near_m: f64,
-    /// The teacher starts pressing once both plates are this close to the crate's faces, m
-    /// (our choice; a configuration without this key gets 0.03, `hold_near_m`'s value when
-    /// both were one key).
+    /// The teacher decides to grip the plate that arrives first when they see it this far
+    /// from the crate's face, m: a range [lo, hi] each trial's person chooses from,
+    /// uniformly (lo = hi: every person the same). Default 5–12 cm, our choice: a person who
+    /// means to stop the early plate on its way decides before it is close, since their grip
+    /// comes their reaction time and up to one look later (0.4–0.7 s, 6–10 cm of the
+    /// plate's approach at the hand's 0.15 m/s); 12 cm is where the demonstrated approach
+    /// starts its descent beside the crate. With the ideal observer, who grips at once, 8 cm
+    /// was measured to work and 3 or 5 cm to leave the released plate about 1 cm off the
+    /// face (a held arm's attractor runs up to λ_x ahead along its path, issue 22).
+    pub hold_near_m: [f64; 2],
+    /// After a synchronisation round whose check was still out of step, the person grips
+    /// this much earlier in the next (they saw the grip come too late), m, up to
+    /// [`HOLD_NEAR_MAX_M`] (our choice; 0: they keep their first choice). A configuration
+    /// without this key gets 0.03.
+    #[serde(default = "default_hold_earlier")]
+    pub hold_earlier_m: f64,
+    /// The teacher decides to press once they see both plates this close to the crate's
+    /// faces, m: a range [lo, hi] each trial's person chooses from (default 3–8 cm, our
+    /// choice: from at the faces to where the demonstrated approach reaches the crate's
+    /// height; the press must be on before the arms lift, and it comes a reaction time and
+    /// up to a look after the decision). A configuration without this key gets the default.
     #[serde(default = "default_press_near")]
-    pub press_near_m: f64,
+    pub press_near_m: [f64; 2],
+    /// After a press round whose check still failed the grip or the timing, the person
+    /// presses this much earlier in the next, m, up to [`PRESS_NEAR_MAX_M`] (our choice; 0:
+    /// they keep their first choice). A configuration without this key gets 0.02.
+    #[serde(default = "default_press_earlier")]
+    pub press_earlier_m: f64,
     /// The teacher presses each plate onto the crate with this force, N (below the hand's
     /// limit; our choice).
     pub press_force_n: f64,
@@ -76,17 +93,48 @@ pub struct AsyncTask {
     pub sync_whole_motion: bool,
 }
 
-fn default_press_near() -> f64 {
+fn default_press_near() -> [f64; 2] {
+    [0.03, 0.08]
+}
+
+fn default_press_earlier() -> f64 {
+    0.02
+}
+
+/// The earliest a person starts pressing, m from the crate's faces (where the demonstrated
+/// approach reaches the crate's height: 8 cm off the faces).
+pub const PRESS_NEAR_MAX_M: f64 = 0.08;
+
+/// A person's moments for the corrections of crate_async: where they see the plates when
+/// they decide to grip the early one, and to press, m from the crate's faces.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Moments {
+    /// Grip the early plate at this distance, m.
+    pub hold_near_m: f64,
+    /// Press once both are this close, m.
+    pub press_near_m: f64,
+    /// Both concerns in one round: set once a press round put the plates out of step (one
+    /// concern at a time would then go round in circles).
+    pub together: bool,
+}
+
+fn default_hold_earlier() -> f64 {
     0.03
 }
+
+/// The earliest a person grips the early plate, m from the crate's face (where the
+/// demonstrated approach starts its descent beside the crate: 12 cm off the face).
+pub const HOLD_NEAR_MAX_M: f64 = 0.12;
 
 impl Default for AsyncTask {
     fn default() -> AsyncTask {
         AsyncTask {
             right_speed_scale: 0.7,
             sync_tolerance_s: 0.5,
-            hold_near_m: 0.08,
+            hold_near_m: [0.05, 0.12],
+            hold_earlier_m: default_hold_earlier(),
             press_near_m: default_press_near(),
+            press_earlier_m: default_press_earlier(),
             press_force_n: 40.0,
             touch_gap_m: 0.003,
             one_concern_per_round: true,
@@ -164,23 +212,26 @@ pub fn grasp_failed(v: &crate::teacher::Verdict) -> bool {
 /// What the teacher does about the last execution's failures (nothing: they have no
 /// correction for them): keep the plates in step if they were out of step, press the plates
 /// on if the grip failed; with `one_concern_per_round`, the timing alone first.
-pub fn async_corrections(p: &AsyncTask, last: &Verdict) -> Vec<Box<dyn Correction>> {
+pub fn async_corrections(p: &AsyncTask, at: Moments, last: &Verdict) -> Vec<Box<dyn Correction>> {
     let mut behaviours: Vec<Box<dyn Correction>> = Vec::new();
     let timing = last.failed(Failure::OutOfStep);
-    if timing {
+    if timing || (at.together && !last.success()) {
         if p.sync_whole_motion {
-            behaviours.push(Box::new(KeepInStep::new(p.hold_near_m)));
+            behaviours.push(Box::new(KeepInStep::new(at.hold_near_m)));
         } else {
             let mut hold = HoldEarlyArm::default();
-            hold.near_m = p.hold_near_m;
+            hold.near_m = at.hold_near_m;
             behaviours.push(Box::new(hold));
         }
     }
-    if grasp_failed(last) && !(timing && p.one_concern_per_round) {
+    let press = grasp_failed(last) && !(timing && p.one_concern_per_round);
+    // Once the concerns went round in circles, both, whatever failed.
+    let press = press || (at.together && !last.success());
+    if press {
         // Once both plates are beside the crate, the person presses them onto it.
         behaviours.push(Box::new(PressInward::beside(
             p.press_force_n,
-            p.press_near_m,
+            at.press_near_m,
         )));
     }
     behaviours
@@ -198,6 +249,14 @@ pub fn run_trial(
     let taught = config.correction_session(CRATE_BODY.0);
     let hand = config.teacher;
     let mut rng = Rng::for_unit(size.seed, "crate_async", trial as u64);
+    let (person, mut choices) = config.person("crate_async", trial);
+    let first = Moments {
+        hold_near_m: choices.uniform_in(p.hold_near_m[0], p.hold_near_m[1]),
+        press_near_m: choices.uniform_in(p.press_near_m[0], p.press_near_m[1]),
+        together: false,
+    };
+    let (mut at, mut last_round) = (first, (false, false));
+    let person = person.as_ref();
     let nominal = crate_center(model)?;
     let offset = jitter(&mut rng, config.scene.start_jitter_m);
     let c = nominal + offset;
@@ -216,7 +275,7 @@ pub fn run_trial(
         } else {
             1.0
         };
-        let t = teacher(&mut rng, hand, scale);
+        let t = teacher(&mut rng, hand, scale, person);
         let strokes = crate_strokes(side, c, crate_size[1], -p.touch_gap_m, CRATE_LIFT_M, target);
         let mut which: [Option<&[Stroke]>; 2] = [None, None];
         which[side.index()] = Some(&strokes);
@@ -255,8 +314,29 @@ pub fn run_trial(
             };
             run_crate(model, params, pol, (t, behaviours), c, criteria)
         },
-        || Teacher::new(hand, Vec::new(), &mut rng),
-        |last| async_corrections(p, last),
+        || teacher(&mut rng, hand, 1.0, person),
+        |last| {
+            // A person who saw their last correction not take acts earlier the next time:
+            // the grip if the plates were still out of step, the press if the grip still
+            // failed or the press put them out of step.
+            let (synced, pressed) = last_round;
+            if synced && last.failed(Failure::OutOfStep) {
+                let max = HOLD_NEAR_MAX_M.max(at.hold_near_m);
+                at.hold_near_m = (at.hold_near_m + p.hold_earlier_m).min(max);
+            }
+            if pressed && (grasp_failed(last) || last.failed(Failure::OutOfStep)) {
+                let max = PRESS_NEAR_MAX_M.max(at.press_near_m);
+                at.press_near_m = (at.press_near_m + p.press_earlier_m).min(max);
+            }
+            // A press that put the plates out of step: from now on both in one round.
+            at.together |= pressed && !synced && last.failed(Failure::OutOfStep);
+            let b = async_corrections(p, at, last);
+            last_round = (
+                b.iter().any(|c| c.name() != "press_inward"),
+                b.iter().any(|c| c.name() == "press_inward"),
+            );
+            b
+        },
     )?;
     let reference = rounds
         .reference
@@ -278,6 +358,9 @@ pub fn run_trial(
     }
     .run(&mut out, size)?;
     out.trial = TrialRecord::of_rounds(trial, offset, &rounds);
+    out.person = person.copied();
+    out.hold_near_m = Some(first.hold_near_m);
+    out.press_near_m = Some(first.press_near_m);
     Ok(out)
 }
 

@@ -120,6 +120,8 @@ pub fn run_trial(
 ) -> Result<TrialOutcome, TaskError> {
     let (p, size) = (&config.task, &config.protocol);
     let mut rng = Rng::for_unit(size.seed, "crate_sync", trial as u64);
+    let (person, _) = config.person("crate_sync", trial);
+    let person = person.as_ref();
     let session = config.session(CRATE_BODY.0);
     let taught = config.correction_session(CRATE_BODY.0);
     let hand = config.teacher;
@@ -139,7 +141,7 @@ pub fn run_trial(
     let low_scene = config.scene.low().name;
 
     // One bimanual demonstration, squeezing the crate.
-    let t = teacher(&mut rng, hand, 1.0);
+    let t = teacher(&mut rng, hand, 1.0, person);
     let strokes: Vec<Vec<Stroke>> = Side::BOTH
         .iter()
         .map(|&s| {
@@ -193,7 +195,7 @@ pub fn run_trial(
             };
             run_crate(scenes.high, params, pol, (t, behaviours), ch, criteria)
         },
-        || Teacher::new(hand, Vec::new(), &mut rng),
+        || teacher(&mut rng, hand, 1.0, person),
         |last| {
             let mut behaviours: Vec<Box<dyn Correction>> = Vec::new();
             // Plates that arrived low (or not at all): the person brings them up to the
@@ -237,6 +239,7 @@ pub fn run_trial(
         demo_check_error_m: Some(check.verdict.error_m),
         ..TrialRecord::of_rounds(trial, offset, &rounds)
     };
+    out.person = person.copied();
     Ok(out)
 }
 

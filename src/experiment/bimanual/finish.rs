@@ -237,6 +237,8 @@ pub fn trial_runs(name: &str, outcomes: &[TrialOutcome]) -> Vec<RunRow> {
                     ("capped", Metric::Flag(o.trial.capped)),
                     ("control_success", Metric::Flag(o.trial.control_success)),
                     ("control_error_m", Metric::from(o.trial.control_error_m)),
+                    ("hands_on_s", Metric::from(o.person_time.hands_on_s)),
+                    ("person_time_s", Metric::from(o.person_time.watched_s)),
                 ],
             })
         })

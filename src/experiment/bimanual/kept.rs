@@ -31,8 +31,24 @@ impl TrialOutcome {
         result: &SessionResult,
         verdict: Option<&Verdict>,
     ) {
+        self.count_person_time(kind, result);
         let all = (f64::NEG_INFINITY, f64::INFINITY);
         self.keep_part(name, kind, scene, result, verdict, all);
+    }
+
+    /// Adds a session to the person's time: demonstrations and corrections to the hands-on
+    /// time (the longer of the two hands' engaged times) and, with the checks they watch
+    /// (uncorrected and after each round), to the watched time; executions of the final
+    /// policy not at all.
+    fn count_person_time(&mut self, kind: RunKind, result: &SessionResult) {
+        let taught = matches!(kind, RunKind::Demonstration | RunKind::Correction);
+        if taught {
+            let engaged = result.effort.iter().map(|e| e.engaged_s).fold(0.0, f64::max);
+            self.person_time.hands_on_s += engaged;
+        }
+        if taught || kind == RunKind::Attempt {
+            self.person_time.watched_s += result.duration;
+        }
     }
 
     /// [`TrialOutcome::keep`] of the part of a session with simulation time in

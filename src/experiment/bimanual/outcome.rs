@@ -8,7 +8,7 @@ use nalgebra::Vector3;
 use crate::execution::{LogRow, QposFrame, SessionResult};
 use crate::experiment::safety::SafetyRow;
 use crate::policy::Recording;
-use crate::teacher::{failure_names, Verdict};
+use crate::teacher::{failure_names, Person, Verdict};
 
 /// One row of trials.csv. Fields a study does not have stay empty.
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -176,6 +176,32 @@ pub struct TrialOutcome {
     /// `protocol.keep_every_run`).
     #[serde(skip)]
     pub keep_all_runs: bool,
+    /// The person who taught and corrected the trial (None: the ideal observer of
+    /// `people.ideal`).
+    #[serde(default)]
+    pub person: Option<Person>,
+    /// Their moment to hold the early arm, m from the object (crate_async), as they chose it.
+    #[serde(default)]
+    pub hold_near_m: Option<f64>,
+    /// ... and to press, m (crate_async), as they first chose it.
+    #[serde(default)]
+    pub press_near_m: Option<f64>,
+    /// The person's time on the trial ([`TrialOutcome::keep`] adds every session up).
+    #[serde(default)]
+    pub person_time: PersonTime,
+}
+
+/// A person's time on one trial, on the session clock: what a user of the method spends.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct PersonTime {
+    /// With a hand on an arm, s: in the demonstrations and the correction rounds, the longer
+    /// of the two hands' engaged times of each session.
+    pub hands_on_s: f64,
+    /// From the first demonstration's start to the end of the last check they watch, s: the
+    /// demonstrations, the uncorrected execution, every correction round and the check after
+    /// it, each session's length (the time between sessions, the object put back by hand, is
+    /// not counted; the final executions measure the policy, not the person's cost).
+    pub watched_s: f64,
 }
 
 /// A run of trial 0 kept for the study's video and for `simple render`: the scene preset it
@@ -219,6 +245,10 @@ impl TrialOutcome {
             safety: Vec::new(),
             kept: Vec::new(),
             keep_all_runs: false,
+            person: None,
+            hold_near_m: None,
+            press_near_m: None,
+            person_time: PersonTime::default(),
         }
     }
 

@@ -45,6 +45,15 @@ pub fn attempt(
     criteria: Criteria,
 ) -> Result<Attempt, TaskError> {
     let [l, r] = policy.clone();
+    // A teacher who is a person sees through their eyes, and their corrections decide with
+    // what that person tells apart; without one, every cycle as the scene is.
+    let mut teacher = teacher;
+    let mut eyes = teacher.take_eyes();
+    if let Some(e) = &eyes {
+        for c in &mut corrections {
+            c.fit(e.person());
+        }
+    }
     let mut session = Session::new(
         model,
         &Side::BOTH,
@@ -57,8 +66,14 @@ pub fn attempt(
     let mut rest_since: Option<f64> = None;
     let result = session.run_with(|obs, teacher, _| {
         judge.observe(obs);
-        for c in &mut corrections {
-            c.step(obs, teacher);
+        let seen = match eyes.as_mut() {
+            Some(e) => e.look(obs),
+            None => Some(obs),
+        };
+        if let Some(seen) = seen {
+            for c in &mut corrections {
+                c.step(seen, teacher);
+            }
         }
         let t = obs.t_s;
         rest_since = if obs.hands_at_rest(0.005) && teacher.end() <= t {

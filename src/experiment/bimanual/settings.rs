@@ -6,7 +6,9 @@ use crate::execution::SessionParams;
 use crate::experiment::config::{self, ControllerConfig, ExecutionConfig, PolicyConfig, Protocol};
 use crate::experiment::study::{Plan, StudyError};
 use crate::mujoco::Model;
-use crate::teacher::HandParams;
+use crate::rng::Rng;
+use crate::teacher::person::PersonRanges;
+use crate::teacher::{HandParams, Person};
 
 /// The complete configuration of a dual-arm study: the shared sections, the video and the
 /// study's own scene and task parameters.
@@ -23,6 +25,11 @@ pub struct TrialConfig<T, S> {
     pub execution: ExecutionConfig,
     /// The simulated person's hand.
     pub teacher: HandParams,
+    /// The ranges each trial's person is drawn from (the user studies' own), or the ideal
+    /// observer as a control (`people.ideal = true`). A configuration without this section
+    /// gets the ranges.
+    #[serde(default)]
+    pub people: PersonRanges,
     /// The scene: the object and what it rests on.
     pub scene: S,
     /// The study's own parameters.
@@ -64,6 +71,7 @@ impl<T: Default, S: Default> TrialConfig<T, S> {
                 ..ExecutionConfig::default()
             },
             teacher: HandParams::default(),
+            people: PersonRanges::default(),
             scene: S::default(),
             task: T::default(),
             video: if plan.quick {
@@ -257,6 +265,16 @@ impl VideoConfig {
 }
 
 impl<T, S> TrialConfig<T, S> {
+    /// Trial `trial`'s person (None: `people.ideal`, the ideal observer of earlier
+    /// versions, who sees exactly and at once) and the stream their own choices are drawn
+    /// from after them (`<study>/person`, trial).
+    pub fn person(&self, study: &str, trial: usize) -> (Option<Person>, Rng) {
+        let stream = format!("{study}/person");
+        let mut rng = Rng::for_unit(self.protocol.seed, &stream, trial as u64);
+        let person = self.people.draw(&mut rng);
+        ((!self.people.ideal).then_some(person), rng)
+    }
+
     /// The session parameters of an execution a person judges (the negative control, the
     /// check after each correction round and the final executions), following body `object`:
     /// the controller's coupling and the execution's clock as configured.

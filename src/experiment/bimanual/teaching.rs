@@ -11,7 +11,7 @@ use crate::mujoco::Model;
 use crate::policy::{ArmDemo, Recording};
 use crate::rng::Rng;
 use crate::robot::Side;
-use crate::teacher::{Action, ActionKind, HandParams, Teacher, Waypoint};
+use crate::teacher::{Action, ActionKind, HandParams, Person, Teacher, Waypoint};
 
 /// A step of a demonstration as the teacher plans it: move the hand to a waypoint, or press
 /// the gripper button and wait.
@@ -116,11 +116,20 @@ pub fn demonstration_actions(
     (actions, end)
 }
 
-/// A teacher with speed and tremor drawn from `rng`, its speed scaled by `speed_scale`.
-pub fn teacher(rng: &mut Rng, hand: HandParams, speed_scale: f64) -> Teacher {
+/// A teacher with speed and tremor drawn from `rng`, its speed scaled by `speed_scale`: the
+/// hand of `person` (their eyes and their pace, [`Teacher::with_person`]) if there is one.
+pub fn teacher(
+    rng: &mut Rng,
+    hand: HandParams,
+    speed_scale: f64,
+    person: Option<&Person>,
+) -> Teacher {
     let mut t = Teacher::new(hand, Vec::new(), rng);
     t.hand.speed *= speed_scale;
-    t
+    match person {
+        Some(p) => t.with_person(*p, rng),
+        None => t,
+    }
 }
 
 /// A world pose: position, m, and orientation.
@@ -159,9 +168,11 @@ pub fn teach(
             end = end.max(e);
         }
     }
-    // The recording stops when the demonstration ends; the session a moment later.
+    // The recording stops when the demonstration ends; the session a moment later. A person
+    // who slows down (their comfort force) ends later than planned.
     session.teacher = teacher;
-    let result = session.run_with(|obs, _, _| {
+    let result = session.run_with(|obs, teacher, _| {
+        end = teacher.demonstration_end().unwrap_or(end).max(end);
         if obs.t_s >= end + 0.3 {
             Flow::Stop
         } else {

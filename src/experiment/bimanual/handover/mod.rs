@@ -147,6 +147,8 @@ pub fn run_trial(
 ) -> Result<TrialOutcome, TaskError> {
     let (p, size) = (&HandoverParams::of(config), &config.protocol);
     let mut rng = Rng::for_unit(size.seed, "handover", trial as u64);
+    let (person, _) = config.person("handover", trial);
+    let person = person.as_ref();
     let session = p.session.clone();
     let spots = spots(model)?;
     let offset = jitter(&mut rng, p.object_jitter_m);
@@ -158,7 +160,7 @@ pub fn run_trial(
 
     // The right arm: from the start to the centre line.
     let right_strokes = pick_place_strokes(start, spots.handover, rest(Side::Right), p.carry_z);
-    let t = teacher(&mut rng, p.hand, 1.0);
+    let t = teacher(&mut rng, p.hand, 1.0, person);
     let (rec_r, res) = teach(
         model,
         &p.taught,
@@ -173,7 +175,7 @@ pub fn run_trial(
     out.recording("demo_right", &rec_r);
     // The left arm: the box put on the centre line for it.
     let left_strokes = pick_place_strokes(spots.handover, spots.place, rest(Side::Left), p.carry_z);
-    let t = teacher(&mut rng, p.hand, 1.0);
+    let t = teacher(&mut rng, p.hand, 1.0, person);
     let (rec_l, res) = teach(
         model,
         &p.taught,
@@ -214,7 +216,7 @@ pub fn run_trial(
             uncorrected: "uncorrected, the arms taught separately",
         },
         run,
-        || Teacher::new(p.hand, Vec::new(), &mut rng),
+        || teacher(&mut rng, p.hand, 1.0, person),
         |last| {
             let mut behaviours: Vec<Box<dyn Correction>> = Vec::new();
             if last.failed(Failure::OffTarget) {
@@ -285,6 +287,7 @@ pub fn run_trial(
         drag_belief_jump_s: belief_jump,
         ..TrialRecord::of_rounds(trial, offset, &rounds)
     };
+    out.person = person.copied();
     Ok(out)
 }
 

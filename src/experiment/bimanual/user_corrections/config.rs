@@ -10,6 +10,7 @@ use crate::execution::SessionParams;
 use crate::experiment::config::{self, ControllerConfig, ExecutionConfig, PolicyConfig};
 use crate::experiment::study::Plan;
 use crate::scene::{Fixture, FreeBox, SceneParams, Target};
+use crate::teacher::person::PersonRanges;
 use crate::teacher::HandParams;
 
 /// How each execution is run and judged (the `protocol` section).
@@ -148,6 +149,11 @@ pub struct CorrConfig {
     pub teacher: HandParams,
     /// The simulated teachers.
     pub teachers: TeacherPool,
+    /// The ranges each teacher's person is drawn from (their eyes and pace, the user
+    /// studies' own ranges), or the ideal observer as a control (`people.ideal = true`). A
+    /// configuration without this section gets the ranges.
+    #[serde(default)]
+    pub people: PersonRanges,
     /// The scene.
     pub scene: CorrScene,
     /// The task.
@@ -181,6 +187,7 @@ pub fn default_config(plan: &Plan) -> CorrConfig {
             speed_factor: [0.8, 1.2],
             grip_stiffness_n_per_m: [2000.0, 4000.0],
         },
+        people: PersonRanges::default(),
         scene: CorrScene {
             box_size_m: [0.20, 0.40, 0.20],
             box_mass_kg: 0.5,

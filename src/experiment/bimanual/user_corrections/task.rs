@@ -23,8 +23,8 @@ use crate::policy::ArmDemo;
 use crate::rng::Rng;
 use crate::robot::Side;
 use crate::teacher::{
-    failure_names, AlignWithObject, Correction, Criteria, HandParams, PressInward, Teacher,
-    Verdict, Waypoint,
+    failure_names, AlignWithObject, Correction, Criteria, HandParams, Person, PressInward,
+    Teacher, Verdict, Waypoint,
 };
 
 /// The plates aim this far outside the box's faces before closing in on it, m.
@@ -159,7 +159,7 @@ fn demonstrate(
             )
         })
         .collect();
-    let t = teacher(rng, hand, 1.0);
+    let t = teacher(rng, hand, 1.0, person(config, setup).as_ref());
     let home = Side::BOTH.map(|s| Some(home(s, setup.nominal)));
     let (rec, res) = teach(
         setup.model,
@@ -193,6 +193,18 @@ fn choose(config: &CorrConfig, last: &Verdict) -> Vec<Box<dyn Correction>> {
         )));
     }
     out
+}
+
+/// The teacher's person (the same in every pair of theirs: `user_corrections/person` at the
+/// teacher's index), None with `people.ideal`.
+pub fn person(config: &CorrConfig, setup: &PairSetup) -> Option<Person> {
+    let mut rng = Rng::for_unit(
+        config.protocol.seed,
+        "user_corrections/person",
+        setup.teacher as u64,
+    );
+    let p = config.people.draw(&mut rng);
+    (!config.people.ideal).then_some(p)
 }
 
 /// A pair's random streams: `user_corrections/<part>` at the pair's index.
@@ -305,7 +317,7 @@ pub fn correct(
             }
             Ok(a)
         },
-        || Teacher::new(hand, Vec::new(), &mut rng),
+        || teacher(&mut rng, hand, 1.0, person(config, setup).as_ref()),
         |last| choose(config, last),
     )?;
     for mut row in std::mem::take(&mut scratch.safety) {
