@@ -21,7 +21,16 @@ fn one_trial<S, T, Sc>(study: &S, executions: usize) -> TrialOutcome
 where
     S: Study<Config = TrialConfig<T, Sc>, Fragment = TrialOutcome>,
 {
-    trial_with(study, executions, None)
+    trial_with(study, executions, None, false)
+}
+
+/// Trial 0 with the ideal observer of earlier versions (`people.ideal`): who sees exactly, at
+/// once and every cycle, and keeps their pace whatever they feel.
+fn one_ideal_trial<S, T, Sc>(study: &S, executions: usize) -> TrialOutcome
+where
+    S: Study<Config = TrialConfig<T, Sc>, Fragment = TrialOutcome>,
+{
+    trial_with(study, executions, None, true)
 }
 
 /// The task's place target of the crate studies: on the table at the place x (issue 15: success
@@ -43,11 +52,16 @@ fn trial_with_rounds<S, T, Sc>(study: &S, executions: usize, max_rounds: usize) 
 where
     S: Study<Config = TrialConfig<T, Sc>, Fragment = TrialOutcome>,
 {
-    trial_with(study, executions, Some(max_rounds))
+    trial_with(study, executions, Some(max_rounds), false)
 }
 
 /// Trial 0 with `executions` executions and, if given, `max_rounds` (else the default).
-fn trial_with<S, T, Sc>(study: &S, executions: usize, max_rounds: Option<usize>) -> TrialOutcome
+fn trial_with<S, T, Sc>(
+    study: &S,
+    executions: usize,
+    max_rounds: Option<usize>,
+    ideal: bool,
+) -> TrialOutcome
 where
     S: Study<Config = TrialConfig<T, Sc>, Fragment = TrialOutcome>,
 {
@@ -58,6 +72,7 @@ where
     });
     config.protocol.trials = 1;
     config.protocol.executions = executions;
+    config.people.ideal = ideal;
     if let Some(r) = max_rounds {
         config.protocol.max_rounds = r;
     }
@@ -100,7 +115,19 @@ fn assert_replays(o: &TrialOutcome) {
 
 #[test]
 fn separately_taught_arms_fail_together_and_holding_the_early_arm_brings_them_into_step() {
-    let o = one_trial(&CrateAsync, 1);
+    // The mechanism, with the ideal observer and the 8 cm grip of the earlier versions (the
+    // person of the default configuration is below).
+    let mut config = CrateAsync.config(&Plan {
+        quick: false,
+        seed: 0,
+        log_rate_hz: 50.0,
+    });
+    config.protocol.trials = 1;
+    config.protocol.executions = 1;
+    config.people.ideal = true;
+    config.task.hold_near_m = [0.08, 0.08];
+    let context = CrateAsync.prepare(&config).unwrap();
+    let o = CrateAsync.run_unit(&context, &config, 0).unwrap();
     let t = &o.trial;
     eprintln!("{t:?}");
     assert_replays(&o);
@@ -148,6 +175,28 @@ fn separately_taught_arms_fail_together_and_holding_the_early_arm_brings_them_in
         );
         assert!(e.max_slip_m < 0.002, "the crate slid {} m", e.max_slip_m);
     }
+}
+
+#[test]
+fn a_persons_late_grip_still_brings_the_arrivals_closer_together() {
+    // The default person (late by their reaction time and look, off by their perception
+    // error): their corrections are made, and the plates arrive closer together after them
+    // than uncorrected; whether the executions then succeed is measured by the study.
+    let o = one_trial(&CrateAsync, 1);
+    let t = &o.trial;
+    eprintln!("{t:?}");
+    let person = o.person.expect("a person");
+    assert!(person.reaction_s >= 0.18 && person.look_s >= 0.2);
+    assert!(t.round_kinds.starts_with("keep_in_step"));
+    let (before, after) = (t.control_arrival_gap_s.unwrap(), t.arrival_gap_after_s.unwrap());
+    assert!(
+        after.abs() < before.abs(),
+        "{before} s apart uncorrected, {after} s after"
+    );
+    // Their time is counted: hands on the arms in the demonstrations and rounds, and watched
+    // from the first demonstration to the last check, which is longer.
+    assert!(o.person_time.hands_on_s > 5.0);
+    assert!(o.person_time.watched_s > o.person_time.hands_on_s);
 }
 
 #[test]

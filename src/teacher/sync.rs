@@ -173,9 +173,17 @@ impl Correction for KeepInStep {
                 }
             }
             Some((i, _, dir)) => {
-                // The held hand is no longer ahead along the way the pair was moving.
-                let ahead = if i == 0 { lead(&dir) } else { -lead(&dir) };
-                if ahead < self.caught_up_m || gave_up {
+                // The held hand is no longer ahead along the way the pair was moving, or the
+                // pair is back in step, or the other hand now runs ahead along the way the
+                // pair moves now (holding on would only pull the two further apart).
+                let sign = if i == 0 { 1.0 } else { -1.0 };
+                let ahead = sign * lead(&dir);
+                let v = 0.5 * (obs.hands[0].vel + obs.hands[1].vel);
+                let behind_now = v
+                    .try_normalize(self.moving_m_per_s)
+                    .is_some_and(|now| sign * lead(&now) < -self.caught_up_m);
+                let in_step = pair_drift(&r, &r0) < self.caught_up_m;
+                if ahead < self.caught_up_m || in_step || behind_now || gave_up {
                     self.let_go(teacher, t);
                 }
             }

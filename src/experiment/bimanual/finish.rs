@@ -70,6 +70,7 @@ pub fn finish_trials<T: serde::Serialize, S: serde::Serialize>(
     })?;
     let h = report.headline();
     let mut extra = extra(&report.outcomes);
+    extra.push_str(&person_time_text(&report.outcomes));
     let mut figures = vec![FigureLink {
         heading: format!("{} (paper {})", p.name, p.paper_ref),
         alt: p.name.to_owned(),
@@ -213,6 +214,33 @@ fn replay_models(
 /// The compiled scene of a study, built once per process.
 pub fn compile(scene: SceneParams) -> Result<Model, StudyError> {
     Ok(Model::from_xml_str(&scene.to_mjcf())?)
+}
+
+/// The person's time per trial, for the README row: hands on the arms and watched, mean and
+/// range over the trials, s.
+fn person_time_text(outcomes: &[TrialOutcome]) -> String {
+    let stats = |f: fn(&TrialOutcome) -> f64| {
+        let xs: Vec<f64> = outcomes.iter().map(f).collect();
+        let n = xs.len().max(1) as f64;
+        let mean = xs.iter().sum::<f64>() / n;
+        let lo = xs.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = xs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        (mean, lo, hi)
+    };
+    if outcomes.is_empty() {
+        return String::new();
+    }
+    let (h, hl, hh) = stats(|o| o.person_time.hands_on_s);
+    let (w, wl, wh) = stats(|o| o.person_time.watched_s);
+    let who = if outcomes.iter().all(|o| o.person.is_some()) {
+        "the trial's person"
+    } else {
+        "the ideal observer"
+    };
+    format!(
+        "; person-time per trial ({who}): hands on {h:.1} s ({hl:.1}–{hh:.1}), first touch to \
+         last check {w:.1} s ({wl:.1}–{wh:.1})"
+    )
 }
 
 /// A dual-arm study's sweep rows: one per execution, with its trial's corrections.

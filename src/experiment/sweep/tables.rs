@@ -189,8 +189,46 @@ pub fn write(
     }
     write_atomic(&out.join("runs.csv"), &table_bytes(&header, &rows))?;
 
+    let labels = labels(runs);
+    let (header, rows) = stat_table(sweep, runs, &keys, &metrics, &labels, None);
+    write_atomic(&out.join("variants.csv"), &table_bytes(&header, &rows))?;
+    // With several seeds, the same per variant and seed (a seed's own result beside the
+    // pooled one).
+    let path = out.join("seeds.csv");
+    if sweep.spec.seeds.len() > 1 {
+        let (header, rows) = stat_table(sweep, runs, &keys, &metrics, &labels, Some(&sweep.spec.seeds));
+        write_atomic(&path, &table_bytes(&header, &rows))?;
+    } else {
+        match std::fs::remove_file(&path) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                return Err(IoError::new(&path, e))
+            }
+            _ => {}
+        }
+    }
+
+
+    write_atomic(
+        &out.join("README.md"),
+        readme(sweep, runs, missing, headline, &labels).as_bytes(),
+    )
+}
+
+/// The statistics table: per variant (and per seed, given `seeds`), label and metric, its
+/// n, mean, sd and 95 % interval.
+fn stat_table(
+    sweep: &Sweep,
+    runs: &Runs<'_>,
+    keys: &[String],
+    metrics: &[&'static str],
+    labels: &[String],
+    seeds: Option<&[u64]>,
+) -> (Vec<String>, Vec<Vec<String>>) {
     let mut header: Vec<String> = vec!["variant".into()];
     header.extend(keys.iter().cloned());
+    if seeds.is_some() {
+        header.push("seed".into());
+    }
     header.extend(
         [
             "label",
@@ -205,41 +243,44 @@ pub fn write(
         ]
         .map(String::from),
     );
+    let groups: Vec<Option<u64>> = match seeds {
+        Some(list) => list.iter().map(|&s| Some(s)).collect(),
+        None => vec![None],
+    };
     let mut rows = Vec::new();
-    let labels = labels(runs);
     for v in &sweep.variants {
-        for label in &labels {
-            let of = || {
-                runs.iter()
-                    .filter(|(w, _, _)| w.id == v.id)
-                    .flat_map(|(_, _, r)| r)
-                    .filter(|r| &r.label == label)
-            };
-            for m in &metrics {
-                let Some(s) = stat(of(), m) else { continue };
-                let mut row = vec![v.id.clone()];
-                row.extend(v.values.iter().map(|(_, x)| cell(x)));
-                row.extend([
-                    label.clone(),
-                    m.to_string(),
-                    s.kind.to_owned(),
-                    s.n.to_string(),
-                    num(s.mean, m),
-                    num(s.sd, m),
-                    s.ci.map_or(String::new(), |c| num(c.0, m)),
-                    s.ci.map_or(String::new(), |c| num(c.1, m)),
-                    s.method.to_owned(),
-                ]);
-                rows.push(row);
+        for &seed in &groups {
+            for label in labels {
+                let of = || {
+                    runs.iter()
+                        .filter(|(w, s, _)| w.id == v.id && seed.is_none_or(|k| k == *s))
+                        .flat_map(|(_, _, r)| r)
+                        .filter(|r| &r.label == label)
+                };
+                for m in metrics {
+                    let Some(st) = stat(of(), m) else { continue };
+                    let mut row = vec![v.id.clone()];
+                    row.extend(v.values.iter().map(|(_, x)| cell(x)));
+                    if let Some(k) = seed {
+                        row.push(k.to_string());
+                    }
+                    row.extend([
+                        label.clone(),
+                        m.to_string(),
+                        st.kind.to_owned(),
+                        st.n.to_string(),
+                        num(st.mean, m),
+                        num(st.sd, m),
+                        st.ci.map_or(String::new(), |c| num(c.0, m)),
+                        st.ci.map_or(String::new(), |c| num(c.1, m)),
+                        st.method.to_owned(),
+                    ]);
+                    rows.push(row);
+                }
             }
         }
     }
-    write_atomic(&out.join("variants.csv"), &table_bytes(&header, &rows))?;
-
-    write_atomic(
-        &out.join("README.md"),
-        readme(sweep, runs, missing, headline, &labels).as_bytes(),
-    )
+    (header, rows)
 }
 
 /// The sweep's README: what was swept, and per variant the headline metrics with their 95 %

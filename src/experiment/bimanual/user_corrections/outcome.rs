@@ -15,6 +15,10 @@ pub struct Abilities {
     pub speed_factor: f64,
     /// Their grip stiffness, N/m.
     pub grip_stiffness_n_per_m: f64,
+    /// The force past which they slow down, N (their person's; None: the ideal observer,
+    /// who keeps their pace). Fragments from before it read as None.
+    #[serde(default)]
+    pub comfort_force_n: Option<f64>,
 }
 
 impl Abilities {
@@ -30,6 +34,7 @@ impl Abilities {
             force_max_n,
             speed_factor,
             grip_stiffness_n_per_m,
+            comfort_force_n: None,
         }
     }
 

@@ -29,6 +29,7 @@ crate::csv_record!(MethodRow as r {
     "force_max_n" => Fixed(r.abilities.force_max_n, 3),
     "speed_factor" => Fixed(r.abilities.speed_factor, 4),
     "grip_stiffness_n_per_m" => Fixed(r.abilities.grip_stiffness_n_per_m, 1),
+    "comfort_force_n" => r.abilities.comfort_force_n.map(|f| Fixed(f, 3)),
     "control_success" => r.control.0,
     "control_error_m" => Fixed(r.control.1, 4),
     "control_failures" => r.control.2.as_str(),

@@ -424,7 +424,10 @@ fn execute(
 
 /// Runs one pair: the demonstration, the negative control, both methods and their executions.
 pub fn run_pair(setup: &PairSetup, config: &CorrConfig) -> Result<PairOutcome, TaskError> {
-    let abilities = Abilities::draw(config, setup.teacher);
+    let abilities = Abilities {
+        comfort_force_n: person(config, setup).and_then(|p| p.comfort_force_n),
+        ..Abilities::draw(config, setup.teacher)
+    };
     let hand = abilities.hand(&config.teacher);
     let mut safety = Safety::default();
     let (original, demo_effort) = first_demonstration(setup, config, hand, &mut safety)?;
