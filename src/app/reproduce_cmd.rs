@@ -45,6 +45,16 @@ pub struct ReproduceInputs {
 pub fn reproduce(inputs: ReproduceInputs) -> Result<String, CliError> {
     check_writable(&inputs.out)?;
     crate::experiment::plot::check_figure_font().map_err(CliError::failure)?;
+    // The revision every manifest names, read now (once per process): results written from a
+    // tree with uncommitted changes name no commit that exists, so say so before the run.
+    let revision = crate::io::git_revision();
+    if revision.ends_with("-dirty") {
+        eprintln!(
+            "warning: the source tree has uncommitted changes: the manifests will name \
+             {revision}, a revision no commit holds; commit first for results that can be \
+             traced"
+        );
+    }
     clean_up_on_interrupt(&inputs.out);
     let report = engine::run(&RunOptions {
         out: inputs.out.clone(),
