@@ -21,16 +21,7 @@ fn one_trial<S, T, Sc>(study: &S, executions: usize) -> TrialOutcome
 where
     S: Study<Config = TrialConfig<T, Sc>, Fragment = TrialOutcome>,
 {
-    trial_with(study, executions, None, false)
-}
-
-/// Trial 0 with the ideal observer of earlier versions (`people.ideal`): who sees exactly, at
-/// once and every cycle, and keeps their pace whatever they feel.
-fn one_ideal_trial<S, T, Sc>(study: &S, executions: usize) -> TrialOutcome
-where
-    S: Study<Config = TrialConfig<T, Sc>, Fragment = TrialOutcome>,
-{
-    trial_with(study, executions, None, true)
+    trial_with(study, executions, None)
 }
 
 /// The task's place target of the crate studies: on the table at the place x (issue 15: success
@@ -52,16 +43,11 @@ fn trial_with_rounds<S, T, Sc>(study: &S, executions: usize, max_rounds: usize) 
 where
     S: Study<Config = TrialConfig<T, Sc>, Fragment = TrialOutcome>,
 {
-    trial_with(study, executions, Some(max_rounds), false)
+    trial_with(study, executions, Some(max_rounds))
 }
 
 /// Trial 0 with `executions` executions and, if given, `max_rounds` (else the default).
-fn trial_with<S, T, Sc>(
-    study: &S,
-    executions: usize,
-    max_rounds: Option<usize>,
-    ideal: bool,
-) -> TrialOutcome
+fn trial_with<S, T, Sc>(study: &S, executions: usize, max_rounds: Option<usize>) -> TrialOutcome
 where
     S: Study<Config = TrialConfig<T, Sc>, Fragment = TrialOutcome>,
 {
@@ -72,7 +58,6 @@ where
     });
     config.protocol.trials = 1;
     config.protocol.executions = executions;
-    config.people.ideal = ideal;
     if let Some(r) = max_rounds {
         config.protocol.max_rounds = r;
     }
