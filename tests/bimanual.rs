@@ -173,7 +173,10 @@ fn a_persons_late_grip_still_brings_the_arrivals_closer_together() {
     let person = o.person.expect("a person");
     assert!(person.reaction_s >= 0.18 && person.look_s >= 0.2);
     assert!(t.round_kinds.starts_with("keep_in_step"));
-    let (before, after) = (t.control_arrival_gap_s.unwrap(), t.arrival_gap_after_s.unwrap());
+    let (before, after) = (
+        t.control_arrival_gap_s.unwrap(),
+        t.arrival_gap_after_s.unwrap(),
+    );
     assert!(
         after.abs() < before.abs(),
         "{before} s apart uncorrected, {after} s after"

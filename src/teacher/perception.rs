@@ -151,7 +151,10 @@ mod tests {
         assert_eq!(seen.len(), 5, "{seen:?}");
         for (t, z) in seen {
             let expected = 0.1 * (t - 0.2).max(0.0);
-            assert!((z - expected).abs() < 1e-9, "at {t} s saw {z}, not {expected}");
+            assert!(
+                (z - expected).abs() < 1e-9,
+                "at {t} s saw {z}, not {expected}"
+            );
         }
     }
 
@@ -169,7 +172,10 @@ mod tests {
             let first = eyes.look(&obs).expect("a look every cycle").clone();
             let later = two_hands_at(0.5, l, r, Vector3::zeros());
             let again = eyes.look(&later).expect("a look every cycle");
-            assert_eq!(first.hands, again.hands, "the error is kept through the session");
+            assert_eq!(
+                first.hands, again.hands,
+                "the error is kept through the session"
+            );
             sum_pos += (first.hands[0].pos.x - l.x).powi(2);
             sum_rel += ((first.hands[0].pos - first.hands[1].pos).x - (l - r).x).powi(2);
         }

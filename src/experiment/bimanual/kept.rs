@@ -43,7 +43,11 @@ impl TrialOutcome {
     fn count_person_time(&mut self, kind: RunKind, result: &SessionResult) {
         let taught = matches!(kind, RunKind::Demonstration | RunKind::Correction);
         if taught {
-            let engaged = result.effort.iter().map(|e| e.engaged_s).fold(0.0, f64::max);
+            let engaged = result
+                .effort
+                .iter()
+                .map(|e| e.engaged_s)
+                .fold(0.0, f64::max);
             self.person_time.hands_on_s += engaged;
         }
         if taught || kind == RunKind::Attempt {

@@ -196,7 +196,14 @@ pub fn write(
     // pooled one).
     let path = out.join("seeds.csv");
     if sweep.spec.seeds.len() > 1 {
-        let (header, rows) = stat_table(sweep, runs, &keys, &metrics, &labels, Some(&sweep.spec.seeds));
+        let (header, rows) = stat_table(
+            sweep,
+            runs,
+            &keys,
+            &metrics,
+            &labels,
+            Some(&sweep.spec.seeds),
+        );
         write_atomic(&path, &table_bytes(&header, &rows))?;
     } else {
         match std::fs::remove_file(&path) {
@@ -206,7 +213,6 @@ pub fn write(
             _ => {}
         }
     }
-
 
     write_atomic(
         &out.join("README.md"),

@@ -23,8 +23,8 @@ use crate::policy::ArmDemo;
 use crate::rng::Rng;
 use crate::robot::Side;
 use crate::teacher::{
-    failure_names, AlignWithObject, Correction, Criteria, HandParams, Person, PressInward,
-    Teacher, Verdict, Waypoint,
+    failure_names, AlignWithObject, Correction, Criteria, HandParams, Person, PressInward, Teacher,
+    Verdict, Waypoint,
 };
 
 /// The plates aim this far outside the box's faces before closing in on it, m.
