@@ -14,6 +14,7 @@ mod hand;
 pub mod judge;
 mod observation;
 pub mod operator;
+mod pace;
 mod path;
 pub mod perception;
 pub mod person;
@@ -202,85 +203,6 @@ impl Teacher {
             pace_t: None,
             path_force_n: [0.0; 2],
             squeezed_off: Vec::new(),
-        }
-    }
-
-    /// This teacher as `person`'s hand: their corrections see through their eyes (the errors
-    /// of which are drawn from a stream seeded from `rng`), and their paths slow down past
-    /// their comfort force.
-    pub fn with_person(mut self, person: Person, rng: &mut Rng) -> Teacher {
-        let eyes = Rng::for_unit(rng.next_u64(), "teacher/eyes", 0);
-        self.eyes = Some(Perception::new(person, eyes));
-        self.person = Some(person);
-        self
-    }
-
-    /// The person whose hand this is, if any.
-    pub fn person(&self) -> Option<&Person> {
-        self.person.as_ref()
-    }
-
-    /// Takes the person's eyes out of the teacher, for the caller that steps the corrections
-    /// with what they see (None: the teacher has no person, and the corrections see the
-    /// scene as it is, every cycle).
-    pub fn take_eyes(&mut self) -> Option<Perception> {
-        self.eyes.take()
-    }
-
-    /// When the last demonstration of the script ends, as planned and as far as the person
-    /// has slowed down so far, s (None: the script has none).
-    pub fn demonstration_end(&self) -> Option<f64> {
-        self.script
-            .iter()
-            .filter(|a| matches!(a.kind, ActionKind::Demonstrate { .. }))
-            .map(|a| a.end_s)
-            .reduce(f64::max)
-    }
-
-    /// Moves the person's plan on to time `t`: if their paths needed more than their comfort
-    /// force in the last step, everything they had planned (the paths, the gripper button, a
-    /// squeeze) slips by the time they lost (`dt · (1 − pace)`); what they do in reaction to
-    /// what they see (a hold, a press) is not planned and does not slip.
-    fn keep_pace(&mut self, t: f64) {
-        let Some(person) = self.person else {
-            return;
-        };
-        let last = match self.pace_t {
-            Some(last) if t > last => last,
-            Some(_) => return,
-            None => {
-                self.pace_t = Some(t);
-                return;
-            }
-        };
-        self.pace_t = Some(t);
-        self.path_force_n = [self.path_force_n[1], 0.0];
-        let slip = (t - last) * (1.0 - person.pace(self.path_force_n[0]));
-        if slip <= 0.0 {
-            return;
-        }
-        for (a, behind) in self.script.iter_mut().zip(&mut self.behind_s) {
-            let path = matches!(
-                a.kind,
-                ActionKind::Demonstrate { .. } | ActionKind::DragTo { .. }
-            );
-            let planned = path
-                || matches!(
-                    a.kind,
-                    ActionKind::Gripper { .. } | ActionKind::Squeeze { .. }
-                );
-            if !planned || a.end_s >= UNTIL_RELEASED {
-                continue;
-            }
-            if a.start_s > last {
-                a.start_s += slip;
-                a.end_s += slip;
-            } else if last < a.end_s {
-                a.end_s += slip;
-                if path {
-                    *behind += slip;
-                }
-            }
         }
     }
 
@@ -545,79 +467,4 @@ impl Teacher {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn min_jerk_starts_and_ends_at_rest() {
-        assert_eq!(min_jerk(0.0), 0.0);
-        assert_eq!(min_jerk(1.0), 1.0);
-        assert!((min_jerk(0.5) - 0.5).abs() < 1e-12);
-        let h = 1e-6;
-        assert!((min_jerk(h) - min_jerk(0.0)) / h < 1e-6);
-        assert!((min_jerk(1.0) - min_jerk(1.0 - h)) / h < 1e-6);
-    }
-
-    fn seen(t: f64) -> Observation {
-        Observation {
-            t_s: t,
-            ..Observation::for_arms(2)
-        }
-    }
-
-    #[test]
-    fn hand_force_is_bounded_by_what_a_person_applies() {
-        let mut rng = Rng::for_unit(0, "t", 0);
-        let script = vec![Action {
-            arm: 0,
-            start_s: 0.0,
-            end_s: 10.0,
-            kind: ActionKind::DragTo {
-                to: Vector3::new(1.0, 0.0, 0.0),
-                via: Vec::new(),
-                travel_s: 0.1,
-            },
-        }];
-        let mut t = Teacher::new(HandParams::default(), script, &mut rng);
-        let _ = t.wrench(0, &seen(0.0));
-        let (f, _) = t.wrench(0, &seen(5.0));
-        assert!((f.norm() - 50.0).abs() < 1e-9);
-        assert!(f.x > 49.9);
-        assert_eq!(t.wrench(1, &seen(5.0)).0, Vector3::zeros());
-    }
-
-    #[test]
-    fn a_released_hold_stops_pulling_and_keep_above_only_lifts() {
-        let mut t = Teacher::idle();
-        t.push(Action {
-            arm: 0,
-            start_s: 0.0,
-            end_s: 10.0,
-            kind: ActionKind::Hold,
-        });
-        let _ = t.wrench(0, &seen(0.0));
-        let mut moved = seen(1.0);
-        moved.hands[0].pos.x = 0.01;
-        assert!(t.wrench(0, &moved).0.x < -29.0);
-        t.release(0, 2.0);
-        moved.t_s = 2.5;
-        assert_eq!(t.wrench(0, &moved).0, Vector3::zeros());
-        assert!(!t.touching(0, 2.5));
-        let mut t = Teacher::idle();
-        t.push(Action {
-            arm: 1,
-            start_s: 0.0,
-            end_s: 10.0,
-            kind: ActionKind::KeepAbove {
-                z: 0.3,
-                ramp_s: 0.1,
-            },
-        });
-        let mut low = seen(5.0);
-        low.hands[1].pos.z = 0.25;
-        let f = t.wrench(1, &low).0;
-        assert!(f.z > 0.0 && f.x == 0.0 && f.y == 0.0);
-        low.hands[1].pos.z = 0.35;
-        assert_eq!(t.wrench(1, &low).0, Vector3::zeros());
-    }
-}
+mod tests;
