@@ -336,6 +336,13 @@ impl PersonRanges {
         }
     }
 
+    /// The person a study's trial or teacher gets: drawn from `rng` (always, so that what is
+    /// drawn after does not depend on it), None with `ideal` (the ideal observer).
+    pub fn draw_person(&self, rng: &mut Rng) -> Option<Person> {
+        let person = self.draw(rng);
+        (!self.ideal).then_some(person)
+    }
+
     /// Whether the ranges are valid: each [lo, hi] finite, non-negative and in order, and a
     /// positive comfort force.
     pub fn check(&self) -> Result<(), String> {

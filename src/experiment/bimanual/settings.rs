@@ -271,8 +271,7 @@ impl<T, S> TrialConfig<T, S> {
     pub fn person(&self, study: &str, trial: usize) -> (Option<Person>, Rng) {
         let stream = format!("{study}/person");
         let mut rng = Rng::for_unit(self.protocol.seed, &stream, trial as u64);
-        let person = self.people.draw(&mut rng);
-        ((!self.people.ideal).then_some(person), rng)
+        (self.people.draw_person(&mut rng), rng)
     }
 
     /// The session parameters of an execution a person judges (the negative control, the

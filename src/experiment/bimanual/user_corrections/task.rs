@@ -203,8 +203,7 @@ pub fn person(config: &CorrConfig, setup: &PairSetup) -> Option<Person> {
         "user_corrections/person",
         setup.teacher as u64,
     );
-    let p = config.people.draw(&mut rng);
-    (!config.people.ideal).then_some(p)
+    config.people.draw_person(&mut rng)
 }
 
 /// A pair's random streams: `user_corrections/<part>` at the pair's index.
