@@ -104,7 +104,7 @@ pub enum Command {
     /// axes (paired lists) over any configuration keys. Writes OUT/runs.csv (one row per
     /// execution, rollout or check: variant, every swept key, seed, trial, metrics),
     /// variants.csv (n, mean, sd and a 95 % Student-t interval per metric; rates with Wilson
-    /// intervals), a figure per headline metric, manifest.json (the spec and every run's
+    /// intervals), a figure per headline metric (with two dimensions, a grid of two axes or one grid axis beside zipped ones, also a heat map `<metric>_map` of each rate with its Wilson interval per cell), manifest.json (the spec and every run's
     /// resolved configuration) and README.md. A bad spec exits 2 and writes nothing.
     Sweep {
         /// The spec file, e.g. experiments/sweeps/ablation_2d.toml.

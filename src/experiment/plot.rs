@@ -63,6 +63,10 @@ pub const GREEN: Rgb = (20, 150, 60);
 /// Grey, for uncertainty bands and de-emphasised layers.
 pub const GREY: Rgb = (150, 150, 150);
 
+/// A heat map's cell: (x0, x1, y0, y1) in data coordinates, its fill colour and the caption
+/// drawn at its centre (`\n` separates the caption's lines).
+pub type Cell = ((f64, f64, f64, f64), Rgb, String);
+
 /// One thing drawn in a panel.
 #[derive(Debug, Clone)]
 pub enum Layer {
@@ -101,6 +105,11 @@ pub enum Layer {
         /// Fill colour, drawn at 25 % opacity.
         color: Rgb,
     },
+    /// Filled rectangles with a caption each (a heat map's cells).
+    Cells {
+        /// The cells, drawn in order.
+        cells: Vec<Cell>,
+    },
     /// Arrows from (x, y) along (u, v), already scaled to data units.
     Arrows {
         /// (x, y, u, v): tail and displacement, data units.
@@ -136,6 +145,33 @@ pub struct Figure {
     pub panel_size: (u32, u32),
     /// The panels, row by row.
     pub panels: Vec<Panel>,
+}
+
+/// The captions' colour.
+const BLACK_TEXT: RGBColor = RGBColor(20, 20, 20);
+
+/// The colour of a rate in [0, 1] on a heat map: from a light red (0) through white-ish yellow
+/// to a light green (1), light enough that black captions stay legible.
+pub fn rate_color(rate: f64) -> Rgb {
+    let r = rate.clamp(0.0, 1.0);
+    let lerp =
+        |a: u8, b: u8, t: f64| (f64::from(a) + (f64::from(b) - f64::from(a)) * t).round() as u8;
+    let (low, mid, high) = ((240, 130, 120), (250, 240, 170), (130, 210, 140));
+    if r < 0.5 {
+        let t = r * 2.0;
+        (
+            lerp(low.0, mid.0, t),
+            lerp(low.1, mid.1, t),
+            lerp(low.2, mid.2, t),
+        )
+    } else {
+        let t = (r - 0.5) * 2.0;
+        (
+            lerp(mid.0, high.0, t),
+            lerp(mid.1, high.1, t),
+            lerp(mid.2, high.2, t),
+        )
+    }
 }
 
 fn rgb(c: Rgb) -> RGBColor {
@@ -254,6 +290,31 @@ fn draw_panel<DB: DrawingBackend>(
                     series
                         .label(l.as_str())
                         .legend(move |(x, y)| Circle::new((x + 9, y), s + 1, c.filled()));
+                }
+            }
+            Layer::Cells { cells } => {
+                for &((x0, x1, y0, y1), color, ref caption) in cells {
+                    chart.draw_series(std::iter::once(Rectangle::new(
+                        [(x0, y0), (x1, y1)],
+                        rgb(color).filled(),
+                    )))?;
+                    let lines: Vec<&str> = caption.lines().collect();
+                    let style = TextStyle::from(("sans-serif", 13).into_font())
+                        .color(&BLACK_TEXT)
+                        .pos(plotters::style::text_anchor::Pos::new(
+                            plotters::style::text_anchor::HPos::Center,
+                            plotters::style::text_anchor::VPos::Center,
+                        ));
+                    let n = lines.len() as f64;
+                    for (i, line) in lines.iter().enumerate() {
+                        // Lines spread about the centre, a sixth of the cell apart.
+                        let y = (y0 + y1) / 2.0 + (y1 - y0) * ((n - 1.0) / 2.0 - i as f64) / 6.0;
+                        chart.draw_series(std::iter::once(Text::new(
+                            (*line).to_owned(),
+                            ((x0 + x1) / 2.0, y),
+                            style.clone(),
+                        )))?;
+                    }
                 }
             }
             Layer::Arrows { arrows, color } => {

@@ -356,15 +356,24 @@ impl PersonRanges {
         for (name, [lo, hi]) in ranges {
             if !(lo.is_finite() && hi.is_finite() && 0.0 <= lo && lo <= hi) {
                 return Err(format!(
-                    "people.{name} must be [lo, hi] with 0 <= lo <= hi, not [{lo}, {hi}]"
+                    "`people.{name}` must be [lo, hi] with 0 <= lo <= hi, not [{lo}, {hi}]"
                 ));
             }
         }
         if self.comfort_force_n[0] <= 0.0 {
-            return Err("people.comfort_force_n must be positive".to_owned());
+            return Err("`people.comfort_force_n` must be positive".to_owned());
         }
         Ok(())
     }
+}
+
+/// Reads a `people` section and checks its ranges ([`PersonRanges::check`]): a bad range is
+/// the configuration's error, named with its field, before any person is drawn. For
+/// `#[serde(deserialize_with = ...)]`.
+pub fn checked_ranges<'de, D: serde::Deserializer<'de>>(d: D) -> Result<PersonRanges, D::Error> {
+    let ranges = <PersonRanges as serde::Deserialize>::deserialize(d)?;
+    ranges.check().map_err(serde::de::Error::custom)?;
+    Ok(ranges)
 }
 
 #[cfg(test)]

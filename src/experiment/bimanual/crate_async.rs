@@ -21,7 +21,7 @@ use super::crate_task::{
 use super::objects::{jitter, place_free_body};
 use super::outcome::RunKind;
 use super::outcome::{TrialOutcome, TrialRecord};
-use super::rounds::{correct_until_success, Replays};
+use super::rounds::{correct_until_success, PutDowns, Replays};
 use super::scaffold::DualArmTask;
 use super::teaching::{teach, teacher, Pose, Stroke};
 use super::{CrateScene, Presentation, TaskError, TrialConfig};
@@ -298,6 +298,12 @@ pub fn run_trial(
     let left = demos.remove(0);
 
     // Executed together: the negative control; then a correction round per failed execution.
+    let mut put_downs = PutDowns::new(
+        ("crate_async", size.seed, trial),
+        nominal,
+        c,
+        config.scene.start_jitter_m,
+    );
     let rounds = correct_until_success(
         size.max_rounds,
         [left, right],
@@ -306,13 +312,14 @@ pub fn run_trial(
             scene: &scene,
             uncorrected: "uncorrected, the arms taught separately",
         },
-        |pol, t, behaviours| {
+        |pol, t, behaviours, run| {
             let params = if behaviours.is_empty() {
                 &session
             } else {
                 &taught
             };
-            run_crate(model, params, pol, (t, behaviours), c, criteria)
+            let start = put_downs.start(run);
+            run_crate(model, params, pol, (t, behaviours), start, criteria)
         },
         || teacher(&mut rng, hand, 1.0, person),
         |last| {

@@ -13,7 +13,7 @@ use super::crate_task::{crate_criteria, crate_target, run_crate, CrateExecutions
 use super::objects::{jitter, place_free_body};
 use super::outcome::RunKind;
 use super::outcome::{TrialOutcome, TrialRecord};
-use super::rounds::{correct_until_success, Replays};
+use super::rounds::{correct_until_success, PutDowns, Replays};
 use super::scaffold::DualArmTask;
 use super::teaching::{teach, teacher, Stroke};
 use super::{CrateScene, Presentation, TaskError, TrialConfig};
@@ -22,7 +22,9 @@ use crate::mujoco::Model;
 use crate::rng::Rng;
 use crate::robot::Side;
 use crate::scene::SceneParams;
-use crate::teacher::{Correction, Criteria, KeepAbove, PressInward, Teacher};
+use crate::teacher::{
+    AlignWithObject, Correction, Criteria, Failure, KeepAbove, KeepInStep, PressInward, Teacher,
+};
 
 /// The study's own parameters (the `task` section of its configuration).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -49,10 +51,31 @@ pub struct SyncTask {
     /// The plates must arrive within this time of each other, s (0.5: what a person sees as
     /// out of step; our choice).
     pub sync_tolerance_s: f64,
+    /// When a check is out of step, the person holds the plate that runs ahead once they see
+    /// it this far from the crate's face, m: a range [lo, hi] each trial's person chooses
+    /// from (crate_async's `hold_near_m`, with its reasoning; issue 32: the coupled
+    /// executions are out of step only from starts they were not taught at). A configuration
+    /// without this key gets [0.05, 0.12].
+    #[serde(default = "default_hold_near")]
+    pub hold_near_m: [f64; 2],
+    /// When a check's plates met the crate off its centre along the plates by more than
+    /// this, or by more than the person can tell apart if that is more, the person steers
+    /// them onto its centre in the next round, m (1 cm, our choice, user_corrections' own).
+    /// A configuration without this key gets 0.01.
+    #[serde(default = "default_align_min")]
+    pub align_min_m: f64,
 }
 
 fn default_press_near() -> f64 {
     0.15
+}
+
+fn default_hold_near() -> [f64; 2] {
+    [0.05, 0.12]
+}
+
+fn default_align_min() -> f64 {
+    0.01
 }
 
 impl Default for SyncTask {
@@ -65,6 +88,8 @@ impl Default for SyncTask {
             press_near_m: default_press_near(),
             keep_ramp_s: 0.5,
             sync_tolerance_s: 0.5,
+            hold_near_m: default_hold_near(),
+            align_min_m: default_align_min(),
         }
     }
 }
@@ -120,7 +145,8 @@ pub fn run_trial(
 ) -> Result<TrialOutcome, TaskError> {
     let (p, size) = (&config.task, &config.protocol);
     let mut rng = Rng::for_unit(size.seed, "crate_sync", trial as u64);
-    let (person, _) = config.person("crate_sync", trial);
+    let (person, mut choices) = config.person("crate_sync", trial);
+    let hold_near_m = choices.uniform_in(p.hold_near_m[0], p.hold_near_m[1]);
     let person = person.as_ref();
     let session = config.session(CRATE_BODY.0);
     let taught = config.correction_session(CRATE_BODY.0);
@@ -178,6 +204,12 @@ pub fn run_trial(
 
     // The higher crate: the original policy (the negative control), then corrections.
     let ch = high + offset;
+    let mut put_downs = PutDowns::new(
+        ("crate_sync", size.seed, trial),
+        high,
+        ch,
+        config.scene.start_jitter_m,
+    );
     let scene = config.scene.high().name;
     let rounds = correct_until_success(
         size.max_rounds,
@@ -187,13 +219,14 @@ pub fn run_trial(
             scene: &scene,
             uncorrected: "uncorrected, the crate on its support",
         },
-        |pol, t, behaviours| {
+        |pol, t, behaviours, run| {
             let params = if behaviours.is_empty() {
                 &session
             } else {
                 &taught
             };
-            run_crate(scenes.high, params, pol, (t, behaviours), ch, criteria)
+            let start = put_downs.start(run);
+            run_crate(scenes.high, params, pol, (t, behaviours), start, criteria)
         },
         || teacher(&mut rng, hand, 1.0, person),
         |last| {
@@ -213,6 +246,22 @@ pub fn run_trial(
                     p.press_force_n,
                     p.press_near_m,
                 )));
+            }
+            // From a start the policy was not taught at (issue 32: the checks are put down
+            // anew): plates out of step are kept in step, plates that met the crate off its
+            // centre are steered onto it.
+            if last.failed(Failure::OutOfStep) {
+                behaviours.push(Box::new(KeepInStep::new(hold_near_m)));
+            }
+            let align_min = person.map_or(p.align_min_m, |q| q.tells_apart_m(p.align_min_m));
+            if let Some(off) = last
+                .arrival_offset_m
+                .filter(|o| o[0].hypot(o[1]) > align_min)
+            {
+                if let Some(mut a) = AlignWithObject::along(off) {
+                    a.ramp_s = p.keep_ramp_s;
+                    behaviours.push(Box::new(a));
+                }
             }
             behaviours
         },
@@ -240,6 +289,7 @@ pub fn run_trial(
         ..TrialRecord::of_rounds(trial, offset, &rounds)
     };
     out.person = person.copied();
+    out.hold_near_m = Some(hold_near_m);
     Ok(out)
 }
 

@@ -45,7 +45,7 @@ pub use outcome::{
 };
 pub use report::{ExperimentReport, Headline};
 pub use scaffold::DualArmTask;
-pub use scenes::{BoxScene, CrateScene, NOSLIP_ITERATIONS};
+pub use scenes::{BoxScene, CrateScene, PutBackAround, NOSLIP_ITERATIONS};
 pub use settings::{TrialConfig, VideoConfig, VIDEO_CAMERA};
 
 pub use crate::experiment::config::SUCCESS_RADIUS_M;

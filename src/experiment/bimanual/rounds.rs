@@ -27,6 +27,63 @@ pub struct Attempt {
 /// Where the experimenter puts the object before a run: position (world, m) and yaw (rad).
 pub type Placement = (Vector3<f64>, f64);
 
+/// Which run of the correction rounds a start is asked for ([`correct_until_success`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RunAt {
+    /// The first, uncorrected execution.
+    Uncorrected,
+    /// A correction round: the person corrects the execution they last saw fail.
+    Correction,
+    /// The execution that checks a correction.
+    Check,
+}
+
+/// Where the experimenter puts the object for each run of the rounds: the uncorrected
+/// execution where it was taught; each check of a correction at a fresh put-down, within the
+/// same ± `jitter_m` of the nominal spot as the executions' (the person puts it back by hand
+/// before the check, as before each execution, so that the check sees what the executions
+/// will); a correction round where the last check left it (the person corrects the execution
+/// they saw fail, where they saw it). Its own random stream, so that nothing else drawn in the
+/// trial moves.
+pub struct PutDowns {
+    taught: Vector3<f64>,
+    nominal: Vector3<f64>,
+    jitter_m: f64,
+    rng: crate::rng::Rng,
+    at: Vector3<f64>,
+}
+
+impl PutDowns {
+    /// The put-downs of `study`'s `trial` at `seed`: taught at `taught`, the checks within
+    /// ± `jitter_m` of `nominal` on x and y.
+    pub fn new(
+        (study, seed, trial): (&str, u64, usize),
+        nominal: Vector3<f64>,
+        taught: Vector3<f64>,
+        jitter_m: f64,
+    ) -> PutDowns {
+        PutDowns {
+            taught,
+            nominal,
+            jitter_m,
+            rng: crate::rng::Rng::for_unit(seed, &format!("{study}/check_put_down"), trial as u64),
+            at: taught,
+        }
+    }
+
+    /// Where the object stands for `run`.
+    pub fn start(&mut self, run: RunAt) -> Vector3<f64> {
+        match run {
+            RunAt::Uncorrected => self.at = self.taught,
+            RunAt::Correction => {}
+            RunAt::Check => {
+                self.at = self.nominal + super::objects::jitter(&mut self.rng, self.jitter_m)
+            }
+        }
+        self.at
+    }
+}
+
 /// How long the robot must stand still, with nobody's hand on it, for a person to call the run
 /// over, s.
 pub const REST_S: f64 = 3.0;
@@ -145,7 +202,8 @@ pub struct Replays<'a> {
 }
 
 /// Runs the correction rounds from `policy`. `run` runs a policy with a teacher and their
-/// behaviours (idle and none: an autonomous execution); `teacher` makes the person of a
+/// behaviours (idle and none: an autonomous execution), told which run of the rounds it is
+/// (where the object stands may depend on it: [`PutDowns`]); `teacher` makes the person of a
 /// correction round; `choose` is what they do about the last execution's failures (nothing:
 /// they have no correction for them, and the trial is capped). At most `max_rounds` rounds. The recordings of the rounds go
 /// into `out` (`correction_K_<behaviours>`), the first round's log into its series, and in
@@ -155,11 +213,16 @@ pub fn correct_until_success(
     mut policy: [ArmDemo; 2],
     out: &mut TrialOutcome,
     replays: Replays<'_>,
-    mut run: impl FnMut(&[ArmDemo; 2], Teacher, Vec<Box<dyn Correction>>) -> Result<Attempt, TaskError>,
+    mut run: impl FnMut(
+        &[ArmDemo; 2],
+        Teacher,
+        Vec<Box<dyn Correction>>,
+        RunAt,
+    ) -> Result<Attempt, TaskError>,
     mut teacher: impl FnMut() -> Teacher,
     mut choose: impl FnMut(&Verdict) -> Vec<Box<dyn Correction>>,
 ) -> Result<Rounds, TaskError> {
-    let first = run(&policy, Teacher::idle(), Vec::new())?;
+    let first = run(&policy, Teacher::idle(), Vec::new(), RunAt::Uncorrected)?;
     out.series("uncorrected", &first.result.log);
     out.safety("uncorrected", &first.result);
     let attempt = RunKind::Attempt;
@@ -192,7 +255,7 @@ pub fn correct_until_success(
             .map(|b| b.name())
             .collect::<Vec<_>>()
             .join("+");
-        let corr = run(&policy, teacher(), behaviours)?;
+        let corr = run(&policy, teacher(), behaviours, RunAt::Correction)?;
         let k = rounds.len() + 1;
         policy = both(&corr.result.recording)?;
         out.safety(&format!("correction_{k}"), &corr.result);
@@ -223,7 +286,7 @@ pub fn correct_until_success(
             failure_names(&corr.verdict.failures),
         ));
         reference = Some(corr.verdict);
-        let after = run(&policy, Teacher::idle(), Vec::new())?;
+        let after = run(&policy, Teacher::idle(), Vec::new(), RunAt::Check)?;
         out.safety(&format!("after_correction_{k}"), &after.result);
         let (name, verdict) = (format!("after_correction_{k}"), Some(&after.verdict));
         out.keep(&name, attempt, replays.scene, &after.result, verdict);

@@ -70,6 +70,17 @@ impl CrateScene {
     }
 }
 
+/// Around what the hand-over's box is put back between executions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PutBackAround {
+    /// Where the box stood when the right arm was taught.
+    #[default]
+    Taught,
+    /// The scene's nominal spot.
+    Nominal,
+}
+
 /// The hand-over box.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -90,6 +101,11 @@ pub struct BoxScene {
     /// ... turned within ± this about z, degrees (3°: its edges lined up with the outline's
     /// by eye; our choice).
     pub replace_yaw_deg: f64,
+    /// Around what the box is put back: `"taught"`, where it stood when the right arm was
+    /// taught (ours), or `"nominal"`, the scene's spot, as before issue 22 (the control of the
+    /// put-back maps: a person who does not mark where the box stood).
+    #[serde(default)]
+    pub replace_around: PutBackAround,
     /// MuJoCo's noslip iterations (the contact fix, as the crate scenes'; a configuration
     /// without this key, from before it, gets 0, as it ran).
     #[serde(default)]
@@ -104,6 +120,7 @@ impl Default for BoxScene {
             start_jitter_m: 0.01,
             replace_jitter_m: 0.005,
             replace_yaw_deg: 3.0,
+            replace_around: PutBackAround::Taught,
             noslip_iterations: SceneParams::handover().noslip_iterations,
         }
     }

@@ -28,7 +28,7 @@ pub struct TrialConfig<T, S> {
     /// The ranges each trial's person is drawn from (the user studies' own), or the ideal
     /// observer as a control (`people.ideal = true`). A configuration without this section
     /// gets the ranges.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "crate::teacher::person::checked_ranges")]
     pub people: PersonRanges,
     /// The scene: the object and what it rests on.
     pub scene: S,

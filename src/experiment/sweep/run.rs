@@ -96,10 +96,12 @@ fn finish(sweep: &Sweep, batch: &Batch<'_>, out: &Path) -> Result<Vec<String>, E
     }
     let headline = batch.jobs.first().map_or(&[][..], |j| j.bound.headline());
     tables::write(sweep, &runs, &missing, headline, out).map_err(EngineError::Io)?;
-    figure::write(sweep, &runs, headline, out).map_err(|e| EngineError::Finish {
-        study: sweep.spec.study.clone(),
-        source: Box::new(e.into()),
-    })?;
+    figure::write(sweep, &runs, headline, out)
+        .and_then(|()| figure::write_maps(sweep, &runs, headline, out))
+        .map_err(|e| EngineError::Finish {
+            study: sweep.spec.study.clone(),
+            source: Box::new(e.into()),
+        })?;
     let configs: Vec<serde_json::Value> = batch
         .jobs
         .iter()

@@ -25,10 +25,10 @@ use repeat::Repeat;
 use super::objects::{jitter, place_free_body};
 use super::outcome::RunKind;
 use super::outcome::{ExecutionRecord, TrialOutcome, TrialRecord};
-use super::rounds::{attempt, correct_until_success, Replays};
+use super::rounds::{attempt, correct_until_success, Replays, RunAt};
 use super::scaffold::DualArmTask;
 use super::teaching::{teach, teacher, Stroke};
-use super::{BoxScene, Presentation, TaskError};
+use super::{BoxScene, Presentation, PutBackAround, TaskError};
 use crate::execution::Session;
 use crate::experiment::study::{Plan, StudyError};
 use crate::mujoco::Model;
@@ -203,7 +203,9 @@ pub fn run_trial(
         step_tolerance_s: None,
         arrive_m: 0.01,
     };
-    let run = |pol: &[ArmDemo; 2], t: Teacher, c: Vec<Box<dyn Correction>>| {
+    // Every run of the rounds with the box where it stood when the right arm was taught (the
+    // executions' put-backs are the repetitions' own, `repeat`).
+    let run = |pol: &[ArmDemo; 2], t: Teacher, c: Vec<Box<dyn Correction>>, _: RunAt| {
         let params = if c.is_empty() { &session } else { &p.taught };
         attempt(model, params, pol, t, c, (start, 0.0), criteria)
     };
@@ -240,10 +242,15 @@ pub fn run_trial(
         session.clone(),
     )?;
     let mut put_back = Rng::for_unit(size.seed, "handover/put_back", trial as u64);
-    // Put back by hand around where the box stood when the right arm was taught.
+    // Put back by hand around where the box stood when the right arm was taught (or, the
+    // control, around the nominal spot).
+    let (spot, spot_offset) = match p.replace_around {
+        PutBackAround::Taught => (start, offset),
+        PutBackAround::Nominal => (spots.start, Vector3::zeros()),
+    };
     let first = repeat::put_down(&mut put_back, p);
-    session_exec.place_object(start + first.0, first.1)?;
-    let mut state = Repeat::new(criteria, size.executions, p, start, first);
+    session_exec.place_object(spot + first.0, first.1)?;
+    let mut state = Repeat::new(criteria, size.executions, p, spot, first);
     let result = session_exec
         .run_with(|obs, teacher, world| state.step(obs, teacher, world, &mut put_back))?;
     out.series("executions", &result.log);
@@ -274,8 +281,8 @@ pub fn run_trial(
     for (j, v) in state.verdicts.iter().enumerate() {
         out.executions.push(ExecutionRecord::new(
             (trial, j),
-            // From the nominal spot: the trial's teaching offset plus the put-back's.
-            (offset + state.offsets[j].0, state.offsets[j].1),
+            // From the nominal spot: the put-back's spot's offset plus the put-back's.
+            (spot_offset + state.offsets[j].0, state.offsets[j].1),
             v,
             reference.into(),
             (criteria.radius_m, criteria.tilt_max_rad),

@@ -2,7 +2,7 @@
 //! runs with.
 
 use crate::execution::SessionParams;
-use crate::experiment::bimanual::{BoxScene, TrialConfig};
+use crate::experiment::bimanual::{BoxScene, PutBackAround, TrialConfig};
 use crate::experiment::study::Plan;
 use crate::teacher::HandParams;
 
@@ -69,6 +69,8 @@ pub struct HandoverParams {
     pub replace_jitter_m: f64,
     /// ... turned within ± this about z, rad.
     pub replace_yaw_rad: f64,
+    /// ... around where it was taught or the nominal spot.
+    pub replace_around: PutBackAround,
     /// Height of the hand above the table when carrying, m.
     pub carry_z: f64,
     /// The teacher drags an arm back to the start over this time, s.
@@ -93,6 +95,7 @@ impl HandoverParams {
             object_jitter_m: c.scene.start_jitter_m,
             replace_jitter_m: c.scene.replace_jitter_m,
             replace_yaw_rad: c.scene.replace_yaw_deg.to_radians(),
+            replace_around: c.scene.replace_around,
             carry_z: c.task.carry_z_m,
             drag_s: c.task.drag_s,
             drag_clear_m: c.task.drag_clear_m,

@@ -152,7 +152,7 @@ pub struct CorrConfig {
     /// The ranges each teacher's person is drawn from (their eyes and pace, the user
     /// studies' own ranges), or the ideal observer as a control (`people.ideal = true`). A
     /// configuration without this section gets the ranges.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "crate::teacher::person::checked_ranges")]
     pub people: PersonRanges,
     /// The scene.
     pub scene: CorrScene,

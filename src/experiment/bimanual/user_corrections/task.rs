@@ -307,7 +307,8 @@ pub fn correct(
             scene: "user_corrections",
             uncorrected: "uncorrected, the box moved",
         },
-        |pol, t, b| {
+        // Every run at the moved start: the study compares the two ways of teaching there.
+        |pol, t, b, _| {
             let teaching = !b.is_empty();
             let a = run_at(setup, config, pol, (t, b), moved)?;
             if teaching {

@@ -150,6 +150,7 @@ pub struct UserTeleopConfig {
     /// The ranges the participants are drawn from: one person per participant, the same for
     /// both methods (speed, reaction and choice times, scatter, attention, learning, force
     /// discrimination; each range's source at its key).
+    #[serde(deserialize_with = "crate::teacher::person::checked_ranges")]
     pub people: PersonRanges,
     /// How much each method had been practised before the study.
     pub practice: Practice,
