@@ -41,12 +41,10 @@ pub struct ReproduceInputs {
     pub shard: Option<Shard>,
 }
 
-/// `simple reproduce`.
-pub fn reproduce(inputs: ReproduceInputs) -> Result<String, CliError> {
-    check_writable(&inputs.out)?;
-    crate::experiment::plot::check_figure_font().map_err(CliError::failure)?;
-    // The revision every manifest names, read now (once per process): results written from a
-    // tree with uncommitted changes name no commit that exists, so say so before the run.
+/// Reads the revision every manifest names now, once per process (a later edit of the tree
+/// does not reach the manifests of a run under way), and warns when the tree has uncommitted
+/// changes: results written from it name no commit that exists.
+pub fn read_revision_now() {
     let revision = crate::io::git_revision();
     if revision.ends_with("-dirty") {
         eprintln!(
@@ -55,6 +53,13 @@ pub fn reproduce(inputs: ReproduceInputs) -> Result<String, CliError> {
              traced"
         );
     }
+}
+
+/// `simple reproduce`.
+pub fn reproduce(inputs: ReproduceInputs) -> Result<String, CliError> {
+    check_writable(&inputs.out)?;
+    crate::experiment::plot::check_figure_font().map_err(CliError::failure)?;
+    read_revision_now();
     clean_up_on_interrupt(&inputs.out);
     let report = engine::run(&RunOptions {
         out: inputs.out.clone(),

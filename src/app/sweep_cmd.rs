@@ -71,6 +71,7 @@ impl SweepInputs {
 pub fn run(inputs: SweepInputs) -> Result<String, CliError> {
     check_writable(&inputs.out)?;
     crate::experiment::plot::check_figure_font().map_err(CliError::failure)?;
+    super::reproduce_cmd::read_revision_now();
     super::reproduce_cmd::clean_up_on_interrupt(&inputs.out);
     let s = &inputs.sweep;
     eprintln!(
