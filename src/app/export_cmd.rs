@@ -372,6 +372,7 @@ pub fn lerobot(args: LerobotArgs) -> Result<String, CliError> {
             StateArg::Joints => StateProfile::Joints,
         },
         robot_type: lerobot::ROBOT_TYPE.to_owned(),
+        always_gripper: false,
     };
     let prepared =
         lerobot::prepare(sources, &opts).map_err(|e| bad(ExportInputError::Export(e)))?;

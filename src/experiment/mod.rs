@@ -5,6 +5,7 @@
 //! of replayed runs by [`movie`], runs exported as LeRobotDatasets by [`lerobot`], and the
 //! dual-arm tasks as step-at-a-time environments ([`env`](mod@env)).
 
+pub mod bench_demos;
 pub mod bimanual;
 pub mod config;
 pub mod controller_checks;

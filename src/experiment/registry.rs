@@ -17,12 +17,21 @@ pub fn all() -> [&'static dyn DynStudy; 9] {
     ]
 }
 
+/// The benchmark's studies (issue 31): run by `simple run`, `simple sweep` and
+/// `scripts/benchmark`, not by `simple reproduce`.
+pub fn benchmark() -> [&'static dyn DynStudy; 1] {
+    [&super::bench_demos::BenchDemos]
+}
+
 /// The study named `name`, if there is one.
 pub fn find(name: &str) -> Option<&'static dyn DynStudy> {
-    all().into_iter().find(|s| s.name() == name)
+    all()
+        .into_iter()
+        .chain(benchmark())
+        .find(|s| s.name() == name)
 }
 
 /// The names of every study, for messages.
 pub fn names() -> Vec<&'static str> {
-    all().iter().map(|s| s.name()).collect()
+    all().iter().chain(&benchmark()).map(|s| s.name()).collect()
 }

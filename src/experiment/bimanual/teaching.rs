@@ -142,10 +142,28 @@ pub type Pose = (Vector3<f64>, UnitQuaternion<f64>);
 pub fn teach(
     model: &Model,
     params: &SessionParams,
-    mut teacher: Teacher,
+    teacher: Teacher,
     home: [Option<Pose>; 2],
     strokes: [Option<&[Stroke]>; 2],
     setup: impl FnOnce(&mut Session) -> Result<(), TaskError>,
+) -> Result<(Recording, SessionResult), TaskError> {
+    let together = [Some(0.0), Some(0.0)];
+    let strokes = [0, 1].map(|i| strokes[i].zip(together[i]));
+    teach_watched(model, params, teacher, home, strokes, setup, |_| {})
+}
+
+/// [`teach`] with each arm's strokes starting a delay after the demonstration starts
+/// (`strokes[i]`: the strokes and the delay, s; a sequence of two arms in one demonstration,
+/// as a person who hands an object from one arm to the other demonstrates it), and `watch`
+/// seeing every observation of the session (a judge of the demonstration).
+pub fn teach_watched(
+    model: &Model,
+    params: &SessionParams,
+    mut teacher: Teacher,
+    home: [Option<Pose>; 2],
+    strokes: [Option<(&[Stroke], f64)>; 2],
+    setup: impl FnOnce(&mut Session) -> Result<(), TaskError>,
+    mut watch: impl FnMut(&crate::teacher::Observation),
 ) -> Result<(Recording, SessionResult), TaskError> {
     let mut session = Session::new(
         model,
@@ -159,9 +177,9 @@ pub fn teach(
     let start_s = 0.2;
     let mut end = start_s;
     for (arm, s) in strokes.iter().enumerate() {
-        if let Some(s) = s {
+        if let Some((s, delay_s)) = s {
             let from = session.plant().states()[arm].pos;
-            let (actions, e) = demonstration_actions(&teacher, arm, from, start_s, s);
+            let (actions, e) = demonstration_actions(&teacher, arm, from, start_s + delay_s, s);
             for a in actions {
                 teacher.push(a);
             }
@@ -172,6 +190,7 @@ pub fn teach(
     // who slows down (their comfort force) ends later than planned.
     session.teacher = teacher;
     let result = session.run_with(|obs, teacher, _| {
+        watch(obs);
         end = teacher.demonstration_end().unwrap_or(end).max(end);
         if obs.t_s >= end + 0.3 {
             Flow::Stop

@@ -8,9 +8,7 @@ use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 
 use super::TaskSpec;
 use crate::execution::{ArmAction, SessionError, StepError, Stepper};
-use crate::experiment::bimanual::objects::jitter;
 use crate::mujoco::{MjError, Model};
-use crate::rng::Rng;
 use crate::robot::quat_wxyz;
 use crate::teacher::{failure_names, TaskJudge, Verdict};
 
@@ -89,10 +87,8 @@ impl<'m> Episode<'m> {
         seed: u64,
         start: Option<[(Vector3<f64>, UnitQuaternion<f64>); 2]>,
     ) -> Result<Episode<'m>, EpisodeError> {
-        let mut rng = Rng::for_unit(seed, &format!("env/{}", spec.task.name()), 0);
-        let offset = jitter(&mut rng, spec.jitter_m);
         let mut stepper = Stepper::new(model, spec.params.clone())?;
-        stepper.place_object(spec.nominal_object(model)? + offset, 0.0)?;
+        stepper.place_object(spec.object_start(model, seed)?, 0.0)?;
         let start = match start {
             Some(s) => s,
             None => spec.home(model)?,

@@ -27,7 +27,9 @@ use crate::io::layered::{to_toml, ConfigError, Layers};
 use crate::mujoco::{MjError, Model};
 use crate::robot::Side;
 use crate::scene::SceneParams;
+use crate::rng::Rng;
 use crate::teacher::Criteria;
+use super::bimanual::objects::jitter;
 
 /// An arm's home pose: the hand's position (world frame, m) and orientation.
 pub type HomePose = (Vector3<f64>, UnitQuaternion<f64>);
@@ -268,6 +270,15 @@ impl TaskSpec {
             Task::Handover => Ok(Vector3::from(model.body_pos(model.body(BOX_BODY.0)?))),
             _ => crate_center(model).map_err(|e| MjError::InvalidInput(e.to_string())),
         }
+    }
+
+    /// Where the object stands at the start of the episode of `seed`: its nominal place plus
+    /// a uniform offset within ± `jitter_m` on x and y drawn from the seed (what `reset(seed)`
+    /// does; the benchmark's demonstrations start there too).
+    pub fn object_start(&self, model: &Model, seed: u64) -> Result<Vector3<f64>, MjError> {
+        let mut rng = Rng::for_unit(seed, &format!("env/{}", self.task.name()), 0);
+        let offset = jitter(&mut rng, self.jitter_m);
+        Ok(self.nominal_object(model)? + offset)
     }
 
     /// The arms' home poses, where the study's demonstrations start (left, right).

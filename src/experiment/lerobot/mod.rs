@@ -61,7 +61,8 @@ pub fn write_into(
         });
     }
     let resampled: Vec<&Resampled> = p.episodes.iter().map(|(e, _)| e).collect();
-    let layout = features::Layout::of(&resampled, opts.state);
+    let mut layout = features::Layout::of(&resampled, opts.state);
+    layout.gripper |= opts.always_gripper;
     let pairs: Vec<(&Resampled, ActionRule)> = p.episodes.iter().map(|(e, r)| (e, *r)).collect();
     let columns = features::columns(&pairs, layout);
     let mut videos = Vec::new();

@@ -48,6 +48,9 @@ pub struct ExportOptions {
     pub state: StateProfile,
     /// `robot_type` in info.json.
     pub robot_type: String,
+    /// A gripper entry per arm in the state and the action even when no arm has a gripper
+    /// (0 for a plate): the environments' layout, 16 numbers.
+    pub always_gripper: bool,
 }
 
 /// What the export needs from lerobot's `robot_type` for our arms.

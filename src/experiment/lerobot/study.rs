@@ -190,6 +190,7 @@ impl Study for LerobotExample {
             crf: 23,
             state: StateProfile::Pose,
             robot_type: super::ROBOT_TYPE.to_owned(),
+            always_gripper: false,
         };
         let prepared = super::prepare(sources, &opts)?;
         let report = super::write_into(dir, &prepared, &opts, &|_| {})?;

@@ -99,7 +99,8 @@ pub struct Spots {
     pub place: Vector3<f64>,
 }
 
-fn spots(model: &Model) -> Result<Spots, TaskError> {
+/// The hand-over spots of `model`: where the box starts, the centre-line marker and the place marker.
+pub fn spots(model: &Model) -> Result<Spots, TaskError> {
     let body = model.body(BOX_BODY.0)?;
     let start = Vector3::from(model.body_pos(body));
     let mut data = crate::mujoco::Data::new(model)?;
