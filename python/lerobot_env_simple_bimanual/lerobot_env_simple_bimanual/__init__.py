@@ -42,6 +42,9 @@ class SimpleBimanualEnvConfig(EnvConfig):
         default_factory=lambda: {ACTION: PolicyFeature(type=FeatureType.ACTION, shape=(16,))}
     )
     features_map: dict[str, str] = field(default_factory=dict)
+    # ``KEY=VALUE`` settings of the task's configuration, e.g. ``scene.start_jitter_m=0.03``
+    # (``--env.sets='["scene.start_jitter_m=0.03"]'``): the benchmark's wide spread.
+    sets: list[str] = field(default_factory=list)
 
     def __post_init__(self):
         self.features["agent_pos"] = PolicyFeature(type=FeatureType.STATE, shape=(16,))
@@ -75,4 +78,5 @@ class SimpleBimanualEnvConfig(EnvConfig):
             "observation_width": self.observation_width,
             "observation_height": self.observation_height,
             "max_episode_steps": self.episode_length,
+            "sets": list(self.sets),
         }

@@ -65,6 +65,7 @@ class SimpleBimanualEnv(gym.Env):
         observation_width: Optional[int] = None,
         observation_height: Optional[int] = None,
         max_steps: Optional[int] = None,
+        sets: Optional[list[str]] = None,
     ):
         if obs_type not in ("state", "pixels_agent_pos"):
             raise ValueError(f'obs_type is "state" or "pixels_agent_pos", not {obs_type!r}')
@@ -74,7 +75,7 @@ class SimpleBimanualEnv(gym.Env):
         self.config = config if config is not None else Config.env(task)
         if self.config.kind != "env":
             raise ValueError(f"config is an environment's (Config.env), not {self.config!r}")
-        sets = list(self.config.sets)
+        sets = list(self.config.sets) + [str(s) for s in (sets or [])]
         if observation_width is not None:
             sets.append(f"env.width_px={int(observation_width)}")
         if observation_height is not None:

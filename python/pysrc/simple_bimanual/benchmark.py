@@ -1,0 +1,538 @@
+"""The benchmark (issue 31): SIMPLe beside lerobot's ACT and Diffusion Policy on the same
+environments, starts, judge and episode length, measured against the person's time.
+
+Run inside the lerobot venv that has simple_bimanual and both lerobot plugins installed
+(``scripts/benchmark`` makes it and calls this)::
+
+    python -m simple_bimanual.benchmark run    [--grid FILE] [--work DIR] [--shard K/N] [--stage S]
+    python -m simple_bimanual.benchmark report [--grid FILE] [--work DIR] [--out results/benchmark]
+    python -m simple_bimanual.benchmark plan   [--grid FILE]
+
+The grid (``experiments/benchmark/default.toml``) becomes units of work, each with its own
+folder under WORK; a unit is done when its ``done.json`` exists (written last, atomically), so
+a killed run resumes where it stopped and shards (``--shard K/N``: every N-th unit from the
+K-th) can run on separate machines. A unit whose inputs are not done yet is left for a later
+pass. The units, in the order the issue gives (so that a partial grid still answers):
+
+1. ``simple/<task>/<spread>``: the task's study (``simple run``) at the spread, whose trials
+   give SIMPLe's policies and the person's time for each; and the pipeline check: SIMPLe's
+   final policy of crate_sync's trial 0 (known to succeed) and, as its control, the same
+   trial's uncorrected demonstration (known to fail on the higher crate), both through
+   ``lerobot-eval``;
+2. ``demos/<task>/<spread>``: the person's demonstrations (``simple run bench_demos``);
+3. ``train/<policy>/<task>/<spread>/n<N>/s<seed>``: ``lerobot-train`` on N demonstrations drawn
+   by the seed, normalisation statistics from those N only (the environment state mapped,
+   each standard deviation floored at ``STD_FLOOR``);
+4. ``eval/<method>/<task>/<spread>/...``: ``lerobot-eval`` on the paired episodes.
+
+Stages: 1 the pipeline check, 2 ACT at the default spread on CrateSync-v0, 3 the same on
+Handover-v0, 4 Diffusion Policy, 5 the wide spread, 6 CrateAsync-v0.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import os
+import random
+import shutil
+import subprocess
+import sys
+import time
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+# Floor of every normalisation standard deviation (in the feature's unit: m, or a unit
+# quaternion's component): a dimension that is constant over N demonstrations (the gripper
+# entry of a plate, a quaternion component of a crate that never turns) is otherwise divided
+# by ~1e-8 at evaluation. 1 cm is below every tolerance of the tasks' judges.
+STD_FLOOR = 0.01
+
+STUDY_OF_TASK = {"CrateSync-v0": "crate_sync", "Handover-v0": "handover", "CrateAsync-v0": "crate_async"}
+
+# The learned policies' configurations: small enough to train on two CPU cores, state only.
+# ACT: 256 wide, 2 encoder and 1 decoder layers, chunk 10 executed open loop, no VAE.
+# Diffusion: U-Net down_dims (64, 128, 256), 2 observation steps, horizon 16, 8 actions
+# executed, DDIM with 10 inference steps.
+POLICY_ARGS = {
+    "act": [
+        "--policy.type=act", "--policy.dim_model=256", "--policy.n_heads=8", "--policy.dim_feedforward=1024",
+        "--policy.n_encoder_layers=2", "--policy.n_decoder_layers=1", "--policy.chunk_size=10",
+        "--policy.n_action_steps=10", "--policy.use_vae=false", "--policy.pretrained_backbone_weights=null",
+    ],
+    "diffusion": [
+        "--policy.type=diffusion", "--policy.down_dims=[64,128,256]", "--policy.n_obs_steps=2",
+        "--policy.horizon=16", "--policy.n_action_steps=8", "--policy.noise_scheduler_type=DDIM",
+        "--policy.num_inference_steps=10", "--policy.pretrained_backbone_weights=null",
+    ],
+}
+NORMALISATION = '{"VISUAL": "MEAN_STD", "STATE": "MEAN_STD", "ENV": "MEAN_STD", "ACTION": "MEAN_STD"}'
+
+
+@dataclass
+class Unit:
+    id: str
+    kind: str
+    stage: int
+    params: dict
+    needs: list[str] = field(default_factory=list)
+
+
+def load_grid(path: Path) -> dict:
+    with open(path, "rb") as f:
+        g = tomllib.load(f)
+    for key in ("tasks", "spreads", "demos", "learned", "simple", "eval"):
+        if key not in g:
+            raise SystemExit(f"{path}: the grid lacks [{key}]")
+    return g
+
+
+def units(g: dict) -> list[Unit]:
+    """Every unit of the grid, in the order they run."""
+    out: list[Unit] = []
+    seen: set[str] = set()
+
+    def add(u: Unit) -> None:
+        if u.id not in seen:
+            seen.add(u.id)
+            out.append(u)
+
+    def simple_block(task: str, spread: str, stage: int) -> None:
+        sid = f"simple/{task}/{spread}"
+        add(Unit(sid, "simple_study", stage, {"task": task, "spread": spread}))
+        for t in g["simple"]["trials"]:
+            add(Unit(f"eval/simple/{task}/{spread}/t{t}", "eval_simple", stage,
+                     {"task": task, "spread": spread, "trial": t, "which": "final"}, [sid]))
+
+    def learned_block(policy: str, task: str, spread: str, stage: int) -> None:
+        did = f"demos/{task}/{spread}"
+        add(Unit(did, "demos", stage, {"task": task, "spread": spread}))
+        for n in g["learned"]["n_demos"]:
+            for s in g["learned"]["seeds"]:
+                key = f"{policy}/{task}/{spread}/n{n}/s{s}"
+                add(Unit(f"train/{key}", "train", stage,
+                         {"policy": policy, "task": task, "spread": spread, "n": n, "seed": s}, [did]))
+                add(Unit(f"eval/{key}", "eval_learned", stage,
+                         {"policy": policy, "task": task, "spread": spread, "n": n, "seed": s}, [f"train/{key}"]))
+
+    tasks = g["tasks"]
+    first = "CrateSync-v0"
+    # 1: the pipeline check.
+    add(Unit(f"simple/{first}/default", "simple_study", 1, {"task": first, "spread": "default"}))
+    for which in ("final", "uncorrected"):
+        add(Unit(f"pipeline/{which}", "eval_simple", 1,
+                 {"task": first, "spread": "default", "trial": 0, "which": which}, [f"simple/{first}/default"]))
+    policies = g["learned"]["policies"]
+    main_tasks = [t for t in tasks if t != "CrateAsync-v0"]
+    # 2, 3: ACT at the default spread (with SIMPLe's column of the same cells).
+    for stage, task in ((2, main_tasks[0]), (3, main_tasks[1] if len(main_tasks) > 1 else None)):
+        if task is None:
+            continue
+        simple_block(task, "default", stage)
+        if "act" in policies:
+            learned_block("act", task, "default", stage)
+    # 4: Diffusion Policy at the default spread.
+    for task in main_tasks:
+        for p in policies:
+            if p != "act":
+                learned_block(p, task, "default", 4)
+    # 5: the wide spread.
+    for spread in g["spreads"]:
+        if spread == "default":
+            continue
+        for task in main_tasks:
+            simple_block(task, spread, 5)
+            for p in policies:
+                learned_block(p, task, spread, 5)
+    # 6: CrateAsync-v0.
+    if "CrateAsync-v0" in tasks:
+        for spread in g["spreads"]:
+            simple_block("CrateAsync-v0", spread, 6)
+            for p in policies:
+                learned_block(p, "CrateAsync-v0", spread, 6)
+    return out
+
+
+# --- running -----------------------------------------------------------------------------
+
+
+class Runner:
+    def __init__(self, g: dict, work: Path, simple_bin: Path, jobs: int):
+        self.g, self.work, self.simple, self.jobs = g, work, simple_bin, jobs
+        self.bin = Path(sys.executable).parent
+
+    def dir(self, uid: str) -> Path:
+        return self.work / uid
+
+    def done(self, uid: str) -> bool:
+        return (self.dir(uid) / "done.json").exists()
+
+    def finish(self, uid: str, record: dict) -> None:
+        d = self.dir(uid)
+        tmp = d / "done.json.tmp"
+        tmp.write_text(json.dumps(record, indent=1, sort_keys=True))
+        os.replace(tmp, d / "done.json")
+
+    def sets(self, spread: str) -> list[str]:
+        return list(self.g["spreads"][spread])
+
+    def run_cmd(self, cmd: list[str], log: Path, env_extra: dict | None = None) -> float:
+        env = {**os.environ, "HF_HUB_OFFLINE": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
+               **(env_extra or {})}
+        t0 = time.time()
+        with open(log, "w") as f:
+            f.write("$ " + " ".join(cmd) + "\n")
+            f.flush()
+            r = subprocess.run(cmd, stdout=f, stderr=subprocess.STDOUT, env=env)
+        if r.returncode != 0:
+            tail = log.read_text()[-3000:]
+            raise RuntimeError(f"{cmd[0]} failed ({r.returncode}); the end of {log}:\n{tail}")
+        return time.time() - t0
+
+    # Each kind of unit.
+
+    def simple_study(self, u: Unit) -> dict:
+        d = self.dir(u.id)
+        study = STUDY_OF_TASK[u.params["task"]]
+        out = d / "study"
+        cmd = [str(self.simple), "run", study, "--out", str(out), "--jobs", str(self.jobs), "--set", "video.enabled=false"]
+        for s in self.sets(u.params["spread"]):
+            cmd += ["--set", s]
+        secs = self.run_cmd(cmd, d / "run.log")
+        return {"wall_s": secs}
+
+    def final_policy(self, task: str, spread: str, trial: int, which: str) -> Path:
+        tdir = self.dir(f"simple/{task}/{spread}") / "study" / f"trial_{trial}"
+        if which == "uncorrected":
+            demo = tdir / "demo_both.csv"
+            if not demo.exists():
+                raise RuntimeError(f"{tdir} has no two-arm demonstration demo_both.csv")
+            return demo
+        rounds = sorted(tdir.glob("correction_*.csv"), key=lambda p: int(p.name.split("_")[1]))
+        if not rounds:
+            raise RuntimeError(f"{tdir}: the trial has no correction round, so no two-arm recording")
+        return rounds[-1]
+
+    def person_time(self, task: str, spread: str, trial: int) -> dict:
+        rows = list(csv.DictReader(open(self.dir(f"simple/{task}/{spread}") / "study" / "trials.csv")))
+        r = next(r for r in rows if int(r["trial"]) == trial)
+        return {"person_time_s": float(r["person_time_s"]), "hands_on_s": float(r["hands_on_s"]),
+                "correction_rounds": int(r["correction_rounds"]), "capped": r["capped"] == "true"}
+
+    def evaluate(self, d: Path, policy_path: Path, task: str, spread: str) -> list[dict]:
+        e = self.g["eval"]
+        out = d / "eval"
+        if out.exists():
+            shutil.rmtree(out)
+        cmd = [str(self.bin / "lerobot-eval"), f"--policy.path={policy_path}", "--env.type=simple_bimanual",
+               f"--env.task={task}", f"--env.episode_length={e['episode_length']}",
+               f"--env.sets={json.dumps(self.sets(spread))}", f"--eval.n_episodes={e['episodes']}",
+               "--eval.batch_size=1", "--eval.recording=true", "--policy.device=cpu",
+               f"--output_dir={out}", f"--seed={e['eval_seed']}"]
+        self.run_cmd(cmd, d / "eval.log")
+        info = json.loads((out / "eval_info.json").read_text())
+        successes = info["per_task"][0]["metrics"]["successes"]
+        if len(successes) != e["episodes"]:
+            raise RuntimeError(f"lerobot-eval gave {len(successes)} episodes, not {e['episodes']}")
+        rows = [{"episode": i, "episode_seed": e["eval_seed"] + i, "success": bool(s)} for i, s in enumerate(successes)]
+        with open(d / "episodes.csv", "w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=["episode", "episode_seed", "success"])
+            w.writeheader()
+            w.writerows(rows)
+        shutil.rmtree(out / "recordings", ignore_errors=True)
+        return rows
+
+    def eval_simple(self, u: Unit) -> dict:
+        from lerobot_policy_simple_bimanual import make_checkpoint
+
+        p = u.params
+        d = self.dir(u.id)
+        rec = self.final_policy(p["task"], p["spread"], p["trial"], p["which"])
+        ck = make_checkpoint(rec, p["task"], d / "policy", self.sets(p["spread"]))
+        rows = self.evaluate(d, ck, p["task"], p["spread"])
+        return {"recording": rec.name, "successes": sum(r["success"] for r in rows), "episodes": len(rows),
+                **self.person_time(p["task"], p["spread"], p["trial"])}
+
+    def demos(self, u: Unit) -> dict:
+        p, dm = u.params, self.g["demos"]
+        d = self.dir(u.id)
+        out = d / "study"
+        cmd = [str(self.simple), "run", "bench_demos", "--out", str(out), "--jobs", str(self.jobs),
+               "--set", f"demos.task={p['task']}", "--set", f"demos.kept={dm['kept']}",
+               "--set", f"demos.max_attempts={dm['max_attempts']}", "--set", f"demos.seed={dm['seed']}",
+               "--set", f"env={json.dumps(self.sets(p['spread']))}"]
+        secs = self.run_cmd(cmd, d / "run.log")
+        cost = list(csv.DictReader(open(out / "cost.csv")))
+        return {"wall_s": secs, "kept": len(cost)}
+
+    def train(self, u: Unit) -> dict:
+        p, lr = u.params, self.g["learned"]
+        d = self.dir(u.id)
+        src = self.dir(f"demos/{p['task']}/{p['spread']}") / "study" / "dataset"
+        kept = json.loads((src / "meta" / "info.json").read_text())["total_episodes"]
+        if p["n"] > kept:
+            raise RuntimeError(f"{src} holds {kept} demonstrations, fewer than N = {p['n']}")
+        episodes = sorted(random.Random(f"benchmark/{p['seed']}/{p['n']}").sample(range(kept), p["n"]))
+        data = d / "dataset"
+        if data.exists():
+            shutil.rmtree(data)
+        shutil.copytree(src, data)
+        write_subset_stats(data, episodes)
+        out = d / "train"
+        if out.exists():
+            shutil.rmtree(out)
+        steps = lr["steps"]
+        cmd = [str(self.bin / "lerobot-train"), *POLICY_ARGS[p["policy"]],
+               f"--dataset.repo_id=local/bench_{p['task']}", f"--dataset.root={data}",
+               f"--dataset.episodes={json.dumps(episodes)}", f"--policy.normalization_mapping={NORMALISATION}",
+               f"--steps={steps}", f"--batch_size={lr['batch_size']}", f"--save_freq={steps}",
+               "--policy.device=cpu", "--policy.push_to_hub=false", "--wandb.enable=false", "--num_workers=0",
+               f"--seed={p['seed']}", f"--output_dir={out}"]
+        secs = self.run_cmd(cmd, d / "train.log")
+        ck = out / "checkpoints" / "last" / "pretrained_model"
+        params = count_parameters(ck / "model.safetensors")
+        return {"episodes": episodes, "steps": steps, "train_s": secs, "parameters": params}
+
+    def eval_learned(self, u: Unit) -> dict:
+        p = u.params
+        d = self.dir(u.id)
+        key = u.id.removeprefix("eval/")
+        ck = self.dir(f"train/{key}") / "train" / "checkpoints" / "last" / "pretrained_model"
+        rows = self.evaluate(d, ck, p["task"], p["spread"])
+        return {"successes": sum(r["success"] for r in rows), "episodes": len(rows)}
+
+    def run(self, u: Unit) -> dict:
+        self.dir(u.id).mkdir(parents=True, exist_ok=True)
+        t0 = time.time()
+        record = getattr(self, u.kind)(u)
+        record.update({"unit": u.id, "kind": u.kind, "params": u.params, "unit_s": round(time.time() - t0, 1)})
+        self.finish(u.id, record)
+        return record
+
+
+def write_subset_stats(root: Path, episodes: list[int]) -> None:
+    """Rewrites meta/stats.json from the frames of `episodes` only, each standard deviation
+    floored at STD_FLOOR (lerobot reads the normalisation from that file, over the whole
+    dataset otherwise)."""
+    import numpy as np
+    import pyarrow.parquet as pq
+
+    tables = [pq.read_table(f) for f in sorted((root / "data").rglob("*.parquet"))]
+    import pyarrow as pa
+
+    t = pa.concat_tables(tables)
+    ep = np.asarray(t.column("episode_index").to_pylist())
+    keep = np.isin(ep, episodes)
+    stats = json.loads((root / "meta" / "stats.json").read_text())
+    for key in ("observation.state", "observation.environment_state", "action"):
+        x = np.asarray(t.column(key).to_pylist(), dtype=np.float64)[keep]
+        std = np.maximum(x.std(axis=0), STD_FLOOR)
+        lo, hi = x.min(axis=0), x.max(axis=0)
+        mid = (lo + hi) / 2
+        half = np.maximum((hi - lo) / 2, STD_FLOOR)
+        stats[key] = {
+            "min": (mid - half).tolist(), "max": (mid + half).tolist(), "mean": x.mean(axis=0).tolist(),
+            "std": std.tolist(), "count": [int(keep.sum())],
+            **{f"q{q:02d}": np.quantile(x, q / 100, axis=0).tolist() for q in (1, 10, 50, 90, 99)},
+        }
+    (root / "meta" / "stats.json").write_text(json.dumps(stats, indent=1))
+
+
+def count_parameters(path: Path) -> int:
+    from safetensors import safe_open
+
+    n = 0
+    with safe_open(str(path), "pt") as f:
+        for k in f.keys():
+            n += math.prod(f.get_slice(k).get_shape())
+    return n
+
+
+# --- the report ----------------------------------------------------------------------------
+
+
+def wilson(k: int, n: int, z: float = 1.959964) -> tuple[float, float]:
+    if n == 0:
+        return (float("nan"), float("nan"))
+    p = k / n
+    den = 1 + z * z / n
+    c = (p + z * z / (2 * n)) / den
+    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
+    return (max(0.0, c - h), min(1.0, c + h))
+
+
+def report(g: dict, work: Path, out: Path, grid_path: Path) -> str:
+    out.mkdir(parents=True, exist_ok=True)
+    done = {}
+    for u in units(g):
+        f = work / u.id / "done.json"
+        if f.exists():
+            done[u.id] = (u, json.loads(f.read_text()))
+    episodes_rows = []
+    for uid, (u, rec) in done.items():
+        if not u.kind.startswith("eval"):
+            continue
+        p = u.params
+        if u.id.startswith("pipeline/"):
+            method, n, seed = f"simple_{p['which']}", "", p["trial"]
+        elif u.kind == "eval_simple":
+            method, n, seed = "simple", "", p["trial"]
+        else:
+            method, n, seed = p["policy"], p["n"], p["seed"]
+        ptime = ""
+        if u.kind == "eval_simple":
+            ptime = rec["person_time_s"]
+        else:
+            cost = list(csv.DictReader(open(work / f"demos/{p['task']}/{p['spread']}" / "study" / "cost.csv")))
+            ptime = float(cost[p["n"] - 1]["person_time_s"])
+        for r in csv.DictReader(open(work / uid / "episodes.csv")):
+            episodes_rows.append({"method": method, "task": p["task"], "spread": p["spread"], "n_demos": n,
+                                  "seed": seed, "episode": r["episode"], "episode_seed": r["episode_seed"],
+                                  "success": r["success"].lower() == "true", "person_time_s": ptime})
+    with open(out / "runs.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=["method", "task", "spread", "n_demos", "seed", "episode", "episode_seed",
+                                          "success", "person_time_s"])
+        w.writeheader()
+        w.writerows(episodes_rows)
+    cells: dict[tuple, list] = {}
+    for r in episodes_rows:
+        cells.setdefault((r["method"], r["task"], r["spread"], r["n_demos"]), []).append(r)
+    cell_rows = []
+    for (m, t, s, n), rs in cells.items():
+        k = sum(r["success"] for r in rs)
+        lo, hi = wilson(k, len(rs))
+        seeds = sorted({r["seed"] for r in rs})
+        pts = sorted({float(r["person_time_s"]) for r in rs})
+        cell_rows.append({"method": m, "task": t, "spread": s, "n_demos": n, "seeds": len(seeds),
+                          "episodes": len(rs), "successes": k, "success_rate": round(k / len(rs), 4),
+                          "ci95_low": round(lo, 4), "ci95_high": round(hi, 4), "ci_method": "wilson",
+                          "person_time_s_mean": round(sum(pts) / len(pts), 1)})
+    with open(out / "cells.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(cell_rows[0].keys()) if cell_rows else ["method"])
+        w.writeheader()
+        w.writerows(cell_rows)
+    pipe = [c for c in cell_rows if c["method"].startswith("simple_")]
+    with open(out / "pipeline_check.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=["policy", "task", "spread", "episodes", "successes", "success_rate",
+                                          "ci95_low", "ci95_high", "required", "passes"])
+        w.writeheader()
+        for c in pipe:
+            known = c["method"] == "simple_final"
+            w.writerow({"policy": "SIMPLe, crate_sync trial 0's final policy" if known
+                        else "control: the same trial's uncorrected demonstration",
+                        "task": c["task"], "spread": c["spread"], "episodes": c["episodes"],
+                        "successes": c["successes"], "success_rate": c["success_rate"],
+                        "ci95_low": c["ci95_low"], "ci95_high": c["ci95_high"],
+                        "required": ">= 0.95" if known else "< 0.95 (the check can fail)",
+                        "passes": (c["success_rate"] >= 0.95) if known else (c["success_rate"] < 0.95)})
+    demo_rows = []
+    for uid, (u, rec) in done.items():
+        if u.kind == "demos":
+            for r in csv.DictReader(open(work / uid / "study" / "cost.csv")):
+                demo_rows.append({"task": u.params["task"], "spread": u.params["spread"], **r})
+    with open(out / "demos_cost.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=["task", "spread", "demonstrations", "attempts", "person_time_s", "hands_on_s"])
+        w.writeheader()
+        w.writerows(demo_rows)
+    params = {uid: rec.get("parameters") for uid, (u, rec) in done.items() if u.kind == "train"}
+    manifest = {"grid": g, "grid_file": str(grid_path), "units_done": sorted(done), "units_total": len(units(g)),
+                "parameters": params, "std_floor": STD_FLOOR, "policy_args": POLICY_ARGS,
+                "normalization_mapping": json.loads(NORMALISATION)}
+    (out / "manifest.json").write_text(json.dumps(manifest, indent=1, sort_keys=True))
+    write_figure(cell_rows, out / "success_vs_person_time.svg")
+    return f"{len(done)} of {len(units(g))} units done; {len(cell_rows)} cells"
+
+
+def write_figure(cells: list[dict], path: Path) -> None:
+    """Success (Wilson 95 %) against the person's time, one panel per task and spread."""
+    panels = sorted({(c["task"], c["spread"]) for c in cells if not c["method"].startswith("simple_")})
+    colours = {"simple": "#c0392b", "act": "#1f5fb4", "diffusion": "#1e8c46"}
+    w, h = 520, 340
+    parts = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{w * max(1, len(panels))}" height="{h}" '
+             'font-family="DejaVu Sans, sans-serif" font-size="12">', '<rect width="100%" height="100%" fill="white"/>']
+    for i, (task, spread) in enumerate(panels):
+        x0 = i * w
+        cs = [c for c in cells if c["task"] == task and c["spread"] == spread and not c["method"].startswith("simple_")]
+        tmax = max([c["person_time_s_mean"] for c in cs] + [1.0]) * 1.1
+        px = lambda t: x0 + 60 + (w - 90) * t / tmax
+        py = lambda r: h - 50 - (h - 90) * r
+        parts.append(f'<text x="{x0 + w / 2}" y="20" text-anchor="middle">{task}, {spread} spread</text>')
+        parts.append(f'<line x1="{x0 + 60}" y1="{py(0)}" x2="{x0 + w - 30}" y2="{py(0)}" stroke="black"/>')
+        parts.append(f'<line x1="{x0 + 60}" y1="{py(0)}" x2="{x0 + 60}" y2="{py(1)}" stroke="black"/>')
+        for r in (0, 0.5, 1):
+            parts.append(f'<text x="{x0 + 55}" y="{py(r) + 4}" text-anchor="end">{r:.1f}</text>')
+        for t in range(0, int(tmax) + 1, max(1, int(tmax / 5) // 60 * 60 or 60)):
+            parts.append(f'<text x="{px(t)}" y="{py(0) + 16}" text-anchor="middle">{t}</text>')
+        parts.append(f'<text x="{x0 + w / 2}" y="{h - 12}" text-anchor="middle">the person\'s time, s</text>')
+        parts.append(f'<text x="{x0 + 15}" y="{h / 2}" transform="rotate(-90 {x0 + 15} {h / 2})" '
+                     'text-anchor="middle">success (Wilson 95 %)</text>')
+        for m, col in colours.items():
+            pts = sorted((c for c in cs if c["method"] == m), key=lambda c: c["person_time_s_mean"])
+            for c in pts:
+                x = px(c["person_time_s_mean"])
+                parts.append(f'<line x1="{x}" y1="{py(c["ci95_low"])}" x2="{x}" y2="{py(c["ci95_high"])}" stroke="{col}"/>')
+                parts.append(f'<circle cx="{x}" cy="{py(c["success_rate"])}" r="3.5" fill="{col}"/>')
+            if len(pts) > 1:
+                d = " ".join(f'{px(c["person_time_s_mean"])},{py(c["success_rate"])}' for c in pts)
+                parts.append(f'<polyline points="{d}" fill="none" stroke="{col}"/>')
+        for j, (m, col) in enumerate(colours.items()):
+            parts.append(f'<text x="{x0 + w - 120}" y="{45 + 15 * j}" fill="{col}">{m}</text>')
+    parts.append("</svg>")
+    path.write_text("\n".join(parts) + "\n")
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m simple_bimanual.benchmark", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("command", choices=["plan", "run", "report"])
+    ap.add_argument("--grid", type=Path, default=Path("experiments/benchmark/default.toml"))
+    ap.add_argument("--work", type=Path, default=Path("results/benchmark-work"))
+    ap.add_argument("--out", type=Path, default=Path("results/benchmark"))
+    ap.add_argument("--shard", default="1/1", help="run every N-th unit from the K-th: K/N")
+    ap.add_argument("--stage", type=int, default=6, help="run the units of stages 1 … STAGE only")
+    ap.add_argument("--jobs", type=int, default=2, help="worker threads of the `simple` runs")
+    ap.add_argument("--simple", type=Path, default=Path(os.environ.get("SIMPLE_BIN", "target/release/simple")))
+    a = ap.parse_args(argv)
+    try:
+        k, n = (int(x) for x in a.shard.split("/"))
+        if not 1 <= k <= n:
+            raise ValueError
+    except ValueError:
+        print(f"--shard is K/N with 1 <= K <= N, not {a.shard!r}", file=sys.stderr)
+        return 2
+    if not a.grid.exists():
+        print(f"--grid: {a.grid} does not exist", file=sys.stderr)
+        return 2
+    g = load_grid(a.grid)
+    us = units(g)
+    if a.command == "plan":
+        for i, u in enumerate(us):
+            print(f"{i:4d} stage {u.stage} {u.id}")
+        return 0
+    if a.command == "report":
+        print(report(g, a.work, a.out, a.grid))
+        return 0
+    runner = Runner(g, a.work, a.simple.resolve(), a.jobs)
+    mine = [u for i, u in enumerate(us) if i % n == k - 1 and u.stage <= a.stage]
+    todo = [u for u in mine if not runner.done(u.id)]
+    print(f"benchmark: {len(mine)} units in shard {k}/{n} up to stage {a.stage}, {len(todo)} to run", flush=True)
+    waiting = []
+    for i, u in enumerate(todo):
+        if not all(runner.done(d) for d in u.needs):
+            waiting.append(u.id)
+            continue
+        t0 = time.time()
+        print(f"[{i + 1}/{len(todo)}] {u.id} ...", flush=True)
+        rec = runner.run(u)
+        brief = {k2: rec[k2] for k2 in ("successes", "episodes", "kept", "parameters") if k2 in rec}
+        print(f"[{i + 1}/{len(todo)}] {u.id} done in {time.time() - t0:.0f} s {brief}", flush=True)
+    if waiting:
+        print(f"benchmark: {len(waiting)} units wait for others' outputs (run again): {waiting[:5]} ...", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
