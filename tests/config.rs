@@ -142,6 +142,15 @@ fn bad_keys_and_types_exit_2_naming_the_key_the_line_and_the_nearest_key() {
         ("policy.kernel=cubic", "unknown variant"),
         ("protcol.trials=2", "`protocol.trials`"),
         ("notakey", "KEY.PATH=VALUE"),
+        // A person's range the wrong way round, or a comfort force of none (issue 32).
+        (
+            "people.look_s=[0.4,0.2]",
+            "`people.look_s` must be [lo, hi]",
+        ),
+        (
+            "people.comfort_force_n=[0.0,10.0]",
+            "`people.comfort_force_n` must be positive",
+        ),
     ] {
         let o = simple()
             .args(["run", "crate_async", "--set", set, "--out"])

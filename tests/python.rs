@@ -258,6 +258,7 @@ fn the_lerobot_plugin_works_in_lerobot() {
         ])
         .arg(root().join("python"))
         .arg(root().join("python").join("lerobot_env_simple_bimanual"))
+        .arg(root().join("python").join("lerobot_policy_simple_bimanual"))
         .env("PATH", with_bin(&python))
         .env("CARGO_TARGET_DIR", root().join("target")));
     assert!(o.status.success(), "pip install failed: {}", text(&o));
@@ -265,6 +266,8 @@ fn the_lerobot_plugin_works_in_lerobot() {
         .args(["-m", "pytest", "-q", "-p", "no:cacheprovider", "-rs"])
         .arg(root().join("python").join("tests").join("test_lerobot.py"))
         .env("HF_HUB_OFFLINE", "1")
+        .env("SIMPLE_BIN", env!("CARGO_BIN_EXE_simple"))
+        .env("OMP_NUM_THREADS", "1")
         .current_dir(root()));
     eprintln!("{}", text(&o));
     assert!(

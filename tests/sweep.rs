@@ -221,6 +221,60 @@ fn the_tables_hold_every_row_and_statistics_that_follow_from_them() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// A sweep of two grid axes draws a heat map per rate (issue 32's operating-range maps): each
+/// cell's caption is its successes over its runs, pooled over the seeds (and here the rollouts'
+/// policy variants), as runs.csv counts them.
+#[test]
+fn a_two_axis_sweep_maps_each_rate_with_the_counts_of_its_rows() {
+    let dir = scratch("map");
+    let s = spec(
+        &dir,
+        "map.toml",
+        r#"
+study = "rollouts"
+seeds = [0, 1]
+[base]
+rollouts = 12
+steps = 240
+"perturbation.kind" = "hold"
+[grid]
+"policy.lambda_time_s" = [0.05, 0.2]
+"noise_std" = [0.005, 0.05]
+"#,
+    );
+    let out = dir.join("out");
+    ok(&sweep(&s, &out, &[]));
+    let runs = std::fs::read_to_string(out.join("runs.csv")).unwrap();
+    let mut lines = runs.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |n: &str| header.iter().position(|h| *h == n).unwrap();
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    let svg = std::fs::read_to_string(out.join("converged_map.svg")).unwrap();
+    let mut captions = 0;
+    for lt in ["0.05", "0.2"] {
+        for ns in ["0.005", "0.05"] {
+            let cell: Vec<&Vec<&str>> = rows
+                .iter()
+                .filter(|r| r[col("policy.lambda_time_s")] == lt && r[col("noise_std")] == ns)
+                .collect();
+            let k = cell
+                .iter()
+                .filter(|r| r[col("converged")] == "true")
+                .count();
+            // 12 rollouts × 2 seeds × the study's 3 policy variants per cell.
+            assert_eq!(cell.len(), 72);
+            let caption = format!("\n{k}/72\n");
+            assert!(svg.contains(&caption), "no caption {caption} in the map");
+            captions += 1;
+        }
+    }
+    assert_eq!(captions, 4);
+    assert!(out.join("converged_map.png").is_file());
+    // The line figures stay beside the map.
+    assert!(out.join("converged.svg").is_file());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 #[test]
 fn bad_specs_exit_2_and_write_nothing() {
     let dir = scratch("bad");

@@ -199,6 +199,8 @@ class Runner:
         study = STUDY_OF_TASK[u.params["task"]]
         out = d / "study"
         cmd = [str(self.simple), "run", study, "--out", str(out), "--jobs", str(self.jobs), "--set", "video.enabled=false"]
+        if self.g["simple"].get("quick", False):
+            cmd.append("--quick")
         for s in self.sets(u.params["spread"]):
             cmd += ["--set", s]
         secs = self.run_cmd(cmd, d / "run.log")
@@ -230,7 +232,10 @@ class Runner:
         cmd = [str(self.bin / "lerobot-eval"), f"--policy.path={policy_path}", "--env.type=simple_bimanual",
                f"--env.task={task}", f"--env.episode_length={e['episode_length']}",
                f"--env.sets={json.dumps(self.sets(spread))}", f"--eval.n_episodes={e['episodes']}",
-               "--eval.batch_size=1", "--eval.recording=true", "--policy.device=cpu",
+               # lerobot-eval renders the first 10 episodes into videos (its recording mode, the
+               # one way to turn that off, fails from the second batch on): rendered small.
+               "--env.observation_width=64", "--env.observation_height=48",
+               "--eval.batch_size=1", "--policy.device=cpu",
                f"--output_dir={out}", f"--seed={e['eval_seed']}"]
         self.run_cmd(cmd, d / "eval.log")
         info = json.loads((out / "eval_info.json").read_text())
@@ -242,7 +247,7 @@ class Runner:
             w = csv.DictWriter(f, fieldnames=["episode", "episode_seed", "success"])
             w.writeheader()
             w.writerows(rows)
-        shutil.rmtree(out / "recordings", ignore_errors=True)
+        shutil.rmtree(out / "videos", ignore_errors=True)
         return rows
 
     def eval_simple(self, u: Unit) -> dict:
@@ -443,7 +448,49 @@ def report(g: dict, work: Path, out: Path, grid_path: Path) -> str:
                 "normalization_mapping": json.loads(NORMALISATION)}
     (out / "manifest.json").write_text(json.dumps(manifest, indent=1, sort_keys=True))
     write_figure(cell_rows, out / "success_vs_person_time.svg")
+    write_readme(g, cell_rows, done, out, len(units(g)))
     return f"{len(done)} of {len(units(g))} units done; {len(cell_rows)} cells"
+
+
+def write_readme(g: dict, cells: list[dict], done: dict, out: Path, total: int) -> None:
+    """README.md: what was run, with which rules, and the cells so far."""
+    params = sorted({rec.get("parameters") for _, (u, rec) in done.items() if u.kind == "train"} - {None})
+    lines = [
+        "# The benchmark: SIMPLe beside ACT and Diffusion Policy (issue 31)",
+        "",
+        f"{len(done)} of {total} units done (`scripts/benchmark plan` lists them in order; "
+        "`scripts/benchmark` runs what is missing and rewrites this folder).",
+        "",
+        "* **Same environments, starts, judge and episode length.** Every method runs through "
+        f"`lerobot-eval` (`--env.type=simple_bimanual`) on episodes seeded {g['eval']['eval_seed']} + i, "
+        f"i < {g['eval']['episodes']}, for {g['eval']['episode_length']} steps at 30 Hz; success is the "
+        "task's judge (`info['is_success']` at the episode's end).",
+        "* **SIMPLe**: the final policy of each of trials "
+        f"{g['simple']['trials']} of the task's study (one demonstration per arm plus the "
+        "person's corrections), as lerobot's policy type `simple`; its person-time is the trial's "
+        "(`trials.csv` `person_time_s`: demonstrations, correction rounds and the checks watched).",
+        f"* **ACT, Diffusion Policy** (lerobot, state only: `observation.state` 16 and "
+        "`observation.environment_state` 7, the object's pose): trained on N of the person's "
+        f"complete two-arm demonstrations (N in {g['learned']['n_demos']}, training seeds "
+        f"{g['learned']['seeds']}, each redrawing which N), {g['learned']['steps']} steps at batch "
+        f"{g['learned']['batch_size']} for every N (fixed before any evaluation), the last checkpoint "
+        f"evaluated; normalisation statistics from the N training episodes only, the environment "
+        f"state mapped (MEAN_STD), every standard deviation floored at {STD_FLOOR}. Parameters: "
+        f"{', '.join(f'{p:,}' for p in params) or 'none trained yet'}. Their person-time is the "
+        "person's clock until the N-th kept demonstration (`demos_cost.csv`; failed attempts count).",
+        "* **Pipeline check** (`pipeline_check.csv`): a policy known to succeed must reach 95 % through "
+        "the same path, and its control must not.",
+        "",
+        "| method | task | spread | N | seeds | successes | rate | Wilson 95 % | person time, s |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for c in sorted(cells, key=lambda c: (c["task"], c["spread"], c["method"], str(c["n_demos"]).zfill(3))):
+        lines.append(f"| {c['method']} | {c['task']} | {c['spread']} | {c['n_demos']} | {c['seeds']} | "
+                     f"{c['successes']}/{c['episodes']} | {c['success_rate']:.2f} | "
+                     f"{c['ci95_low']:.2f}–{c['ci95_high']:.2f} | {c['person_time_s_mean']:.0f} |")
+    lines += ["", "Files: `runs.csv` (one row per evaluated episode), `cells.csv`, `pipeline_check.csv`, "
+              "`demos_cost.csv`, `success_vs_person_time.svg`, `manifest.json` (the grid and every rule)."]
+    (out / "README.md").write_text("\n".join(lines) + "\n")
 
 
 def write_figure(cells: list[dict], path: Path) -> None:

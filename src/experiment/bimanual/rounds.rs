@@ -328,3 +328,43 @@ impl TrialRecord {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The uncorrected run is where the object was taught; each check is a new put-down
+    /// within ± the jitter of the nominal spot, and a correction round is where the last check
+    /// left it (the execution the person saw fail).
+    #[test]
+    fn checks_are_put_down_anew_and_corrections_stay_where_the_check_failed() {
+        let nominal = Vector3::new(0.5, 0.0, 0.1);
+        let taught = nominal + Vector3::new(0.004, -0.003, 0.0);
+        let mut p = PutDowns::new(("crate_sync", 3, 1), nominal, taught, 0.03);
+        assert_eq!(p.start(RunAt::Uncorrected), taught);
+        assert_eq!(p.start(RunAt::Correction), taught);
+        let mut checks = Vec::new();
+        for _ in 0..20 {
+            let c = p.start(RunAt::Check);
+            assert_eq!(p.start(RunAt::Correction), c);
+            let d = c - nominal;
+            assert!(
+                d.x.abs() <= 0.03 && d.y.abs() <= 0.03 && d.z == 0.0,
+                "{d:?}"
+            );
+            checks.push(c);
+        }
+        // Twenty uniform draws over ± 3 cm: they differ from one another and spread over
+        // more than half the range on each axis (a stuck or zero draw would not).
+        let spread = |f: fn(&Vector3<f64>) -> f64| {
+            let v: Vec<f64> = checks.iter().map(f).collect();
+            v.iter().copied().fold(f64::MIN, f64::max) - v.iter().copied().fold(f64::MAX, f64::min)
+        };
+        assert!(spread(|c| c.x) > 0.03 && spread(|c| c.y) > 0.03);
+        // The same trial draws the same put-downs; another trial others.
+        let mut again = PutDowns::new(("crate_sync", 3, 1), nominal, taught, 0.03);
+        assert_eq!(again.start(RunAt::Check), checks[0]);
+        let mut other = PutDowns::new(("crate_sync", 3, 2), nominal, taught, 0.03);
+        assert_ne!(other.start(RunAt::Check), checks[0]);
+    }
+}

@@ -20,16 +20,16 @@ use nalgebra::{UnitQuaternion, Vector3};
 use super::bimanual::crate_async::{crate_center, crate_home};
 use super::bimanual::crate_task::{crate_criteria, crate_target, CRATE_BODY, CRATE_LIFT_M};
 use super::bimanual::handover::{grasp_orientation, ready, BOX_BODY, GRASP_Z};
+use super::bimanual::objects::jitter;
 use super::bimanual::{BoxScene, CrateScene};
 use super::config::{self, ControllerConfig, ExecutionConfig, PolicyConfig, Protocol};
 use crate::execution::SessionParams;
 use crate::io::layered::{to_toml, ConfigError, Layers};
 use crate::mujoco::{MjError, Model};
+use crate::rng::Rng;
 use crate::robot::Side;
 use crate::scene::SceneParams;
-use crate::rng::Rng;
 use crate::teacher::Criteria;
-use super::bimanual::objects::jitter;
 
 /// An arm's home pose: the hand's position (world frame, m) and orientation.
 pub type HomePose = (Vector3<f64>, UnitQuaternion<f64>);

@@ -46,6 +46,22 @@ pub(super) fn leaf_paths(table: &toml::Table, prefix: &str, out: &mut Vec<String
     }
 }
 
+/// Every leaf of `table` with its dotted path, as [`leaf_paths`]: a quoted key with a dot in
+/// it (`"scene.start_jitter_m" = 0.03`, as sweep specs write keys) reads as that path.
+pub(super) fn leaf_values(table: &toml::Table, prefix: &str, out: &mut Vec<(String, toml::Value)>) {
+    for (k, v) in table {
+        let path = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
+        match v {
+            toml::Value::Table(t) => leaf_values(t, &path, out),
+            _ => out.push((path, v.clone())),
+        }
+    }
+}
+
 /// Levenshtein distance of two strings, in characters.
 fn edit_distance(a: &str, b: &str) -> usize {
     let b: Vec<char> = b.chars().collect();

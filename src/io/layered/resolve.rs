@@ -8,7 +8,7 @@ use serde::de::DeserializeOwned;
 use serde::Serialize;
 
 use super::error::{ConfigError, Origin};
-use super::keys::{compatible, get, kind, leaf_paths, nearest, put};
+use super::keys::{compatible, get, kind, leaf_values, nearest, put};
 use super::layers::{Layer, Layers};
 
 impl Layers {
@@ -27,14 +27,13 @@ impl Layers {
             match layer {
                 Layer::File { path, table, lines } => {
                     let mut given = Vec::new();
-                    leaf_paths(table, "", &mut given);
-                    for key in given {
+                    leaf_values(table, "", &mut given);
+                    for (key, value) in given {
                         let origin = Origin::File {
                             path: path.clone(),
                             line: lines.get(&key).copied(),
                         };
                         let parts: Vec<&str> = key.split('.').collect();
-                        let value = get(table, &parts).cloned().expect("a leaf of the table");
                         self.check(&base, &key, &value, &origin)?;
                         put(&mut merged, &parts, value);
                         origins.insert(key, origin);
