@@ -44,6 +44,18 @@ fn outputs(dir: &Path) -> Vec<(String, Vec<u8>)> {
     out
 }
 
+/// The run every other is compared with: `--quick --jobs 1`, made once for the whole test
+/// binary (each quick run is about a CPU-minute and a half; the three comparisons used to make
+/// their own).
+fn reference() -> &'static Path {
+    static REFERENCE: std::sync::OnceLock<std::path::PathBuf> = std::sync::OnceLock::new();
+    REFERENCE.get_or_init(|| {
+        let dir = scratch("reference");
+        reproduce(&dir, &["--jobs", "1"]);
+        dir
+    })
+}
+
 fn assert_same(a: &Path, b: &Path) {
     let (x, y) = (outputs(a), outputs(b));
     let names = |v: &[(String, Vec<u8>)]| v.iter().map(|(n, _)| n.clone()).collect::<Vec<_>>();
@@ -56,25 +68,16 @@ fn assert_same(a: &Path, b: &Path) {
 
 #[test]
 fn jobs_1_and_jobs_2_write_the_same_bytes() {
-    let (a, b) = (scratch("j1"), scratch("j2"));
-    reproduce(&a, &["--jobs", "1"]);
+    let (a, b) = (reference(), scratch("j2"));
     reproduce(&b, &["--jobs", "2"]);
-    assert_same(&a, &b);
+    assert_same(a, &b);
     assert!(a.join("README.md").is_file() && a.join("rollouts/rollouts.png").is_file());
-    for d in [a, b] {
-        std::fs::remove_dir_all(d).unwrap();
-    }
+    std::fs::remove_dir_all(b).unwrap();
 }
 
 #[test]
 fn shards_merged_equal_the_full_run() {
-    let (full, s0, s1, merged) = (
-        scratch("full"),
-        scratch("s0"),
-        scratch("s1"),
-        scratch("merged"),
-    );
-    reproduce(&full, &[]);
+    let (full, s0, s1, merged) = (reference(), scratch("s0"), scratch("s1"), scratch("merged"));
     reproduce(&s0, &["--shard", "0/2"]);
     reproduce(&s1, &["--shard", "1/2"]);
     // A shard alone cannot finish the rollouts: its units interleave with the other shard's.
@@ -93,7 +96,7 @@ fn shards_merged_equal_the_full_run() {
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
-    assert_same(&full, &merged);
+    assert_same(full, &merged);
     // One shard is not enough to merge.
     let o = simple()
         .arg("merge")
@@ -103,15 +106,14 @@ fn shards_merged_equal_the_full_run() {
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
-    for d in [full, s0, s1, merged] {
+    for d in [s0, s1, merged] {
         std::fs::remove_dir_all(d).unwrap();
     }
 }
 
 #[test]
 fn a_killed_run_resumes_to_the_same_bytes() {
-    let (full, killed) = (scratch("whole"), scratch("killed"));
-    reproduce(&full, &["--jobs", "1"]);
+    let (full, killed) = (reference(), scratch("killed"));
     let mut child = simple()
         .args(["reproduce", "--quick", "--jobs", "1", "--out"])
         .arg(&killed)
@@ -139,7 +141,7 @@ fn a_killed_run_resumes_to_the_same_bytes() {
     std::fs::create_dir_all(killed.join("controller_checks")).unwrap();
     std::fs::write(killed.join("controller_checks/stale_check.csv"), "old").unwrap();
     reproduce(&killed, &["--jobs", "1", "--resume"]);
-    assert_same(&full, &killed);
+    assert_same(full, &killed);
     // No temporary file is left anywhere.
     let mut stack = vec![killed.clone()];
     while let Some(d) = stack.pop() {
@@ -151,9 +153,7 @@ fn a_killed_run_resumes_to_the_same_bytes() {
             }
         }
     }
-    for d in [full, killed] {
-        std::fs::remove_dir_all(d).unwrap();
-    }
+    std::fs::remove_dir_all(killed).unwrap();
 }
 
 #[test]

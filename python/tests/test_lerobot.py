@@ -78,8 +78,8 @@ def test_the_benchmark_pipeline_on_a_tiny_grid(tmp_path, simple_bin, root):
     policy known to succeed (crate_sync's corrected policy) succeeds through lerobot-eval and
     its control (the uncorrected demonstration, which the study shows failing on the higher
     crate) fails through the same path, so the success flag survives lerobot's vector env and
-    can be false; the person's demonstrations train an ACT (2 steps) whose evaluation and
-    person-time reach the report."""
+    can be false; the person's demonstrations train an ACT and a Diffusion Policy (2 steps
+    each) whose evaluations (one episode per policy kind) and person-time reach the report."""
     pytest.importorskip("lerobot_policy_simple_bimanual")
     from simple_bimanual import benchmark
 
@@ -87,21 +87,25 @@ def test_the_benchmark_pipeline_on_a_tiny_grid(tmp_path, simple_bin, root):
     grid.write_text(
         'tasks = ["CrateSync-v0"]\n[spreads]\ndefault = []\n'
         "[demos]\nkept = 1\nmax_attempts = 2\nseed = 0\n"
-        '[learned]\npolicies = ["act"]\nn_demos = [1]\nseeds = [0]\nsteps = 2\nbatch_size = 2\n'
+        '[learned]\npolicies = ["act", "diffusion"]\nn_demos = [1]\nseeds = [0]\nsteps = 2\nbatch_size = 2\n'
         "[simple]\ntrials = [0]\nquick = true\n"
-        "[eval]\nepisodes = 2\neval_seed = 100000\nepisode_length = 900\n"
+        "[eval]\nepisodes = 1\neval_seed = 100000\nepisode_length = 900\n"
     )
     work, out = tmp_path / "work", tmp_path / "out"
     args = ["--grid", str(grid), "--work", str(work), "--out", str(out), "--simple", simple_bin]
-    assert benchmark.main(["run", "--stage", "2", *args]) == 0
+    assert benchmark.main(["run", "--stage", "4", *args]) == 0
     benchmark.main(["report", *args])
     import csv
 
     check = {r["policy"].split(",")[0]: r for r in csv.DictReader(open(out / "pipeline_check.csv"))}
-    assert check["SIMPLe"]["successes"] == "2" and check["SIMPLe"]["passes"] == "True", check
+    assert check["SIMPLe"]["successes"] == "1" and check["SIMPLe"]["passes"] == "True", check
     assert check["control: the same trial's uncorrected demonstration"]["passes"] == "True", check
     cells = {(r["method"], r["n_demos"]): r for r in csv.DictReader(open(out / "cells.csv"))}
-    act = cells[("act", "1")]
-    assert act["episodes"] == "2" and float(act["person_time_s_mean"]) > 10.0, act
+    for kind in ("act", "diffusion"):
+        c = cells[(kind, "1")]
+        assert c["episodes"] == "1" and float(c["person_time_s_mean"]) > 10.0, c
+    runs = list(csv.DictReader(open(out / "runs.csv")))
+    assert {r["method"] for r in runs} == {"simple", "act", "diffusion"}
+    assert all(int(r["parameters"]) > 0 and r["training_steps"] == "2" for r in runs if r["method"] != "simple")
     # A second pass finds every unit done and runs nothing.
-    assert benchmark.main(["run", "--stage", "2", *args]) == 0
+    assert benchmark.main(["run", "--stage", "4", *args]) == 0

@@ -11,8 +11,9 @@ Run inside the lerobot venv that has simple_bimanual and both lerobot plugins in
 The grid (``experiments/benchmark/default.toml``) becomes units of work, each with its own
 folder under WORK; a unit is done when its ``done.json`` exists (written last, atomically), so
 a killed run resumes where it stopped and shards (``--shard K/N``: every N-th unit from the
-K-th) can run on separate machines. A unit whose inputs are not done yet is left for a later
-pass. The units, in the order the issue gives (so that a partial grid still answers):
+K-th) can run on separate machines; runners started side by side on one machine share the
+grid (each unit is claimed with a lock file holding the runner's pid). A unit whose inputs are
+not done yet is left for a later pass. The units, in the order the issue gives (so that a partial grid still answers):
 
 1. ``simple/<task>/<spread>``: the task's study (``simple run``) at the spread, whose trials
    give SIMPLe's policies and the person's time for each; and the pipeline check: SIMPLe's
@@ -169,6 +170,34 @@ class Runner:
 
     def done(self, uid: str) -> bool:
         return (self.dir(uid) / "done.json").exists()
+
+    def claim(self, uid: str) -> bool:
+        """Takes the unit for this process (a lock file holding its pid), so that runners
+        started side by side on one machine share the grid; a lock whose process is gone is
+        taken over."""
+        d = self.dir(uid)
+        d.mkdir(parents=True, exist_ok=True)
+        lock = d / "running.pid"
+        for _ in range(2):
+            try:
+                fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+            except FileExistsError:
+                try:
+                    pid = int(lock.read_text().strip() or "0")
+                    os.kill(pid, 0)
+                    return False
+                except (ValueError, ProcessLookupError, FileNotFoundError):
+                    lock.unlink(missing_ok=True)
+                    continue
+                except PermissionError:
+                    return False
+            with os.fdopen(fd, "w") as f:
+                f.write(str(os.getpid()))
+            return True
+        return False
+
+    def release(self, uid: str) -> None:
+        (self.dir(uid) / "running.pid").unlink(missing_ok=True)
 
     def finish(self, uid: str, record: dict) -> None:
         d = self.dir(uid)
@@ -397,11 +426,35 @@ def report(g: dict, work: Path, out: Path, grid_path: Path) -> str:
             episodes_rows.append({"method": method, "task": p["task"], "spread": p["spread"], "n_demos": n,
                                   "seed": seed, "episode": r["episode"], "episode_seed": r["episode_seed"],
                                   "success": r["success"].lower() == "true", "person_time_s": ptime})
-    with open(out / "runs.csv", "w", newline="") as f:
+    with open(out / "episodes.csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=["method", "task", "spread", "n_demos", "seed", "episode", "episode_seed",
                                           "success", "person_time_s"])
         w.writeheader()
         w.writerows(episodes_rows)
+    # One row per evaluated policy (a training run, or a SIMPLe trial).
+    run_rows = []
+    for uid, (u, rec) in done.items():
+        if not u.kind.startswith("eval") or u.id.startswith("pipeline/"):
+            continue
+        p = u.params
+        k, n = rec["successes"], rec["episodes"]
+        lo, hi = wilson(k, n)
+        mine = [r for r in episodes_rows if r["method"] == (p.get("policy") or "simple") and r["task"] == p["task"]
+                and r["spread"] == p["spread"] and r["seed"] == (p.get("seed") if u.kind == "eval_learned" else p["trial"])
+                and (u.kind == "eval_simple" or r["n_demos"] == p["n"])]
+        train = done.get("train/" + u.id.removeprefix("eval/"), (None, {}))[1]
+        run_rows.append({"task": p["task"], "spread": p["spread"], "method": p.get("policy") or "simple",
+                         "n_demos": p.get("n", ""), "seed": p.get("seed", p.get("trial")), "episodes": n,
+                         "successes": k, "ci95_low": round(lo, 4), "ci95_high": round(hi, 4),
+                         "person_time_s": mine[0]["person_time_s"] if mine else "",
+                         "training_steps": train.get("steps", ""), "training_cpu_s": round(train["train_s"], 1)
+                         if "train_s" in train else "", "parameters": train.get("parameters", "")})
+    with open(out / "runs.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=["task", "spread", "method", "n_demos", "seed", "episodes", "successes",
+                                          "ci95_low", "ci95_high", "person_time_s", "training_steps",
+                                          "training_cpu_s", "parameters"])
+        w.writeheader()
+        w.writerows(run_rows)
     cells: dict[tuple, list] = {}
     for r in episodes_rows:
         cells.setdefault((r["method"], r["task"], r["spread"], r["n_demos"]), []).append(r)
@@ -488,7 +541,8 @@ def write_readme(g: dict, cells: list[dict], done: dict, out: Path, total: int) 
         lines.append(f"| {c['method']} | {c['task']} | {c['spread']} | {c['n_demos']} | {c['seeds']} | "
                      f"{c['successes']}/{c['episodes']} | {c['success_rate']:.2f} | "
                      f"{c['ci95_low']:.2f}–{c['ci95_high']:.2f} | {c['person_time_s_mean']:.0f} |")
-    lines += ["", "Files: `runs.csv` (one row per evaluated episode), `cells.csv`, `pipeline_check.csv`, "
+    lines += ["", "Files: `runs.csv` (one row per evaluated policy: a training run or a SIMPLe trial, with its "
+              "training steps and CPU time), `episodes.csv` (one row per evaluated episode), `cells.csv`, `pipeline_check.csv`, "
               "`demos_cost.csv`, `success_vs_person_time.svg`, `manifest.json` (the grid and every rule)."]
     (out / "README.md").write_text("\n".join(lines) + "\n")
 
@@ -503,17 +557,20 @@ def write_figure(cells: list[dict], path: Path) -> None:
     for i, (task, spread) in enumerate(panels):
         x0 = i * w
         cs = [c for c in cells if c["task"] == task and c["spread"] == spread and not c["method"].startswith("simple_")]
-        tmax = max([c["person_time_s_mean"] for c in cs] + [1.0]) * 1.1
-        px = lambda t: x0 + 60 + (w - 90) * t / tmax
+        # The person's time on a log axis, from the decade below the shortest.
+        ts = [c["person_time_s_mean"] for c in cs if c["person_time_s_mean"] > 0] or [10.0]
+        lo10, hi10 = math.floor(math.log10(min(ts))), math.ceil(math.log10(max(ts) * 1.05))
+        hi10 = max(hi10, lo10 + 1)
+        px = lambda t: x0 + 60 + (w - 90) * (math.log10(max(t, 10**lo10)) - lo10) / (hi10 - lo10)
         py = lambda r: h - 50 - (h - 90) * r
         parts.append(f'<text x="{x0 + w / 2}" y="20" text-anchor="middle">{task}, {spread} spread</text>')
         parts.append(f'<line x1="{x0 + 60}" y1="{py(0)}" x2="{x0 + w - 30}" y2="{py(0)}" stroke="black"/>')
         parts.append(f'<line x1="{x0 + 60}" y1="{py(0)}" x2="{x0 + 60}" y2="{py(1)}" stroke="black"/>')
         for r in (0, 0.5, 1):
             parts.append(f'<text x="{x0 + 55}" y="{py(r) + 4}" text-anchor="end">{r:.1f}</text>')
-        for t in range(0, int(tmax) + 1, max(1, int(tmax / 5) // 60 * 60 or 60)):
-            parts.append(f'<text x="{px(t)}" y="{py(0) + 16}" text-anchor="middle">{t}</text>')
-        parts.append(f'<text x="{x0 + w / 2}" y="{h - 12}" text-anchor="middle">the person\'s time, s</text>')
+        for e in range(lo10, hi10 + 1):
+            parts.append(f'<text x="{px(10**e)}" y="{py(0) + 16}" text-anchor="middle">{10**e:g}</text>')
+        parts.append(f'<text x="{x0 + w / 2}" y="{h - 12}" text-anchor="middle">the person\'s time, s (log)</text>')
         parts.append(f'<text x="{x0 + 15}" y="{h / 2}" transform="rotate(-90 {x0 + 15} {h / 2})" '
                      'text-anchor="middle">success (Wilson 95 %)</text>')
         for m, col in colours.items():
@@ -523,6 +580,9 @@ def write_figure(cells: list[dict], path: Path) -> None:
                 parts.append(f'<line x1="{x}" y1="{py(c["ci95_low"])}" x2="{x}" y2="{py(c["ci95_high"])}" stroke="{col}"/>')
                 parts.append(f'<circle cx="{x}" cy="{py(c["success_rate"])}" r="3.5" fill="{col}"/>')
             if len(pts) > 1:
+                band = [f'{px(c["person_time_s_mean"])},{py(c["ci95_high"])}' for c in pts]
+                band += [f'{px(c["person_time_s_mean"])},{py(c["ci95_low"])}' for c in reversed(pts)]
+                parts.append(f'<polygon points="{" ".join(band)}" fill="{col}" fill-opacity="0.15" stroke="none"/>')
                 d = " ".join(f'{px(c["person_time_s_mean"])},{py(c["success_rate"])}' for c in pts)
                 parts.append(f'<polyline points="{d}" fill="none" stroke="{col}"/>')
         for j, (m, col) in enumerate(colours.items()):
@@ -568,12 +628,20 @@ def main(argv: list[str] | None = None) -> int:
     print(f"benchmark: {len(mine)} units in shard {k}/{n} up to stage {a.stage}, {len(todo)} to run", flush=True)
     waiting = []
     for i, u in enumerate(todo):
+        if runner.done(u.id):
+            continue
         if not all(runner.done(d) for d in u.needs):
             waiting.append(u.id)
             continue
+        if not runner.claim(u.id):
+            print(f"[{i + 1}/{len(todo)}] {u.id}: another runner has it", flush=True)
+            continue
         t0 = time.time()
         print(f"[{i + 1}/{len(todo)}] {u.id} ...", flush=True)
-        rec = runner.run(u)
+        try:
+            rec = runner.run(u)
+        finally:
+            runner.release(u.id)
         brief = {k2: rec[k2] for k2 in ("successes", "episodes", "kept", "parameters") if k2 in rec}
         print(f"[{i + 1}/{len(todo)}] {u.id} done in {time.time() - t0:.0f} s {brief}", flush=True)
     if waiting:
