@@ -496,7 +496,14 @@ def report(g: dict, work: Path, out: Path, grid_path: Path) -> str:
         w.writeheader()
         w.writerows(demo_rows)
     params = {uid: rec.get("parameters") for uid, (u, rec) in done.items() if u.kind == "train"}
-    manifest = {"grid": g, "grid_file": str(grid_path), "units_done": sorted(done), "units_total": len(units(g)),
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        lerobot_version = version("lerobot")
+    except PackageNotFoundError:
+        lerobot_version = None
+    revision = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True).stdout.strip() or None
+    manifest = {"grid": g, "grid_file": str(grid_path), "git_revision": revision, "lerobot": lerobot_version, "units_done": sorted(done), "units_total": len(units(g)),
                 "parameters": params, "std_floor": STD_FLOOR, "policy_args": POLICY_ARGS,
                 "normalization_mapping": json.loads(NORMALISATION)}
     (out / "manifest.json").write_text(json.dumps(manifest, indent=1, sort_keys=True))
