@@ -342,7 +342,9 @@ class Runner:
         self.dir(u.id).mkdir(parents=True, exist_ok=True)
         t0 = time.time()
         record = getattr(self, u.kind)(u)
-        record.update({"unit": u.id, "kind": u.kind, "params": u.params, "unit_s": round(time.time() - t0, 1)})
+        revision = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True).stdout.strip()
+        record.update({"unit": u.id, "kind": u.kind, "params": u.params, "unit_s": round(time.time() - t0, 1),
+                       "git_revision": revision or None})
         self.finish(u.id, record)
         return record
 
