@@ -2,7 +2,7 @@
 # not run). The caller defines `skip MESSAGE` (what to do when no Python or no PyPI can be
 # had: a loud SKIPPED and exit 0 for a test, an error for the benchmark) and may set
 # SIMPLE_LEROBOT_VENV and SIMPLE_LEROBOT_PYTHON; after `lerobot_venv`, $venv is the venv's
-# folder, with lerobot[dataset]==0.6.1 (Python 3.12) or lerobot==0.4.4 (Python 3.11) and
+# folder, with lerobot[dataset,diffusion]==0.6.1 (Python 3.12) or lerobot==0.4.4 (Python 3.11) and
 # accelerate (lerobot-train's dependency) installed once.
 #
 #   SIMPLE_LEROBOT_VENV   the venv's folder [~/.cache/simple-bimanual/lerobot-VERSION-pyX.Y];
@@ -37,14 +37,17 @@ lerobot_venv() {
   [[ -n "$python" ]] || skip "no Python 3.12 or 3.11 found (set SIMPLE_LEROBOT_PYTHON)"
   pyver=$("$python" -c 'import sys; print(f"{sys.version_info[0]}.{sys.version_info[1]}")')
   case "$pyver" in
-    3.12|3.13) spec="lerobot[dataset]==0.6.1"; lerobot_version=0.6.1 ;;
+    # [diffusion]: diffusers, which lerobot's Diffusion Policy needs (the benchmark's).
+    3.12|3.13) spec="lerobot[dataset,diffusion]==0.6.1"; lerobot_version=0.6.1 ;;
     3.11|3.10) spec="lerobot==0.4.4"; lerobot_version=0.4.4 ;;
     *) skip "Python $pyver at $python takes no lerobot with the v3.0 format (3.10 or newer)" ;;
   esac
   venv="${SIMPLE_LEROBOT_VENV:-$HOME/.cache/simple-bimanual/lerobot-$lerobot_version-py$pyver}"
   echo "lerobot venv: $spec on Python $pyver ($python), venv $venv" >&2
 
-  if ! "$venv/bin/python" -c 'import lerobot, accelerate' >/dev/null 2>&1; then
+  local need='import lerobot, accelerate'
+  [[ $lerobot_version == 0.6.1 ]] && need='import lerobot, accelerate, diffusers'
+  if ! "$venv/bin/python" -c "$need" >/dev/null 2>&1; then
     # Installed once into the venv (made if missing; an existing one, perhaps shared, is added
     # to, never removed).
     # A lookup of the one package we install: is PyPI reachable at all?
