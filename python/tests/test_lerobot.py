@@ -98,8 +98,8 @@ def test_the_benchmark_pipeline_on_a_tiny_grid(tmp_path, simple_bin, root):
     import csv
 
     check = {r["policy"].split(",")[0]: r for r in csv.DictReader(open(out / "pipeline_check.csv"))}
-    assert check["SIMPLe"]["successes"] == "1" and check["SIMPLe"]["passes"] == "True", check
-    assert check["control: the same trial's uncorrected demonstration"]["passes"] == "True", check
+    assert check["SIMPLe"]["successes"] == "1" and check["SIMPLe"]["passes"] == "true", check
+    assert check["control: the same trial's uncorrected demonstration"]["passes"] == "true", check
     cells = {(r["method"], r["n_demos"]): r for r in csv.DictReader(open(out / "cells.csv"))}
     for kind in ("act", "diffusion"):
         c = cells[(kind, "1")]

@@ -400,6 +400,12 @@ def wilson(k: int, n: int, z: float = 1.959964) -> tuple[float, float]:
     return (max(0.0, c - h), min(1.0, c + h))
 
 
+def fx(x: float | None, decimals: int) -> str:
+    """A number with a fixed count of decimals (a column keeps one count: tidy for pandas,
+    polars and R, as tests/results_tidy.rs holds every committed CSV to); None is empty."""
+    return "" if x is None or x == "" else f"{float(x):.{decimals}f}"
+
+
 def report(g: dict, work: Path, out: Path, grid_path: Path) -> str:
     out.mkdir(parents=True, exist_ok=True)
     done = {}
@@ -427,7 +433,7 @@ def report(g: dict, work: Path, out: Path, grid_path: Path) -> str:
         for r in csv.DictReader(open(work / uid / "episodes.csv")):
             episodes_rows.append({"method": method, "task": p["task"], "spread": p["spread"], "n_demos": n,
                                   "seed": seed, "episode": r["episode"], "episode_seed": r["episode_seed"],
-                                  "success": r["success"].lower() == "true", "person_time_s": ptime})
+                                  "success": r["success"].lower() == "true", "person_time_s": fx(ptime, 3)})
     with open(out / "episodes.csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=["method", "task", "spread", "n_demos", "seed", "episode", "episode_seed",
                                           "success", "person_time_s"])
@@ -447,10 +453,10 @@ def report(g: dict, work: Path, out: Path, grid_path: Path) -> str:
         train = done.get("train/" + u.id.removeprefix("eval/"), (None, {}))[1]
         run_rows.append({"task": p["task"], "spread": p["spread"], "method": p.get("policy") or "simple",
                          "n_demos": p.get("n", ""), "seed": p.get("seed", p.get("trial")), "episodes": n,
-                         "successes": k, "ci95_low": round(lo, 4), "ci95_high": round(hi, 4),
+                         "successes": k, "ci95_low": fx(lo, 4), "ci95_high": fx(hi, 4),
                          "person_time_s": mine[0]["person_time_s"] if mine else "",
-                         "training_steps": train.get("steps", ""), "training_cpu_s": round(train["train_s"], 1)
-                         if "train_s" in train else "", "parameters": train.get("parameters", "")})
+                         "training_steps": train.get("steps", ""), "training_cpu_s": fx(train.get("train_s"), 1),
+                         "parameters": train.get("parameters", "")})
     with open(out / "runs.csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=["task", "spread", "method", "n_demos", "seed", "episodes", "successes",
                                           "ci95_low", "ci95_high", "person_time_s", "training_steps",
@@ -467,13 +473,14 @@ def report(g: dict, work: Path, out: Path, grid_path: Path) -> str:
         seeds = sorted({r["seed"] for r in rs})
         pts = sorted({float(r["person_time_s"]) for r in rs})
         cell_rows.append({"method": m, "task": t, "spread": s, "n_demos": n, "seeds": len(seeds),
-                          "episodes": len(rs), "successes": k, "success_rate": round(k / len(rs), 4),
-                          "ci95_low": round(lo, 4), "ci95_high": round(hi, 4), "ci_method": "wilson",
-                          "person_time_s_mean": round(sum(pts) / len(pts), 1)})
+                          "episodes": len(rs), "successes": k, "success_rate": k / len(rs),
+                          "ci95_low": lo, "ci95_high": hi, "ci_method": "wilson",
+                          "person_time_s_mean": sum(pts) / len(pts)})
+    decimals = {"success_rate": 4, "ci95_low": 4, "ci95_high": 4, "person_time_s_mean": 3}
     with open(out / "cells.csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(cell_rows[0].keys()) if cell_rows else ["method"])
         w.writeheader()
-        w.writerows(cell_rows)
+        w.writerows({k: fx(v, decimals[k]) if k in decimals else v for k, v in c.items()} for c in cell_rows)
     pipe = [c for c in cell_rows if c["method"].startswith("simple_")]
     with open(out / "pipeline_check.csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=["policy", "task", "spread", "episodes", "successes", "success_rate",
@@ -484,10 +491,10 @@ def report(g: dict, work: Path, out: Path, grid_path: Path) -> str:
             w.writerow({"policy": "SIMPLe, crate_sync trial 0's final policy" if known
                         else "control: the same trial's uncorrected demonstration",
                         "task": c["task"], "spread": c["spread"], "episodes": c["episodes"],
-                        "successes": c["successes"], "success_rate": c["success_rate"],
-                        "ci95_low": c["ci95_low"], "ci95_high": c["ci95_high"],
+                        "successes": c["successes"], "success_rate": fx(c["success_rate"], 4),
+                        "ci95_low": fx(c["ci95_low"], 4), "ci95_high": fx(c["ci95_high"], 4),
                         "required": ">= 0.95" if known else "< 0.95 (the check can fail)",
-                        "passes": (c["success_rate"] >= 0.95) if known else (c["success_rate"] < 0.95)})
+                        "passes": str((c["success_rate"] >= 0.95) if known else (c["success_rate"] < 0.95)).lower()})
     demo_rows = []
     for uid, (u, rec) in done.items():
         if u.kind == "demos":
