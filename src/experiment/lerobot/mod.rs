@@ -26,14 +26,11 @@ pub use error::ExportError;
 pub use features::{ActionRule, StateProfile};
 pub use prepare::{prepare, EpisodeSource, ExportOptions, ExportReport, Prepared, ROBOT_TYPE};
 
-/// The task text of each study's runs (a dataset holds one task string per episode).
+/// The task text of a study's runs (a dataset holds one task string per episode): its
+/// environment's instruction ([`Task::instruction`](crate::experiment::env::Task::instruction),
+/// the one place that says what each task asks), None for a study without a dual-arm task.
 pub fn study_task(study: &str) -> Option<&'static str> {
-    Some(match study {
-        "crate_sync" => "lift the crate with both plates and put it on the target",
-        "crate_async" => "squeeze the crate between both plates, lift it and put it on the target",
-        "handover" => "hand the box from the right gripper to the left gripper and place it",
-        _ => return None,
-    })
+    crate::experiment::env::Task::from_name(study).map(crate::experiment::env::Task::instruction)
 }
 
 /// Writes the dataset into `dir` (an empty folder the caller stages): the videos, the
