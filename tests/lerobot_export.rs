@@ -92,22 +92,10 @@ fn quantile(x: &[f64], q: f64) -> f64 {
 
 /// ffprobe's decoded frame count, start time, codec, pixel format and key-frame flags.
 fn probe(path: &Path) -> (u64, f64, String, String, Vec<bool>) {
-    let out = Command::new("ffprobe")
-        .args(["-v", "error", "-count_frames", "-select_streams", "v:0"])
-        .args([
-            "-show_entries",
-            "stream=nb_read_frames,start_time,codec_name,pix_fmt:frame=key_frame",
-        ])
-        .args(["-of", "json"])
-        .arg(path)
-        .output()
-        .expect("ffprobe (Debian's ffmpeg package; ./scripts/setup installs it)");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    let j = common::ffprobe(
+        path,
+        "stream=nb_read_frames,start_time,codec_name,pix_fmt:frame=key_frame",
     );
-    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let s = &j["streams"][0];
     let keys = j["frames"]
         .as_array()

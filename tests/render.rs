@@ -5,7 +5,6 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use common::{repo_path, PENDULUM_AND_BOX};
 use simple_bimanual::io::video::{self, VideoError, VideoSettings, VideoWriter};
@@ -468,22 +467,7 @@ fn impossible_requests_are_typed_errors() {
 
 /// ffprobe's count of decoded frames and the stream's size and pixel format.
 fn probe(path: &Path) -> (u64, u32, u32, String) {
-    let out = Command::new("ffprobe")
-        .args(["-v", "error", "-count_frames", "-select_streams", "v:0"])
-        .args([
-            "-show_entries",
-            "stream=nb_read_frames,width,height,pix_fmt",
-        ])
-        .args(["-of", "json"])
-        .arg(path)
-        .output()
-        .expect("ffprobe (Debian's ffmpeg package; ./scripts/setup installs it)");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let json = common::ffprobe(path, "stream=nb_read_frames,width,height,pix_fmt");
     let s = &json["streams"][0];
     (
         s["nb_read_frames"].as_str().unwrap().parse().unwrap(),

@@ -8,7 +8,6 @@ mod common;
 use common::simple;
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use simple_bimanual::execution::replay::{read_qpos_csv, read_trajectory_csv};
 use simple_bimanual::mujoco::{Data, Model};
@@ -60,19 +59,7 @@ fn executed_run(dir: &Path) -> PathBuf {
 
 /// ffprobe's count of decoded frames and the stream's size.
 fn probe(path: &Path) -> (u64, u32, u32) {
-    let out = Command::new("ffprobe")
-        .args(["-v", "error", "-count_frames", "-select_streams", "v:0"])
-        .args(["-show_entries", "stream=nb_read_frames,width,height"])
-        .args(["-of", "json"])
-        .arg(path)
-        .output()
-        .expect("ffprobe (Debian's ffmpeg package; ./scripts/setup installs it)");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let json = common::ffprobe(path, "stream=nb_read_frames,width,height");
     let s = &json["streams"][0];
     (
         s["nb_read_frames"].as_str().unwrap().parse().unwrap(),

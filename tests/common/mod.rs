@@ -142,3 +142,23 @@ pub fn text(o: &std::process::Output) -> String {
         String::from_utf8_lossy(&o.stderr)
     )
 }
+
+/// ffprobe's JSON for the first video stream of `path`, its frames counted: `entries` is
+/// `-show_entries` (e.g. `stream=nb_read_frames,width,height`). Panics with ffprobe's message
+/// when it fails.
+#[allow(dead_code)]
+pub fn ffprobe(path: &std::path::Path, entries: &str) -> serde_json::Value {
+    let out = std::process::Command::new("ffprobe")
+        .args(["-v", "error", "-count_frames", "-select_streams", "v:0"])
+        .args(["-show_entries", entries])
+        .args(["-of", "json"])
+        .arg(path)
+        .output()
+        .expect("ffprobe (Debian's ffmpeg package; ./scripts/setup installs it)");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
