@@ -221,7 +221,8 @@ const HANDOVER_PAUSE_S: f64 = 0.5;
 /// on the table): crate_strokes puts the crate down at the height it was picked at.
 fn lower_put_down(strokes: &mut [Stroke], from_z: f64, to_z: f64) {
     let dz = to_z - from_z;
-    // The last four moves (over the target, down, away, up) are the put-down's.
+    // The put-down is the last five strokes (over the target at the carry height, down, a
+    // dwell, away, up); the two of them at the pick height (down and away) move.
     let n = strokes.len();
     for s in strokes.iter_mut().skip(n.saturating_sub(5)) {
         if let Stroke::Move(w) = s {
