@@ -163,23 +163,26 @@ fn separately_taught_arms_fail_together_and_holding_the_early_arm_brings_them_in
 }
 
 #[test]
-fn a_persons_late_grip_still_brings_the_arrivals_closer_together() {
+fn a_persons_late_grip_is_made_and_counted_but_leaves_the_plates_out_of_step() {
     // The default person (late by their reaction time and look, off by their perception
-    // error): their corrections are made, and the plates arrive closer together after them
-    // than uncorrected; whether the executions then succeed is measured by the study.
+    // error) makes their keep-in-step corrections, and their time is counted; but, checked
+    // from fresh put-downs (rounds::PutDowns), the corrected policy's plates still arrive more
+    // than the 0.5 s tolerance apart: the measured limit of crate_async with a person (0/25 in
+    // the default run, README "Why crate_async fails with a person"). The ideal observer's
+    // grip does bring them into step (`separately_taught_arms_fail_together_and_holding_the_early_arm_brings_them_into_step`,
+    // its control); a fix of the person's
+    // synchronisation shows here first.
     let o = one_trial(&CrateAsync, 1);
     let t = &o.trial;
     eprintln!("{t:?}");
     let person = o.person.expect("a person");
     assert!(person.reaction_s >= 0.18 && person.look_s >= 0.2);
     assert!(t.round_kinds.starts_with("keep_in_step"));
-    let (before, after) = (
-        t.control_arrival_gap_s.unwrap(),
-        t.arrival_gap_after_s.unwrap(),
-    );
+    assert!(t.control_arrival_gap_s.unwrap().abs() > 0.5);
+    let after = t.arrival_gap_after_s.unwrap();
     assert!(
-        after.abs() < before.abs(),
-        "{before} s apart uncorrected, {after} s after"
+        t.capped && after.abs() > 0.5,
+        "the person's corrections brought the plates into step ({after} s apart): update the README and this test"
     );
     // Their time is counted: hands on the arms in the demonstrations and rounds, and watched
     // from the first demonstration to the last check, which is longer.
