@@ -80,6 +80,9 @@ def test_the_benchmark_pipeline_on_a_tiny_grid(tmp_path, simple_bin, root):
     crate) fails through the same path, so the success flag survives lerobot's vector env and
     can be false; the person's demonstrations train an ACT and a Diffusion Policy (2 steps
     each) whose evaluations (one episode per policy kind) and person-time reach the report."""
+    major, minor = (int(x) for x in lerobot.__version__.split(".")[:2])
+    if (major, minor) < (0, 6):
+        pytest.skip(f"lerobot {lerobot.__version__}: the benchmark is built on lerobot 0.6 (policy plugins, env sets)")
     pytest.importorskip("lerobot_policy_simple_bimanual")
     from simple_bimanual import benchmark
 
