@@ -151,15 +151,7 @@ pub fn write(
     for metric in headline {
         let mut panels = Vec::new();
         for (a, axis) in sweep.axes.iter().enumerate() {
-            // The numbers of the axis, or its positions when its values are not numbers.
-            let numeric: Option<Vec<f64>> = axis
-                .values
-                .iter()
-                .map(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)))
-                .collect();
-            let xs: Vec<f64> = numeric
-                .clone()
-                .unwrap_or_else(|| (0..axis.values.len()).map(|i| i as f64).collect());
+            let (xs, numeric) = positions(&axis.values);
             let second = (0..sweep.axes.len()).find(|&b| b != a);
             let levels: Vec<Option<&toml::Value>> = match second {
                 Some(b) => sweep.axes[b].values.iter().map(Some).collect(),
@@ -233,7 +225,7 @@ pub fn write(
                 xs.iter().copied().fold(f64::NEG_INFINITY, f64::max),
             );
             let xpad = ((x1 - x0) * 0.05).max(0.5 * f64::from(u8::from(x1 == x0)));
-            let names = if numeric.is_some() {
+            let names = if numeric {
                 String::new()
             } else {
                 format!(

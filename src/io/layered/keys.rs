@@ -33,17 +33,9 @@ pub(super) fn compatible(default: &toml::Value, given: &toml::Value) -> bool {
 
 /// Every leaf key path of a table, dotted.
 pub(super) fn leaf_paths(table: &toml::Table, prefix: &str, out: &mut Vec<String>) {
-    for (k, v) in table {
-        let path = if prefix.is_empty() {
-            k.clone()
-        } else {
-            format!("{prefix}.{k}")
-        };
-        match v {
-            toml::Value::Table(t) => leaf_paths(t, &path, out),
-            _ => out.push(path),
-        }
-    }
+    let mut leaves = Vec::new();
+    leaf_values(table, prefix, &mut leaves);
+    out.extend(leaves.into_iter().map(|(path, _)| path));
 }
 
 /// Every leaf of `table` with its dotted path, as [`leaf_paths`]: a quoted key with a dot in
