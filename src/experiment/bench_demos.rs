@@ -34,7 +34,7 @@ use super::bimanual::objects::place_free_body;
 use super::bimanual::teaching::{demonstration_actions, teach_watched, teacher, Stroke};
 use super::bimanual::RunKind;
 use super::env::{Task, TaskSpec};
-use super::lerobot::{EpisodeSource, ExportOptions, StateProfile};
+use super::lerobot::{EpisodeSource, ExportOptions};
 use super::study::{Metric, Plan, ResultRow, RunRow, Study, StudyError, StudySummary};
 use crate::execution::{LogRow, QposFrame};
 use crate::io::layered::Layers;
@@ -400,14 +400,6 @@ impl Study for BenchDemos {
                     "duration_s": f.duration_s,
                     "task": task.gym_name(),
                 });
-                let manifest = crate::io::Manifest {
-                    experiment: &name,
-                    crate_version: env!("CARGO_PKG_VERSION"),
-                    git_revision: crate::io::git_revision(),
-                    mujoco_version: crate::mujoco::library_version(),
-                    config: &params,
-                    about: None,
-                };
                 EpisodeSource {
                     source: name.clone(),
                     kind: RunKind::Demonstration,
@@ -415,21 +407,15 @@ impl Study for BenchDemos {
                     model: ctx.model.clone(),
                     log: f.log.clone(),
                     frames: f.frames.clone(),
-                    manifest: serde_json::to_value(&manifest).expect("plain data serialises"),
+                    manifest: EpisodeSource::manifest(&name, &params),
                 }
             })
             .collect();
         let episodes = sources.len();
         if !sources.is_empty() {
             let opts = ExportOptions {
-                fps: config.demos.fps,
-                cameras: Vec::new(),
-                width: 0,
-                height: 0,
-                crf: 23,
-                state: StateProfile::Pose,
-                robot_type: super::lerobot::ROBOT_TYPE.to_owned(),
                 always_gripper: true,
+                ..ExportOptions::without_video(config.demos.fps)
             };
             let prepared = super::lerobot::prepare(sources, &opts)?;
             let ds = dir.join("dataset");

@@ -53,6 +53,38 @@ pub struct ExportOptions {
     pub always_gripper: bool,
 }
 
+impl ExportOptions {
+    /// Tool poses at `fps`, no video (what the committed example and the benchmark's
+    /// demonstrations write).
+    pub fn without_video(fps: u32) -> ExportOptions {
+        ExportOptions {
+            fps,
+            cameras: Vec::new(),
+            width: 0,
+            height: 0,
+            crf: 23,
+            state: StateProfile::Pose,
+            robot_type: ROBOT_TYPE.to_owned(),
+            always_gripper: false,
+        }
+    }
+}
+
+impl EpisodeSource {
+    /// The manifest an episode carries for the run `name`, made with `params`.
+    pub fn manifest(name: &str, params: &impl serde::Serialize) -> serde_json::Value {
+        let manifest = crate::io::Manifest {
+            experiment: name,
+            crate_version: env!("CARGO_PKG_VERSION"),
+            git_revision: crate::io::git_revision(),
+            mujoco_version: crate::mujoco::library_version(),
+            config: params,
+            about: None,
+        };
+        serde_json::to_value(&manifest).expect("plain data serialises")
+    }
+}
+
 /// What the export needs from lerobot's `robot_type` for our arms.
 pub const ROBOT_TYPE: &str = "bimanual_panda";
 

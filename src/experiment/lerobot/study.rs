@@ -8,7 +8,7 @@
 use std::path::Path;
 use std::sync::Arc;
 
-use super::{EpisodeSource, ExportOptions, StateProfile};
+use super::{EpisodeSource, ExportOptions};
 use crate::experiment::bimanual::crate_sync::{self, CrateSync, OwnedScenes, SyncConfig};
 use crate::experiment::bimanual::kept;
 use crate::experiment::bimanual::RunKind;
@@ -163,14 +163,7 @@ impl Study for LerobotExample {
                 let name = format!("crate_sync/trial_{trial}/{}", k.run.name);
                 let params =
                     kept::run_parameters(&k.run, trial, k.kind, Some(k.order), k.verdict.as_ref());
-                let manifest = crate::io::Manifest {
-                    experiment: &name,
-                    crate_version: env!("CARGO_PKG_VERSION"),
-                    git_revision: crate::io::git_revision(),
-                    mujoco_version: crate::mujoco::library_version(),
-                    config: &params,
-                    about: None,
-                };
+
                 sources.push(EpisodeSource {
                     source: format!("crate_sync/trial_{trial}/runs/{}", k.run.name),
                     kind: k.kind,
@@ -178,20 +171,11 @@ impl Study for LerobotExample {
                     model: models[&k.run.scene].clone(),
                     log: k.run.log.clone(),
                     frames: k.run.frames.clone(),
-                    manifest: serde_json::to_value(&manifest).expect("plain data serialises"),
+                    manifest: EpisodeSource::manifest(&name, &params),
                 });
             }
         }
-        let opts = ExportOptions {
-            fps: config.export.fps,
-            cameras: Vec::new(),
-            width: 0,
-            height: 0,
-            crf: 23,
-            state: StateProfile::Pose,
-            robot_type: super::ROBOT_TYPE.to_owned(),
-            always_gripper: false,
-        };
+        let opts = ExportOptions::without_video(config.export.fps);
         let prepared = super::prepare(sources, &opts)?;
         let report = super::write_into(dir, &prepared, &opts, &|_| {})?;
         crate::io::write_manifest(dir, "lerobot", config)?;
