@@ -60,7 +60,9 @@ fn fragments_and_temporaries(dir: &Path) -> (Vec<(String, bool)>, Vec<String>) {
 /// One variant of a small crate_sync sweep has a teacher's hand with an absurd damping
 /// (10⁸ N·s/m, force bound lifted): the explicit spring-damper makes qacc blow up, MuJoCo
 /// raises its bad-qacc warning and the unit fails as diverged. The other variant is the
-/// default hand and must finish.
+/// default hand (its 100 N·s/m and its 50 N bound) and must finish. The bound is lifted for
+/// the diverging hand only: a hand pushing without one is no person, and the default hand's
+/// correction with it knocks the crate over.
 const DIVERGING_SWEEP: &str = r#"
 study = "crate_sync"
 seeds = [0]
@@ -70,10 +72,10 @@ protocol.trials = 1
 protocol.executions = 1
 protocol.max_rounds = 1
 protocol.time_series = false
-teacher.force_max_n = 1e12
 
-[grid]
+[zip]
 "teacher.hand_damping_ns_per_m" = [100.0, 1e8]
+"teacher.force_max_n" = [50.0, 1e12]
 "#;
 
 #[test]
@@ -131,9 +133,12 @@ fn a_diverging_unit_is_recorded_the_rest_completes_and_resume_retries_only_it() 
         .lines()
         .nth(1)
         .unwrap()
-        .starts_with("v001,100000000,0,trial-00,diverged"));
+        .starts_with("v001,100000000,1000000000000,0,trial-00,diverged"));
     let readme = std::fs::read_to_string(out.join("README.md")).unwrap();
-    assert!(readme.contains("| v001 | 100000000 | failed"), "{readme}");
+    assert!(
+        readme.contains("| v001 | 100000000 | 1000000000000 | failed"),
+        "{readme}"
+    );
     assert!(
         readme.contains("**Incomplete**: 1 units failed"),
         "{readme}"
