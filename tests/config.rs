@@ -151,6 +151,11 @@ fn bad_keys_and_types_exit_2_naming_the_key_the_line_and_the_nearest_key() {
             "people.comfort_force_n=[0.0,10.0]",
             "`people.comfort_force_n` must be positive",
         ),
+        // A study of no trial, or a put-down spread below zero (both used to run, writing
+        // empty tables or mirrored offsets).
+        ("protocol.trials=0", "give at least 1"),
+        ("protocol.executions=0", "give at least 1"),
+        ("scene.start_jitter_m=-0.01", "not a number from 0 to 1"),
     ] {
         let o = simple()
             .args(["run", "crate_async", "--set", set, "--out"])

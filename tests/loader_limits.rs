@@ -11,7 +11,6 @@ use std::time::Instant;
 use common::fuzz::{self, zip_entries, zip_of, Npy, Verdict};
 use simple_bimanual::mujoco::{mjcf_limits, MjError, Model};
 use simple_bimanual::policy::demo::MAX_SAMPLES;
-#[cfg(feature = "count-allocations")]
 use simple_bimanual::{policy::Recording, robot::Side};
 
 /// The single-arm fixture with array `name` changed by `change`.
@@ -29,13 +28,11 @@ fn npz_with(name: &str, change: impl FnOnce(&mut Npy)) -> Vec<u8> {
 }
 
 /// Runs the `.npz` loader on `bytes` through the harness (no panic, no hang, bad input) and
-/// returns its message; also the peak heap the load took where allocations are counted
-/// (`--all-features`).
+/// returns its message; also the peak heap the load took where allocations are counted.
 fn refused_npz(test: &str, bytes: &[u8]) -> String {
     let dir = fuzz::scratch(test);
     let loader = fuzz::loader("recording-npz");
     let message = fuzz::assert_refused(&loader, &dir, bytes);
-    #[cfg(feature = "count-allocations")]
     {
         let path = dir.join(loader.file_name);
         let info = allocation_counter::measure(|| {

@@ -1,7 +1,5 @@
 //! The 1 kHz control cycle allocates nothing: `Robot::step` (mj_step1, state read, the
 //! controller for both arms with coupling, mj_step2) is measured with allocation-counter.
-//! Needs `--features count-allocations` (the README's test command uses `--all-features`).
-#![cfg(feature = "count-allocations")]
 
 use simple_bimanual::control::{
     ArmCommand, Controller, CouplingCommand, CouplingParams, ImpedanceParams,

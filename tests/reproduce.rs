@@ -45,8 +45,8 @@ fn outputs(dir: &Path) -> Vec<(String, Vec<u8>)> {
 }
 
 /// The run every other is compared with: `--quick --jobs 1`, made once for the whole test
-/// binary (each quick run is about a CPU-minute and a half; the three comparisons used to make
-/// their own).
+/// binary (each quick run is about a CPU-minute and a half; the comparisons used to make their
+/// own).
 fn reference() -> &'static Path {
     static REFERENCE: std::sync::OnceLock<std::path::PathBuf> = std::sync::OnceLock::new();
     REFERENCE.get_or_init(|| {
@@ -66,20 +66,14 @@ fn assert_same(a: &Path, b: &Path) {
     }
 }
 
+/// Two shards, each run with 2 jobs, merged, give the bytes of the whole run with 1 job: one
+/// comparison for both the thread count and the shard split (a quick run is about a CPU-minute
+/// and a half, so each comparison of its own cost CI minutes).
 #[test]
-fn jobs_1_and_jobs_2_write_the_same_bytes() {
-    let (a, b) = (reference(), scratch("j2"));
-    reproduce(&b, &["--jobs", "2"]);
-    assert_same(a, &b);
-    assert!(a.join("README.md").is_file() && a.join("rollouts/rollouts.png").is_file());
-    std::fs::remove_dir_all(b).unwrap();
-}
-
-#[test]
-fn shards_merged_equal_the_full_run() {
+fn shards_run_with_2_jobs_and_merged_equal_the_full_run_with_1() {
     let (full, s0, s1, merged) = (reference(), scratch("s0"), scratch("s1"), scratch("merged"));
-    reproduce(&s0, &["--shard", "0/2"]);
-    reproduce(&s1, &["--shard", "1/2"]);
+    reproduce(&s0, &["--shard", "0/2", "--jobs", "2"]);
+    reproduce(&s1, &["--shard", "1/2", "--jobs", "2"]);
     // A shard alone cannot finish the rollouts: its units interleave with the other shard's.
     assert!(!s0.join("rollouts/summary.csv").exists());
     let o = simple()
@@ -97,6 +91,7 @@ fn shards_merged_equal_the_full_run() {
         String::from_utf8_lossy(&o.stderr)
     );
     assert_same(full, &merged);
+    assert!(full.join("README.md").is_file() && full.join("rollouts/rollouts.png").is_file());
     // One shard is not enough to merge.
     let o = simple()
         .arg("merge")

@@ -110,5 +110,14 @@ def test_the_benchmark_pipeline_on_a_tiny_grid(tmp_path, simple_bin, root):
     runs = list(csv.DictReader(open(out / "runs.csv")))
     assert {r["method"] for r in runs} == {"simple", "act", "diffusion"}
     assert all(int(r["parameters"]) > 0 and r["training_steps"] == "2" for r in runs if r["method"] != "simple")
+    # The second pipeline check ran each kind on the start of its one training demonstration:
+    # the kept attempt's episode seed, not the evaluation's.
+    own = {r["policy"]: r for r in csv.DictReader(open(out / "own_starts.csv"))}
+    assert set(own) == {"act", "diffusion"} and all(r["episodes"] == "1" for r in own.values()), own
+    attempts = list(csv.DictReader(open(work / "demos/CrateSync-v0/default/study/attempts.csv")))
+    kept_seed = next(a["episode_seed"] for a in attempts if a["kept_episode"] == "0")
+    for kind in ("act", "diffusion"):
+        ep = list(csv.DictReader(open(work / f"own/{kind}/CrateSync-v0/default/n1/s0/episodes.csv")))
+        assert [e["episode_seed"] for e in ep] == [kept_seed], (ep, kept_seed)
     # A second pass finds every unit done and runs nothing.
     assert benchmark.main(["run", "--stage", "4", *args]) == 0

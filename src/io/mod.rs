@@ -5,6 +5,7 @@
 
 mod atomic;
 pub mod csv;
+mod git;
 pub mod json;
 pub mod layered;
 pub mod lerobot;

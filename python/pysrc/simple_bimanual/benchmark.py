@@ -24,7 +24,9 @@ not done yet is left for a later pass. The units, in the order the issue gives (
 3. ``train/<policy>/<task>/<spread>/n<N>/s<seed>``: ``lerobot-train`` on N demonstrations drawn
    by the seed, normalisation statistics from those N only (the environment state mapped,
    each standard deviation floored at ``STD_FLOOR``);
-4. ``eval/<method>/<task>/<spread>/...``: ``lerobot-eval`` on the paired episodes.
+4. ``eval/<method>/<task>/<spread>/...``: ``lerobot-eval`` on the paired episodes;
+5. ``own/<policy>/<task>/<spread>/n<N>/s<seed>``: the models of the largest N on the starts of
+   their own training demonstrations (the second pipeline check).
 
 Stages: 1 the pipeline check, 2 ACT at the default spread on CrateSync-v0, 3 the same on
 Handover-v0, 4 Diffusion Policy, 5 the wide spread, 6 CrateAsync-v0.
@@ -111,13 +113,20 @@ def units(g: dict) -> list[Unit]:
     def learned_block(policy: str, task: str, spread: str, stage: int) -> None:
         did = f"demos/{task}/{spread}"
         add(Unit(did, "demos", stage, {"task": task, "spread": spread}))
-        for n in g["learned"]["n_demos"]:
-            for s in g["learned"]["seeds"]:
+        # Seed by seed, every N in each (so that a grid stopped part-way has whole curves, the
+        # largest N among them), the largest first: its model also gives the second pipeline
+        # check, evaluated on the starts of its own training demonstrations (a policy that
+        # cannot redo what it was shown fails for a pipeline or capacity reason, not for
+        # generalisation).
+        n_max = max(g["learned"]["n_demos"])
+        for s in g["learned"]["seeds"]:
+            for n in sorted(g["learned"]["n_demos"], reverse=True):
                 key = f"{policy}/{task}/{spread}/n{n}/s{s}"
-                add(Unit(f"train/{key}", "train", stage,
-                         {"policy": policy, "task": task, "spread": spread, "n": n, "seed": s}, [did]))
-                add(Unit(f"eval/{key}", "eval_learned", stage,
-                         {"policy": policy, "task": task, "spread": spread, "n": n, "seed": s}, [f"train/{key}"]))
+                ps = {"policy": policy, "task": task, "spread": spread, "n": n, "seed": s}
+                add(Unit(f"train/{key}", "train", stage, ps, [did]))
+                add(Unit(f"eval/{key}", "eval_learned", stage, ps, [f"train/{key}"]))
+                if n == n_max:
+                    add(Unit(f"own/{key}", "own_starts", stage, ps, [f"train/{key}", did]))
 
     tasks = g["tasks"]
     first = "CrateSync-v0"
@@ -253,8 +262,13 @@ class Runner:
         return {"person_time_s": float(r["person_time_s"]), "hands_on_s": float(r["hands_on_s"]),
                 "correction_rounds": int(r["correction_rounds"]), "capped": r["capped"] == "true"}
 
-    def evaluate(self, d: Path, policy_path: Path, task: str, spread: str) -> list[dict]:
-        e = self.g["eval"]
+    def evaluate(self, d: Path, policy_path: Path, task: str, spread: str, seed: int | None = None,
+                 episodes: int | None = None) -> list[dict]:
+        """lerobot-eval of the policy on `episodes` episodes seeded `seed` + i (the grid's
+        paired evaluation episodes unless told otherwise)."""
+        e = dict(self.g["eval"])
+        if seed is not None:
+            e["eval_seed"], e["episodes"] = seed, episodes
         out = d / "eval"
         if out.exists():
             shutil.rmtree(out)
@@ -336,6 +350,29 @@ class Runner:
         key = u.id.removeprefix("eval/")
         ck = self.dir(f"train/{key}") / "train" / "checkpoints" / "last" / "pretrained_model"
         rows = self.evaluate(d, ck, p["task"], p["spread"])
+        return {"successes": sum(r["success"] for r in rows), "episodes": len(rows)}
+
+    def own_starts(self, u: Unit) -> dict:
+        """The model of the most demonstrations on the starts of the demonstrations it was
+        trained on: the attempts' episode seeds (bench_demos starts attempt k where the
+        environment's reset(seed = base + k) puts the object), the failed attempts left out."""
+        p = u.params
+        d = self.dir(u.id)
+        key = u.id.removeprefix("own/")
+        train = json.loads((self.dir(f"train/{key}") / "done.json").read_text())
+        attempts = list(csv.DictReader(open(self.dir(f"demos/{p['task']}/{p['spread']}") / "study" / "attempts.csv")))
+        kept = {int(a["kept_episode"]): int(a["episode_seed"]) for a in attempts if a["kept_episode"] != ""}
+        seeds = sorted(kept[e] for e in train["episodes"])
+        base = int(attempts[0]["episode_seed"])
+        if [int(a["episode_seed"]) for a in attempts] != list(range(base, base + len(attempts))):
+            raise RuntimeError("the attempts' episode seeds are not consecutive from the first")
+        ck = self.dir(f"train/{key}") / "train" / "checkpoints" / "last" / "pretrained_model"
+        rows = self.evaluate(d, ck, p["task"], p["spread"], seed=base, episodes=seeds[-1] - base + 1)
+        rows = [r for r in rows if r["episode_seed"] in set(seeds)]
+        with open(d / "episodes.csv", "w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=["episode", "episode_seed", "success"])
+            w.writeheader()
+            w.writerows(rows)
         return {"successes": sum(r["success"] for r in rows), "episodes": len(rows)}
 
     def run(self, u: Unit) -> dict:
@@ -495,6 +532,20 @@ def report(g: dict, work: Path, out: Path, grid_path: Path) -> str:
                         "ci95_low": fx(c["ci95_low"], 4), "ci95_high": fx(c["ci95_high"], 4),
                         "required": ">= 0.95" if known else "< 0.95 (the check can fail)",
                         "passes": str((c["success_rate"] >= 0.95) if known else (c["success_rate"] < 0.95)).lower()})
+    own_rows = []
+    for uid, (u, rec) in done.items():
+        if u.kind == "own_starts":
+            p = u.params
+            lo, hi = wilson(rec["successes"], rec["episodes"])
+            own_rows.append({"policy": p["policy"], "task": p["task"], "spread": p["spread"], "n_demos": p["n"],
+                             "seed": p["seed"], "episodes": rec["episodes"], "successes": rec["successes"],
+                             "success_rate": fx(rec["successes"] / rec["episodes"], 4), "ci95_low": fx(lo, 4),
+                             "ci95_high": fx(hi, 4)})
+    with open(out / "own_starts.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=["policy", "task", "spread", "n_demos", "seed", "episodes", "successes",
+                                          "success_rate", "ci95_low", "ci95_high"])
+        w.writeheader()
+        w.writerows(own_rows)
     demo_rows = []
     for uid, (u, rec) in done.items():
         if u.kind == "demos":
@@ -517,11 +568,33 @@ def report(g: dict, work: Path, out: Path, grid_path: Path) -> str:
                 "normalization_mapping": json.loads(NORMALISATION)}
     (out / "manifest.json").write_text(json.dumps(manifest, indent=1, sort_keys=True))
     write_figure(cell_rows, out / "success_vs_person_time.svg")
-    write_readme(g, cell_rows, done, out, len(units(g)))
+    write_readme(g, cell_rows, own_rows, done, out, len(units(g)))
     return f"{len(done)} of {len(units(g))} units done; {len(cell_rows)} cells"
 
 
-def write_readme(g: dict, cells: list[dict], done: dict, out: Path, total: int) -> None:
+def reaching(cells: list[dict], n_max: int) -> list[dict]:
+    """Per task and spread: SIMPLe's success rate and mean person-time, and for each learned
+    policy the fewest demonstrations (and their person-time) whose cell reaches that rate, or
+    None where no N up to `n_max` does."""
+    rows = []
+    for task, spread in sorted({(c["task"], c["spread"]) for c in cells if c["method"] == "simple"}):
+        simple = next(c for c in cells if c["method"] == "simple" and c["task"] == task and c["spread"] == spread)
+        for m in sorted({c["method"] for c in cells if c["task"] == task and c["spread"] == spread} - {"simple"}):
+            if m.startswith("simple_"):
+                continue
+            mine = sorted((c for c in cells if c["method"] == m and c["task"] == task and c["spread"] == spread),
+                          key=lambda c: int(c["n_demos"]))
+            hit = next((c for c in mine if c["success_rate"] >= simple["success_rate"]), None)
+            rows.append({"task": task, "spread": spread, "simple_rate": simple["success_rate"],
+                         "simple_person_time_s": simple["person_time_s_mean"], "method": m,
+                         "n_tried": [int(c["n_demos"]) for c in mine], "n_max": n_max,
+                         "reached_at_n": int(hit["n_demos"]) if hit else None,
+                         "person_time_s": hit["person_time_s_mean"] if hit else None,
+                         "rate": hit["success_rate"] if hit else None})
+    return rows
+
+
+def write_readme(g: dict, cells: list[dict], own: list[dict], done: dict, out: Path, total: int) -> None:
     """README.md: what was run, with which rules, and the cells so far."""
     params = sorted({rec.get("parameters") for _, (u, rec) in done.items() if u.kind == "train"} - {None})
     lines = [
@@ -557,9 +630,41 @@ def write_readme(g: dict, cells: list[dict], done: dict, out: Path, total: int) 
         lines.append(f"| {c['method']} | {c['task']} | {c['spread']} | {c['n_demos']} | {c['seeds']} | "
                      f"{c['successes']}/{c['episodes']} | {c['success_rate']:.2f} | "
                      f"{c['ci95_low']:.2f}–{c['ci95_high']:.2f} | {c['person_time_s_mean']:.0f} |")
+    n_max = max(g["learned"]["n_demos"])
+    reach = reaching(cells, n_max)
+    if reach:
+        lines += ["", "What each needs to reach SIMPLe's success rate (the fewest N whose cell's rate is at "
+                  "least SIMPLe's; only the N evaluated so far):", "",
+                  "| task | spread | SIMPLe: rate, person time | method | N tried | reached at N | person time, s |",
+                  "|---|---|---|---|---|---|---|"]
+        bad_own = {(o["policy"], o["task"], o["spread"]) for o in own if float(o["success_rate"]) < 0.5}
+        for r in reach:
+            if (r["method"], r["task"], r["spread"]) in bad_own:
+                where, pt = "no answer yet: its second pipeline check fails (below)", ""
+            elif r["reached_at_n"] is None:
+                where = (f"not reached at N = {n_max}" if n_max in r["n_tried"]
+                         else f"not reached at N = {max(r['n_tried'])} (N = {n_max} not run yet)")
+                pt = ""
+            else:
+                where, pt = f"{r['reached_at_n']} (rate {r['rate']:.2f})", f"{r['person_time_s']:.0f}"
+            lines.append(f"| {r['task']} | {r['spread']} | {r['simple_rate']:.2f}, {r['simple_person_time_s']:.0f} s | "
+                         f"{r['method']} | {', '.join(map(str, r['n_tried']))} | {where} | {pt} |")
+    if own:
+        failing = [r for r in own if float(r["success_rate"]) < 0.5]
+        if failing:
+            lines += ["", f"**The second pipeline check fails**: {len(failing)} of {len(own)} models of N = {n_max} "
+                      "succeed on fewer than half of the starts of their own training demonstrations. A learned "
+                      "policy that cannot redo what it was shown fails for a pipeline or training reason, so "
+                      "the learned cells above are not yet a comparison with SIMPLe."]
+        lines += ["", f"The models of N = {n_max} on the starts of their own training demonstrations "
+                  "(`own_starts.csv`; the second pipeline check):", "",
+                  "| policy | task | spread | seed | successes | Wilson 95 % |", "|---|---|---|---|---|---|"]
+        for r in own:
+            lines.append(f"| {r['policy']} | {r['task']} | {r['spread']} | {r['seed']} | {r['successes']}/{r['episodes']} | "
+                         f"{float(r['ci95_low']):.2f}–{float(r['ci95_high']):.2f} |")
     lines += ["", "Files: `runs.csv` (one row per evaluated policy: a training run or a SIMPLe trial, with its "
               "training steps and CPU time), `episodes.csv` (one row per evaluated episode), `cells.csv`, `pipeline_check.csv`, "
-              "`demos_cost.csv`, `success_vs_person_time.svg`, `manifest.json` (the grid and every rule)."]
+              "`own_starts.csv`, `demos_cost.csv`, `success_vs_person_time.svg`, `manifest.json` (the grid and every rule)."]
     (out / "README.md").write_text("\n".join(lines) + "\n")
 
 
@@ -642,7 +747,7 @@ def main(argv: list[str] | None = None) -> int:
     mine = [u for i, u in enumerate(us) if i % n == k - 1 and u.stage <= a.stage]
     todo = [u for u in mine if not runner.done(u.id)]
     print(f"benchmark: {len(mine)} units in shard {k}/{n} up to stage {a.stage}, {len(todo)} to run", flush=True)
-    waiting = []
+    waiting, failed = [], []
     for i, u in enumerate(todo):
         if runner.done(u.id):
             continue
@@ -656,12 +761,24 @@ def main(argv: list[str] | None = None) -> int:
         print(f"[{i + 1}/{len(todo)}] {u.id} ...", flush=True)
         try:
             rec = runner.run(u)
+        except (RuntimeError, OSError, KeyError, ValueError, json.JSONDecodeError) as e:
+            # Recorded and left without its done.json: the next pass retries it; the rest of
+            # the grid goes on.
+            (runner.dir(u.id) / "failed.txt").write_text(f"{type(e).__name__}: {e}\n")
+            failed.append(u.id)
+            print(f"[{i + 1}/{len(todo)}] {u.id} FAILED: {e}", flush=True)
+            continue
         finally:
             runner.release(u.id)
+        (runner.dir(u.id) / "failed.txt").unlink(missing_ok=True)
         brief = {k2: rec[k2] for k2 in ("successes", "episodes", "kept", "parameters") if k2 in rec}
         print(f"[{i + 1}/{len(todo)}] {u.id} done in {time.time() - t0:.0f} s {brief}", flush=True)
     if waiting:
         print(f"benchmark: {len(waiting)} units wait for others' outputs (run again): {waiting[:5]} ...", flush=True)
+    if failed:
+        print(f"benchmark: {len(failed)} units failed (each folder's failed.txt says why; run again to "
+              f"retry them): {failed}", file=sys.stderr, flush=True)
+        return 3
     return 0
 
 

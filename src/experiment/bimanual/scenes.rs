@@ -20,6 +20,7 @@ pub struct CrateScene {
     /// executions, m (0.12, our choice).
     pub support_height_m: f64,
     /// The crate is put down within ± this of its nominal position on x and y, m (1 cm).
+    #[serde(deserialize_with = "crate::experiment::config::bounded::up_to::<_, 1>")]
     pub start_jitter_m: f64,
     /// MuJoCo's noslip iterations (the contact fix: 0 lets a held crate creep down the soft
     /// foam at about 1 mm/s whatever the squeeze, so that 10 s of carrying alone breaks the
@@ -90,6 +91,7 @@ pub struct BoxScene {
     /// Sliding friction (1.0).
     pub box_friction: f64,
     /// The box starts within ± this of its spot on x and y, m (1 cm).
+    #[serde(deserialize_with = "crate::experiment::config::bounded::up_to::<_, 1>")]
     pub start_jitter_m: f64,
     /// The experimenter puts the box back for each execution within ± this of where it stood
     /// when the right arm was taught, on x and y, m (5 mm: inside an outline they traced on the

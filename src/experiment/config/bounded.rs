@@ -16,6 +16,17 @@ pub fn count<'de, D: Deserializer<'de>, const MAX: usize>(d: D) -> Result<usize,
     Ok(v)
 }
 
+/// A count from 1 to `MAX` (a study of no trial writes tables of nothing).
+pub fn count_from_one<'de, D: Deserializer<'de>, const MAX: usize>(
+    d: D,
+) -> Result<usize, D::Error> {
+    let v = count::<D, MAX>(d)?;
+    if v == 0 {
+        return Err(D::Error::custom("0: give at least 1"));
+    }
+    Ok(v)
+}
+
 /// A finite, non-negative number of at most `MAX` (seconds, or a factor).
 pub fn up_to<'de, D: Deserializer<'de>, const MAX: u32>(d: D) -> Result<f64, D::Error> {
     let v = f64::deserialize(d)?;

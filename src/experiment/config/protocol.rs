@@ -10,11 +10,11 @@ pub const SUCCESS_RADIUS_M: f64 = 0.05;
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Protocol {
-    /// Trials, each with its own teaching and corrections (paper §V: 5; at most 1000).
-    #[serde(deserialize_with = "bounded::count::<_, 1000>")]
+    /// Trials, each with its own teaching and corrections (paper §V: 5; 1 to 1000).
+    #[serde(deserialize_with = "bounded::count_from_one::<_, 1000>")]
     pub trials: usize,
-    /// Executions of each trial's final policy (paper §V: 5; at most 1000).
-    #[serde(deserialize_with = "bounded::count::<_, 1000>")]
+    /// Executions of each trial's final policy (paper §V: 5; 1 to 1000).
+    #[serde(deserialize_with = "bounded::count_from_one::<_, 1000>")]
     pub executions: usize,
     /// Seed: trial k draws its teacher and object poses from (seed, k).
     pub seed: u64,

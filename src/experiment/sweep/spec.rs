@@ -162,6 +162,9 @@ pub struct Sweep {
     /// Every variant.
     pub variants: Vec<Variant>,
     lines: BTreeMap<String, usize>,
+    /// The study's keys of per-execution time series, which a sweep turns off unless its spec
+    /// turns them on (found once, not for every variant).
+    time_series_keys: Vec<&'static str>,
 }
 
 /// A value as a `runs.csv` cell: strings bare, lists of one string as that string, lists
@@ -279,7 +282,7 @@ impl Sweep {
             });
         }
         let variants = expand(&axes, grid_axes);
-        let sweep = Sweep {
+        let mut sweep = Sweep {
             path: path.to_owned(),
             text,
             spec,
@@ -288,13 +291,28 @@ impl Sweep {
             grid_axes,
             variants,
             lines,
+            time_series_keys: Vec::new(),
         };
+        // Per-execution time series (and a rollout's path) are off in sweeps unless the spec
+        // turns them on: whichever of these keys the study has.
+        sweep.time_series_keys = ["protocol.time_series", "time_series"]
+            .into_iter()
+            .filter(|key| {
+                let mut probe = Layers::new();
+                probe.value(
+                    key,
+                    toml::Value::Boolean(false),
+                    Origin::Set { arg: String::new() },
+                );
+                study.bind_with(&sweep.plan(), &probe).is_ok()
+            })
+            .collect();
         // Every variant's configuration resolves, or nothing runs.
         for v in &sweep.variants {
             for &seed in &sweep.spec.seeds {
                 sweep
                     .study
-                    .config_toml(&sweep.plan(), &sweep.layers(v, seed))?;
+                    .bind_with(&sweep.plan(), &sweep.layers(v, seed))?;
             }
         }
         Ok(sweep)
@@ -317,14 +335,8 @@ impl Sweep {
             path: self.path.clone(),
             line,
         };
-        // Per-execution time series (and a rollout's path) are off in sweeps unless the spec
-        // turns them on: whichever of these keys the study has.
-        for key in ["protocol.time_series", "time_series"] {
-            let mut probe = Layers::new();
-            probe.value(key, toml::Value::Boolean(false), spec_origin(None));
-            if self.study.config_toml(&self.plan(), &probe).is_ok() {
-                layers.value(key, toml::Value::Boolean(false), spec_origin(None));
-            }
+        for key in &self.time_series_keys {
+            layers.value(key, toml::Value::Boolean(false), spec_origin(None));
         }
         let base_lines: BTreeMap<String, usize> = self
             .lines
