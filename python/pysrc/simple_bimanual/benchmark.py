@@ -172,6 +172,7 @@ def units(g: dict) -> list[Unit]:
 class Runner:
     def __init__(self, g: dict, work: Path, simple_bin: Path, jobs: int):
         self.g, self.work, self.simple, self.jobs = g, work, simple_bin, jobs
+        self.last_cpu_s = 0.0
         self.bin = Path(sys.executable).parent
 
     def dir(self, uid: str) -> Path:
@@ -221,6 +222,7 @@ class Runner:
         env = {**os.environ, "HF_HUB_OFFLINE": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
                **(env_extra or {})}
         t0 = time.time()
+        c0 = os.times()
         with open(log, "w") as f:
             f.write("$ " + " ".join(cmd) + "\n")
             f.flush()
@@ -228,6 +230,9 @@ class Runner:
         if r.returncode != 0:
             tail = log.read_text()[-3000:]
             raise RuntimeError(f"{cmd[0]} failed ({r.returncode}); the end of {log}:\n{tail}")
+        c1 = os.times()
+        # The command's own CPU time (user + system of the waited-for children).
+        self.last_cpu_s = (c1.children_user - c0.children_user) + (c1.children_system - c0.children_system)
         return time.time() - t0
 
     # Each kind of unit.
@@ -342,7 +347,8 @@ class Runner:
         secs = self.run_cmd(cmd, d / "train.log")
         ck = out / "checkpoints" / "last" / "pretrained_model"
         params = count_parameters(ck / "model.safetensors")
-        return {"episodes": episodes, "steps": steps, "train_s": secs, "parameters": params}
+        return {"episodes": episodes, "steps": steps, "train_s": secs, "train_cpu_s": round(self.last_cpu_s, 1),
+                "parameters": params}
 
     def eval_learned(self, u: Unit) -> dict:
         p = u.params
@@ -492,12 +498,13 @@ def report(g: dict, work: Path, out: Path, grid_path: Path) -> str:
                          "n_demos": p.get("n", ""), "seed": p.get("seed", p.get("trial")), "episodes": n,
                          "successes": k, "ci95_low": fx(lo, 4), "ci95_high": fx(hi, 4),
                          "person_time_s": mine[0]["person_time_s"] if mine else "",
-                         "training_steps": train.get("steps", ""), "training_cpu_s": fx(train.get("train_s"), 1),
+                         "training_steps": train.get("steps", ""), "training_wall_s": fx(train.get("train_s"), 1),
+                         "training_cpu_s": fx(train.get("train_cpu_s"), 1),
                          "parameters": train.get("parameters", "")})
     with open(out / "runs.csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=["task", "spread", "method", "n_demos", "seed", "episodes", "successes",
                                           "ci95_low", "ci95_high", "person_time_s", "training_steps",
-                                          "training_cpu_s", "parameters"])
+                                          "training_wall_s", "training_cpu_s", "parameters"])
         w.writeheader()
         w.writerows(run_rows)
     cells: dict[tuple, list] = {}
@@ -663,7 +670,7 @@ def write_readme(g: dict, cells: list[dict], own: list[dict], done: dict, out: P
             lines.append(f"| {r['policy']} | {r['task']} | {r['spread']} | {r['seed']} | {r['successes']}/{r['episodes']} | "
                          f"{float(r['ci95_low']):.2f}–{float(r['ci95_high']):.2f} |")
     lines += ["", "Files: `runs.csv` (one row per evaluated policy: a training run or a SIMPLe trial, with its "
-              "training steps and CPU time), `episodes.csv` (one row per evaluated episode), `cells.csv`, `pipeline_check.csv`, "
+              "training steps, wall and CPU time; CPU time is empty for units run before it was recorded), `episodes.csv` (one row per evaluated episode), `cells.csv`, `pipeline_check.csv`, "
               "`own_starts.csv`, `demos_cost.csv`, `success_vs_person_time.svg`, `manifest.json` (the grid and every rule)."]
     (out / "README.md").write_text("\n".join(lines) + "\n")
 
