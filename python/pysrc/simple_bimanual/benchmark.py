@@ -172,7 +172,6 @@ def units(g: dict) -> list[Unit]:
 class Runner:
     def __init__(self, g: dict, work: Path, simple_bin: Path, jobs: int):
         self.g, self.work, self.simple, self.jobs = g, work, simple_bin, jobs
-        self.last_cpu_s = 0.0
         self.bin = Path(sys.executable).parent
 
     def dir(self, uid: str) -> Path:
@@ -218,7 +217,9 @@ class Runner:
     def sets(self, spread: str) -> list[str]:
         return list(self.g["spreads"][spread])
 
-    def run_cmd(self, cmd: list[str], log: Path, env_extra: dict | None = None) -> float:
+    def run_cmd(self, cmd: list[str], log: Path, env_extra: dict | None = None) -> tuple[float, float]:
+        """Runs `cmd` with its output in `log`; its wall and CPU seconds (user + system of the
+        command's own processes)."""
         env = {**os.environ, "HF_HUB_OFFLINE": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
                **(env_extra or {})}
         t0 = time.time()
@@ -231,9 +232,8 @@ class Runner:
             tail = log.read_text()[-3000:]
             raise RuntimeError(f"{cmd[0]} failed ({r.returncode}); the end of {log}:\n{tail}")
         c1 = os.times()
-        # The command's own CPU time (user + system of the waited-for children).
-        self.last_cpu_s = (c1.children_user - c0.children_user) + (c1.children_system - c0.children_system)
-        return time.time() - t0
+        cpu = (c1.children_user - c0.children_user) + (c1.children_system - c0.children_system)
+        return time.time() - t0, cpu
 
     # Each kind of unit.
 
@@ -246,7 +246,7 @@ class Runner:
             cmd.append("--quick")
         for s in self.sets(u.params["spread"]):
             cmd += ["--set", s]
-        secs = self.run_cmd(cmd, d / "run.log")
+        secs, _ = self.run_cmd(cmd, d / "run.log")
         return {"wall_s": secs}
 
     def final_policy(self, task: str, spread: str, trial: int, which: str) -> Path:
@@ -268,9 +268,10 @@ class Runner:
                 "correction_rounds": int(r["correction_rounds"]), "capped": r["capped"] == "true"}
 
     def evaluate(self, d: Path, policy_path: Path, task: str, spread: str, seed: int | None = None,
-                 episodes: int | None = None) -> list[dict]:
+                 episodes: int | None = None, keep: set[int] | None = None) -> list[dict]:
         """lerobot-eval of the policy on `episodes` episodes seeded `seed` + i (the grid's
-        paired evaluation episodes unless told otherwise)."""
+        paired evaluation episodes unless told otherwise); the episodes whose seeds are in
+        `keep` (all if None) are its rows and `episodes.csv`."""
         e = dict(self.g["eval"])
         if seed is not None:
             e["eval_seed"], e["episodes"] = seed, episodes
@@ -290,7 +291,8 @@ class Runner:
         successes = info["per_task"][0]["metrics"]["successes"]
         if len(successes) != e["episodes"]:
             raise RuntimeError(f"lerobot-eval gave {len(successes)} episodes, not {e['episodes']}")
-        rows = [{"episode": i, "episode_seed": e["eval_seed"] + i, "success": bool(s)} for i, s in enumerate(successes)]
+        rows = [{"episode": i, "episode_seed": e["eval_seed"] + i, "success": bool(s)} for i, s in enumerate(successes)
+                if keep is None or e["eval_seed"] + i in keep]
         with open(d / "episodes.csv", "w", newline="") as f:
             w = csv.DictWriter(f, fieldnames=["episode", "episode_seed", "success"])
             w.writeheader()
@@ -317,7 +319,7 @@ class Runner:
                "--set", f"demos.task={p['task']}", "--set", f"demos.kept={dm['kept']}",
                "--set", f"demos.max_attempts={dm['max_attempts']}", "--set", f"demos.seed={dm['seed']}",
                "--set", f"env={json.dumps(self.sets(p['spread']))}"]
-        secs = self.run_cmd(cmd, d / "run.log")
+        secs, _ = self.run_cmd(cmd, d / "run.log")
         cost = list(csv.DictReader(open(out / "cost.csv")))
         return {"wall_s": secs, "kept": len(cost)}
 
@@ -344,18 +346,21 @@ class Runner:
                f"--steps={steps}", f"--batch_size={lr['batch_size']}", f"--save_freq={steps}",
                "--policy.device=cpu", "--policy.push_to_hub=false", "--wandb.enable=false", "--num_workers=0",
                f"--seed={p['seed']}", f"--output_dir={out}"]
-        secs = self.run_cmd(cmd, d / "train.log")
-        ck = out / "checkpoints" / "last" / "pretrained_model"
-        params = count_parameters(ck / "model.safetensors")
-        return {"episodes": episodes, "steps": steps, "train_s": secs, "train_cpu_s": round(self.last_cpu_s, 1),
+        secs, cpu = self.run_cmd(cmd, d / "train.log")
+        params = count_parameters(self.checkpoint(u.id.removeprefix("train/")) / "model.safetensors")
+        return {"episodes": episodes, "steps": steps, "train_s": secs, "train_cpu_s": round(cpu, 1),
                 "parameters": params}
+
+    def checkpoint(self, key: str) -> Path:
+        """The last (the only evaluated) checkpoint of training run `key`
+        (`<policy>/<task>/<spread>/n<N>/s<seed>`)."""
+        return self.dir(f"train/{key}") / "train" / "checkpoints" / "last" / "pretrained_model"
 
     def eval_learned(self, u: Unit) -> dict:
         p = u.params
         d = self.dir(u.id)
         key = u.id.removeprefix("eval/")
-        ck = self.dir(f"train/{key}") / "train" / "checkpoints" / "last" / "pretrained_model"
-        rows = self.evaluate(d, ck, p["task"], p["spread"])
+        rows = self.evaluate(d, self.checkpoint(key), p["task"], p["spread"])
         return {"successes": sum(r["success"] for r in rows), "episodes": len(rows)}
 
     def own_starts(self, u: Unit) -> dict:
@@ -372,13 +377,8 @@ class Runner:
         base = int(attempts[0]["episode_seed"])
         if [int(a["episode_seed"]) for a in attempts] != list(range(base, base + len(attempts))):
             raise RuntimeError("the attempts' episode seeds are not consecutive from the first")
-        ck = self.dir(f"train/{key}") / "train" / "checkpoints" / "last" / "pretrained_model"
-        rows = self.evaluate(d, ck, p["task"], p["spread"], seed=base, episodes=seeds[-1] - base + 1)
-        rows = [r for r in rows if r["episode_seed"] in set(seeds)]
-        with open(d / "episodes.csv", "w", newline="") as f:
-            w = csv.DictWriter(f, fieldnames=["episode", "episode_seed", "success"])
-            w.writeheader()
-            w.writerows(rows)
+        rows = self.evaluate(d, self.checkpoint(key), p["task"], p["spread"], seed=base,
+                             episodes=seeds[-1] - base + 1, keep=set(seeds))
         return {"successes": sum(r["success"] for r in rows), "episodes": len(rows)}
 
     def run(self, u: Unit) -> dict:

@@ -163,7 +163,6 @@ impl Study for LerobotExample {
                 let name = format!("crate_sync/trial_{trial}/{}", k.run.name);
                 let params =
                     kept::run_parameters(&k.run, trial, k.kind, Some(k.order), k.verdict.as_ref());
-
                 sources.push(EpisodeSource {
                     source: format!("crate_sync/trial_{trial}/runs/{}", k.run.name),
                     kind: k.kind,
