@@ -1,6 +1,8 @@
 """The Gymnasium environments: Gymnasium's own checker, determinism per seed, bad actions
 refused without touching the simulation, the images."""
 
+import json
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -120,3 +122,29 @@ def test_truncated_at_max_steps():
     home = env.unwrapped.home()
     flags = [env.step(home)[3] for _ in range(3)]
     assert flags == [False, False, True]
+
+
+def test_judge_log_has_one_verdict_per_finished_episode(tmp_path):
+    """The judge's log (what lerobot-eval drops of `info`) holds each finished episode once,
+    with its own seed and the verdict `info` gave at truncation, and nothing for an episode
+    that has not finished."""
+    log = tmp_path / "judge.jsonl"
+    cfg = sb.Config.env("CrateSync-v0", env__max_steps=4)
+    env = gym.make("SimpleBimanual/CrateSync-v0", config=cfg, judge_log=str(log))
+    home = env.unwrapped.home()
+    finals = []
+    for seed in (11, 12):
+        env.reset(seed=seed)
+        for _ in range(4):
+            *_, truncated, info = env.step(home)
+        assert truncated
+        finals.append(info)
+    env.reset(seed=13)
+    env.step(home)  # an episode that is not over writes nothing
+    lines = [json.loads(x) for x in log.read_text().splitlines()]
+    assert [v["episode_seed"] for v in lines] == [11, 12]
+    for v, info in zip(lines, finals):
+        assert v["success"] == info["is_success"] and v["failures"] == info["failures"]
+        assert abs(v["error_m"] - info["error_m"]) < 1e-12
+    # The arms at home never lift the crate: the judge must say so.
+    assert all("not_lifted" in v["failures"] for v in lines)

@@ -96,6 +96,12 @@ def test_the_benchmark_pipeline_on_a_tiny_grid(tmp_path, simple_bin, root):
     )
     work, out = tmp_path / "work", tmp_path / "out"
     args = ["--grid", str(grid), "--work", str(work), "--out", str(out), "--simple", simple_bin]
+    # --only runs the matching units alone (here the person's demonstrations), and refuses a
+    # pattern that matches nothing (exit 2, nothing run).
+    assert benchmark.main(["run", "--stage", "4", "--only", "nothing/*", *args]) == 2
+    assert not work.exists() or not any(work.iterdir())
+    assert benchmark.main(["run", "--stage", "4", "--only", "demos/*", *args]) == 0
+    assert (work / "demos/CrateSync-v0/default/done.json").exists() and not (work / "train").exists()
     assert benchmark.main(["run", "--stage", "4", *args]) == 0
     benchmark.main(["report", *args])
     import csv
@@ -119,5 +125,13 @@ def test_the_benchmark_pipeline_on_a_tiny_grid(tmp_path, simple_bin, root):
     for kind in ("act", "diffusion"):
         ep = list(csv.DictReader(open(work / f"own/{kind}/CrateSync-v0/default/n1/s0/episodes.csv")))
         assert [e["episode_seed"] for e in ep] == [kept_seed], (ep, kept_seed)
+    # Every episode carries the judge's verdict from the environment's own log (evaluate()
+    # refuses a log that disagrees with lerobot-eval's flag): SIMPLe's corrected policy with
+    # no failed criterion and the crate within the success radius, its control with some.
+    eps = list(csv.DictReader(open(out / "episodes.csv")))
+    final = [e for e in eps if e["method"] == "simple_final"]
+    control = [e for e in eps if e["method"] == "simple_uncorrected"]
+    assert final and all(e["failures"] == "" and float(e["error_m"]) < 0.05 for e in final), final
+    assert control and all(e["failures"] != "" for e in control), control
     # A second pass finds every unit done and runs nothing.
     assert benchmark.main(["run", "--stage", "4", *args]) == 0

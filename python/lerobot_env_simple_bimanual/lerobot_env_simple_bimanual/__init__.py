@@ -45,6 +45,9 @@ class SimpleBimanualEnvConfig(EnvConfig):
     # ``KEY=VALUE`` settings of the task's configuration, e.g. ``scene.start_jitter_m=0.03``
     # (``--env.sets='["scene.start_jitter_m=0.03"]'``): the benchmark's wide spread.
     sets: list[str] = field(default_factory=list)
+    # A file that gets one JSON line per finished episode: its seed, success, the judge's
+    # failure names and the object's error (``SimpleBimanualEnv``'s ``judge_log``).
+    judge_log: str | None = None
 
     def __post_init__(self):
         self.features["agent_pos"] = PolicyFeature(type=FeatureType.STATE, shape=(16,))
@@ -79,4 +82,5 @@ class SimpleBimanualEnvConfig(EnvConfig):
             "observation_height": self.observation_height,
             "max_episode_steps": self.episode_length,
             "sets": list(self.sets),
+            "judge_log": self.judge_log,
         }

@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import fnmatch
 import json
 import math
 import os
@@ -57,14 +58,24 @@ STD_FLOOR = 0.01
 STUDY_OF_TASK = {"CrateSync-v0": "crate_sync", "Handover-v0": "handover", "CrateAsync-v0": "crate_async"}
 
 # The learned policies' configurations: small enough to train on two CPU cores, state only.
-# ACT: 256 wide, 2 encoder and 1 decoder layers, chunk 10 executed open loop, no VAE.
+# ACT: 256 wide, 2 encoder and 1 decoder layers, no VAE; ACT's own chunk, 100 steps (3.3 s)
+# predicted and executed open loop (lerobot's default; ACT's paper, Zhao et al. 2023, Table
+# II: 1 % at chunk 1, 44 % at chunk 100). The grid of 2026-12-23 ran chunk 10 and failed its
+# own training starts (0/50): its plates stopped at the crate's sides, where the person's
+# demonstrations hold still for ~7 s and a state-only policy with a 0.33 s chunk cannot tell
+# when to go on; a chunk of 100 passed that pause on the pilot (N = 1, one own start). The
+# learning rate is 1e-4 rather than lerobot's 1e-5: the grid trains 2000 steps, 2 % of
+# lerobot's default 100 000 for which 1e-5 is set; on the pilot 1e-4 took the loss from 0.143
+# to 0.092 in the same steps. Both were fixed on the training starts, before any evaluation
+# of this configuration.
 # Diffusion: U-Net down_dims (64, 128, 256), 2 observation steps, horizon 16, 8 actions
 # executed, DDIM with 10 inference steps.
 POLICY_ARGS = {
     "act": [
         "--policy.type=act", "--policy.dim_model=256", "--policy.n_heads=8", "--policy.dim_feedforward=1024",
-        "--policy.n_encoder_layers=2", "--policy.n_decoder_layers=1", "--policy.chunk_size=10",
-        "--policy.n_action_steps=10", "--policy.use_vae=false", "--policy.pretrained_backbone_weights=null",
+        "--policy.n_encoder_layers=2", "--policy.n_decoder_layers=1", "--policy.chunk_size=100",
+        "--policy.n_action_steps=100", "--policy.use_vae=false", "--policy.pretrained_backbone_weights=null",
+        "--policy.optimizer_lr=1e-4",
     ],
     "diffusion": [
         "--policy.type=diffusion", "--policy.down_dims=[64,128,256]", "--policy.n_obs_steps=2",
@@ -278,23 +289,38 @@ class Runner:
         out = d / "eval"
         if out.exists():
             shutil.rmtree(out)
+        judge = d / "judge.jsonl"
+        judge.unlink(missing_ok=True)
         cmd = [str(self.bin / "lerobot-eval"), f"--policy.path={policy_path}", "--env.type=simple_bimanual",
                f"--env.task={task}", f"--env.episode_length={e['episode_length']}",
                f"--env.sets={json.dumps(self.sets(spread))}", f"--eval.n_episodes={e['episodes']}",
                # lerobot-eval renders the first 10 episodes into videos (its recording mode, the
                # one way to turn that off, fails from the second batch on): rendered small.
                "--env.observation_width=64", "--env.observation_height=48",
-               "--eval.batch_size=1", "--policy.device=cpu",
+               "--eval.batch_size=1", "--policy.device=cpu", f"--env.judge_log={judge}",
                f"--output_dir={out}", f"--seed={e['eval_seed']}"]
         self.run_cmd(cmd, d / "eval.log")
         info = json.loads((out / "eval_info.json").read_text())
         successes = info["per_task"][0]["metrics"]["successes"]
         if len(successes) != e["episodes"]:
             raise RuntimeError(f"lerobot-eval gave {len(successes)} episodes, not {e['episodes']}")
-        rows = [{"episode": i, "episode_seed": e["eval_seed"] + i, "success": bool(s)} for i, s in enumerate(successes)
-                if keep is None or e["eval_seed"] + i in keep]
+        # The judge's verdict of each episode, from the environment itself (lerobot-eval keeps
+        # the success flag only): it must agree with lerobot-eval's flag, episode by episode.
+        verdicts = {}
+        for line in judge.read_text().splitlines() if judge.exists() else []:
+            v = json.loads(line)
+            verdicts.setdefault(v["episode_seed"], v)
+        rows = []
+        for i, s in enumerate(successes):
+            seed = e["eval_seed"] + i
+            v = verdicts.get(seed)
+            if v is None or v["success"] != bool(s):
+                raise RuntimeError(f"episode seed {seed}: lerobot-eval's success {bool(s)}, the judge's log {v}")
+            if keep is None or seed in keep:
+                rows.append({"episode": i, "episode_seed": seed, "success": bool(s),
+                             "failures": v["failures"], "error_m": f"{v['error_m']:.4f}"})
         with open(d / "episodes.csv", "w", newline="") as f:
-            w = csv.DictWriter(f, fieldnames=["episode", "episode_seed", "success"])
+            w = csv.DictWriter(f, fieldnames=["episode", "episode_seed", "success", "failures", "error_m"])
             w.writeheader()
             w.writerows(rows)
         shutil.rmtree(out / "videos", ignore_errors=True)
@@ -476,10 +502,13 @@ def report(g: dict, work: Path, out: Path, grid_path: Path) -> str:
         for r in csv.DictReader(open(work / uid / "episodes.csv")):
             episodes_rows.append({"method": method, "task": p["task"], "spread": p["spread"], "n_demos": n,
                                   "seed": seed, "episode": r["episode"], "episode_seed": r["episode_seed"],
-                                  "success": r["success"].lower() == "true", "person_time_s": fx(ptime, 3)})
+                                  "success": r["success"].lower() == "true",
+                                  # Empty for units evaluated before the judge's log existed.
+                                  "failures": r.get("failures", ""), "error_m": r.get("error_m", ""),
+                                  "person_time_s": fx(ptime, 3)})
     with open(out / "episodes.csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=["method", "task", "spread", "n_demos", "seed", "episode", "episode_seed",
-                                          "success", "person_time_s"])
+                                          "success", "failures", "error_m", "person_time_s"])
         w.writeheader()
         w.writerows(episodes_rows)
     # One row per evaluated policy (a training run, or a SIMPLe trial).
@@ -575,7 +604,13 @@ def report(g: dict, work: Path, out: Path, grid_path: Path) -> str:
                 "normalization_mapping": json.loads(NORMALISATION)}
     (out / "manifest.json").write_text(json.dumps(manifest, indent=1, sort_keys=True))
     write_figure(cell_rows, out / "success_vs_person_time.svg")
-    write_readme(g, cell_rows, own_rows, done, out, len(units(g)))
+    # The own-starts episodes join the failure table only (they are not evaluation cells).
+    own_episodes = [{"method": f"{u.params['policy']}, own starts", "task": u.params["task"],
+                     "spread": u.params["spread"], "n_demos": u.params["n"], "success": r["success"].lower() == "true",
+                     "failures": r.get("failures", ""), "error_m": r.get("error_m", "")}
+                    for uid, (u, _) in done.items() if u.kind == "own_starts"
+                    for r in csv.DictReader(open(work / uid / "episodes.csv"))]
+    write_readme(g, cell_rows, own_rows, episodes_rows + own_episodes, done, out, len(units(g)))
     return f"{len(done)} of {len(units(g))} units done; {len(cell_rows)} cells"
 
 
@@ -601,7 +636,29 @@ def reaching(cells: list[dict], n_max: int) -> list[dict]:
     return rows
 
 
-def write_readme(g: dict, cells: list[dict], own: list[dict], done: dict, out: Path, total: int) -> None:
+def failure_table(episodes: list[dict]) -> list[str]:
+    """Markdown rows: per method, task, spread and N, how many of the failed episodes the judge
+    failed on each criterion (an episode can fail several), and their median error, m."""
+    groups: dict[tuple, list[dict]] = {}
+    for r in episodes:
+        if not r["success"] and r["failures"]:
+            groups.setdefault((r["method"], r["task"], r["spread"], str(r["n_demos"])), []).append(r)
+    rows = []
+    for key in sorted(groups, key=lambda k: (k[1], k[2], k[0], k[3].zfill(3))):
+        rs = groups[key]
+        names: dict[str, int] = {}
+        for r in rs:
+            for n in r["failures"].split("+"):
+                names[n] = names.get(n, 0) + 1
+        errs = sorted(float(r["error_m"]) for r in rs)
+        med = errs[len(errs) // 2] if len(errs) % 2 else 0.5 * (errs[len(errs) // 2 - 1] + errs[len(errs) // 2])
+        what = ", ".join(f"{n} {k}" for n, k in sorted(names.items(), key=lambda x: (-x[1], x[0])))
+        rows.append(f"| {key[0]} | {key[1]} | {key[2]} | {key[3]} | {len(rs)} | {what} | {med:.3f} |")
+    return rows
+
+
+def write_readme(g: dict, cells: list[dict], own: list[dict], episodes: list[dict], done: dict, out: Path,
+                 total: int) -> None:
     """README.md: what was run, with which rules, and the cells so far."""
     params = sorted({rec.get("parameters") for _, (u, rec) in done.items() if u.kind == "train"} - {None})
     lines = [
@@ -627,6 +684,12 @@ def write_readme(g: dict, cells: list[dict], own: list[dict], done: dict, out: P
         f"state mapped (MEAN_STD), every standard deviation floored at {STD_FLOOR}. Parameters: "
         f"{', '.join(f'{p:,}' for p in params) or 'none trained yet'}. Their person-time is the "
         "person's clock until the N-th kept demonstration (`demos_cost.csv`; failed attempts count).",
+        *[f"  * {name}: `{' '.join(a.removeprefix('--policy.') for a in args if a.startswith('--policy.'))}`"
+          for name, args in POLICY_ARGS.items()],
+        "* **What each sees**: SIMPLe its time belief and the arms' poses (it has no object frame); the "
+        "learned policies the arms' poses and the object's pose, and no clock (the person's demonstrations "
+        "hold still at the approach and the squeeze, where a state-only policy has to tell from its chunk "
+        "when to go on).",
         "* **Pipeline check** (`pipeline_check.csv`): a policy known to succeed must reach 95 % through "
         "the same path, and its control must not.",
         "",
@@ -669,6 +732,12 @@ def write_readme(g: dict, cells: list[dict], own: list[dict], done: dict, out: P
         for r in own:
             lines.append(f"| {r['policy']} | {r['task']} | {r['spread']} | {r['seed']} | {r['successes']}/{r['episodes']} | "
                          f"{float(r['ci95_low']):.2f}–{float(r['ci95_high']):.2f} |")
+    why = failure_table(episodes)
+    if why:
+        lines += ["", "Why episodes fail (`episodes.csv` `failures`, the judge's criteria at the episode's end; "
+                  "empty for units evaluated before the judge's log was kept):", "",
+                  "| method | task | spread | N | failed episodes | criteria failed | median error, m |",
+                  "|---|---|---|---|---|---|---|", *why]
     lines += ["", "Files: `runs.csv` (one row per evaluated policy: a training run or a SIMPLe trial, with its "
               "training steps, wall and CPU time; CPU time is empty for units run before it was recorded), `episodes.csv` (one row per evaluated episode), `cells.csv`, `pipeline_check.csv`, "
               "`own_starts.csv`, `demos_cost.csv`, `success_vs_person_time.svg`, `manifest.json` (the grid and every rule)."]
@@ -728,6 +797,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, default=Path("results/benchmark"))
     ap.add_argument("--shard", default="1/1", help="run every N-th unit from the K-th: K/N")
     ap.add_argument("--stage", type=int, default=6, help="run the units of stages 1 … STAGE only")
+    ap.add_argument("--only", default=None, metavar="GLOBS",
+                    help="run only the units (of the stages asked for) whose id matches one of these "
+                         "comma-separated shell patterns, e.g. 'demos/*/wide,*/act/CrateSync-v0/wide/n50/s0'; "
+                         "a unit whose inputs are not done waits")
     ap.add_argument("--jobs", type=int, default=2, help="worker threads of the `simple` runs")
     ap.add_argument("--simple", type=Path, default=Path(os.environ.get("SIMPLE_BIN", "target/release/simple")))
     a = ap.parse_args(argv)
@@ -752,6 +825,15 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     runner = Runner(g, a.work, a.simple.resolve(), a.jobs)
     mine = [u for i, u in enumerate(us) if i % n == k - 1 and u.stage <= a.stage]
+    if a.only is not None:
+        globs = [x.strip() for x in a.only.split(",") if x.strip()]
+        if not globs:
+            print("--only names no pattern", file=sys.stderr)
+            return 2
+        mine = [u for u in mine if any(fnmatch.fnmatchcase(u.id, x) for x in globs)]
+        if not mine:
+            print(f"--only {a.only!r} matches no unit up to stage {a.stage} (`plan` lists them)", file=sys.stderr)
+            return 2
     todo = [u for u in mine if not runner.done(u.id)]
     print(f"benchmark: {len(mine)} units in shard {k}/{n} up to stage {a.stage}, {len(todo)} to run", flush=True)
     waiting, failed = [], []

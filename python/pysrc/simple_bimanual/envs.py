@@ -23,6 +23,7 @@ coupled), ``CrateAsync-v0`` (§V-A: the crate on the table) and ``Handover-v0`` 
 
 from __future__ import annotations
 
+import json
 from typing import Any, Optional
 
 import gymnasium as gym
@@ -66,6 +67,7 @@ class SimpleBimanualEnv(gym.Env):
         observation_height: Optional[int] = None,
         max_steps: Optional[int] = None,
         sets: Optional[list[str]] = None,
+        judge_log: Optional[str] = None,
     ):
         if obs_type not in ("state", "pixels_agent_pos"):
             raise ValueError(f'obs_type is "state" or "pixels_agent_pos", not {obs_type!r}')
@@ -104,6 +106,11 @@ class SimpleBimanualEnv(gym.Env):
             obs["pixels"] = spaces.Dict({c: img for c in self.cameras})
         self.observation_space = spaces.Dict(obs)
         self._started = False
+        # Where each episode's verdict goes, one JSON line at its truncation (the episode's
+        # seed, success, the judge's failure names and the object's error, m): what a
+        # vector env's autoreset and lerobot-eval keep of `info` is the success flag alone.
+        self.judge_log = judge_log
+        self._episode_seed: Optional[int] = None
 
     def _obs(self) -> dict:
         o = {"agent_pos": self._core.agent_pos(), "environment_state": self._core.environment_state()}
@@ -127,6 +134,7 @@ class SimpleBimanualEnv(gym.Env):
             if start.shape != (16,):
                 raise ValueError(f"options['start'] is 16 numbers (the action layout), not shape {start.shape}")
         self.settled = self._core.reset(episode_seed, start)
+        self._episode_seed = episode_seed
         self._started = True
         return self._obs(), self._info(self._core.info())
 
@@ -139,6 +147,11 @@ class SimpleBimanualEnv(gym.Env):
             raise ValueError(f"an action is {n} numbers, not shape {a.shape}")
         info = self._info(self._core.step(np.ascontiguousarray(a)))
         reward = 1.0 if info["is_success"] else 0.0
+        if self.judge_log is not None and info["truncated"]:
+            verdict = {"episode_seed": self._episode_seed, "success": info["is_success"],
+                       "failures": str(info["failures"]), "error_m": float(info["error_m"])}
+            with open(self.judge_log, "a") as f:
+                f.write(json.dumps(verdict) + "\n")
         return self._obs(), reward, False, bool(info["truncated"]), info
 
     def render(self):
