@@ -15,8 +15,8 @@ use simple_bimanual::experiment::bimanual::crate_task::{
 };
 use simple_bimanual::experiment::bimanual::objects::place_free_body;
 use simple_bimanual::experiment::bimanual::teaching::{teach, teacher, Stroke};
-use simple_bimanual::experiment::bimanual::user_corrections::{self, task, PairSetup};
 use simple_bimanual::experiment::bimanual::{self, DualArmTask};
+use simple_bimanual::experiment::user_studies::corrections::{self, task, PairSetup};
 use simple_bimanual::experiment::Plan;
 use simple_bimanual::policy::ArmDemo;
 use simple_bimanual::rng::Rng;
@@ -174,7 +174,7 @@ fn a_person_who_cannot_see_a_5mm_drift_does_not_correct_one() {
 
 #[test]
 fn a_redemonstration_keeps_below_the_hands_limit_when_the_comfort_force_is_below_it() {
-    let mut config = user_corrections::default_config(&Plan {
+    let mut config = corrections::default_config(&Plan {
         quick: true,
         seed: 0,
         log_rate_hz: 10.0,
@@ -193,7 +193,7 @@ fn a_redemonstration_keeps_below_the_hands_limit_when_the_comfort_force_is_below
         force_max: limit,
         ..HandParams::default()
     };
-    let peak = |config: &user_corrections::CorrConfig| {
+    let peak = |config: &corrections::CorrConfig| {
         let mut safety = task::Safety::default();
         let (_, effort) = task::first_demonstration(&setup, config, hand, &mut safety)
             .expect("the demonstration runs");

@@ -79,6 +79,31 @@ fn offline(o: &Output) -> bool {
     .any(|m| t.contains(m))
 }
 
+/// `pip install`s `requirements` from PyPI into the environment of `python`; None (and a
+/// loud SKIPPED) when PyPI is unreachable.
+fn pip_from_pypi(python: &Path, requirements: &[&str]) -> Option<()> {
+    let pip = run(Command::new(python)
+        .args([
+            "-m",
+            "pip",
+            "install",
+            "--quiet",
+            "--disable-pip-version-check",
+        ])
+        .args(requirements));
+    if !pip.status.success() {
+        if offline(&pip) {
+            skipped(&format!(
+                "pip said: {}",
+                text(&pip).lines().last().unwrap_or("")
+            ));
+            return None;
+        }
+        panic!("pip install failed: {}", text(&pip));
+    }
+    Some(())
+}
+
 /// The cached environment with the requirements installed (None: PyPI unreachable).
 fn venv() -> Option<PathBuf> {
     let python = system_python();
@@ -103,25 +128,7 @@ fn venv() -> Option<PathBuf> {
             text(&made)
         );
     }
-    let pip = run(Command::new(&bin)
-        .args([
-            "-m",
-            "pip",
-            "install",
-            "--quiet",
-            "--disable-pip-version-check",
-        ])
-        .args(REQUIREMENTS));
-    if !pip.status.success() {
-        if offline(&pip) {
-            skipped(&format!(
-                "pip said: {}",
-                text(&pip).lines().last().unwrap_or("")
-            ));
-            return None;
-        }
-        panic!("pip install failed: {}", text(&pip));
-    }
+    pip_from_pypi(&bin, REQUIREMENTS)?;
     Some(bin)
 }
 
@@ -135,9 +142,10 @@ fn with_bin(python: &Path) -> std::ffi::OsString {
     std::env::join_paths(paths).unwrap_or_default()
 }
 
-/// Builds and installs the package from the checkout (pip → maturin → cargo, into this
-/// workspace's target directory, so the library is compiled once per profile).
-fn install(python: &Path) {
+/// Builds and installs the checkout's packages `dirs` (under `python/`; pip → maturin →
+/// cargo, into this workspace's target directory, so the library is compiled once per
+/// profile).
+fn install(python: &Path, dirs: &[&str]) {
     let started = std::time::Instant::now();
     let o = run(Command::new(python)
         .args([
@@ -150,17 +158,17 @@ fn install(python: &Path) {
             "--no-deps",
             "--force-reinstall",
         ])
-        .arg(root().join("python"))
+        .args(dirs.iter().map(|d| root().join("python").join(d)))
         // pip runs the environment's maturin (no build isolation: the cached one).
         .env("PATH", with_bin(python))
         .env("CARGO_TARGET_DIR", root().join("target")));
     assert!(
         o.status.success(),
-        "pip install ./python failed: {}",
+        "pip install of {dirs:?} failed: {}",
         text(&o)
     );
     eprintln!(
-        "python: built and installed the wheel in {:.0} s",
+        "python: built and installed {dirs:?} in {:.0} s",
         started.elapsed().as_secs_f64()
     );
 }
@@ -168,7 +176,7 @@ fn install(python: &Path) {
 #[test]
 fn the_python_package_passes_its_tests() {
     let Some(python) = venv() else { return };
-    install(&python);
+    install(&python, &["."]);
     let versions = run(Command::new(&python).args([
         "-c",
         "import sys, numpy, gymnasium, simple_bimanual as s; \
@@ -225,43 +233,18 @@ fn the_lerobot_plugin_works_in_lerobot() {
         );
         return;
     };
-    // Into the shared venv: maturin and pytest (small), then the wheel and the plugin.
-    let pip = run(Command::new(&python)
-        .args([
-            "-m",
-            "pip",
-            "install",
-            "--quiet",
-            "--disable-pip-version-check",
-        ])
-        .args(["maturin>=1.8,<2", "pytest>=7"]));
-    if !pip.status.success() {
-        if offline(&pip) {
-            skipped(&format!(
-                "pip said: {}",
-                text(&pip).lines().last().unwrap_or("")
-            ));
-            return;
-        }
-        panic!("pip install failed: {}", text(&pip));
+    // Into the shared venv: maturin and pytest (small), then the wheel and the plugins.
+    if pip_from_pypi(&python, &["maturin>=1.8,<2", "pytest>=7"]).is_none() {
+        return;
     }
-    let o = run(Command::new(&python)
-        .args([
-            "-m",
-            "pip",
-            "install",
-            "--quiet",
-            "--disable-pip-version-check",
-            "--no-build-isolation",
-            "--no-deps",
-            "--force-reinstall",
-        ])
-        .arg(root().join("python"))
-        .arg(root().join("python").join("lerobot_env_simple_bimanual"))
-        .arg(root().join("python").join("lerobot_policy_simple_bimanual"))
-        .env("PATH", with_bin(&python))
-        .env("CARGO_TARGET_DIR", root().join("target")));
-    assert!(o.status.success(), "pip install failed: {}", text(&o));
+    install(
+        &python,
+        &[
+            ".",
+            "lerobot_env_simple_bimanual",
+            "lerobot_policy_simple_bimanual",
+        ],
+    );
     let o = run(Command::new(&python)
         .args(["-m", "pytest", "-q", "-p", "no:cacheprovider", "-rs"])
         .arg(root().join("python").join("tests").join("test_lerobot.py"))

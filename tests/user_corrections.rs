@@ -12,7 +12,7 @@ use std::process::Command;
 
 use nalgebra::Vector3;
 use simple_bimanual::execution::{Flow, Session};
-use simple_bimanual::experiment::bimanual::user_corrections::{
+use simple_bimanual::experiment::user_studies::corrections::{
     self, correlation, task, CorrConfig, PairSetup,
 };
 use simple_bimanual::experiment::{bimanual, Plan};
@@ -21,7 +21,7 @@ use simple_bimanual::robot::Side;
 use simple_bimanual::teacher::{Action, ActionKind, HandParams, Teacher};
 
 fn config() -> CorrConfig {
-    user_corrections::default_config(&Plan {
+    corrections::default_config(&Plan {
         quick: true,
         seed: 0,
         log_rate_hz: 10.0,
@@ -51,7 +51,7 @@ fn the_offset_defeats_the_original_policy_and_a_strong_teacher_corrects_it() {
         teacher: 0,
         waypoints: 0,
     };
-    let o = user_corrections::run_pair(&setup, &c).expect("the pair runs");
+    let o = corrections::run_pair(&setup, &c).expect("the pair runs");
     let radius = c.protocol.success_radius_m;
     // The control: the original policy, the box 10 cm nearer the robot, ends off the crate's
     // centre by more than the success radius.
@@ -199,7 +199,7 @@ fn the_correlation_tests_match_the_student_t_distribution() {
 }
 
 /// Teacher 0's pair without waypoints, with the configuration changed by `f`.
-fn pair_with(f: impl FnOnce(&mut CorrConfig)) -> user_corrections::PairOutcome {
+fn pair_with(f: impl FnOnce(&mut CorrConfig)) -> corrections::PairOutcome {
     let mut c = config();
     f(&mut c);
     let m = model(&c);
@@ -209,7 +209,7 @@ fn pair_with(f: impl FnOnce(&mut CorrConfig)) -> user_corrections::PairOutcome {
         teacher: 0,
         waypoints: 0,
     };
-    user_corrections::run_pair(&setup, &c).expect("the pair runs")
+    corrections::run_pair(&setup, &c).expect("the pair runs")
 }
 
 #[test]

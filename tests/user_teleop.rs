@@ -13,8 +13,8 @@ use simple_bimanual::execution::input::{InputLimits, RateDevice, MICE};
 use simple_bimanual::execution::{Flow, Session, SessionParams};
 use simple_bimanual::experiment::bimanual::compile;
 use simple_bimanual::experiment::bimanual::crate_async::{crate_center, crate_home};
-use simple_bimanual::experiment::bimanual::user_teleop::{self, paired_t_test, task, Method};
 use simple_bimanual::experiment::config;
+use simple_bimanual::experiment::user_studies::teleop::{self, paired_t_test, task, Method};
 use simple_bimanual::experiment::Plan;
 use simple_bimanual::mujoco::Model;
 use simple_bimanual::rng::Rng;
@@ -24,20 +24,20 @@ use simple_bimanual::teacher::person::Person;
 use simple_bimanual::teacher::{HandView, Reflex, Teacher};
 
 /// The study's scene, session parameters and configuration.
-fn setup() -> (Model, SessionParams, user_teleop::UserTeleopConfig) {
+fn setup() -> (Model, SessionParams, teleop::UserTeleopConfig) {
     setup_with(|_| {})
 }
 
 /// [`setup`] with the configuration changed by `f` before the scene is compiled.
 fn setup_with(
-    f: impl FnOnce(&mut user_teleop::UserTeleopConfig),
-) -> (Model, SessionParams, user_teleop::UserTeleopConfig) {
+    f: impl FnOnce(&mut teleop::UserTeleopConfig),
+) -> (Model, SessionParams, teleop::UserTeleopConfig) {
     let plan = Plan {
         quick: true,
         seed: 0,
         log_rate_hz: 50.0,
     };
-    let mut cfg = user_teleop::default_config(&plan);
+    let mut cfg = teleop::default_config(&plan);
     f(&mut cfg);
     let model = compile(cfg.scene.scene()).unwrap();
     let params = config::session_params(
@@ -53,7 +53,7 @@ fn setup_with(
 /// One attempt by `person` with `method` in the scene of `setup`, the box at its nominal spot,
 /// the task's own plans (or `plans`).
 fn attempt_in(
-    (model, params, cfg): &(Model, SessionParams, user_teleop::UserTeleopConfig),
+    (model, params, cfg): &(Model, SessionParams, teleop::UserTeleopConfig),
     person: Person,
     method: Method,
     plans: Option<[Vec<SubGoal>; 2]>,
@@ -433,7 +433,7 @@ fn failed_kinesthetic_attempts_are_restarted_up_to_the_cap() {
         c.protocol.attempt_limit_s = 40.0;
         c.protocol.executions = 0;
     });
-    let o = user_teleop::run_operator(&model, &cfg, 0).unwrap();
+    let o = teleop::run_operator(&model, &cfg, 0).unwrap();
     let of = |m: Method| o.methods.iter().find(|x| x.method == m).unwrap();
     let kin = of(Method::Kinesthetic);
     assert_eq!(kin.attempts.len(), 3, "{kin:?}");

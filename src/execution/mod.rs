@@ -19,6 +19,7 @@ pub mod safety;
 mod scene_view;
 mod session;
 mod stepper;
+pub mod tick;
 
 pub use arm::SessionArm;
 pub use cycle::Cycle;

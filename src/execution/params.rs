@@ -156,6 +156,16 @@ pub enum SessionError {
     },
 }
 
+impl SessionError {
+    /// The engine error inside, if MuJoCo is what failed.
+    pub fn engine(&self) -> Option<&crate::mujoco::MjError> {
+        match self {
+            SessionError::Robot(RobotError::Engine(m)) => Some(m),
+            _ => None,
+        }
+    }
+}
+
 /// What happened in a session.
 #[derive(Debug, Clone)]
 pub struct SessionResult {

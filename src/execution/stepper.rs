@@ -13,7 +13,8 @@ use nalgebra::{Isometry3, Quaternion, UnitQuaternion, Vector3};
 use super::cycle::Cycle;
 use super::params::{SessionError, SessionParams};
 use super::scene_view::{self, follow, Followed};
-use crate::control::{ArmCommand, Controller, CouplingCommand, CouplingParams};
+use super::tick::{self, Grippers};
+use crate::control::{ArmCommand, Controller, CouplingParams};
 use crate::mujoco::{MjError, Model};
 use crate::robot::{panda, Plant, Side};
 use crate::teacher::Observation;
@@ -25,8 +26,8 @@ pub struct ArmAction {
     pub pos: Vector3<f64>,
     /// Its orientation, world frame.
     pub rot: UnitQuaternion<f64>,
-    /// The gripper width, m (the session's rule applies: binary below the grasp threshold);
-    /// ignored for an arm without a gripper.
+    /// The gripper width, m, within the hand's opening (the session's rule applies: binary
+    /// below the grasp threshold); ignored for an arm without a gripper.
     pub gripper_m: f64,
     /// Eq. 15's stiffness factor β ∈ [0, 1] (1: the nominal stiffness; SIMPLe lowers it with
     /// the policy's uncertainty).
@@ -36,7 +37,8 @@ pub struct ArmAction {
 impl ArmAction {
     /// An action from 8 numbers, the layout of one arm in a Gymnasium action (position 3,
     /// quaternion w, x, y, z 4, gripper 1), and β. The quaternion need not be unit (it is
-    /// normalised), but it must be finite and not near zero.
+    /// normalised), but it must be finite and not near zero; the gripper width is clamped to
+    /// the hand's opening.
     pub fn from_slice(v: &[f64], beta: f64) -> Result<ArmAction, ActionError> {
         let [x, y, z, qw, qx, qy, qz, g] = <[f64; 8]>::try_from(v)
             .map_err(|_| ActionError(format!("an arm's action has 8 numbers, not {}", v.len())))?;
@@ -59,7 +61,8 @@ impl ArmAction {
         Ok(ArmAction {
             pos: Vector3::new(x, y, z),
             rot: UnitQuaternion::from_quaternion(q),
-            gripper_m: g,
+            // Within the Panda hand's opening: an action from outside can hold anything.
+            gripper_m: g.clamp(0.0, panda::GRIPPER_MAX_OPENING),
             beta,
         })
     }
@@ -89,6 +92,8 @@ pub struct Stepper<'m> {
     /// Per body of the model: the arm it belongs to, if any.
     body_arm: Vec<Option<usize>>,
     obs: Observation,
+    /// The grippers' set points (the grasp rule, the gripper's speed).
+    grippers: Grippers,
     /// Control cycles since the episode began (after the approach).
     cycles: usize,
     /// Episode time of the next policy tick, s (accumulated as the session does).
@@ -117,12 +122,14 @@ impl<'m> Stepper<'m> {
             .map(|name| follow(model, name))
             .transpose()?;
         let body_arm = scene_view::body_arms(model, &Side::BOTH);
+        let grippers = Grippers::new(2, &params);
         let mut s = Stepper {
             cycle,
             params,
             object,
             body_arm,
             obs: Observation::for_arms(2),
+            grippers,
             cycles: 0,
             next_tick: 0.0,
             start_time: 0.0,
@@ -200,24 +207,15 @@ impl<'m> Stepper<'m> {
         mut each_cycle: impl FnMut(&Observation),
     ) -> Result<(), MjError> {
         for (i, a) in actions.iter().enumerate() {
-            let s = &self.cycle.states()[i];
-            let hold = self.hold_command(i, s.pos, s.rot);
-            *self.cycle.command_mut(i) = ArmCommand {
-                goal_pos: a.pos,
-                goal_rot: a.rot,
-                beta: a.beta,
-                ..hold
-            };
-            self.set_gripper(i, self.gripper_width(a.gripper_m));
+            tick::follow(&mut self.cycle, &self.params, i, a.pos, a.rot, a.beta);
+            let width = self.grippers.width(a.gripper_m);
+            self.grippers.set(&mut self.cycle, i, width);
         }
-        let coupling = self
-            .params
-            .coupling
-            .map(|_| CouplingCommand::between(self.cycle.command(0), self.cycle.command(1)));
-        self.cycle.set_coupling(coupling);
+        tick::couple(&mut self.cycle, &self.params);
         self.next_tick += 1.0 / self.params.rate_hz;
         let dt = self.cycle.dt();
         loop {
+            self.grippers.ramp(&mut self.cycle, dt);
             self.cycle.step()?;
             self.cycles += 1;
             let t = self.cycles as f64 * dt;
@@ -226,21 +224,6 @@ impl<'m> Stepper<'m> {
             if t + 0.5 * dt >= self.next_tick {
                 return Ok(());
             }
-        }
-    }
-
-    /// The gripper opening commanded for a width (the session's rule).
-    fn gripper_width(&self, width: f64) -> f64 {
-        match self.params.grasp_below_m {
-            Some(th) if width < th => 0.0,
-            Some(_) => panda::GRIPPER_MAX_OPENING,
-            None => width.clamp(0.0, panda::GRIPPER_MAX_OPENING),
-        }
-    }
-
-    fn set_gripper(&mut self, i: usize, width: f64) {
-        if let Some(g) = self.cycle.arms()[i].gripper {
-            self.cycle.plant_mut().data.ctrl_mut()[g.index()] = width;
         }
     }
 

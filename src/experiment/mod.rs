@@ -25,6 +25,7 @@ pub mod safety;
 pub mod stats;
 pub mod study;
 pub mod sweep;
+pub mod user_studies;
 pub mod vector_fields;
 
 pub use study::{BoundStudy, DynStudy, Metric, Plan, RunRow, Study, StudyError, StudySummary};

@@ -11,8 +11,8 @@ pub fn all() -> [&'static dyn DynStudy; 9] {
         &super::bimanual::crate_async::CrateAsync,
         &super::bimanual::crate_sync::CrateSync,
         &super::bimanual::handover::Handover,
-        &super::bimanual::user_teleop::UserTeleop,
-        &super::bimanual::user_corrections::UserCorrections,
+        &super::user_studies::teleop::UserTeleop,
+        &super::user_studies::corrections::UserCorrections,
         &super::lerobot::study::LerobotExample,
     ]
 }

@@ -36,9 +36,10 @@ pub enum StudyError {
     /// A session could not be set up.
     #[error(transparent)]
     Session(#[from] SessionError),
-    /// A task could not be done as planned.
+    /// A study's own problem (a dual-arm task that could not be done as planned, …), boxed:
+    /// the trait names none of its implementations.
     #[error(transparent)]
-    Task(#[from] super::bimanual::error::TaskError),
+    Task(StudyFault),
     /// A GGP could not be built.
     #[error(transparent)]
     Ggp(#[from] crate::policy::GgpError),
@@ -73,24 +74,52 @@ pub enum StudyError {
     Prepare(Arc<StudyError>),
 }
 
+/// An error of one study's own kind: it says whether MuJoCo is what failed inside it.
+pub trait StudyProblem: std::error::Error + Send + Sync + 'static {
+    /// The engine error inside, if the problem is MuJoCo's.
+    fn engine(&self) -> Option<&MjError>;
+}
+
+/// A study's own error, boxed ([`StudyError::Task`]).
+#[derive(Debug)]
+pub struct StudyFault(Box<dyn StudyProblem>);
+
+impl StudyFault {
+    /// Boxes a study's own error.
+    pub fn new(problem: impl StudyProblem) -> StudyFault {
+        StudyFault(Box::new(problem))
+    }
+
+    /// The engine error inside, if the problem is MuJoCo's.
+    pub fn engine(&self) -> Option<&MjError> {
+        self.0.engine()
+    }
+}
+
+impl std::fmt::Display for StudyFault {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.0.fmt(f)
+    }
+}
+
+impl std::error::Error for StudyFault {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        self.0.source()
+    }
+}
+
 impl StudyError {
     /// Whether the simulation diverged (MuJoCo reported instability), directly or inside a
-    /// session or a task.
+    /// session or a study's own error.
     pub fn diverged(&self) -> bool {
-        use super::bimanual::error::TaskError;
-        use crate::execution::SessionError;
-        use crate::robot::RobotError;
-        let unstable = |m: &MjError| matches!(m, MjError::Unstable { .. });
-        match self {
-            StudyError::Engine(m)
-            | StudyError::Task(TaskError::Engine(m))
-            | StudyError::Session(SessionError::Robot(RobotError::Engine(m)))
-            | StudyError::Task(TaskError::Session(SessionError::Robot(RobotError::Engine(m)))) => {
-                unstable(m)
-            }
-            StudyError::Prepare(e) => e.diverged(),
-            _ => false,
-        }
+        let engine = match self {
+            StudyError::Engine(m) => Some(m),
+            StudyError::Session(e) => e.engine(),
+            StudyError::Task(t) => t.engine(),
+            StudyError::Prepare(e) => return e.diverged(),
+            _ => None,
+        };
+        matches!(engine, Some(MjError::Unstable { .. }))
     }
 }
 

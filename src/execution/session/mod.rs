@@ -25,6 +25,7 @@ use super::logger::Logger;
 use super::params::{Flow, SessionError, SessionParams, SessionResult};
 use super::policy::ArmPolicy;
 use super::scene_view::{self, follow, Followed};
+use super::tick::Grippers;
 use crate::control::{Controller, CouplingParams, Mode};
 use crate::mujoco::{MjError, Model};
 use crate::policy::ArmDemo;
@@ -53,9 +54,8 @@ pub struct Session<'m> {
     log: Logger,
     /// The safety reflex's watch, if on.
     watch: Option<SafetyWatch>,
-    /// Per arm: the gripper opening last commanded, m, towards which its set point moves at
-    /// the gripper's speed.
-    grip_target: Vec<Option<f64>>,
+    /// The grippers' set points (the grasp rule, the gripper's speed).
+    grippers: Grippers,
     /// The shared clock's time index ([`Clock::Shared`](crate::execution::Clock::Shared)).
     shared_index: usize,
 }
@@ -102,6 +102,7 @@ impl<'m> Session<'m> {
             .transpose()?;
         let body_arm = scene_view::body_arms(model, sides);
         let log = Logger::new(params.log_rate_hz, model.timestep());
+        let grippers = Grippers::new(sides.len(), &params);
         let mut session = Session {
             cycle,
             arms,
@@ -112,7 +113,7 @@ impl<'m> Session<'m> {
             obs: Observation::for_arms(sides.len()),
             log,
             watch: None,
-            grip_target: vec![None; sides.len()],
+            grippers,
             shared_index: 0,
         };
         session.observe(0.0);
@@ -169,7 +170,7 @@ impl<'m> Session<'m> {
                 next_update += period;
             }
             self.apply_hands(t);
-            self.ramp_grippers(dt);
+            self.grippers.ramp(&mut self.cycle, dt);
             self.cycle.step()?;
             step += 1;
             t = step as f64 * dt;

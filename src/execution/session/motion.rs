@@ -4,13 +4,12 @@
 use nalgebra::{UnitQuaternion, Vector3};
 
 use super::Session;
-use crate::control::{ArmCommand, CouplingCommand, Mode};
+use crate::control::{ArmCommand, Mode};
 use crate::execution::log::Phase;
 use crate::execution::logger::Logger;
 use crate::execution::params::Clock;
-use crate::execution::scene_view;
+use crate::execution::{scene_view, tick};
 use crate::mujoco::MjError;
-use crate::robot::panda;
 
 impl Session<'_> {
     /// Holding `pos`, `rot` with the session's nominal stiffness, nullspace at the arm's
@@ -97,35 +96,30 @@ impl Session<'_> {
                     Some(k) => p.play(k, &s.pos),
                     None => p.update(&s.pos),
                 };
-                let hold = self.hold_command(i, s.pos, s.rot);
-                *self.cycle.command_mut(i) = ArmCommand {
-                    goal_pos: out.goal_world,
-                    goal_rot: out.goal_rot_world,
-                    beta: out.beta,
-                    ..hold
-                };
+                tick::follow(
+                    &mut self.cycle,
+                    &self.params,
+                    i,
+                    out.goal_world,
+                    out.goal_rot_world,
+                    out.beta,
+                );
                 let arm = &mut self.arms[i];
                 arm.time_beliefs.push((t, out.time_belief));
                 arm.betas.push((t, out.beta));
-                self.set_gripper(i, self.gripper_width(out.gripper));
+                let width = self.grippers.width(out.gripper);
+                self.grippers.set(&mut self.cycle, i, width);
             } else if self.cycle.command(i).mode == Mode::Teaching {
                 // After a demonstration the arm stiffens where it was left.
                 *self.cycle.command_mut(i) = self.hold_command(i, s.pos, s.rot);
             }
             // The teacher's button overrides the policy's gripper.
             if let Some(w) = self.teacher.gripper(i, t) {
-                self.set_gripper(i, w);
+                self.grippers.set(&mut self.cycle, i, w);
             }
             self.record(i, t);
         }
-        let coupling = match (self.params.coupling, self.arms.len()) {
-            (Some(_), 2) => Some(CouplingCommand::between(
-                self.cycle.command(0),
-                self.cycle.command(1),
-            )),
-            _ => None,
-        };
-        self.cycle.set_coupling(coupling);
+        tick::couple(&mut self.cycle, &self.params);
     }
 
     /// The shared clock's index for this policy step, advanced first if every arm is within
@@ -152,50 +146,5 @@ impl Session<'_> {
             self.shared_index = k + 1;
         }
         Some(if near { k } else { k.saturating_sub(1) })
-    }
-
-    /// Moves each gripper's set point towards its commanded opening by at most the gripper's
-    /// speed over one control step (or at once without a speed bound).
-    pub(super) fn ramp_grippers(&mut self, dt: f64) {
-        for i in 0..self.arms.len() {
-            let (Some(g), Some(target)) = (self.cycle.arms()[i].gripper, self.grip_target[i])
-            else {
-                continue;
-            };
-            let ctrl = &mut self.cycle.plant_mut().data.ctrl_mut()[g.index()];
-            *ctrl = match self.params.gripper_speed_m_per_s {
-                Some(v) => {
-                    let step = v * dt;
-                    *ctrl + (target - *ctrl).clamp(-step, step)
-                }
-                None => target,
-            };
-        }
-    }
-
-    /// The gripper opening commanded for a recorded width (binary as the authors' interface,
-    /// or the width itself).
-    pub(super) fn gripper_width(&self, recorded: f64) -> f64 {
-        match self.params.grasp_below_m {
-            Some(th) if recorded < th => 0.0,
-            Some(_) => panda::GRIPPER_MAX_OPENING,
-            None => recorded,
-        }
-    }
-
-    /// Commands arm `i`'s gripper opening, m, if it has a gripper (reached at the gripper's
-    /// speed, [`Session::ramp_grippers`]). With a bounded speed, a new command moves the
-    /// fingers from where they are, as the Franka Hand's move and grasp actions do (not from
-    /// the last set point, which a grasp leaves inside the object).
-    pub(super) fn set_gripper(&mut self, i: usize, width: f64) {
-        let Some(g) = self.cycle.arms()[i].gripper else {
-            return;
-        };
-        if self.params.gripper_speed_m_per_s.is_some() && self.grip_target[i] != Some(width) {
-            let data = &mut self.cycle.plant_mut().data;
-            let opening = data.actuator_length()[g.index()];
-            data.ctrl_mut()[g.index()] = opening.clamp(0.0, panda::GRIPPER_MAX_OPENING);
-        }
-        self.grip_target[i] = Some(width);
     }
 }

@@ -26,3 +26,19 @@ pub enum TaskError {
         side: Side,
     },
 }
+
+impl crate::experiment::study::StudyProblem for TaskError {
+    fn engine(&self) -> Option<&MjError> {
+        match self {
+            TaskError::Engine(m) => Some(m),
+            TaskError::Session(e) => e.engine(),
+            TaskError::MissingArm { .. } | TaskError::NeverReleased { .. } => None,
+        }
+    }
+}
+
+impl From<TaskError> for crate::experiment::study::StudyError {
+    fn from(e: TaskError) -> Self {
+        crate::experiment::study::StudyError::Task(crate::experiment::study::StudyFault::new(e))
+    }
+}

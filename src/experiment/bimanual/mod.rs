@@ -34,8 +34,6 @@ pub mod scenes;
 pub mod settings;
 pub mod teaching;
 pub mod tests_table;
-pub mod user_corrections;
-pub mod user_teleop;
 
 pub use error::TaskError;
 pub use finish::{compile, finish_trials, trial_runs, trial_units, Presentation, TRIAL_HEADLINE};

@@ -8,9 +8,9 @@ use nalgebra::{UnitQuaternion, Vector3};
 use super::recorder::{Execution, Recorder};
 use super::{Mode, Sim, TAUGHT_MIN_TRAVEL_M};
 use crate::control::{ArmCommand, CouplingCommand};
-use crate::execution::ArmPolicy;
+use crate::execution::{tick, ArmPolicy};
 use crate::policy::Recording;
-use crate::robot::{panda, Side};
+use crate::robot::Side;
 
 impl Sim<'_> {
     /// Switches mode. Entering Execute builds each demonstrated arm's policy and starts the
@@ -234,22 +234,19 @@ impl Sim<'_> {
         }
         for i in 0..self.arms.len() {
             let s = self.cycle.states()[i].clone();
-            let hold = self.hold_command(i, s.pos, s.rot);
             let Some(p) = self.arms[i].policy.as_mut() else {
                 continue;
             };
             let out = p.update(&s.pos);
-            *self.cycle.command_mut(i) = ArmCommand {
-                goal_pos: out.goal_world,
-                goal_rot: out.goal_rot_world,
-                beta: out.beta,
-                ..hold
-            };
-            let width = match self.params.grasp_below_m {
-                Some(th) if out.gripper < th => 0.0,
-                Some(_) => panda::GRIPPER_MAX_OPENING,
-                None => out.gripper,
-            };
+            tick::follow(
+                &mut self.cycle,
+                &self.params,
+                i,
+                out.goal_world,
+                out.goal_rot_world,
+                out.beta,
+            );
+            let width = tick::opening(self.params.grasp_below_m, out.gripper);
             self.set_gripper(i, width);
         }
         let coupling = match (self.coupled, &self.arms[..]) {

@@ -59,7 +59,7 @@ pub use outcome::{Abilities, Method, MethodOutcome, PairOutcome, PAPER};
 pub use report::{at_limit, correlation, Correlation, MethodRow};
 pub use task::{box_strokes, run_pair, session_effort, PairSetup};
 
-use super::TaskError;
+use crate::experiment::bimanual::TaskError;
 use crate::experiment::study::{Metric, Plan, RunRow, Study, StudyError, StudySummary};
 use crate::mujoco::Model;
 
@@ -95,7 +95,7 @@ impl Study for UserCorrections {
     }
 
     fn prepare(&self, config: &CorrConfig) -> Result<Model, StudyError> {
-        super::compile(config.scene_params())
+        crate::experiment::bimanual::compile(config.scene_params())
     }
 
     fn run_unit(

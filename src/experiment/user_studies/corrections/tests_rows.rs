@@ -7,8 +7,8 @@
 use super::outcome::{Method, MethodOutcome, PairOutcome};
 use super::report::{method, StrengthRow};
 use crate::experiment::bimanual::tests_table::TestRow;
-use crate::experiment::bimanual::user_teleop::paired_t_test;
 use crate::experiment::stats::{t_quantile, wilson_95};
+use crate::experiment::user_studies::teleop::paired_t_test;
 
 /// A measure of effort of one method in one pair, with its name and unit.
 pub struct Measure {

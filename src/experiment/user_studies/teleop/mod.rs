@@ -43,8 +43,8 @@ use std::path::Path;
 
 use nalgebra::Vector3;
 
-use super::objects::jitter;
-use super::teaching::both;
+use crate::experiment::bimanual::objects::jitter;
+use crate::experiment::bimanual::teaching::both;
 use crate::experiment::config;
 use crate::experiment::study::{Metric, Plan, RunRow, Study, StudyError, StudySummary};
 use crate::mujoco::Model;
@@ -83,9 +83,9 @@ pub fn run_operator(
         &config.controller,
         &config.execution,
         p.log_rate_hz,
-        Some(super::crate_task::CRATE_BODY.0),
+        Some(crate::experiment::bimanual::crate_task::CRATE_BODY.0),
     );
-    let nominal = super::crate_async::crate_center(model)?;
+    let nominal = crate::experiment::bimanual::crate_async::crate_center(model)?;
     let criteria = task::criteria(
         &config.scene,
         p.success_radius_m,
@@ -201,7 +201,7 @@ impl Study for UserTeleop {
 
     fn prepare(&self, config: &UserTeleopConfig) -> Result<Scene, StudyError> {
         Ok(Scene {
-            model: super::compile(config.scene.scene())?,
+            model: crate::experiment::bimanual::compile(config.scene.scene())?,
         })
     }
 

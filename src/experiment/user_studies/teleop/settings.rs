@@ -171,7 +171,7 @@ pub fn default_config(plan: &Plan) -> UserTeleopConfig {
             executions: if plan.quick { 1 } else { 2 },
             max_restarts: if plan.quick { 0 } else { 5 },
             seed: plan.seed,
-            success_radius_m: super::super::SUCCESS_RADIUS_M,
+            success_radius_m: crate::experiment::bimanual::SUCCESS_RADIUS_M,
             success_tilt_deg: 10.0,
             slip_max_m: 0.02,
             attempt_limit_s: if plan.quick { 40.0 } else { 120.0 },

@@ -6,12 +6,12 @@
 
 use nalgebra::Vector3;
 
-use super::super::crate_async::{crate_center, crate_home};
-use super::super::crate_task::{plate_facing, CRATE_BODY};
-use super::super::objects::place_free_body;
-use super::super::TaskError;
 use crate::execution::input::{operate, Input, OperateEnd};
 use crate::execution::{Flow, Session, SessionParams};
+use crate::experiment::bimanual::crate_async::{crate_center, crate_home};
+use crate::experiment::bimanual::crate_task::{plate_facing, CRATE_BODY};
+use crate::experiment::bimanual::objects::place_free_body;
+use crate::experiment::bimanual::TaskError;
 use crate::mujoco::Model;
 use crate::policy::Recording;
 use crate::robot::Side;
@@ -311,7 +311,7 @@ pub fn attempt(
 
 /// One execution of a learned `policy` (left, right), the box put at `c`, judged by
 /// `criteria`; the person stops watching when they see the box fall (the verdict says so), or
-/// when the robot has stood still for [`REST_S`](super::super::rounds::REST_S).
+/// when the robot has stood still for [`REST_S`](crate::experiment::bimanual::rounds::REST_S).
 pub fn execute(
     model: &Model,
     params: &SessionParams,
@@ -337,7 +337,8 @@ pub fn execute(
         } else {
             None
         };
-        let rested = rest_since.is_some_and(|s| t - s >= super::super::rounds::REST_S);
+        let rested =
+            rest_since.is_some_and(|s| t - s >= crate::experiment::bimanual::rounds::REST_S);
         if box_falling(obs, c.z) || rested {
             Flow::Stop
         } else {
