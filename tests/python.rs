@@ -79,18 +79,23 @@ fn offline(o: &Output) -> bool {
     .any(|m| t.contains(m))
 }
 
+/// `pip install`, quietly, in the environment of `python`.
+fn pip(python: &Path) -> Command {
+    let mut c = Command::new(python);
+    c.args([
+        "-m",
+        "pip",
+        "install",
+        "--quiet",
+        "--disable-pip-version-check",
+    ]);
+    c
+}
+
 /// `pip install`s `requirements` from PyPI into the environment of `python`; None (and a
 /// loud SKIPPED) when PyPI is unreachable.
 fn pip_from_pypi(python: &Path, requirements: &[&str]) -> Option<()> {
-    let pip = run(Command::new(python)
-        .args([
-            "-m",
-            "pip",
-            "install",
-            "--quiet",
-            "--disable-pip-version-check",
-        ])
-        .args(requirements));
+    let pip = run(pip(python).args(requirements));
     if !pip.status.success() {
         if offline(&pip) {
             skipped(&format!(
@@ -147,17 +152,8 @@ fn with_bin(python: &Path) -> std::ffi::OsString {
 /// profile).
 fn install(python: &Path, dirs: &[&str]) {
     let started = std::time::Instant::now();
-    let o = run(Command::new(python)
-        .args([
-            "-m",
-            "pip",
-            "install",
-            "--quiet",
-            "--disable-pip-version-check",
-            "--no-build-isolation",
-            "--no-deps",
-            "--force-reinstall",
-        ])
+    let o = run(pip(python)
+        .args(["--no-build-isolation", "--no-deps", "--force-reinstall"])
         .args(dirs.iter().map(|d| root().join("python").join(d)))
         // pip runs the environment's maturin (no build isolation: the cached one).
         .env("PATH", with_bin(python))
