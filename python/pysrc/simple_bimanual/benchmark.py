@@ -300,29 +300,7 @@ class Runner:
                "--eval.batch_size=1", "--policy.device=cpu", f"--env.judge_log={judge}",
                f"--output_dir={out}", f"--seed={e['eval_seed']}"]
         self.run_cmd(cmd, d / "eval.log")
-        info = json.loads((out / "eval_info.json").read_text())
-        successes = info["per_task"][0]["metrics"]["successes"]
-        if len(successes) != e["episodes"]:
-            raise RuntimeError(f"lerobot-eval gave {len(successes)} episodes, not {e['episodes']}")
-        # The judge's verdict of each episode, from the environment itself (lerobot-eval keeps
-        # the success flag only): it must agree with lerobot-eval's flag, episode by episode.
-        verdicts = {}
-        for line in judge.read_text().splitlines() if judge.exists() else []:
-            v = json.loads(line)
-            verdicts.setdefault(v["episode_seed"], v)
-        rows = []
-        for i, s in enumerate(successes):
-            seed = e["eval_seed"] + i
-            v = verdicts.get(seed)
-            if v is None or v["success"] != bool(s):
-                raise RuntimeError(f"episode seed {seed}: lerobot-eval's success {bool(s)}, the judge's log {v}")
-            if keep is None or seed in keep:
-                rows.append({"episode": i, "episode_seed": seed, "success": bool(s),
-                             "failures": v["failures"], "error_m": f"{v['error_m']:.4f}"})
-        with open(d / "episodes.csv", "w", newline="") as f:
-            w = csv.DictWriter(f, fieldnames=["episode", "episode_seed", "success", "failures", "error_m"])
-            w.writeheader()
-            w.writerows(rows)
+        rows = episode_rows(d, e["eval_seed"], e["episodes"], keep)
         shutil.rmtree(out / "videos", ignore_errors=True)
         return rows
 
@@ -335,6 +313,7 @@ class Runner:
         ck = make_checkpoint(rec, p["task"], d / "policy", self.sets(p["spread"]))
         rows = self.evaluate(d, ck, p["task"], p["spread"])
         return {"recording": rec.name, "successes": sum(r["success"] for r in rows), "episodes": len(rows),
+                "lerobot_successes": sum(r["lerobot_success"] for r in rows),
                 **self.person_time(p["task"], p["spread"], p["trial"])}
 
     def demos(self, u: Unit) -> dict:
@@ -387,7 +366,8 @@ class Runner:
         d = self.dir(u.id)
         key = u.id.removeprefix("eval/")
         rows = self.evaluate(d, self.checkpoint(key), p["task"], p["spread"])
-        return {"successes": sum(r["success"] for r in rows), "episodes": len(rows)}
+        return {"successes": sum(r["success"] for r in rows), "episodes": len(rows),
+                "lerobot_successes": sum(r["lerobot_success"] for r in rows)}
 
     def own_starts(self, u: Unit) -> dict:
         """The model of the most demonstrations on the starts of the demonstrations it was
@@ -405,7 +385,8 @@ class Runner:
             raise RuntimeError("the attempts' episode seeds are not consecutive from the first")
         rows = self.evaluate(d, self.checkpoint(key), p["task"], p["spread"], seed=base,
                              episodes=seeds[-1] - base + 1, keep=set(seeds))
-        return {"successes": sum(r["success"] for r in rows), "episodes": len(rows)}
+        return {"successes": sum(r["success"] for r in rows), "episodes": len(rows),
+                "lerobot_successes": sum(r["lerobot_success"] for r in rows)}
 
     def run(self, u: Unit) -> dict:
         self.dir(u.id).mkdir(parents=True, exist_ok=True)
@@ -469,6 +450,76 @@ def wilson(k: int, n: int, z: float = 1.959964) -> tuple[float, float]:
     return (max(0.0, c - h), min(1.0, c + h))
 
 
+EPISODE_FIELDS = ["episode", "episode_seed", "success", "lerobot_success", "failures", "error_m"]
+
+
+def episode_rows(d: Path, eval_seed: int, episodes: int, keep: set[int] | None = None) -> list[dict]:
+    """The episodes of unit folder `d`'s lerobot-eval run (`eval/eval_info.json`) with the
+    judge's verdict at each episode's end (`judge.jsonl`, the environment's own log), the ones
+    seeded in `keep` (all if None); written to `d/episodes.csv`.
+
+    An episode succeeds when the task's judge says so at its end, as in the studies.
+    `lerobot-eval`'s own flag (`lerobot_success`) is whether the judge would have passed it at
+    any step (it reduces the per-step flags with `any`): kept beside it, never used for a rate.
+    A verdict that is missing, or a success that lerobot-eval did not see (a lost flag), is a
+    pipeline fault and raises."""
+    info = json.loads((d / "eval" / "eval_info.json").read_text())
+    flags = info["per_task"][0]["metrics"]["successes"]
+    if len(flags) != episodes:
+        raise RuntimeError(f"lerobot-eval gave {len(flags)} episodes, not {episodes}")
+    judge = d / "judge.jsonl"
+    verdicts = {}
+    for line in judge.read_text().splitlines() if judge.exists() else []:
+        v = json.loads(line)
+        verdicts.setdefault(v["episode_seed"], v)
+    rows = []
+    for i, flag in enumerate(flags):
+        seed = eval_seed + i
+        v = verdicts.get(seed)
+        if v is None:
+            raise RuntimeError(f"{d}: episode seed {seed} has no verdict in {judge.name}")
+        if v["success"] and not flag:
+            raise RuntimeError(f"{d}: episode seed {seed} succeeds at its end, but lerobot-eval saw no success")
+        if keep is None or seed in keep:
+            rows.append({"episode": i, "episode_seed": seed, "success": bool(v["success"]),
+                         "lerobot_success": bool(flag), "failures": v["failures"], "error_m": f"{v['error_m']:.4f}"})
+    with open(d / "episodes.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=EPISODE_FIELDS)
+        w.writeheader()
+        w.writerows(rows)
+    return rows
+
+
+def rescore(g: dict, work: Path) -> str:
+    """Brings the evaluations of a work folder from before the judge's log up to date: a done
+    evaluation with the judge's log gets its episodes and successes from it again (success at
+    the episode's end); one without it is marked to run again (its done.json kept aside as
+    done.before-rescore.json)."""
+    again, rescored = [], []
+    for u in units(g):
+        d = work / u.id
+        f = d / "done.json"
+        if not u.kind.startswith("eval") and u.kind != "own_starts" or not f.exists():
+            continue
+        rec = json.loads(f.read_text())
+        old = list(csv.DictReader(open(d / "episodes.csv")))
+        if "lerobot_success" in (old[0] if old else {}):
+            continue
+        if not (d / "judge.jsonl").exists() or not (d / "eval" / "eval_info.json").exists():
+            f.rename(d / "done.before-rescore.json")
+            again.append(u.id)
+            continue
+        info = json.loads((d / "eval" / "eval_info.json").read_text())
+        n = len(info["per_task"][0]["metrics"]["successes"])
+        base = int(old[0]["episode_seed"]) - int(old[0]["episode"])
+        rows = episode_rows(d, base, n, {int(r["episode_seed"]) for r in old})
+        rec.update({"successes": sum(r["success"] for r in rows), "episodes": len(rows),
+                    "lerobot_successes": sum(r["lerobot_success"] for r in rows)})
+        f.write_text(json.dumps(rec, indent=1, sort_keys=True))
+        rescored.append(f"{u.id}: {rec['successes']}/{len(rows)} at the end ({rec['lerobot_successes']} by lerobot-eval)")
+    return "\n".join([*rescored, *(f"{x}: no judge's log, to run again" for x in again)]) or "nothing to rescore"
+
+
 def fx(x: float | None, decimals: int) -> str:
     """A number with a fixed count of decimals (a column keeps one count: tidy for pandas,
     polars and R, as tests/results_tidy.rs holds every committed CSV to); None is empty."""
@@ -503,12 +554,12 @@ def report(g: dict, work: Path, out: Path, grid_path: Path) -> str:
             episodes_rows.append({"method": method, "task": p["task"], "spread": p["spread"], "n_demos": n,
                                   "seed": seed, "episode": r["episode"], "episode_seed": r["episode_seed"],
                                   "success": r["success"].lower() == "true",
-                                  # Empty for units evaluated before the judge's log existed.
-                                  "failures": r.get("failures", ""), "error_m": r.get("error_m", ""),
+                                  "lerobot_success": r["lerobot_success"].lower() == "true",
+                                  "failures": r["failures"], "error_m": r["error_m"],
                                   "person_time_s": fx(ptime, 3)})
     with open(out / "episodes.csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=["method", "task", "spread", "n_demos", "seed", "episode", "episode_seed",
-                                          "success", "failures", "error_m", "person_time_s"])
+                                          "success", "lerobot_success", "failures", "error_m", "person_time_s"])
         w.writeheader()
         w.writerows(episodes_rows)
     # One row per evaluated policy (a training run, or a SIMPLe trial).
@@ -607,7 +658,8 @@ def report(g: dict, work: Path, out: Path, grid_path: Path) -> str:
     # The own-starts episodes join the failure table only (they are not evaluation cells).
     own_episodes = [{"method": f"{u.params['policy']}, own starts", "task": u.params["task"],
                      "spread": u.params["spread"], "n_demos": u.params["n"], "success": r["success"].lower() == "true",
-                     "failures": r.get("failures", ""), "error_m": r.get("error_m", "")}
+                     "lerobot_success": r["lerobot_success"].lower() == "true",
+                     "failures": r["failures"], "error_m": r["error_m"]}
                     for uid, (u, _) in done.items() if u.kind == "own_starts"
                     for r in csv.DictReader(open(work / uid / "episodes.csv"))]
     write_readme(g, cell_rows, own_rows, episodes_rows + own_episodes, done, out, len(units(g)))
@@ -670,7 +722,10 @@ def write_readme(g: dict, cells: list[dict], own: list[dict], episodes: list[dic
         "* **Same environments, starts, judge and episode length.** Every method runs through "
         f"`lerobot-eval` (`--env.type=simple_bimanual`) on episodes seeded {g['eval']['eval_seed']} + i, "
         f"i < {g['eval']['episodes']}, for {g['eval']['episode_length']} steps at 30 Hz; success is the "
-        "task's judge (`info['is_success']` at the episode's end).",
+        "task's judge at the episode's end, as in the studies (the environment's `--env.judge_log`). "
+        "`lerobot-eval`'s own flag is whether the judge would have passed the episode at any step "
+        f"(`episodes.csv` `lerobot_success`): it differs in {sum(e['lerobot_success'] != e['success'] for e in episodes)} "
+        f"of {len(episodes)} episodes here, and is never used for a rate.",
         "* **SIMPLe**: the final policy of each of trials "
         f"{g['simple']['trials']} of the task's study (one demonstration per arm plus the "
         "person's corrections), as lerobot's policy type `simple`; its person-time is the trial's "
@@ -734,8 +789,7 @@ def write_readme(g: dict, cells: list[dict], own: list[dict], episodes: list[dic
                          f"{float(r['ci95_low']):.2f}–{float(r['ci95_high']):.2f} |")
     why = failure_table(episodes)
     if why:
-        lines += ["", "Why episodes fail (`episodes.csv` `failures`, the judge's criteria at the episode's end; "
-                  "empty for units evaluated before the judge's log was kept):", "",
+        lines += ["", "Why episodes fail (`episodes.csv` `failures`, the judge's criteria at the episode's end):", "",
                   "| method | task | spread | N | failed episodes | criteria failed | median error, m |",
                   "|---|---|---|---|---|---|---|", *why]
     lines += ["", "Files: `runs.csv` (one row per evaluated policy: a training run or a SIMPLe trial, with its "
@@ -791,7 +845,7 @@ def write_figure(cells: list[dict], path: Path) -> None:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m simple_bimanual.benchmark", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("command", choices=["plan", "run", "report"])
+    ap.add_argument("command", choices=["plan", "run", "report", "rescore"])
     ap.add_argument("--grid", type=Path, default=Path("experiments/benchmark/default.toml"))
     ap.add_argument("--work", type=Path, default=Path("results/benchmark-work"))
     ap.add_argument("--out", type=Path, default=Path("results/benchmark"))
@@ -822,6 +876,9 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     if a.command == "report":
         print(report(g, a.work, a.out, a.grid))
+        return 0
+    if a.command == "rescore":
+        print(rescore(g, a.work))
         return 0
     runner = Runner(g, a.work, a.simple.resolve(), a.jobs)
     mine = [u for i, u in enumerate(us) if i % n == k - 1 and u.stage <= a.stage]

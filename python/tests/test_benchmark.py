@@ -1,0 +1,78 @@
+"""The benchmark's scoring, without lerobot: success is the judge's verdict at an episode's end
+(the environment's log), lerobot-eval's any-step flag is kept beside it, a lost flag or a
+missing verdict is a pipeline fault, and `rescore` brings an old work folder up to date."""
+
+import csv
+import json
+
+import pytest
+
+from simple_bimanual import benchmark
+
+GRID = {
+    "tasks": ["CrateSync-v0"],
+    "spreads": {"default": []},
+    "demos": {"kept": 1, "max_attempts": 1, "seed": 0},
+    "learned": {"policies": ["act"], "n_demos": [1], "seeds": [0], "steps": 2, "batch_size": 2},
+    "simple": {"trials": [0]},
+    "eval": {"episodes": 3, "eval_seed": 100, "episode_length": 9},
+}
+
+
+def unit(root, uid, flags, verdicts, old_episodes=True):
+    """A finished evaluation unit as an older runner left it: lerobot-eval's flags, the
+    judge's log (None: no log) and episodes.csv without lerobot_success."""
+    d = root / uid
+    (d / "eval").mkdir(parents=True)
+    (d / "eval" / "eval_info.json").write_text(json.dumps({"per_task": [{"metrics": {"successes": flags}}]}))
+    if verdicts is not None:
+        (d / "judge.jsonl").write_text("".join(json.dumps(v) + "\n" for v in verdicts))
+    if old_episodes:
+        with open(d / "episodes.csv", "w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=["episode", "episode_seed", "success"])
+            w.writeheader()
+            w.writerows({"episode": i, "episode_seed": 100 + i, "success": s} for i, s in enumerate(flags))
+    (d / "done.json").write_text(json.dumps({"successes": sum(flags), "episodes": len(flags)}))
+    return d
+
+
+def verdict(seed, success, failures="", error_m=0.01):
+    return {"episode_seed": seed, "success": success, "failures": failures, "error_m": error_m}
+
+
+def test_success_is_the_verdict_at_the_end_and_a_lost_flag_raises(tmp_path):
+    # Episode 101 passed the judge on the way (lerobot's flag) but ended off the target.
+    d = unit(tmp_path, "u", [True, True, False],
+             [verdict(100, True), verdict(101, False, "off_target", 0.059), verdict(102, False, "not_lifted", 0.39)])
+    rows = benchmark.episode_rows(d, 100, 3)
+    assert [r["success"] for r in rows] == [True, False, False]
+    assert [r["lerobot_success"] for r in rows] == [True, True, False]
+    assert rows[1]["failures"] == "off_target" and rows[1]["error_m"] == "0.0590"
+    written = list(csv.DictReader(open(d / "episodes.csv")))
+    assert [r["success"] for r in written] == ["True", "False", "False"]
+    # Only the seeds asked for are kept.
+    assert [r["episode_seed"] for r in benchmark.episode_rows(d, 100, 3, keep={102})] == [102]
+    # A success at the end that lerobot-eval never saw: the flag was lost on the way.
+    lost = unit(tmp_path, "lost", [False, False, False], [verdict(100, True), verdict(101, False), verdict(102, False)])
+    with pytest.raises(RuntimeError, match="lerobot-eval saw no success"):
+        benchmark.episode_rows(lost, 100, 3)
+    missing = unit(tmp_path, "missing", [False, False, False], [verdict(100, False)])
+    with pytest.raises(RuntimeError, match="no verdict"):
+        benchmark.episode_rows(missing, 100, 3)
+    with pytest.raises(RuntimeError, match="gave 3 episodes, not 4"):
+        benchmark.episode_rows(d, 100, 4)
+
+
+def test_rescore_rescores_from_the_log_and_reruns_what_has_none(tmp_path):
+    g = GRID
+    with_log = unit(tmp_path, "pipeline/final", [True, True, True],
+                    [verdict(100, True), verdict(101, False, "off_target"), verdict(102, True)])
+    without = unit(tmp_path, "pipeline/uncorrected", [False, False, False], None)
+    said = benchmark.rescore(g, tmp_path)
+    assert "pipeline/final: 2/3 at the end (3 by lerobot-eval)" in said, said
+    assert "pipeline/uncorrected: no judge's log, to run again" in said, said
+    rec = json.loads((with_log / "done.json").read_text())
+    assert (rec["successes"], rec["episodes"], rec["lerobot_successes"]) == (2, 3, 3)
+    assert not (without / "done.json").exists() and (without / "done.before-rescore.json").exists()
+    # A second pass finds nothing left to do.
+    assert benchmark.rescore(g, tmp_path) == "nothing to rescore"
