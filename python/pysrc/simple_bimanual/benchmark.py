@@ -42,6 +42,7 @@ import math
 import os
 import random
 import shutil
+import statistics
 import subprocess
 import sys
 import time
@@ -312,8 +313,7 @@ class Runner:
         rec = self.final_policy(p["task"], p["spread"], p["trial"], p["which"])
         ck = make_checkpoint(rec, p["task"], d / "policy", self.sets(p["spread"]))
         rows = self.evaluate(d, ck, p["task"], p["spread"])
-        return {"recording": rec.name, "successes": sum(r["success"] for r in rows), "episodes": len(rows),
-                "lerobot_successes": sum(r["lerobot_success"] for r in rows),
+        return {"recording": rec.name, **tally(rows),
                 **self.person_time(p["task"], p["spread"], p["trial"])}
 
     def demos(self, u: Unit) -> dict:
@@ -366,8 +366,7 @@ class Runner:
         d = self.dir(u.id)
         key = u.id.removeprefix("eval/")
         rows = self.evaluate(d, self.checkpoint(key), p["task"], p["spread"])
-        return {"successes": sum(r["success"] for r in rows), "episodes": len(rows),
-                "lerobot_successes": sum(r["lerobot_success"] for r in rows)}
+        return tally(rows)
 
     def own_starts(self, u: Unit) -> dict:
         """The model of the most demonstrations on the starts of the demonstrations it was
@@ -385,8 +384,7 @@ class Runner:
             raise RuntimeError("the attempts' episode seeds are not consecutive from the first")
         rows = self.evaluate(d, self.checkpoint(key), p["task"], p["spread"], seed=base,
                              episodes=seeds[-1] - base + 1, keep=set(seeds))
-        return {"successes": sum(r["success"] for r in rows), "episodes": len(rows),
-                "lerobot_successes": sum(r["lerobot_success"] for r in rows)}
+        return tally(rows)
 
     def run(self, u: Unit) -> dict:
         self.dir(u.id).mkdir(parents=True, exist_ok=True)
@@ -490,6 +488,21 @@ def episode_rows(d: Path, eval_seed: int, episodes: int, keep: set[int] | None =
     return rows
 
 
+def tally(rows: list[dict]) -> dict:
+    """A unit's record of its episodes: successes at the end, episodes, lerobot-eval's count."""
+    return {"successes": sum(r["success"] for r in rows), "episodes": len(rows),
+            "lerobot_successes": sum(r["lerobot_success"] for r in rows)}
+
+
+def read_episodes(path: Path) -> list[dict]:
+    """A unit's episodes.csv with its flags as booleans."""
+    rows = list(csv.DictReader(open(path)))
+    for r in rows:
+        r["success"] = r["success"].lower() == "true"
+        r["lerobot_success"] = r["lerobot_success"].lower() == "true"
+    return rows
+
+
 def rescore(g: dict, work: Path) -> str:
     """Brings the evaluations of a work folder from before the judge's log up to date: a done
     evaluation with the judge's log gets its episodes and successes from it again (success at
@@ -513,8 +526,7 @@ def rescore(g: dict, work: Path) -> str:
         n = len(info["per_task"][0]["metrics"]["successes"])
         base = int(old[0]["episode_seed"]) - int(old[0]["episode"])
         rows = episode_rows(d, base, n, {int(r["episode_seed"]) for r in old})
-        rec.update({"successes": sum(r["success"] for r in rows), "episodes": len(rows),
-                    "lerobot_successes": sum(r["lerobot_success"] for r in rows)})
+        rec.update(tally(rows))
         f.write_text(json.dumps(rec, indent=1, sort_keys=True))
         rescored.append(f"{u.id}: {rec['successes']}/{len(rows)} at the end ({rec['lerobot_successes']} by lerobot-eval)")
     return "\n".join([*rescored, *(f"{x}: no judge's log, to run again" for x in again)]) or "nothing to rescore"
@@ -550,13 +562,9 @@ def report(g: dict, work: Path, out: Path, grid_path: Path) -> str:
         else:
             cost = list(csv.DictReader(open(work / f"demos/{p['task']}/{p['spread']}" / "study" / "cost.csv")))
             ptime = float(cost[p["n"] - 1]["person_time_s"])
-        for r in csv.DictReader(open(work / uid / "episodes.csv")):
+        for r in read_episodes(work / uid / "episodes.csv"):
             episodes_rows.append({"method": method, "task": p["task"], "spread": p["spread"], "n_demos": n,
-                                  "seed": seed, "episode": r["episode"], "episode_seed": r["episode_seed"],
-                                  "success": r["success"].lower() == "true",
-                                  "lerobot_success": r["lerobot_success"].lower() == "true",
-                                  "failures": r["failures"], "error_m": r["error_m"],
-                                  "person_time_s": fx(ptime, 3)})
+                                  "seed": seed, **r, "person_time_s": fx(ptime, 3)})
     with open(out / "episodes.csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=["method", "task", "spread", "n_demos", "seed", "episode", "episode_seed",
                                           "success", "lerobot_success", "failures", "error_m", "person_time_s"])
@@ -657,11 +665,9 @@ def report(g: dict, work: Path, out: Path, grid_path: Path) -> str:
     write_figure(cell_rows, out / "success_vs_person_time.svg")
     # The own-starts episodes join the failure table only (they are not evaluation cells).
     own_episodes = [{"method": f"{u.params['policy']}, own starts", "task": u.params["task"],
-                     "spread": u.params["spread"], "n_demos": u.params["n"], "success": r["success"].lower() == "true",
-                     "lerobot_success": r["lerobot_success"].lower() == "true",
-                     "failures": r["failures"], "error_m": r["error_m"]}
+                     "spread": u.params["spread"], "n_demos": u.params["n"], **r}
                     for uid, (u, _) in done.items() if u.kind == "own_starts"
-                    for r in csv.DictReader(open(work / uid / "episodes.csv"))]
+                    for r in read_episodes(work / uid / "episodes.csv")]
     write_readme(g, cell_rows, own_rows, episodes_rows + own_episodes, done, out, len(units(g)))
     return f"{len(done)} of {len(units(g))} units done; {len(cell_rows)} cells"
 
@@ -702,8 +708,7 @@ def failure_table(episodes: list[dict]) -> list[str]:
         for r in rs:
             for n in r["failures"].split("+"):
                 names[n] = names.get(n, 0) + 1
-        errs = sorted(float(r["error_m"]) for r in rs)
-        med = errs[len(errs) // 2] if len(errs) % 2 else 0.5 * (errs[len(errs) // 2 - 1] + errs[len(errs) // 2])
+        med = statistics.median(float(r["error_m"]) for r in rs)
         what = ", ".join(f"{n} {k}" for n, k in sorted(names.items(), key=lambda x: (-x[1], x[0])))
         rows.append(f"| {key[0]} | {key[1]} | {key[2]} | {key[3]} | {len(rs)} | {what} | {med:.3f} |")
     return rows
