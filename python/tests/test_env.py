@@ -148,3 +148,29 @@ def test_judge_log_has_one_verdict_per_finished_episode(tmp_path):
         assert abs(v["error_m"] - info["error_m"]) < 1e-12
     # The arms at home never lift the crate: the judge must say so.
     assert all("not_lifted" in v["failures"] for v in lines)
+
+
+def test_the_studys_handover_succeeds_in_its_environment_within_the_default_episode(root):
+    """Handover-v0 is its study's executions: SIMPLe over the study's corrected hand-over
+    (results/handover, trial 0: the left arm held until the box is on the centre line)
+    places the box within the environment's default episode, with its default sections (the
+    study's coupling, GGP and gripper speed). The control: at step 900 (the crates' 30 s,
+    which was the hand-over's default too) the box is not yet placed, so an episode that
+    short fails the policy that the study judged 25/25."""
+    rec = root / "results" / "handover" / "trial_0" / "correction_1_hold_until_placed.csv"
+    env = gym.make("SimpleBimanual/Handover-v0")
+    policy = sb.SimplePolicyAdapter(env, sb.load_demo(rec))
+    obs, _ = env.reset(seed=100000)
+    policy.reset()
+    at_900, steps, info = None, 0, {}
+    while True:
+        obs, _, terminated, truncated, info = env.step(policy(obs))
+        steps += 1
+        if steps == 900:
+            at_900 = info["is_success"]
+        if terminated or truncated:
+            break
+    assert steps == env.unwrapped.max_steps > 900
+    assert at_900 is False
+    assert info["is_success"], info
+    assert info["error_m"] < 0.05

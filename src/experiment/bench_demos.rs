@@ -313,7 +313,7 @@ impl Study for BenchDemos {
         };
         let (_, result) = teach_watched(
             model,
-            &spec.params,
+            &spec.taught,
             t,
             home.map(Some),
             [Some((&st[0].0[..], st[0].1)), Some((&st[1].0[..], st[1].1))],

@@ -28,11 +28,12 @@ OBS_IMAGES = "observation.images"
 @EnvConfig.register_subclass("simple_bimanual")
 @dataclass
 class SimpleBimanualEnvConfig(EnvConfig):
-    """One of simple-bimanual's tasks; ``episode_length`` policy steps at ``fps`` (30 Hz)."""
+    """One of simple-bimanual's tasks; ``episode_length`` policy steps at ``fps`` (30 Hz), by
+    default the task's (``env.max_steps``: 900 for the crates, 1800 for Handover-v0)."""
 
     task: str | None = "CrateSync-v0"
     fps: int = 30
-    episode_length: int = 900
+    episode_length: int | None = None
     obs_type: str = "state"
     render_mode: str = "rgb_array"
     camera: str = "front"
@@ -50,6 +51,10 @@ class SimpleBimanualEnvConfig(EnvConfig):
     judge_log: str | None = None
 
     def __post_init__(self):
+        if self.episode_length is None:
+            import simple_bimanual
+
+            self.episode_length = int(simple_bimanual.Config.env(self.task or "CrateSync-v0")["env.max_steps"])
         self.features["agent_pos"] = PolicyFeature(type=FeatureType.STATE, shape=(16,))
         self.features["environment_state"] = PolicyFeature(type=FeatureType.ENV, shape=(7,))
         self.features_map.update(

@@ -105,6 +105,17 @@ def load_grid(path: Path) -> dict:
     return g
 
 
+def episode_length(g: dict, task: str) -> int:
+    """The evaluation's episode length for `task`, policy steps at 30 Hz: the grid's
+    `eval.episode_length`, one number for every task or a table by task."""
+    e = g["eval"]["episode_length"]
+    if isinstance(e, dict):
+        if task not in e:
+            raise SystemExit(f"the grid's eval.episode_length has no length for {task}")
+        return int(e[task])
+    return int(e)
+
+
 def units(g: dict) -> list[Unit]:
     """Every unit of the grid, in the order they run."""
     out: list[Unit] = []
@@ -226,8 +237,10 @@ class Runner:
         tmp.write_text(json.dumps(record, indent=1, sort_keys=True))
         os.replace(tmp, d / "done.json")
 
-    def sets(self, spread: str) -> list[str]:
-        return list(self.g["spreads"][spread])
+    def sets(self, task: str, spread: str) -> list[str]:
+        """The environment's settings for `task` at `spread`: the grid's own for the task
+        (`[task_sets]`), then the spread's."""
+        return list(self.g.get("task_sets", {}).get(task, [])) + list(self.g["spreads"][spread])
 
     def run_cmd(self, cmd: list[str], log: Path, env_extra: dict | None = None) -> tuple[float, float]:
         """Runs `cmd` with its output in `log`; its wall and CPU seconds (user + system of the
@@ -256,7 +269,8 @@ class Runner:
         cmd = [str(self.simple), "run", study, "--out", str(out), "--jobs", str(self.jobs), "--set", "video.enabled=false"]
         if self.g["simple"].get("quick", False):
             cmd.append("--quick")
-        for s in self.sets(u.params["spread"]):
+        # The study runs with its own sections: only the spread is the grid's.
+        for s in self.g["spreads"][u.params["spread"]]:
             cmd += ["--set", s]
         secs, _ = self.run_cmd(cmd, d / "run.log")
         return {"wall_s": secs}
@@ -293,8 +307,8 @@ class Runner:
         judge = d / "judge.jsonl"
         judge.unlink(missing_ok=True)
         cmd = [str(self.bin / "lerobot-eval"), f"--policy.path={policy_path}", "--env.type=simple_bimanual",
-               f"--env.task={task}", f"--env.episode_length={e['episode_length']}",
-               f"--env.sets={json.dumps(self.sets(spread))}", f"--eval.n_episodes={e['episodes']}",
+               f"--env.task={task}", f"--env.episode_length={episode_length(self.g, task)}",
+               f"--env.sets={json.dumps(self.sets(task, spread))}", f"--eval.n_episodes={e['episodes']}",
                # lerobot-eval renders the first 10 episodes into videos (its recording mode, the
                # one way to turn that off, fails from the second batch on): rendered small.
                "--env.observation_width=64", "--env.observation_height=48",
@@ -311,7 +325,7 @@ class Runner:
         p = u.params
         d = self.dir(u.id)
         rec = self.final_policy(p["task"], p["spread"], p["trial"], p["which"])
-        ck = make_checkpoint(rec, p["task"], d / "policy", self.sets(p["spread"]))
+        ck = make_checkpoint(rec, p["task"], d / "policy", self.sets(p["task"], p["spread"]))
         rows = self.evaluate(d, ck, p["task"], p["spread"])
         return {"recording": rec.name, **tally(rows),
                 **self.person_time(p["task"], p["spread"], p["trial"])}
@@ -323,7 +337,7 @@ class Runner:
         cmd = [str(self.simple), "run", "bench_demos", "--out", str(out), "--jobs", str(self.jobs),
                "--set", f"demos.task={p['task']}", "--set", f"demos.kept={dm['kept']}",
                "--set", f"demos.max_attempts={dm['max_attempts']}", "--set", f"demos.seed={dm['seed']}",
-               "--set", f"env={json.dumps(self.sets(p['spread']))}"]
+               "--set", f"env={json.dumps(self.sets(p['task'], p['spread']))}"]
         secs, _ = self.run_cmd(cmd, d / "run.log")
         cost = list(csv.DictReader(open(out / "cost.csv")))
         return {"wall_s": secs, "kept": len(cost)}
@@ -718,6 +732,7 @@ def write_readme(g: dict, cells: list[dict], own: list[dict], episodes: list[dic
                  total: int) -> None:
     """README.md: what was run, with which rules, and the cells so far."""
     params = sorted({rec.get("parameters") for _, (u, rec) in done.items() if u.kind == "train"} - {None})
+    lengths = ", ".join(f"{episode_length(g, t)} ({t})" for t in g["tasks"])
     lines = [
         "# The benchmark: SIMPLe beside ACT and Diffusion Policy (issue 31)",
         "",
@@ -726,11 +741,14 @@ def write_readme(g: dict, cells: list[dict], own: list[dict], episodes: list[dic
         "",
         "* **Same environments, starts, judge and episode length.** Every method runs through "
         f"`lerobot-eval` (`--env.type=simple_bimanual`) on episodes seeded {g['eval']['eval_seed']} + i, "
-        f"i < {g['eval']['episodes']}, for {g['eval']['episode_length']} steps at 30 Hz; success is the "
+        f"i < {g['eval']['episodes']}, for {lengths} steps at 30 Hz; success is the "
         "task's judge at the episode's end, as in the studies (the environment's `--env.judge_log`). "
         "`lerobot-eval`'s own flag is whether the judge would have passed the episode at any step "
         f"(`episodes.csv` `lerobot_success`): it differs in {sum(e['lerobot_success'] != e['success'] for e in episodes)} "
-        f"of {len(episodes)} episodes here, and is never used for a rate.",
+        f"of {len(episodes)} episodes here, and is never used for a rate. Each environment is "
+        "its study's executions (the environments' defaults: the study's GGP, controller and "
+        "execution sections)" + "".join(f"; {t} with {', '.join(f'`{x}`' for x in v)}"
+                                        for t, v in g.get("task_sets", {}).items() if v) + ".",
         "* **SIMPLe**: the final policy of each of trials "
         f"{g['simple']['trials']} of the task's study (one demonstration per arm plus the "
         "person's corrections), as lerobot's policy type `simple`; its person-time is the trial's "

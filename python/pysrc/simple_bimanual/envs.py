@@ -1,7 +1,9 @@
 """The dual-arm tasks as Gymnasium environments, shaped like gym-aloha.
 
-``gymnasium.make("SimpleBimanual/CrateSync-v0")`` (§V-B: the crate on its support, arms
-coupled), ``CrateAsync-v0`` (§V-A: the crate on the table) and ``Handover-v0`` (§V-C).
+``gymnasium.make("SimpleBimanual/CrateSync-v0")`` (§V-B: the crate on its support),
+``CrateAsync-v0`` (§V-A: the crate on the table) and ``Handover-v0`` (§V-C), each its study's
+executions (the study's GGP, controller and execution sections: the arms coupled, the grippers
+at the Franka Hand's speed).
 
 * Observation (a dict): ``agent_pos`` (16: per arm, left then right, the tool position, m, its
   quaternion w, x, y, z and the measured gripper width, m, 0 for a plate; the pose the
@@ -11,11 +13,12 @@ coupled), ``CrateAsync-v0`` (§V-A: the crate on the table) and ``Handover-v0`` 
   Quaternions are kept in one hemisphere over an episode (the first with w ≥ 0).
 * Action: the attractor of each arm for the next policy step (16: position, quaternion,
   gripper width; world frame, SI units) at ``policy.rate_hz`` (30 Hz). Inside ``step`` the
-  1 kHz safe impedance law runs with its saturation (eq. 9, 14), torque limits and, in
-  CrateSync, the coupling (eq. 16–17). With ``stiffness_action=True`` two more numbers give
+  1 kHz safe impedance law runs with its saturation (eq. 9, 14), torque limits and the
+  coupling (eq. 16–17). With ``stiffness_action=True`` two more numbers give
   each arm's stiffness factor β ∈ [0, 1] (eq. 15), which SIMPLe sets from its uncertainty.
 * ``info["is_success"]``: the task's judge (``TaskJudge``) as if the run ended now; reward
-  1.0 while it would succeed, else 0.0. Episodes are truncated at ``env.max_steps``.
+  1.0 while it would succeed, else 0.0. Episodes are truncated at ``env.max_steps`` (900 for
+  the crates, 1800 for the hand-over).
 * ``reset(seed=...)``: the object is put down within the scene's ``start_jitter_m`` from the
   seed, and the arms are brought to their home poses (``options={"start": pose16}`` brings
   them elsewhere); the same seed gives the same bytes.

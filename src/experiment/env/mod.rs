@@ -4,9 +4,10 @@
 //! sections as its study (`policy`, `controller`, `execution`, `scene`) plus an `env` section;
 //! [`Episode`] is one seeded episode of it.
 //!
-//! Each task is the setting of its study's executions: CrateSync-v0 is §V-B's crate on its
-//! support with the arms coupled (eq. 16–17), CrateAsync-v0 §V-A's crate on the table,
-//! uncoupled, Handover-v0 §V-C's box with the binary grasp. The arms start at the study's
+//! Each task is the setting of its study's executions, its GGP, controller and execution
+//! sections taken from the study's defaults: CrateSync-v0 is §V-B's crate on its support,
+//! CrateAsync-v0 §V-A's crate on the table, Handover-v0 §V-C's box with the binary grasp, each
+//! with the arms coupled (eq. 16–17) and the grippers at the Franka Hand's speed. The arms start at the study's
 //! home poses (where its demonstrations start), the object is put down within the scene's
 //! `start_jitter_m` from the episode's seed, and a person judges the run as in the study
 //! ([`TaskJudge`](crate::teacher::TaskJudge), with the study's criteria).
@@ -17,12 +18,14 @@ pub use episode::{Episode, EpisodeError, StepInfo, ACTION_LEN, AGENT_POS_LEN, EN
 
 use nalgebra::{UnitQuaternion, Vector3};
 
-use super::bimanual::crate_async::{crate_center, crate_home};
+use super::bimanual::crate_async::{crate_center, crate_home, CrateAsync};
 use super::bimanual::crate_task::{crate_criteria, crate_target, CRATE_BODY, CRATE_LIFT_M};
 use super::bimanual::handover::{grasp_orientation, ready, BOX_BODY, GRASP_Z};
 use super::bimanual::objects::jitter;
+use super::bimanual::{crate_sync, handover, DualArmTask};
 use super::bimanual::{BoxScene, CrateScene};
 use super::config::{self, ControllerConfig, ExecutionConfig, PolicyConfig, Protocol};
+use super::study::Plan;
 use crate::execution::SessionParams;
 use crate::io::layered::{to_toml, ConfigError, Layers};
 use crate::mujoco::{MjError, Model};
@@ -93,8 +96,9 @@ impl Task {
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct EnvSection {
-    /// Policy steps before an episode is truncated (at `policy.rate_hz`: 900 is 30 s, longer
-    /// than every committed execution of the studies; at most 100 000).
+    /// Policy steps before an episode is truncated, at `policy.rate_hz`; at most 100 000. The
+    /// default is longer than every committed execution of the task's study
+    /// ([`Task::default_max_steps`]: 900, 30 s, for the crates, 1800 for the hand-over).
     #[serde(deserialize_with = "config::bounded::count::<_, 100_000>")]
     pub max_steps: usize,
     /// The camera of `pixels` and `render()`: one of the scene's (`front`, `top`, `side`,
@@ -147,16 +151,53 @@ pub struct EnvConfig<S> {
 }
 
 impl<S: Default> EnvConfig<S> {
-    fn defaults(coupled: bool) -> EnvConfig<S> {
-        let mut c = EnvConfig {
-            policy: PolicyConfig::default(),
-            controller: ControllerConfig::default(),
-            execution: ExecutionConfig::default(),
-            scene: S::default(),
-            env: EnvSection::default(),
+    /// The defaults of `task`: the GGP, controller and execution sections its study's
+    /// executions run with (one source: the study's own defaults), the scene's defaults and
+    /// an episode of `max_steps`.
+    fn of_task(task: Task, max_steps: usize) -> EnvConfig<S> {
+        // The sections do not depend on the plan's sizes, seed or log rate.
+        let plan = Plan {
+            quick: false,
+            seed: 0,
+            log_rate_hz: 50.0,
         };
-        c.controller.coupling = coupled;
-        c
+        let (policy, controller, execution) = match task {
+            Task::CrateSync => {
+                let c = crate_sync::default_config(&plan);
+                (c.policy, c.controller, c.execution)
+            }
+            Task::CrateAsync => {
+                let c = CrateAsync.config(&plan);
+                (c.policy, c.controller, c.execution)
+            }
+            Task::Handover => {
+                let c = handover::default_config(&plan);
+                (c.policy, c.controller, c.execution)
+            }
+        };
+        EnvConfig {
+            policy,
+            controller,
+            execution,
+            scene: S::default(),
+            env: EnvSection {
+                max_steps,
+                ..EnvSection::default()
+            },
+        }
+    }
+}
+
+impl Task {
+    /// Policy steps of an episode by default (at 30 Hz): 900 (30 s) for the crate tasks,
+    /// whose studies' executions end within 25 s; 1800 (60 s) for the hand-over, a sequence
+    /// of two pick-and-places whose study's executions last 43 s (results/handover,
+    /// executions.csv `duration_s`; the corrected recording 40.3 s).
+    pub fn default_max_steps(self) -> usize {
+        match self {
+            Task::Handover => 1800,
+            _ => 900,
+        }
     }
 }
 
@@ -167,8 +208,13 @@ pub struct TaskSpec {
     pub task: Task,
     /// The scene as configured.
     pub scene: SceneParams,
-    /// The session parameters (controller, coupling, rate, gripper rule, object).
+    /// The session parameters of an episode (controller, coupling, rate, gripper rule,
+    /// object).
     pub params: SessionParams,
+    /// ... of a person's demonstration of the task: uncoupled unless
+    /// `controller.coupling_while_taught`, each arm on its own clock, as the study records
+    /// its demonstrations and corrections.
+    pub taught: SessionParams,
     /// The GGP's parameters, for a SIMPLe policy.
     pub policy: PolicyConfig,
     /// The object is put down within ± this of its nominal position on x and y, m.
@@ -200,7 +246,7 @@ impl TaskSpec {
         let (scene, jitter, common, toml) = match task {
             Task::CrateSync | Task::CrateAsync => {
                 let c: EnvConfig<CrateScene> =
-                    layers.resolve(&EnvConfig::defaults(task == Task::CrateSync))?;
+                    layers.resolve(&EnvConfig::of_task(task, task.default_max_steps()))?;
                 let scene = if task == Task::CrateSync {
                     c.scene.high()
                 } else {
@@ -215,7 +261,8 @@ impl TaskSpec {
                 )
             }
             Task::Handover => {
-                let c: EnvConfig<BoxScene> = layers.resolve(&EnvConfig::defaults(false))?;
+                let c: EnvConfig<BoxScene> =
+                    layers.resolve(&EnvConfig::of_task(task, task.default_max_steps()))?;
                 let toml = to_toml(&c);
                 (
                     c.scene.scene(),
@@ -231,6 +278,11 @@ impl TaskSpec {
             _ => CRATE_BODY.0,
         };
         let params = config::session_params(&policy, &controller, &execution, 50.0, Some(object));
+        let taught = SessionParams {
+            coupling: params.coupling.filter(|_| controller.coupling_while_taught),
+            clock: crate::execution::Clock::PerArm,
+            ..params.clone()
+        };
         if !(params.rate_hz.is_finite() && (1.0..=1000.0).contains(&params.rate_hz)) {
             return Err(EnvSetupError::Invalid(format!(
                 "policy.rate_hz must be from 1 to 1000 (the control rate), not {}",
@@ -252,6 +304,7 @@ impl TaskSpec {
             task,
             scene,
             params,
+            taught,
             policy,
             jitter_m: jitter,
             env,
