@@ -76,3 +76,20 @@ def test_rescore_rescores_from_the_log_and_reruns_what_has_none(tmp_path):
     assert not (without / "done.json").exists() and (without / "done.before-rescore.json").exists()
     # A second pass finds nothing left to do.
     assert benchmark.rescore(g, tmp_path) == "nothing to rescore"
+
+
+def test_each_tasks_episode_outlasts_its_studys_executions(root):
+    """The grid's episode length is per task (one number for all, or a table that must name
+    every task), and the committed grid gives each task more time than every committed
+    execution of its study took (a policy cut off before the end would fail for the grid's
+    reason, not its own)."""
+    table = dict(GRID, eval={**GRID["eval"], "episode_length": {"CrateSync-v0": 900, "Handover-v0": 1800}})
+    assert benchmark.episode_length(table, "Handover-v0") == 1800
+    assert benchmark.episode_length(GRID, "Handover-v0") == 9
+    with pytest.raises(SystemExit, match="CrateAsync-v0"):
+        benchmark.episode_length(table, "CrateAsync-v0")
+    g = benchmark.load_grid(root / "experiments" / "benchmark" / "default.toml")
+    for task, study in benchmark.STUDY_OF_TASK.items():
+        rows = list(csv.DictReader(open(root / "results" / study / "executions.csv")))
+        longest = max(float(r["duration_s"]) for r in rows)
+        assert benchmark.episode_length(g, task) / 30.0 > longest, (task, longest)

@@ -616,9 +616,14 @@ def report(g: dict, work: Path, out: Path, grid_path: Path) -> str:
     for (m, t, s, n), rs in cells.items():
         k = sum(r["success"] for r in rs)
         lo, hi = wilson(k, len(rs))
-        seeds = sorted({r["seed"] for r in rs})
+        seeds = sorted({r["seed"] for r in rs}, key=int)
         pts = sorted({float(r["person_time_s"]) for r in rs})
+        # Each training seed's (or SIMPLe trial's) own count, in seed order: the pooled
+        # interval is a binomial one and does not hold the spread between seeds.
+        per_seed = ";".join(f"{sum(r['success'] for r in rs if r['seed'] == sd)}/"
+                            f"{sum(1 for r in rs if r['seed'] == sd)}" for sd in seeds)
         cell_rows.append({"method": m, "task": t, "spread": s, "n_demos": n, "seeds": len(seeds),
+                          "successes_per_seed": per_seed,
                           "episodes": len(rs), "successes": k, "success_rate": k / len(rs),
                           "ci95_low": lo, "ci95_high": hi, "ci_method": "wilson",
                           "person_time_s_mean": sum(pts) / len(pts)})
@@ -771,12 +776,16 @@ def write_readme(g: dict, cells: list[dict], own: list[dict], episodes: list[dic
         "* **Pipeline check** (`pipeline_check.csv`): a policy known to succeed must reach 95 % through "
         "the same path, and its control must not.",
         "",
-        "| method | task | spread | N | seeds | successes | rate | Wilson 95 % | person time, s |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "The cells pool their training seeds (SIMPLe: its trials); *per seed* gives each one's count, "
+        "in seed order: the pooled Wilson interval is binomial and does not hold the spread between "
+        "training seeds, which is large for the learned policies here.",
+        "",
+        "| method | task | spread | N | seeds | per seed | successes | rate | Wilson 95 % | person time, s |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for c in sorted(cells, key=lambda c: (c["task"], c["spread"], c["method"], str(c["n_demos"]).zfill(3))):
         lines.append(f"| {c['method']} | {c['task']} | {c['spread']} | {c['n_demos']} | {c['seeds']} | "
-                     f"{c['successes']}/{c['episodes']} | {c['success_rate']:.2f} | "
+                     f"{c['successes_per_seed'].replace(';', ', ')} | {c['successes']}/{c['episodes']} | {c['success_rate']:.2f} | "
                      f"{c['ci95_low']:.2f}–{c['ci95_high']:.2f} | {c['person_time_s_mean']:.0f} |")
     n_max = max(g["learned"]["n_demos"])
     reach = reaching(cells, n_max)

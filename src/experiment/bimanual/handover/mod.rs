@@ -280,14 +280,20 @@ pub fn run_trial(
         out.keep_part(&name, RunKind::Execution, &scene, &result, verdict, (a, b));
     }
     for (j, v) in state.verdicts.iter().enumerate() {
-        out.executions.push(ExecutionRecord::new(
+        let mut record = ExecutionRecord::new(
             (trial, j),
             // From the nominal spot: the put-back's spot's offset plus the put-back's.
             (spot_offset + state.offsets[j].0, state.offsets[j].1),
             v,
             reference.into(),
             (criteria.radius_m, criteria.tilt_max_rad),
-        ));
+        );
+        // One session runs every execution, so the judge's clock is the session's: the
+        // execution's own duration is its window's (from the start it was dragged back to).
+        if let Some(&(a, b)) = state.windows.get(j) {
+            record.duration_s = b - a;
+        }
+        out.executions.push(record);
     }
     let (beta_min, belief_jump) = repeat::drag_effects(&result, &state.drags);
     out.trial = TrialRecord {
