@@ -78,7 +78,7 @@ def test_rescore_rescores_from_the_log_and_reruns_what_has_none(tmp_path):
     assert benchmark.rescore(g, tmp_path) == "nothing to rescore"
 
 
-def test_each_tasks_episode_outlasts_its_studys_executions(root):
+def test_episode_and_budget_per_task_and_policy_and_each_episode_outlasts_its_study(root):
     """The grid's episode length is per task (one number for all, or a table that must name
     every task), and the committed grid gives each task more time than every committed
     execution of its study took (a policy cut off before the end would fail for the grid's
@@ -88,6 +88,12 @@ def test_each_tasks_episode_outlasts_its_studys_executions(root):
     assert benchmark.episode_length(GRID, "Handover-v0") == 9
     with pytest.raises(SystemExit, match="CrateAsync-v0"):
         benchmark.episode_length(table, "CrateAsync-v0")
+    # The training budget likewise, per policy.
+    budgets = dict(GRID, learned={**GRID["learned"], "steps": {"act": 2000, "diffusion": 10000}})
+    assert benchmark.training_steps(budgets, "diffusion") == 10000
+    assert benchmark.training_steps(GRID, "diffusion") == 2
+    with pytest.raises(SystemExit, match="vqbet"):
+        benchmark.training_steps(budgets, "vqbet")
     g = benchmark.load_grid(root / "experiments" / "benchmark" / "default.toml")
     for task, study in benchmark.STUDY_OF_TASK.items():
         rows = list(csv.DictReader(open(root / "results" / study / "executions.csv")))

@@ -116,6 +116,17 @@ def episode_length(g: dict, task: str) -> int:
     return int(e)
 
 
+def training_steps(g: dict, policy: str) -> int:
+    """The optimiser steps every model of `policy` trains for, at any N, seed and task: the
+    grid's `learned.steps`, one number for every policy or a table by policy."""
+    st = g["learned"]["steps"]
+    if isinstance(st, dict):
+        if policy not in st:
+            raise SystemExit(f"the grid's learned.steps has no budget for {policy}")
+        return int(st[policy])
+    return int(st)
+
+
 def units(g: dict) -> list[Unit]:
     """Every unit of the grid, in the order they run."""
     out: list[Unit] = []
@@ -201,7 +212,17 @@ class Runner:
         return self.work / uid
 
     def done(self, uid: str) -> bool:
-        return (self.dir(uid) / "done.json").exists()
+        f = self.dir(uid) / "done.json"
+        if not f.exists():
+            return False
+        if uid.startswith("train/"):
+            # A model trained to another budget than the grid's is not this grid's unit.
+            policy = uid.split("/")[1]
+            rec = json.loads(f.read_text())
+            if rec.get("steps") is not None and rec["steps"] != training_steps(self.g, policy):
+                raise SystemExit(f"{self.dir(uid)} was trained for {rec['steps']} steps, the grid says "
+                                 f"{training_steps(self.g, policy)}: move it (and what was evaluated from it) away")
+        return True
 
     def claim(self, uid: str) -> bool:
         """Takes the unit for this process (a lock file holding its pid), so that runners
@@ -358,7 +379,7 @@ class Runner:
         out = d / "train"
         if out.exists():
             shutil.rmtree(out)
-        steps = lr["steps"]
+        steps = training_steps(self.g, p["policy"])
         cmd = [str(self.bin / "lerobot-train"), *POLICY_ARGS[p["policy"]],
                f"--dataset.repo_id=local/bench_{p['task']}", f"--dataset.root={data}",
                f"--dataset.episodes={json.dumps(episodes)}", f"--policy.normalization_mapping={NORMALISATION}",
@@ -738,6 +759,7 @@ def write_readme(g: dict, cells: list[dict], own: list[dict], episodes: list[dic
     """README.md: what was run, with which rules, and the cells so far."""
     params = sorted({rec.get("parameters") for _, (u, rec) in done.items() if u.kind == "train"} - {None})
     lengths = ", ".join(f"{episode_length(g, t)} ({t})" for t in g["tasks"])
+    budgets = ", ".join(f"{training_steps(g, pol)} ({pol})" for pol in g["learned"]["policies"])
     lines = [
         "# The benchmark: SIMPLe beside ACT and Diffusion Policy (issue 31)",
         "",
@@ -761,7 +783,7 @@ def write_readme(g: dict, cells: list[dict], own: list[dict], episodes: list[dic
         f"* **ACT, Diffusion Policy** (lerobot, state only: `observation.state` 16 and "
         "`observation.environment_state` 7, the object's pose): trained on N of the person's "
         f"complete two-arm demonstrations (N in {g['learned']['n_demos']}, training seeds "
-        f"{g['learned']['seeds']}, each redrawing which N), {g['learned']['steps']} steps at batch "
+        f"{g['learned']['seeds']}, each redrawing which N), {budgets} steps at batch "
         f"{g['learned']['batch_size']} for every N (fixed before any evaluation), the last checkpoint "
         f"evaluated; normalisation statistics from the N training episodes only, the environment "
         f"state mapped (MEAN_STD), every standard deviation floored at {STD_FLOOR}. Parameters: "
