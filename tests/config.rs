@@ -4,24 +4,14 @@
 
 mod common;
 
-use common::{scratch, simple};
+use common::{ok, scratch, simple};
 
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Command;
 
 use simple_bimanual::experiment::bimanual::crate_async::CrateAsync;
 use simple_bimanual::experiment::{Plan, Study};
 use simple_bimanual::io::layered::Layers;
-
-fn ok(o: &Output) -> String {
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
 
 /// Every file below `dir`, relative path → bytes.
 fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {

@@ -6,10 +6,9 @@
 
 mod common;
 
-use common::simple;
+use common::{ok, run, simple};
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use arrow_array::{Array, BooleanArray, Float32Array, Int64Array, RecordBatch};
 use arrow_schema::DataType;
@@ -26,20 +25,6 @@ fn scratch(name: &str) -> PathBuf {
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
-}
-
-fn run(cmd: &mut Command) -> std::process::Output {
-    cmd.output().unwrap()
-}
-
-fn ok(out: std::process::Output) -> String {
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stdout).into_owned()
 }
 
 /// The two run folders: the demonstration (taught with the hand pointing down) and its

@@ -7,35 +7,13 @@
 
 mod common;
 
-use common::simple;
+use common::{ok, run, simple};
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::Path;
 
 use common::lerobot::{json, names, read, rows, vector};
 use simple_bimanual::execution::replay::read_trajectory_csv;
 use simple_bimanual::robot::Side;
-
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("simple-lerobot-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn run(cmd: &mut Command) -> std::process::Output {
-    cmd.output().unwrap()
-}
-
-fn ok(out: std::process::Output) -> String {
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stdout).into_owned()
-}
 
 fn export(runs: &[&Path], out: &Path, fps: u32, extra: &[&str]) -> std::process::Output {
     run(simple()
@@ -49,7 +27,7 @@ fn export(runs: &[&Path], out: &Path, fps: u32, extra: &[&str]) -> std::process:
 
 #[test]
 fn bad_inputs_exit_2_and_a_failed_export_leaves_nothing_behind() {
-    let dir = scratch("bad");
+    let dir = common::scratch_dir("bad");
     let scene = common::repo_path("models/dual_panda.xml");
     let rec = common::recordings_dir();
     let slow = dir.join("slow");
@@ -172,7 +150,7 @@ fn bad_inputs_exit_2_and_a_failed_export_leaves_nothing_behind() {
 /// `observation.environment_state` and each episode's verdict.
 #[test]
 fn a_study_folder_and_the_lerobot_study_give_the_same_dataset() {
-    let dir = scratch("study");
+    let dir = common::scratch_dir("study");
     let study = dir.join("crate_sync");
     ok(run(simple()
         .args(["run", "crate_sync", "--quick", "--jobs", "1"])

@@ -5,30 +5,13 @@
 
 mod common;
 
-use common::simple;
+use common::{ok, simple};
 
 use std::path::{Path, PathBuf};
 
 use simple_bimanual::execution::replay::{read_qpos_csv, read_trajectory_csv};
 use simple_bimanual::mujoco::{Data, Model};
 use simple_bimanual::robot::Side;
-
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("simple-replay-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn ok(out: std::process::Output) -> String {
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stdout).into_owned()
-}
 
 /// A short taught demonstration of the right arm, executed: the run folder.
 fn executed_run(dir: &Path) -> PathBuf {
@@ -70,7 +53,7 @@ fn probe(path: &Path) -> (u64, u32, u32) {
 
 #[test]
 fn a_run_replays_where_it_logged_and_renders_the_frames_asked_for() {
-    let dir = scratch("run");
+    let dir = common::scratch_dir("run");
     let run = executed_run(&dir);
     let model = Model::from_xml_file(common::repo_path("models/dual_panda.xml")).unwrap();
 
@@ -158,7 +141,7 @@ fn a_run_replays_where_it_logged_and_renders_the_frames_asked_for() {
 
 #[test]
 fn bad_render_input_exits_2_and_writes_nothing_and_a_missing_ffmpeg_is_named() {
-    let dir = scratch("bad");
+    let dir = common::scratch_dir("bad");
     let run = executed_run(&dir);
     let out_path = dir.join("out.mp4");
     let cases: Vec<(Vec<String>, &str)> = vec![

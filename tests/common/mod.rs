@@ -134,6 +134,25 @@ pub fn scratch_dir(name: &str) -> std::path::PathBuf {
     d
 }
 
+/// Runs `cmd` to its end (a command that cannot start panics).
+#[allow(dead_code)]
+pub fn run(cmd: &mut std::process::Command) -> std::process::Output {
+    cmd.output().unwrap()
+}
+
+/// The stdout of a process that must have exited 0 (else the test fails with its stderr).
+#[allow(dead_code)]
+pub fn ok(out: impl std::borrow::Borrow<std::process::Output>) -> String {
+    let out = out.borrow();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
 /// A finished process's stdout and stderr, one after the other.
 pub fn text(o: &std::process::Output) -> String {
     format!(

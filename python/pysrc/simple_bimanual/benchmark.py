@@ -105,26 +105,25 @@ def load_grid(path: Path) -> dict:
     return g
 
 
+def _each(g: dict, section: str, key: str, name: str) -> int:
+    """The grid's `section.key` for `name`: one number for all, or a table by name."""
+    v = g[section][key]
+    if isinstance(v, dict):
+        if name not in v:
+            raise SystemExit(f"the grid's {section}.{key} has no entry for {name}")
+        v = v[name]
+    return int(v)
+
+
 def episode_length(g: dict, task: str) -> int:
-    """The evaluation's episode length for `task`, policy steps at 30 Hz: the grid's
-    `eval.episode_length`, one number for every task or a table by task."""
-    e = g["eval"]["episode_length"]
-    if isinstance(e, dict):
-        if task not in e:
-            raise SystemExit(f"the grid's eval.episode_length has no length for {task}")
-        return int(e[task])
-    return int(e)
+    """The evaluation's episode length for `task`, policy steps at 30 Hz (`eval.episode_length`)."""
+    return _each(g, "eval", "episode_length", task)
 
 
 def training_steps(g: dict, policy: str) -> int:
-    """The optimiser steps every model of `policy` trains for, at any N, seed and task: the
-    grid's `learned.steps`, one number for every policy or a table by policy."""
-    st = g["learned"]["steps"]
-    if isinstance(st, dict):
-        if policy not in st:
-            raise SystemExit(f"the grid's learned.steps has no budget for {policy}")
-        return int(st[policy])
-    return int(st)
+    """The optimiser steps every model of `policy` trains for, at any N, seed and task
+    (`learned.steps`)."""
+    return _each(g, "learned", "steps", policy)
 
 
 def units(g: dict) -> list[Unit]:
@@ -757,7 +756,10 @@ def failure_table(episodes: list[dict]) -> list[str]:
 def write_readme(g: dict, cells: list[dict], own: list[dict], episodes: list[dict], done: dict, out: Path,
                  total: int) -> None:
     """README.md: what was run, with which rules, and the cells so far."""
-    params = sorted({rec.get("parameters") for _, (u, rec) in done.items() if u.kind == "train"} - {None})
+    params: dict[str, set] = {}
+    for _, (u, rec) in done.items():
+        if u.kind == "train" and rec.get("parameters") is not None:
+            params.setdefault(u.params["policy"], set()).add(rec["parameters"])
     lengths = ", ".join(f"{episode_length(g, t)} ({t})" for t in g["tasks"])
     budgets = ", ".join(f"{training_steps(g, pol)} ({pol})" for pol in g["learned"]["policies"])
     lines = [
@@ -787,7 +789,7 @@ def write_readme(g: dict, cells: list[dict], own: list[dict], episodes: list[dic
         f"{g['learned']['batch_size']} for every N (fixed before any evaluation), the last checkpoint "
         f"evaluated; normalisation statistics from the N training episodes only, the environment "
         f"state mapped (MEAN_STD), every standard deviation floored at {STD_FLOOR}. Parameters: "
-        f"{', '.join(f'{p:,}' for p in params) or 'none trained yet'}. Their person-time is the "
+        f"{'; '.join(f'{pol} ' + ', '.join(f'{n:,}' for n in sorted(ns)) for pol, ns in sorted(params.items())) or 'none trained yet'}. Their person-time is the "
         "person's clock until the N-th kept demonstration (`demos_cost.csv`; failed attempts count).",
         *[f"  * {name}: `{' '.join(a.removeprefix('--policy.') for a in args if a.startswith('--policy.'))}`"
           for name, args in POLICY_ARGS.items()],
