@@ -174,3 +174,54 @@ fn bad_arguments_exit_2() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("cannot write"));
 }
+
+/// The numbers of a `run.log` line's split: physics, control, policy, render and rest, s.
+fn split(line: &str) -> Option<[f64; 5]> {
+    let inner = line.split_once(" s (")?.1.strip_suffix(')')?;
+    let mut v = [0.0; 5];
+    for (k, (part, name)) in inner
+        .split(", ")
+        .zip(["physics", "control", "policy", "render", "rest"])
+        .enumerate()
+    {
+        v[k] = part.strip_prefix(name)?.trim().strip_suffix(" s")?.parse().ok()?;
+    }
+    Some(v)
+}
+
+/// `run.log` splits every unit's time: a dual-arm trial spends some of it in MuJoCo's physics,
+/// some in the control cycle around it and some in its policies, and its phases add up to no
+/// more than its wall time; the rollouts (the 2-D GGP alone, no MuJoCo) spend nothing in
+/// those phases, so the split is where the time went, not a share handed out. The studies'
+/// finishing is timed after the units, trial 0's video as rendering.
+#[test]
+fn run_log_splits_each_units_time_into_physics_control_policy_render_and_rest() {
+    let log = std::fs::read_to_string(reference().join("run.log")).unwrap();
+    let units: Vec<(&str, f64, [f64; 5])> = log
+        .lines()
+        .filter_map(|l| {
+            let mut w = l.split(' ');
+            let (study, _unit, secs) = (w.next()?, w.next()?, w.next()?.parse().ok()?);
+            Some((study, secs, split(l)?))
+        })
+        .collect();
+    let trials: Vec<_> = units.iter().filter(|u| u.0 == "crate_sync").collect();
+    assert!(!trials.is_empty(), "{log}");
+    for (_, secs, [physics, control, policy, render, rest]) in &trials {
+        assert!(*physics > 0.0 && *control > 0.0 && *policy > 0.0, "{log}");
+        // Each number is rounded to the millisecond.
+        assert!(physics + control + policy + render + rest <= secs + 0.003, "{log}");
+        assert!(physics + control + policy + render <= secs + 0.0025, "{log}");
+    }
+    let rollouts: Vec<_> = units.iter().filter(|u| u.0 == "rollouts").collect();
+    assert!(!rollouts.is_empty(), "{log}");
+    assert!(rollouts.iter().all(|u| u.2[..4] == [0.0; 4]), "{log}");
+    // The per-study totals, and the finishing of a study with a video.
+    assert!(log.lines().any(|l| l.starts_with("study crate_sync: ")), "{log}");
+    let finish = log
+        .lines()
+        .find(|l| l.starts_with("finish crate_sync "))
+        .unwrap_or_else(|| panic!("no finishing line: {log}"));
+    let f = split(finish).unwrap();
+    assert!(f[3] > 0.0, "{finish}");
+}

@@ -8,6 +8,7 @@ use nalgebra::Vector3;
 
 use super::safety::{CycleBounds, CycleSample, SafetyPeaks};
 use crate::control::{ArmCommand, ArmTorque, Controller, CouplingCommand};
+use crate::io::profile::{self, Phase};
 use crate::mujoco::{MjError, Model};
 use crate::robot::{ArmHandles, ArmState, Plant, RobotError, Side, Vector7};
 
@@ -54,6 +55,7 @@ impl<'m> Cycle<'m> {
 
     /// One control cycle with the current commands and coupling.
     pub fn step(&mut self) -> Result<(), MjError> {
+        let _cycle = profile::span(Phase::Cycle);
         self.plant.sense()?;
         self.controller.compute(
             self.plant.states(),

@@ -4,6 +4,7 @@
 use nalgebra::{Isometry3, Point3, Quaternion, UnitQuaternion, Vector3};
 
 use crate::control::regulation_factor;
+use crate::io::profile::{self, Phase};
 use crate::policy::{ArmDemo, Ggp, GgpError, GgpParams};
 use crate::robot::ArmState;
 
@@ -108,6 +109,7 @@ impl ArmPolicy {
     /// One policy step at the end-effector position `ee_world`: select the node, take its
     /// label as the goal and the goal's time as the new time belief, and regulate β by σ.
     pub fn update(&mut self, ee_world: &Vector3<f64>) -> PolicyOut {
+        let _policy = profile::span(Phase::Policy);
         let x = self.base.inverse() * Point3::from(*ee_world);
         let sel = self.ggp.step(&[x.x, x.y, x.z], &mut self.t_b);
         let (goal, rot) = self.pose_world(sel.label);

@@ -188,6 +188,7 @@ pub fn render(
     settings: &MovieSettings,
     outputs: &Outputs,
 ) -> Result<MovieReport, MovieError> {
+    let _render = crate::io::profile::span(crate::io::profile::Phase::Render);
     let start = std::time::Instant::now();
     // ffmpeg first: if it is missing, nothing is rendered in vain.
     let mut writer = match &outputs.video {

@@ -1,7 +1,8 @@
 //! Files, lowest floor: atomic writes that never leave a half-written file, CSV records whose
 //! header (with units) and cells come from one schema, number formatting, JSON, manifests,
 //! the LeRobotDataset format (`lerobot`),
-//! video through ffmpeg, and a reader with caps for text files from users.
+//! video through ffmpeg, a reader with caps for text files from users, and where a unit of
+//! work spends its time (`profile`).
 
 mod atomic;
 pub mod csv;
@@ -12,6 +13,7 @@ pub mod lerobot;
 mod limited;
 mod manifest;
 pub mod number;
+pub mod profile;
 pub mod video;
 
 pub use atomic::{remove_stale_temporaries, replace_dir, stop_writes, write_atomic, IoError};

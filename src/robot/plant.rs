@@ -9,6 +9,7 @@ use nalgebra::Vector3;
 use super::arm::{ArmHandles, MissingArmPart, ARM_DOF};
 use super::side::Side;
 use super::state::{ArmState, StateReader, Vector7};
+use crate::io::profile::{self, Phase};
 use crate::mujoco::{Data, MjError, Model};
 
 /// Why a [`Plant`] could not be set up on a model.
@@ -106,7 +107,10 @@ impl<'m> Plant<'m> {
     /// First half of a control cycle: `mj_step1` (positions, velocities, J, M and bias for
     /// the current state), then every arm's state.
     pub fn sense(&mut self) -> Result<(), MjError> {
-        self.data.step1()?;
+        {
+            let _physics = profile::span(Phase::Physics);
+            self.data.step1()?;
+        }
         self.reader.read(&self.data, &mut self.states)
     }
 
@@ -121,6 +125,7 @@ impl<'m> Plant<'m> {
             let tau: [f64; ARM_DOF] = (*t).into();
             arm.write_torque(&mut self.data, &tau);
         }
+        let _physics = profile::span(Phase::Physics);
         self.data.step2()
     }
 

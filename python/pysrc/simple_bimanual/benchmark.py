@@ -855,7 +855,8 @@ def write_readme(g: dict, cells: list[dict], own: list[dict], episodes: list[dic
 
 
 def write_figure(cells: list[dict], path: Path) -> None:
-    """Success (Wilson 95 %) against the person's time, one panel per task and spread."""
+    """Success (Wilson 95 %) against the person's time, one panel per task and spread: each
+    cell's pooled rate and interval, and each of its seeds' rates as open marks beside it."""
     panels = sorted({(c["task"], c["spread"]) for c in cells if not c["method"].startswith("simple_")})
     colours = {"simple": "#c0392b", "act": "#1f5fb4", "diffusion": "#1e8c46"}
     w, h = 520, 340
@@ -886,6 +887,10 @@ def write_figure(cells: list[dict], path: Path) -> None:
                 x = px(c["person_time_s_mean"])
                 parts.append(f'<line x1="{x}" y1="{py(c["ci95_low"])}" x2="{x}" y2="{py(c["ci95_high"])}" stroke="{col}"/>')
                 parts.append(f'<circle cx="{x}" cy="{py(c["success_rate"])}" r="3.5" fill="{col}"/>')
+                # Each training seed (SIMPLe: trial) as an open mark beside the pooled cell.
+                for part in c["successes_per_seed"].split(";"):
+                    k, n = (int(v) for v in part.split("/"))
+                    parts.append(f'<circle cx="{x + 7}" cy="{py(k / n)}" r="2.5" fill="none" stroke="{col}"/>')
             if len(pts) > 1:
                 band = [f'{px(c["person_time_s_mean"])},{py(c["ci95_high"])}' for c in pts]
                 band += [f'{px(c["person_time_s_mean"])},{py(c["ci95_low"])}' for c in reversed(pts)]

@@ -14,6 +14,7 @@ use super::failures::{failed_units, incomplete_summary, write_missing_units};
 use super::gather::gather;
 use super::plan::{job_fragments, plan_path, read_plan, Batch, Job, Shard};
 use super::run::{run_batch, FailedUnit};
+use crate::io::profile;
 
 /// Options of a batch run.
 #[derive(Debug, Clone)]
@@ -84,6 +85,7 @@ pub(super) fn finish_reproduce(
 ) -> Result<Vec<String>, EngineError> {
     let mut finished = Vec::new();
     let mut summaries: Vec<(&'static str, StudySummary)> = Vec::new();
+    let mut timings = String::new();
     for job in &batch.jobs {
         let b = &job.bound;
         let Some(fragments) = job_fragments(out, job) else {
@@ -106,6 +108,8 @@ pub(super) fn finish_reproduce(
         // The study's folder is replaced as a whole: no file of an earlier run stays beside
         // the new ones, and a failure leaves the earlier folder as it was.
         let mut summary = StudySummary::default();
+        let t0 = std::time::Instant::now();
+        let _ = profile::take();
         crate::io::replace_dir(&out.join(&job.label), |dir| -> Result<(), EngineError> {
             summary = b
                 .finish(fragments, dir)
@@ -115,8 +119,21 @@ pub(super) fn finish_reproduce(
                 })?;
             Ok(())
         })?;
+        let secs = t0.elapsed().as_secs_f64();
+        timings.push_str(&format!(
+            "finish {} {secs:.3} s ({})\n",
+            job.label,
+            profile::take().describe(secs)
+        ));
         finished.push(job.label.clone());
         summaries.push((b.name(), summary));
+    }
+    // The studies' finishing (tables, figures, videos) after the units' lines of run.log.
+    if !timings.is_empty() {
+        let path = out.join("run.log");
+        let mut log = std::fs::read_to_string(&path).unwrap_or_default();
+        log.push_str(&timings);
+        let _ = crate::io::write_atomic(&path, log.as_bytes());
     }
     if summaries.len() == batch.jobs.len() {
         results_readme::write(out, plan, &summaries)?;

@@ -16,6 +16,7 @@ use super::super::study::StudyError;
 use super::error::{diverged, error_chain, storage_full, EngineError};
 use super::failures::write_failures_csv;
 use super::plan::{all_units, plan_path, read_plan, write_plan, Batch, Shard, UnitRef};
+use crate::io::profile::{self, Spent};
 use crate::io::{remove_stale_temporaries, write_atomic, IoError};
 
 /// A unit that failed.
@@ -120,13 +121,15 @@ pub fn run_batch(
     let stop = AtomicBool::new(false);
     let results = map_indexed(pending.len(), jobs, |i| {
         if stop.load(Ordering::Relaxed) {
-            return (Outcome::NotRun, 0.0);
+            return (Outcome::NotRun, 0.0, Spent::default());
         }
         let u = pending[i];
         let (label, unit) = id(&u);
         let name = batch.jobs[u.job].bound.name();
         progress.start(name);
         let t0 = Instant::now();
+        // The split of this unit alone (a worker runs one unit at a time).
+        let _ = profile::take();
         let outcome = match batch.jobs[u.job].bound.run_unit(u.unit) {
             Ok(bytes) => match write_fragment(out, label, unit, &bytes) {
                 Ok(()) => Outcome::Done,
@@ -140,13 +143,15 @@ pub fn run_batch(
             stop.store(true, Ordering::Relaxed);
         }
         progress.tick(name);
-        (outcome, t0.elapsed().as_secs_f64())
+        (outcome, t0.elapsed().as_secs_f64(), profile::take())
     });
     let mut failed = Vec::new();
     let mut disk_full = None;
     let (mut ran, mut not_run) = (0, 0);
     let mut log = String::new();
-    for (u, (outcome, secs)) in pending.iter().zip(results) {
+    // Per study: units, seconds and their split, in the order the studies first appear.
+    let mut by_study: Vec<(&str, usize, f64, Spent)> = Vec::new();
+    for (u, (outcome, secs, spent)) in pending.iter().zip(results) {
         let (label, unit) = id(u);
         let status = match &outcome {
             Outcome::Done => "",
@@ -159,7 +164,18 @@ pub fn run_batch(
             }
         };
         ran += 1;
-        log.push_str(&format!("{label} {unit} {secs:.3} s{status}\n"));
+        log.push_str(&format!(
+            "{label} {unit} {secs:.3} s ({}){status}\n",
+            spent.describe(secs)
+        ));
+        match by_study.iter_mut().find(|(l, ..)| *l == label) {
+            Some((_, n, s, sp)) => {
+                *n += 1;
+                *s += secs;
+                *sp = sp.add(&spent);
+            }
+            None => by_study.push((label, 1, secs, spent)),
+        }
         match outcome {
             Outcome::Done => clear_failure(out, label, unit),
             Outcome::Failed(error) => {
@@ -192,6 +208,12 @@ pub fn run_batch(
             }
             Outcome::NotRun => {}
         }
+    }
+    for (label, n, secs, spent) in &by_study {
+        log.push_str(&format!(
+            "study {label}: {n} units, {secs:.1} s ({})\n",
+            spent.describe(*secs)
+        ));
     }
     log.push_str(&format!(
         "units run {ran} in {:.1} s with {jobs} jobs{}\n",

@@ -38,6 +38,7 @@ pub fn render_episode(
     spec: &VideoSpec,
     path: &Path,
 ) -> Result<ImageHistogram, MovieError> {
+    let _render = crate::io::profile::span(crate::io::profile::Phase::Render);
     let settings = VideoSettings {
         fps: spec.fps,
         crf: spec.crf,
