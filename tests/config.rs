@@ -45,7 +45,7 @@ fn assert_same(a: &Path, b: &Path) {
 #[test]
 fn a_manifest_given_back_reruns_the_study_byte_for_byte() {
     let (a, b) = (scratch("a"), scratch("b"));
-    ok(&simple()
+    ok(simple()
         .args(["run", "rollouts", "--quick", "--set", "rollouts=7"])
         .args([
             "--set",
@@ -61,7 +61,7 @@ fn a_manifest_given_back_reruns_the_study_byte_for_byte() {
         serde_json::from_slice(&std::fs::read(a.join("manifest.json")).unwrap()).unwrap();
     assert_eq!(manifest["config"]["rollouts"], 7);
     assert_eq!(manifest["config"]["policy"]["lambda_time_s"], 0.1);
-    ok(&simple()
+    ok(simple()
         .args(["run", "rollouts", "--config"])
         .arg(a.join("manifest.json"))
         .arg("--out")
@@ -77,7 +77,7 @@ fn a_manifest_given_back_reruns_the_study_byte_for_byte() {
 #[test]
 fn a_dual_arm_manifest_given_back_reruns_the_trial_byte_for_byte() {
     let (a, b) = (scratch("da"), scratch("db"));
-    ok(&simple()
+    ok(simple()
         .args(["run", "handover", "--set", "protocol.trials=1"])
         .args(["--set", "protocol.executions=1", "--set", "protocol.seed=3"])
         .args([
@@ -90,7 +90,7 @@ fn a_dual_arm_manifest_given_back_reruns_the_trial_byte_for_byte() {
         .arg(&a)
         .output()
         .unwrap());
-    ok(&Command::new(env!("CARGO_BIN_EXE_handover"))
+    ok(Command::new(env!("CARGO_BIN_EXE_handover"))
         .arg("--config")
         .arg(a.join("manifest.json"))
         .arg("--out")
@@ -178,12 +178,12 @@ fn a_named_ggp_setting_fixes_its_keys_and_custom_frees_them() {
         c.output().unwrap()
     };
     // The study's default is the authors' code; naming the paper's text rewrites all four keys.
-    let authors = ok(&print(&[]));
+    let authors = ok(print(&[]));
     assert!(
         authors.contains("uncertainty = \"authors_code\"")
             && authors.contains("goal_lookahead = 3")
     );
-    let text = ok(&print(&["policy.uncertainty=paper_text"]));
+    let text = ok(print(&["policy.uncertainty=paper_text"]));
     for key in [
         "time_cost_cap = 2.0",
         "sigma_threshold = 0.6321205588285577",
@@ -197,7 +197,7 @@ fn a_named_ggp_setting_fixes_its_keys_and_custom_frees_them() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("\"custom\""), "{err}");
-    let custom = ok(&print(&[
+    let custom = ok(print(&[
         "policy.uncertainty=custom",
         "policy.goal_lookahead=2",
     ]));
@@ -208,7 +208,7 @@ fn a_named_ggp_setting_fixes_its_keys_and_custom_frees_them() {
 fn the_printed_configuration_reads_back_as_the_same_configuration() {
     let dir = scratch("print");
     std::fs::create_dir_all(&dir).unwrap();
-    let first = ok(&simple()
+    let first = ok(simple()
         .args([
             "run",
             "crate_sync",
@@ -234,7 +234,7 @@ fn the_printed_configuration_reads_back_as_the_same_configuration() {
         assert!(first.contains(key), "missing {key:?} in\n{first}");
     }
     std::fs::write(dir.join("printed.toml"), &first).unwrap();
-    let second = ok(&simple()
+    let second = ok(simple()
         .args(["run", "crate_sync", "--print-config", "--config"])
         .arg(dir.join("printed.toml"))
         .output()

@@ -184,7 +184,12 @@ fn split(line: &str) -> Option<[f64; 5]> {
         .zip(["physics", "control", "policy", "render", "rest"])
         .enumerate()
     {
-        v[k] = part.strip_prefix(name)?.trim().strip_suffix(" s")?.parse().ok()?;
+        v[k] = part
+            .strip_prefix(name)?
+            .trim()
+            .strip_suffix(" s")?
+            .parse()
+            .ok()?;
     }
     Some(v)
 }
@@ -210,14 +215,23 @@ fn run_log_splits_each_units_time_into_physics_control_policy_render_and_rest() 
     for (_, secs, [physics, control, policy, render, rest]) in &trials {
         assert!(*physics > 0.0 && *control > 0.0 && *policy > 0.0, "{log}");
         // Each number is rounded to the millisecond.
-        assert!(physics + control + policy + render + rest <= secs + 0.003, "{log}");
-        assert!(physics + control + policy + render <= secs + 0.0025, "{log}");
+        assert!(
+            physics + control + policy + render + rest <= secs + 0.003,
+            "{log}"
+        );
+        assert!(
+            physics + control + policy + render <= secs + 0.0025,
+            "{log}"
+        );
     }
     let rollouts: Vec<_> = units.iter().filter(|u| u.0 == "rollouts").collect();
     assert!(!rollouts.is_empty(), "{log}");
     assert!(rollouts.iter().all(|u| u.2[..4] == [0.0; 4]), "{log}");
     // The per-study totals, and the finishing of a study with a video.
-    assert!(log.lines().any(|l| l.starts_with("study crate_sync: ")), "{log}");
+    assert!(
+        log.lines().any(|l| l.starts_with("study crate_sync: ")),
+        "{log}"
+    );
     let finish = log
         .lines()
         .find(|l| l.starts_with("finish crate_sync "))

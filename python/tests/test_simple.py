@@ -43,7 +43,15 @@ def test_config_has_the_study_keys_and_refuses_bad_ones():
     for key in ("policy.lambda_pose_m", "controller.stiffness_linear_n_per_m", "controller.coupling", "scene.crate.mass_kg"):
         assert env[key] == study[key], key
     assert env["controller.coupling"] is True
-    assert sb.Config.env("CrateAsync-v0")["controller.coupling"] is False
+    # Each environment is its study's executions: the GGP, controller and execution sections
+    # as the study has them (the hand-over's GGP is the authors' code, unlike crate_sync's);
+    # the control: a plain session (`simple execute`) is uncoupled by default.
+    for task, name in (("CrateAsync-v0", "crate_async"), ("Handover-v0", "handover"), ("CrateSync-v0", "crate_sync")):
+        e, st = sb.Config.env(task), sb.Config.study(name, quick=True)
+        for key in ("policy.uncertainty", "policy.goal_lookahead", "controller.coupling", "execution.gripper_speed_limited"):
+            assert e[key] == st[key], (task, key)
+    assert sb.Config.env("Handover-v0")["policy.uncertainty"] != sb.Config.env("CrateSync-v0")["policy.uncertainty"]
+    assert sb.Config.session()["controller.coupling"] is False
     assert sb.Config.env("CrateSync-v0", policy__lambda_pose_m=0.04)["policy.lambda_pose_m"] == 0.04
     with pytest.raises(ValueError, match="lambda_pose_m"):
         sb.Config.session(policy__lambda_pose=0.04)
