@@ -833,10 +833,11 @@ def write_readme(g: dict, cells: list[dict], own: list[dict], episodes: list[dic
     if own:
         failing = [r for r in own if float(r["success_rate"]) < 0.5]
         if failing:
-            lines += ["", f"**The second pipeline check fails**: {len(failing)} of {len(own)} models of N = {n_max} "
-                      "succeed on fewer than half of the starts of their own training demonstrations. A learned "
-                      "policy that cannot redo what it was shown fails for a pipeline or training reason, so "
-                      "the learned cells above are not yet a comparison with SIMPLe."]
+            which = sorted({f"{r['policy']} on {r['task']} ({r['spread']})" for r in failing})
+            lines += ["", f"**The second pipeline check fails** for {', '.join(which)}: {len(failing)} of {len(own)} "
+                      f"models of N = {n_max} succeed on fewer than half of the starts of their own training "
+                      "demonstrations. A learned policy that cannot redo what it was shown fails for a pipeline "
+                      "or training reason, so those cells are not yet a comparison with SIMPLe."]
         lines += ["", f"The models of N = {n_max} on the starts of their own training demonstrations "
                   "(`own_starts.csv`; the second pipeline check):", "",
                   "| policy | task | spread | seed | successes | Wilson 95 % |", "|---|---|---|---|---|---|"]
