@@ -1,8 +1,8 @@
 //! Where a unit of work spends its wall time: per thread, the seconds spent in a few phases
 //! (MuJoCo's own physics, the whole control cycle, the policy, rendering), added up by
 //! [`span`] guards and read by the engine around each unit ([`take`]), which writes the
-//! split into `run.log`. A guard costs two clock reads (about 50 ns); the cycle takes two
-//! per 1 ms of simulated time.
+//! split into `run.log`. A guard costs two clock reads (about 50 ns); a 1 ms control cycle
+//! holds three (the cycle, `mj_step1`, `mj_step2`), about 0.2 % of its time.
 
 use std::cell::Cell;
 use std::time::Instant;
@@ -22,17 +22,6 @@ pub enum Phase {
 }
 
 const PHASES: usize = 4;
-
-impl Phase {
-    fn index(self) -> usize {
-        match self {
-            Phase::Physics => 0,
-            Phase::Cycle => 1,
-            Phase::Policy => 2,
-            Phase::Render => 3,
-        }
-    }
-}
 
 /// The seconds a thread spent in each phase since its last [`take`].
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -97,7 +86,7 @@ impl Drop for Span {
         let dt = self.start.elapsed().as_secs_f64();
         SPENT.with(|s| {
             let mut v = s.get();
-            v[self.phase.index()] += dt;
+            v[self.phase as usize] += dt;
             s.set(v);
         });
     }

@@ -257,10 +257,9 @@ class Runner:
         tmp.write_text(json.dumps(record, indent=1, sort_keys=True))
         os.replace(tmp, d / "done.json")
 
-    def sets(self, task: str, spread: str) -> list[str]:
-        """The environment's settings for `task` at `spread`: the grid's own for the task
-        (`[task_sets]`), then the spread's."""
-        return list(self.g.get("task_sets", {}).get(task, [])) + list(self.g["spreads"][spread])
+    def sets(self, spread: str) -> list[str]:
+        """The environment's settings at `spread` (each task's defaults are its study's)."""
+        return list(self.g["spreads"][spread])
 
     def run_cmd(self, cmd: list[str], log: Path, env_extra: dict | None = None) -> tuple[float, float]:
         """Runs `cmd` with its output in `log`; its wall and CPU seconds (user + system of the
@@ -289,8 +288,7 @@ class Runner:
         cmd = [str(self.simple), "run", study, "--out", str(out), "--jobs", str(self.jobs), "--set", "video.enabled=false"]
         if self.g["simple"].get("quick", False):
             cmd.append("--quick")
-        # The study runs with its own sections: only the spread is the grid's.
-        for s in self.g["spreads"][u.params["spread"]]:
+        for s in self.sets(u.params["spread"]):
             cmd += ["--set", s]
         secs, _ = self.run_cmd(cmd, d / "run.log")
         return {"wall_s": secs}
@@ -328,7 +326,7 @@ class Runner:
         judge.unlink(missing_ok=True)
         cmd = [str(self.bin / "lerobot-eval"), f"--policy.path={policy_path}", "--env.type=simple_bimanual",
                f"--env.task={task}", f"--env.episode_length={episode_length(self.g, task)}",
-               f"--env.sets={json.dumps(self.sets(task, spread))}", f"--eval.n_episodes={e['episodes']}",
+               f"--env.sets={json.dumps(self.sets(spread))}", f"--eval.n_episodes={e['episodes']}",
                # lerobot-eval renders the first 10 episodes into videos (its recording mode, the
                # one way to turn that off, fails from the second batch on): rendered small.
                "--env.observation_width=64", "--env.observation_height=48",
@@ -345,7 +343,7 @@ class Runner:
         p = u.params
         d = self.dir(u.id)
         rec = self.final_policy(p["task"], p["spread"], p["trial"], p["which"])
-        ck = make_checkpoint(rec, p["task"], d / "policy", self.sets(p["task"], p["spread"]))
+        ck = make_checkpoint(rec, p["task"], d / "policy", self.sets(p["spread"]))
         rows = self.evaluate(d, ck, p["task"], p["spread"])
         return {"recording": rec.name, **tally(rows),
                 **self.person_time(p["task"], p["spread"], p["trial"])}
@@ -357,7 +355,7 @@ class Runner:
         cmd = [str(self.simple), "run", "bench_demos", "--out", str(out), "--jobs", str(self.jobs),
                "--set", f"demos.task={p['task']}", "--set", f"demos.kept={dm['kept']}",
                "--set", f"demos.max_attempts={dm['max_attempts']}", "--set", f"demos.seed={dm['seed']}",
-               "--set", f"env={json.dumps(self.sets(p['task'], p['spread']))}"]
+               "--set", f"env={json.dumps(self.sets(p['spread']))}"]
         secs, _ = self.run_cmd(cmd, d / "run.log")
         cost = list(csv.DictReader(open(out / "cost.csv")))
         return {"wall_s": secs, "kept": len(cost)}
@@ -776,8 +774,7 @@ def write_readme(g: dict, cells: list[dict], own: list[dict], episodes: list[dic
         f"(`episodes.csv` `lerobot_success`): it differs in {sum(e['lerobot_success'] != e['success'] for e in episodes)} "
         f"of {len(episodes)} episodes here, and is never used for a rate. Each environment is "
         "its study's executions (the environments' defaults: the study's GGP, controller and "
-        "execution sections)" + "".join(f"; {t} with {', '.join(f'`{x}`' for x in v)}"
-                                        for t, v in g.get("task_sets", {}).items() if v) + ".",
+        "execution sections).",
         "* **SIMPLe**: the final policy of each of trials "
         f"{g['simple']['trials']} of the task's study (one demonstration per arm plus the "
         "person's corrections), as lerobot's policy type `simple`; its person-time is the trial's "

@@ -287,17 +287,14 @@ impl<T, S> TrialConfig<T, S> {
         )
     }
 
-    /// The session parameters of a demonstration or a correction round, following `object`:
-    /// each arm its own GGP, uncoupled unless `controller.coupling_while_taught`, as the
-    /// authors' system records them (the coupling is set only in `execute_dual`, SIMPLe
-    /// `dual_panda.py` at bcd86cb; their corrections, `Kinesthetic_Demonstration_BiManual(
-    /// active=True)` and `correction_execute_dual`, run each arm's GGP).
+    /// The session parameters of a demonstration or a correction round, following `object`
+    /// ([`config::taught_session`]).
     pub fn correction_session(&self, object: &str) -> SessionParams {
-        let s = self.session(object);
-        SessionParams {
-            coupling: s.coupling.filter(|_| self.controller.coupling_while_taught),
-            clock: crate::execution::Clock::PerArm,
-            ..s
-        }
+        config::taught_session(self.session(object), &self.controller)
+    }
+
+    /// The GGP, controller and execution sections (what an environment of the task takes).
+    pub fn sections(self) -> (PolicyConfig, ControllerConfig, ExecutionConfig) {
+        (self.policy, self.controller, self.execution)
     }
 }

@@ -16,4 +16,4 @@ pub use controller::{ControllerConfig, DampingChoice, LimitsFrom};
 pub use execution::{ClockChoice, ExecutionConfig};
 pub use policy::{PolicyConfig, Uncertainty};
 pub use protocol::{Protocol, SUCCESS_RADIUS_M};
-pub use session::session_params;
+pub use session::{session_params, taught_session};

@@ -41,6 +41,21 @@ pub fn session_params(
     }
 }
 
+/// `session` as a person's demonstration or correction runs it: each arm its own GGP and
+/// clock, uncoupled unless `controller.coupling_while_taught`, as the authors' system records
+/// them (the coupling is set only in `execute_dual`, SIMPLe `dual_panda.py` at bcd86cb; their
+/// corrections, `Kinesthetic_Demonstration_BiManual(active=True)` and
+/// `correction_execute_dual`, run each arm's GGP).
+pub fn taught_session(session: SessionParams, controller: &ControllerConfig) -> SessionParams {
+    SessionParams {
+        coupling: session
+            .coupling
+            .filter(|_| controller.coupling_while_taught),
+        clock: Clock::PerArm,
+        ..session
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -162,18 +162,9 @@ impl<S: Default> EnvConfig<S> {
             log_rate_hz: 50.0,
         };
         let (policy, controller, execution) = match task {
-            Task::CrateSync => {
-                let c = crate_sync::default_config(&plan);
-                (c.policy, c.controller, c.execution)
-            }
-            Task::CrateAsync => {
-                let c = CrateAsync.config(&plan);
-                (c.policy, c.controller, c.execution)
-            }
-            Task::Handover => {
-                let c = handover::default_config(&plan);
-                (c.policy, c.controller, c.execution)
-            }
+            Task::CrateSync => crate_sync::default_config(&plan).sections(),
+            Task::CrateAsync => CrateAsync.config(&plan).sections(),
+            Task::Handover => handover::default_config(&plan).sections(),
         };
         EnvConfig {
             policy,
@@ -211,9 +202,8 @@ pub struct TaskSpec {
     /// The session parameters of an episode (controller, coupling, rate, gripper rule,
     /// object).
     pub params: SessionParams,
-    /// ... of a person's demonstration of the task: uncoupled unless
-    /// `controller.coupling_while_taught`, each arm on its own clock, as the study records
-    /// its demonstrations and corrections.
+    /// ... of a person's demonstration of the task, as the study records its demonstrations
+    /// and corrections ([`config::taught_session`]).
     pub taught: SessionParams,
     /// The GGP's parameters, for a SIMPLe policy.
     pub policy: PolicyConfig,
@@ -278,11 +268,7 @@ impl TaskSpec {
             _ => CRATE_BODY.0,
         };
         let params = config::session_params(&policy, &controller, &execution, 50.0, Some(object));
-        let taught = SessionParams {
-            coupling: params.coupling.filter(|_| controller.coupling_while_taught),
-            clock: crate::execution::Clock::PerArm,
-            ..params.clone()
-        };
+        let taught = config::taught_session(params.clone(), &controller);
         if !(params.rate_hz.is_finite() && (1.0..=1000.0).contains(&params.rate_hz)) {
             return Err(EnvSetupError::Invalid(format!(
                 "policy.rate_hz must be from 1 to 1000 (the control rate), not {}",
