@@ -99,3 +99,42 @@ def test_episode_and_budget_per_task_and_policy_and_each_episode_outlasts_its_st
         rows = list(csv.DictReader(open(root / "results" / study / "executions.csv")))
         longest = max(float(r["duration_s"]) for r in rows)
         assert benchmark.episode_length(g, task) / 30.0 > longest, (task, longest)
+
+
+def test_a_clipping_policys_normalised_training_actions_lie_inside_its_clip(tmp_path):
+    """Diffusion Policy clips each denoised action to [-1, 1] in normalised units: the actions it
+    trains on must all lie inside, or it can never command them (under MEAN_STD, a plate's
+    reach to the crate and its lift lie beyond one standard deviation). Statistics come from
+    the training episodes only; a frame of another episode may lie outside."""
+    np = pytest.importorskip("numpy")
+    pa = pytest.importorskip("pyarrow")
+    pq = pytest.importorskip("pyarrow.parquet")
+    root = tmp_path / "dataset"
+    (root / "data" / "chunk-000").mkdir(parents=True)
+    (root / "meta").mkdir()
+    rows = []
+    for ep in range(3):
+        # A reach held still, then a lift: the mass of the frames sits at the ends, as the
+        # person's demonstrations do; episode 2 lifts 10 cm higher than the others.
+        z = np.concatenate([np.full(60, 0.39), np.linspace(0.39, 0.69 + 0.1 * (ep == 2), 10), np.full(30, 0.69)])
+        for k, zk in enumerate(z):
+            a = [0.54, -0.17, zk, 1.0, 0.0, 0.0, 0.0, 0.0] * 2
+            rows.append({"episode_index": ep, "frame_index": k, "action": a,
+                         "observation.state": a, "observation.environment_state": [0.54, 0.0, zk - 0.01, 1, 0, 0, 0]})
+    t = pa.Table.from_pylist(rows)
+    pq.write_table(t, root / "data" / "chunk-000" / "file-000.parquet")
+    (root / "meta" / "stats.json").write_text(json.dumps({}))
+    benchmark.write_subset_stats(root, [0, 1])
+    assert benchmark.clipped_fraction(root, [0, 1], "diffusion") == 0.0
+    # The statistics are those of episodes 0 and 1 only: episode 2's higher lift lies beyond
+    # their range (it would clip, had the model been trained on it with these statistics).
+    assert benchmark.clipped_fraction(root, [0, 1, 2], "diffusion") > 0.0
+    # The control: the same actions under MEAN_STD lie partly outside [-1, 1].
+    saved = benchmark.NORMALISATION["diffusion"]
+    try:
+        benchmark.NORMALISATION["diffusion"] = dict(saved, ACTION="MEAN_STD")
+        assert benchmark.clipped_fraction(root, [0, 1], "diffusion") > 0.01
+    finally:
+        benchmark.NORMALISATION["diffusion"] = saved
+    # ACT does not clip its regression.
+    assert benchmark.clipped_fraction(root, [0, 1], "act") == 0.0

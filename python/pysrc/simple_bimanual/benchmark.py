@@ -84,7 +84,25 @@ POLICY_ARGS = {
         "--policy.num_inference_steps=10", "--policy.pretrained_backbone_weights=null",
     ],
 }
-NORMALISATION = '{"VISUAL": "MEAN_STD", "STATE": "MEAN_STD", "ENV": "MEAN_STD", "ACTION": "MEAN_STD"}'
+# Each policy's normalisation of its inputs and actions (lerobot's `normalization_mapping`), from
+# the statistics of its N training episodes (`write_subset_stats`). The environment state is
+# mapped for both: lerobot leaves a feature of type ENV unnormalised unless it is named here.
+# ACT regresses its actions in standard units (MEAN_STD, lerobot's default for it). Diffusion
+# Policy clips every denoised sample to [-1, 1] (lerobot's `clip_sample`, on by default), so its
+# actions are MIN_MAX, lerobot's default for it: under MEAN_STD the clip cut every action
+# beyond one standard deviation of its mean. Its first model at 10 000 steps (CrateSync-v0,
+# N = 50, seed 0; 2026-12-24) was trained and evaluated that way: plates commanded about 0.1 m
+# short of the crate in x and 0.1 m below it, 0/50 on its own training starts. A pipeline
+# defect, not a result; `clipped_fraction` checks it for every training unit.
+NORMALISATION = {
+    "act": {"VISUAL": "MEAN_STD", "STATE": "MEAN_STD", "ENV": "MEAN_STD", "ACTION": "MEAN_STD"},
+    "diffusion": {"VISUAL": "MEAN_STD", "STATE": "MIN_MAX", "ENV": "MIN_MAX", "ACTION": "MIN_MAX"},
+}
+# The mapping of the training units whose record does not name one (all before 2026-12-24).
+UNRECORDED_NORMALISATION = {"VISUAL": "MEAN_STD", "STATE": "MEAN_STD", "ENV": "MEAN_STD", "ACTION": "MEAN_STD"}
+# Policies that clip their normalised action samples to [-CLIP, CLIP] (lerobot's diffusion
+# `clip_sample_range`, default 1.0).
+ACTION_CLIP = {"diffusion": 1.0}
 
 
 @dataclass
@@ -221,6 +239,11 @@ class Runner:
             if rec.get("steps") is not None and rec["steps"] != training_steps(self.g, policy):
                 raise SystemExit(f"{self.dir(uid)} was trained for {rec['steps']} steps, the grid says "
                                  f"{training_steps(self.g, policy)}: move it (and what was evaluated from it) away")
+            # Units trained before the record named its normalisation used MEAN_STD throughout.
+            mapping = rec.get("normalization_mapping", UNRECORDED_NORMALISATION)
+            if mapping != NORMALISATION[policy]:
+                raise SystemExit(f"{self.dir(uid)} was trained with normalisation {mapping}, the benchmark "
+                                 f"uses {NORMALISATION[policy]}: move it (and what was evaluated from it) away")
         return True
 
     def claim(self, uid: str) -> bool:
@@ -373,20 +396,25 @@ class Runner:
             shutil.rmtree(data)
         shutil.copytree(src, data)
         write_subset_stats(data, episodes)
+        clipped = clipped_fraction(data, episodes, p["policy"])
+        if clipped > 0.0:
+            raise RuntimeError(f"{u.id}: {clipped:.1%} of the training actions lie outside the range "
+                               f"{p['policy']} clips its samples to, under its normalisation")
         out = d / "train"
         if out.exists():
             shutil.rmtree(out)
         steps = training_steps(self.g, p["policy"])
         cmd = [str(self.bin / "lerobot-train"), *POLICY_ARGS[p["policy"]],
                f"--dataset.repo_id=local/bench_{p['task']}", f"--dataset.root={data}",
-               f"--dataset.episodes={json.dumps(episodes)}", f"--policy.normalization_mapping={NORMALISATION}",
+               f"--dataset.episodes={json.dumps(episodes)}",
+               f"--policy.normalization_mapping={json.dumps(NORMALISATION[p['policy']])}",
                f"--steps={steps}", f"--batch_size={lr['batch_size']}", f"--save_freq={steps}",
                "--policy.device=cpu", "--policy.push_to_hub=false", "--wandb.enable=false", "--num_workers=0",
                f"--seed={p['seed']}", f"--output_dir={out}"]
         secs, cpu = self.run_cmd(cmd, d / "train.log")
         params = count_parameters(self.checkpoint(u.id.removeprefix("train/")) / "model.safetensors")
         return {"episodes": episodes, "steps": steps, "train_s": secs, "train_cpu_s": round(cpu, 1),
-                "parameters": params}
+                "parameters": params, "normalization_mapping": NORMALISATION[p["policy"]]}
 
     def checkpoint(self, key: str) -> Path:
         """The last (the only evaluated) checkpoint of training run `key`
@@ -455,6 +483,39 @@ def write_subset_stats(root: Path, episodes: list[int]) -> None:
             **{f"q{q:02d}": np.quantile(x, q / 100, axis=0).tolist() for q in (1, 10, 50, 90, 99)},
         }
     (root / "meta" / "stats.json").write_text(json.dumps(stats, indent=1))
+
+
+def normalised(x, stats: dict, mode: str):
+    """`x` in the units lerobot's normaliser gives it under `mode` (MEAN_STD or MIN_MAX to
+    [-1, 1]) with the statistics `stats` of one feature."""
+    import numpy as np
+
+    if mode == "MEAN_STD":
+        return (x - np.asarray(stats["mean"])) / np.asarray(stats["std"])
+    if mode == "MIN_MAX":
+        lo, hi = np.asarray(stats["min"]), np.asarray(stats["max"])
+        return 2.0 * (x - lo) / (hi - lo) - 1.0
+    raise ValueError(f"normalisation {mode!r} is not one the benchmark uses")
+
+
+def clipped_fraction(root: Path, episodes: list[int], policy: str) -> float:
+    """The fraction of the entries of `policy`'s training actions (the frames of `episodes` in
+    dataset `root`, normalised by its meta/stats.json) that lie outside the range the policy
+    clips its samples to, and so could never be produced; 0 for a policy that does not clip."""
+    import numpy as np
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    clip = ACTION_CLIP.get(policy)
+    if clip is None:
+        return 0.0
+    stats = json.loads((root / "meta" / "stats.json").read_text())["action"]
+    t = pa.concat_tables([pq.read_table(f, columns=["episode_index", "action"])
+                          for f in sorted((root / "data").rglob("*.parquet"))])
+    keep = np.isin(np.asarray(t.column("episode_index").to_pylist()), episodes)
+    x = np.asarray(t.column("action").to_pylist(), dtype=np.float64)[keep]
+    z = normalised(x, stats, NORMALISATION[policy]["ACTION"])
+    return float(np.mean(np.abs(z) > clip + 1e-9))
 
 
 def count_parameters(path: Path) -> int:
@@ -697,7 +758,7 @@ def report(g: dict, work: Path, out: Path, grid_path: Path) -> str:
     revision = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True).stdout.strip() or None
     manifest = {"grid": g, "grid_file": str(grid_path), "git_revision": revision, "lerobot": lerobot_version, "units_done": sorted(done), "units_total": len(units(g)),
                 "parameters": params, "std_floor": STD_FLOOR, "policy_args": POLICY_ARGS,
-                "normalization_mapping": json.loads(NORMALISATION)}
+                "normalization_mapping": NORMALISATION}
     (out / "manifest.json").write_text(json.dumps(manifest, indent=1, sort_keys=True))
     write_figure(cell_rows, out / "success_vs_person_time.svg")
     # The own-starts episodes join the failure table only (they are not evaluation cells).
@@ -785,7 +846,8 @@ def write_readme(g: dict, cells: list[dict], own: list[dict], episodes: list[dic
         f"{g['learned']['seeds']}, each redrawing which N), {budgets} steps at batch "
         f"{g['learned']['batch_size']} for every N (fixed before any evaluation), the last checkpoint "
         f"evaluated; normalisation statistics from the N training episodes only, the environment "
-        f"state mapped (MEAN_STD), every standard deviation floored at {STD_FLOOR}. Parameters: "
+        f"state mapped (ACT: MEAN_STD throughout; Diffusion: MIN_MAX, as its samples are clipped to "
+        f"[-1, 1]), every standard deviation and half-range floored at {STD_FLOOR}. Parameters: "
         f"{'; '.join(f'{pol} ' + ', '.join(f'{n:,}' for n in sorted(ns)) for pol, ns in sorted(params.items())) or 'none trained yet'}. Their person-time is the "
         "person's clock until the N-th kept demonstration (`demos_cost.csv`; failed attempts count).",
         *[f"  * {name}: `{' '.join(a.removeprefix('--policy.') for a in args if a.startswith('--policy.'))}`"
