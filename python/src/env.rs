@@ -2,9 +2,8 @@
 //! the core of the Gymnasium environments; and its images from the headless EGL renderer.
 
 use std::cell::RefCell;
-use std::collections::HashMap;
 use std::path::PathBuf;
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use numpy::{PyArray1, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2};
@@ -15,7 +14,7 @@ use pyo3::types::PyDict;
 use simple_bimanual::execution::StepError;
 use simple_bimanual::experiment::env::{Episode, StepInfo, Task, TaskSpec, ACTION_LEN};
 use simple_bimanual::mujoco::render::{EglContext, Quality, Renderer};
-use simple_bimanual::mujoco::Model;
+use simple_bimanual::mujoco::{BorrowsModel, Model, WithModel};
 
 use super::{bad, compiled, layers, sim};
 
@@ -33,10 +32,16 @@ pub(crate) fn task(name: &str) -> PyResult<Task> {
     })
 }
 
+/// An episode, borrowing its scene.
+struct EpisodeOf;
+impl BorrowsModel for EpisodeOf {
+    type Of<'m> = Episode<'m>;
+}
+
 struct Inner {
     spec: TaskSpec,
-    model: &'static Model,
-    episode: Option<Episode<'static>>,
+    model: Arc<Model>,
+    episode: Option<WithModel<EpisodeOf>>,
 }
 
 /// One task's simulation, stepped one policy step (1/30 s) at a time.
@@ -102,7 +107,7 @@ impl TaskEnv {
         let spec = TaskSpec::resolve(task(name)?, &layers(&files, &sets)?).map_err(bad)?;
         let model = compiled(&spec.scene.to_mjcf())?;
         // Fails early on a camera the scene lacks.
-        simple_bimanual::experiment::movie::camera(model, &spec.env.camera).map_err(bad)?;
+        simple_bimanual::experiment::movie::camera(&model, &spec.env.camera).map_err(bad)?;
         Ok(TaskEnv {
             inner: Mutex::new(Inner {
                 spec,
@@ -137,14 +142,14 @@ impl TaskEnv {
         let mut g = self.lock();
         let inner = &mut *g;
         inner.episode = None;
-        let (spec, model) = (&inner.spec, inner.model);
+        let (spec, model) = (&inner.spec, inner.model.clone());
         let e = py
-            .detach(|| Episode::new(spec, model, seed, start))
+            .detach(|| WithModel::try_new(model, |m| Episode::new(spec, m, seed, start)))
             .map_err(|e| match e {
                 simple_bimanual::experiment::env::EpisodeError::Setup(s) => bad(s),
                 simple_bimanual::experiment::env::EpisodeError::Engine(m) => sim(m),
             })?;
-        let settled = e.settled();
+        let settled = e.with(|_, e: &Episode| e.settled());
         inner.episode = Some(e);
         Ok(settled)
     }
@@ -159,8 +164,8 @@ impl TaskEnv {
         let a = action.as_array().to_vec();
         let mut g = self.lock();
         let e = g.episode.as_mut().ok_or_else(no_episode)?;
-        let info = py.detach(|| e.step(&a)).map_err(step_err)?;
-        info_dict(py, &info, e.stepper().time())
+        let (info, t) = py.detach(|| e.with_mut(|_, e: &mut Episode| (e.step(&a), e.stepper().time())));
+        info_dict(py, &info.map_err(step_err)?, t)
     }
 
     /// Runs every row of `actions` (n × 16 or n × 18) as a step, all in Rust with the GIL
@@ -175,37 +180,42 @@ impl TaskEnv {
         let rows: Vec<Vec<f64>> = a.rows().into_iter().map(|r| r.to_vec()).collect();
         let mut g = self.lock();
         let e = g.episode.as_mut().ok_or_else(no_episode)?;
-        let info = py
-            .detach(|| {
-                let mut last = e.info();
-                for r in &rows {
-                    last = e.step(r)?;
-                }
-                Ok::<_, StepError>(last)
+        let (info, t) = py.detach(|| {
+            e.with_mut(|_, e: &mut Episode| {
+                let mut run = || {
+                    let mut last = e.info();
+                    for r in &rows {
+                        last = e.step(r)?;
+                    }
+                    Ok::<_, StepError>(last)
+                };
+                let info = run();
+                (info, e.stepper().time())
             })
-            .map_err(step_err)?;
-        info_dict(py, &info, e.stepper().time())
+        });
+        info_dict(py, &info.map_err(step_err)?, t)
     }
 
     /// The info of the state now (as the last step returned it).
     fn info<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let g = self.lock();
         let e = g.episode.as_ref().ok_or_else(no_episode)?;
-        info_dict(py, &e.info(), e.stepper().time())
+        let (info, t) = e.with(|_, e: &Episode| (e.info(), e.stepper().time()));
+        info_dict(py, &info, t)
     }
 
     /// `agent_pos` now (16: per arm position, quaternion w, x, y, z, gripper width).
     fn agent_pos<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let g = self.lock();
         let e = g.episode.as_ref().ok_or_else(no_episode)?;
-        Ok(PyArray1::from_slice(py, e.agent_pos()))
+        Ok(e.with(|_, e: &Episode| PyArray1::from_slice(py, e.agent_pos())))
     }
 
     /// `environment_state` now (7: the object's position and quaternion).
     fn environment_state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let g = self.lock();
         let e = g.episode.as_ref().ok_or_else(no_episode)?;
-        Ok(PyArray1::from_slice(py, e.environment_state()))
+        Ok(e.with(|_, e: &Episode| PyArray1::from_slice(py, e.environment_state())))
     }
 
     /// The arms' base frames, 2 × 7 (position, quaternion w, x, y, z): the frames of their
@@ -213,10 +223,10 @@ impl TaskEnv {
     fn bases<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let g = self.lock();
         let bases = match g.episode.as_ref() {
-            Some(e) => e.bases(),
+            Some(e) => e.with(|_, e: &Episode| e.bases()),
             // The bases are fixed in the scene: any fresh simulation of it has them.
             None => {
-                let s = simple_bimanual::execution::Stepper::new(g.model, g.spec.params.clone())
+                let s = simple_bimanual::execution::Stepper::new(&g.model, g.spec.params.clone())
                     .map_err(bad)?;
                 [s.base(0), s.base(1)]
             }
@@ -234,7 +244,7 @@ impl TaskEnv {
     /// The task's home poses in the action layout (16; gripper open).
     fn home<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let g = self.lock();
-        let home = g.spec.home(g.model).map_err(bad)?;
+        let home = g.spec.home(&g.model).map_err(bad)?;
         let mut v = Vec::with_capacity(ACTION_LEN);
         for (p, r) in home {
             let q = r.quaternion();
@@ -261,8 +271,8 @@ impl TaskEnv {
             width.unwrap_or(g.spec.env.width_px),
             height.unwrap_or(g.spec.env.height_px),
         );
-        let cam = simple_bimanual::experiment::movie::camera(g.model, &name).map_err(bad)?;
-        let frame = render_frame(g.model, &e.stepper().plant().data, &cam, w, h)?;
+        let cam = simple_bimanual::experiment::movie::camera(&g.model, &name).map_err(bad)?;
+        let frame = e.with(|_, e: &Episode| render_frame(&g.model, &e.stepper().plant().data, &cam, w, h))?;
         let flat = numpy::ndarray::Array3::from_shape_vec((h as usize, w as usize, 3), frame)
             .map_err(|e| PyValueError::new_err(e.to_string()))?;
         Ok(PyArray3::from_owned_array(py, flat))
@@ -300,15 +310,26 @@ impl TaskEnv {
     /// Simulation time now (a session log's `t_s`, the approach included), s.
     fn sim_time(&self) -> PyResult<f64> {
         let g = self.lock();
-        Ok(g.episode.as_ref().ok_or_else(no_episode)?.stepper().time())
+        Ok(g
+            .episode
+            .as_ref()
+            .ok_or_else(no_episode)?
+            .with(|_, e: &Episode| e.stepper().time()))
     }
 }
 
+/// A renderer, borrowing its scene.
+struct RendererOf;
+impl BorrowsModel for RendererOf {
+    type Of<'m> = Renderer<'m>;
+}
+
 /// Per thread (an OpenGL context is current on one thread): the EGL context, made once, and
-/// one renderer per scene and frame size.
+/// one renderer per scene and frame size, each holding its scene. A renderer whose scene no
+/// environment holds any more is dropped at the next render, and its scene with it.
 struct Gl {
     ctx: &'static EglContext,
-    renderers: HashMap<(usize, u32, u32), Renderer<'static>>,
+    renderers: Vec<((u32, u32), WithModel<RendererOf>)>,
 }
 
 thread_local! {
@@ -316,7 +337,7 @@ thread_local! {
 }
 
 fn render_frame(
-    model: &'static Model,
+    model: &Arc<Model>,
     data: &simple_bimanual::mujoco::Data<'_>,
     cam: &simple_bimanual::mujoco::render::Camera,
     w: u32,
@@ -328,20 +349,33 @@ fn render_frame(
             let ctx: &'static EglContext = Box::leak(Box::new(EglContext::new().map_err(sim)?));
             *slot = Some(Gl {
                 ctx,
-                renderers: HashMap::new(),
+                renderers: Vec::new(),
             });
         }
         let gl = slot.as_mut().ok_or_else(|| sim_msg("no OpenGL context"))?;
-        let key = (model as *const Model as usize, w, h);
-        if !gl.renderers.contains_key(&key) {
-            let r = Renderer::with_quality(gl.ctx, model, w, h, Quality::FAST).map_err(bad)?;
-            gl.renderers.insert(key, r);
-        }
-        let r = gl
+        // The cache's own handle is the last one: nothing renders that scene any more.
+        gl.renderers
+            .retain(|(_, r)| Arc::strong_count(r.model()) > 1 || Arc::ptr_eq(r.model(), model));
+        let found = gl
             .renderers
-            .get_mut(&key)
-            .ok_or_else(|| sim_msg("no renderer"))?;
-        Ok(r.render(data, cam).map_err(sim)?.rgb)
+            .iter()
+            .position(|(size, r)| *size == (w, h) && Arc::ptr_eq(r.model(), model));
+        let i = match found {
+            Some(i) => i,
+            None => {
+                let ctx = gl.ctx;
+                let r = WithModel::try_new(model.clone(), |m| {
+                    Renderer::with_quality(ctx, m, w, h, Quality::FAST)
+                })
+                .map_err(bad)?;
+                gl.renderers.push(((w, h), r));
+                gl.renderers.len() - 1
+            }
+        };
+        gl.renderers[i]
+            .1
+            .with_mut(|_, r: &mut Renderer| r.render(data, cam).map(|f| f.rgb))
+            .map_err(sim)
     })
 }
 

@@ -11,7 +11,7 @@ mod policy;
 
 use std::collections::HashMap;
 use std::path::PathBuf;
-use std::sync::{Mutex, OnceLock};
+use std::sync::{Arc, Mutex, OnceLock, Weak};
 
 use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
@@ -64,20 +64,36 @@ pub(crate) fn layers(files: &[PathBuf], sets: &[String]) -> PyResult<Layers> {
     Ok(l)
 }
 
-/// The compiled scene of an MJCF text, compiled once per process and kept for its lifetime
-/// (an episode's simulation borrows its model; a handful of distinct scenes are ever made).
-pub(crate) fn compiled(xml: &str) -> PyResult<&'static Model> {
-    static MODELS: OnceLock<Mutex<HashMap<String, &'static Model>>> = OnceLock::new();
+/// The compiled scene of an MJCF text: compiled once and shared while something uses it (an
+/// environment, an episode, a renderer); the cache keeps only weak handles, so a scene no
+/// environment uses any more is freed with its last user.
+pub(crate) fn compiled(xml: &str) -> PyResult<Arc<Model>> {
     let mut map = MODELS
         .get_or_init(Default::default)
         .lock()
         .unwrap_or_else(|e| e.into_inner());
-    if let Some(m) = map.get(xml) {
+    map.retain(|_, m| m.strong_count() > 0);
+    if let Some(m) = map.get(xml).and_then(Weak::upgrade) {
         return Ok(m);
     }
-    let model: &'static Model = Box::leak(Box::new(Model::from_xml_str(xml).map_err(bad)?));
-    map.insert(xml.to_owned(), model);
+    let model = Arc::new(Model::from_xml_str(xml).map_err(bad)?);
+    map.insert(xml.to_owned(), Arc::downgrade(&model));
     Ok(model)
+}
+
+static MODELS: OnceLock<Mutex<HashMap<String, Weak<Model>>>> = OnceLock::new();
+
+/// How many compiled scenes are alive in this process (the environments', their episodes'
+/// and renderers'): what `compiled` keeps no longer than they do.
+#[pyfunction]
+fn live_models() -> usize {
+    MODELS.get().map_or(0, |m| {
+        m.lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .values()
+            .filter(|w| w.strong_count() > 0)
+            .count()
+    })
 }
 
 /// The resolved configuration as TOML: of an environment (`kind="env"`, `name` a task such as
@@ -177,6 +193,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(config_toml, m)?)?;
     m.add_function(wrap_pyfunction!(run_study, m)?)?;
     m.add_function(wrap_pyfunction!(mujoco_version, m)?)?;
+    m.add_function(wrap_pyfunction!(live_models, m)?)?;
     m.add_function(wrap_pyfunction!(policy::execute, m)?)?;
     m.add_class::<env::TaskEnv>()?;
     m.add_class::<policy::Demo>()?;

@@ -174,3 +174,33 @@ def test_the_studys_handover_succeeds_in_its_environment_within_the_default_epis
     assert at_900 is False
     assert info["is_success"], info
     assert info["error_m"] < 0.05
+
+
+def test_a_scene_lives_as_long_as_an_environment_uses_it():
+    """Each distinct scene is compiled once and shared, and freed with the last environment,
+    episode or renderer that uses it: a process that makes many configurations does not keep
+    every model (about 1.4 MB each) for its life."""
+    import gc
+
+    from simple_bimanual import _core
+
+    def make(mass_kg):
+        return gym.make("SimpleBimanual/CrateSync-v0", sets=[f"scene.crate.mass_kg={mass_kg}"],
+                        obs_type="pixels_agent_pos", observation_width=32, observation_height=24,
+                        disable_env_checker=True)
+
+    # A render drops the renderers of scenes nobody else holds (other tests' leftovers).
+    gc.collect()
+    first = make(1.5)
+    first.reset(seed=0)
+    base = _core.live_models()
+    envs = [make(1.5 + 0.1 * k) for k in range(5)]
+    for e in envs:
+        e.reset(seed=0)
+    # Four new scenes: the first configuration's is shared with `first`.
+    assert _core.live_models() == base + 4
+    del envs, e
+    gc.collect()
+    # Their renderers still hold the four until the next render, which drops them.
+    first.reset(seed=1)
+    assert _core.live_models() == base

@@ -3,20 +3,23 @@
 //! [`Model`] owns a compiled `mjModel`; [`Data`] owns an `mjData` and borrows its model, so it
 //! cannot outlive it. MuJoCo errors, warnings and silent resets come back as [`MjError`].
 //! [`render`] draws a `Data` into RGB frames with MuJoCo's OpenGL renderer, headless or into
-//! a GLFW [`window`]. [`mjcf_limits`] caps what a model file may declare before MuJoCo compiles
-//! it.
+//! a GLFW [`window`]. [`WithModel`] keeps a value that borrows a model together with a shared
+//! handle to it, for owners that cannot name a lifetime. [`mjcf_limits`] caps what a model
+//! file may declare before MuJoCo compiles it.
 
 mod data;
 mod error;
 pub mod mjcf_limits;
 mod model;
 pub mod render;
+mod shared;
 #[allow(unsafe_code)]
 pub(crate) mod sys;
 pub mod window;
 
 pub use data::{Contact, Data};
 pub use error::{take_thread_warnings, MjError, ObjKind, Warning};
+pub use shared::{BorrowsModel, WithModel};
 pub use model::{
     ActuatorId, BodyId, CameraId, GeomId, Integrator, JointId, JointType, KeyId, Model, SiteId,
 };
