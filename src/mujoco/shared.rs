@@ -53,6 +53,8 @@ impl<B: BorrowsModel> WithModel<B> {
         // of `self`. `f` holds for every lifetime, so it can neither keep a reference past the
         // call (R is chosen outside the binder) nor store into the value one that lives shorter
         // than the model.
+        // The cast changes only the lifetime, which clippy does not see.
+        #[allow(clippy::unnecessary_cast)]
         let v: &B::Of<'_> = unsafe { &*(v as *const B::Of<'_>) };
         f(&self.model, v)
     }
@@ -61,6 +63,7 @@ impl<B: BorrowsModel> WithModel<B> {
     pub fn with_mut<R>(&mut self, f: impl for<'m> FnOnce(&'m Model, &'m mut B::Of<'m>) -> R) -> R {
         let v: *mut B::Of<'static> = &mut self.value;
         // SAFETY: as in `with`; the exclusive borrow of `self` makes this the only access.
+        #[allow(clippy::unnecessary_cast)]
         let v: &mut B::Of<'_> = unsafe { &mut *(v as *mut B::Of<'_>) };
         f(&self.model, v)
     }
