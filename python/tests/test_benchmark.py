@@ -138,3 +138,24 @@ def test_a_clipping_policys_normalised_training_actions_lie_inside_its_clip(tmp_
         benchmark.NORMALISATION["diffusion"] = saved
     # ACT does not clip its regression.
     assert benchmark.clipped_fraction(root, [0, 1], "act") == 0.0
+
+
+def test_a_model_trained_another_way_stops_the_runner_instead_of_being_reused(tmp_path):
+    """A finished training unit counts only if it was trained as the benchmark trains now: its
+    budget and its normalisation (a record without one is from before the record named it,
+    when every policy ran MEAN_STD: right for ACT, the clipping defect for Diffusion)."""
+    runner = benchmark.Runner(GRID, tmp_path, tmp_path / "simple", 1)
+
+    def trained(policy, **rec):
+        uid = f"train/{policy}/CrateSync-v0/default/n1/s0"
+        (tmp_path / uid).mkdir(parents=True, exist_ok=True)
+        (tmp_path / uid / "done.json").write_text(json.dumps({"steps": 2, **rec}))
+        return uid
+
+    assert runner.done(trained("act"))
+    assert runner.done(trained("diffusion", normalization_mapping=benchmark.NORMALISATION["diffusion"]))
+    with pytest.raises(SystemExit, match="normalisation"):
+        runner.done(trained("diffusion"))
+    with pytest.raises(SystemExit, match="trained for 3 steps"):
+        runner.done(trained("act", steps=3))
+    assert not runner.done("train/act/CrateSync-v0/default/n5/s0")
