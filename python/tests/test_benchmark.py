@@ -159,3 +159,21 @@ def test_a_model_trained_another_way_stops_the_runner_instead_of_being_reused(tm
     with pytest.raises(SystemExit, match="trained for 3 steps"):
         runner.done(trained("act", steps=3))
     assert not runner.done("train/act/CrateSync-v0/default/n5/s0")
+
+
+def test_a_diagnostic_grid_reports_into_its_work_folder_not_the_committed_report(tmp_path, monkeypatch):
+    """The committed report (results/benchmark) is the default grid's; a runner of another grid
+    (a diagnostic) writes its report into its own work folder unless told otherwise."""
+    import tomllib
+
+    monkeypatch.chdir(tmp_path)
+    other = tmp_path / "diagnostic.toml"
+    other.write_text("\n".join(f"{k} = {json.dumps(v)}" for k, v in GRID.items() if not isinstance(v, dict)) + "\n"
+                     + "".join(f"[{k}]\n" + "".join(f"{kk} = {json.dumps(vv)}\n" for kk, vv in v.items())
+                               for k, v in GRID.items() if isinstance(v, dict)))
+    assert tomllib.loads(other.read_text()) == GRID
+    work = tmp_path / "work"
+    work.mkdir()
+    assert benchmark.main(["report", "--grid", str(other), "--work", str(work)]) == 0
+    assert (work / "report" / "cells.csv").exists()
+    assert not (tmp_path / "results" / "benchmark").exists()

@@ -963,13 +963,18 @@ def write_figure(cells: list[dict], path: Path) -> None:
     path.write_text("\n".join(parts) + "\n")
 
 
+DEFAULT_GRID = Path("experiments/benchmark/default.toml")
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m simple_bimanual.benchmark", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("command", choices=["plan", "run", "report", "rescore"])
-    ap.add_argument("--grid", type=Path, default=Path("experiments/benchmark/default.toml"))
+    ap.add_argument("--grid", type=Path, default=DEFAULT_GRID)
     ap.add_argument("--work", type=Path, default=Path("results/benchmark-work"))
-    ap.add_argument("--out", type=Path, default=Path("results/benchmark"))
+    ap.add_argument("--out", type=Path, default=None,
+                    help="where the report goes: results/benchmark for the default grid, WORK/report "
+                         "for any other (a diagnostic grid never overwrites the committed report)")
     ap.add_argument("--shard", default="1/1", help="run every N-th unit from the K-th: K/N")
     ap.add_argument("--stage", type=int, default=6, help="run the units of stages 1 … STAGE only")
     ap.add_argument("--only", default=None, metavar="GLOBS",
@@ -990,6 +995,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"--grid: {a.grid} does not exist", file=sys.stderr)
         return 2
     g = load_grid(a.grid)
+    if a.out is None:
+        a.out = Path("results/benchmark") if a.grid.resolve() == DEFAULT_GRID.resolve() else a.work / "report"
     us = units(g)
     if a.command == "plan":
         for i, u in enumerate(us):
