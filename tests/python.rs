@@ -245,7 +245,12 @@ fn the_lerobot_plugin_works_in_lerobot() {
         .args(["-m", "pytest", "-q", "-p", "no:cacheprovider", "-rs"])
         .arg(root().join("python").join("tests").join("test_lerobot.py"))
         // Again here, where pyarrow is: its dataset checks skip in the plain venv.
-        .arg(root().join("python").join("tests").join("test_benchmark.py"))
+        .arg(
+            root()
+                .join("python")
+                .join("tests")
+                .join("test_benchmark.py"),
+        )
         .env("HF_HUB_OFFLINE", "1")
         .env("SIMPLE_BIN", env!("CARGO_BIN_EXE_simple"))
         .env("OMP_NUM_THREADS", "1")

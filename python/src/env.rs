@@ -164,7 +164,8 @@ impl TaskEnv {
         let a = action.as_array().to_vec();
         let mut g = self.lock();
         let e = g.episode.as_mut().ok_or_else(no_episode)?;
-        let (info, t) = py.detach(|| e.with_mut(|_, e: &mut Episode| (e.step(&a), e.stepper().time())));
+        let (info, t) =
+            py.detach(|| e.with_mut(|_, e: &mut Episode| (e.step(&a), e.stepper().time())));
         info_dict(py, &info.map_err(step_err)?, t)
     }
 
@@ -272,7 +273,8 @@ impl TaskEnv {
             height.unwrap_or(g.spec.env.height_px),
         );
         let cam = simple_bimanual::experiment::movie::camera(&g.model, &name).map_err(bad)?;
-        let frame = e.with(|_, e: &Episode| render_frame(&g.model, &e.stepper().plant().data, &cam, w, h))?;
+        let frame =
+            e.with(|_, e: &Episode| render_frame(&g.model, &e.stepper().plant().data, &cam, w, h))?;
         let flat = numpy::ndarray::Array3::from_shape_vec((h as usize, w as usize, 3), frame)
             .map_err(|e| PyValueError::new_err(e.to_string()))?;
         Ok(PyArray3::from_owned_array(py, flat))
@@ -310,8 +312,7 @@ impl TaskEnv {
     /// Simulation time now (a session log's `t_s`, the approach included), s.
     fn sim_time(&self) -> PyResult<f64> {
         let g = self.lock();
-        Ok(g
-            .episode
+        Ok(g.episode
             .as_ref()
             .ok_or_else(no_episode)?
             .with(|_, e: &Episode| e.stepper().time()))

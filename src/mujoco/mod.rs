@@ -19,10 +19,10 @@ pub mod window;
 
 pub use data::{Contact, Data};
 pub use error::{take_thread_warnings, MjError, ObjKind, Warning};
-pub use shared::{BorrowsModel, WithModel};
 pub use model::{
     ActuatorId, BodyId, CameraId, GeomId, Integrator, JointId, JointType, KeyId, Model, SiteId,
 };
+pub use shared::{BorrowsModel, WithModel};
 
 /// The MuJoCo version the bindings were generated for, as `mj_version` reports it (2.2.2).
 pub const HEADER_VERSION: i32 = sys::mjVERSION_HEADER as i32;

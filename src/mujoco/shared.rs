@@ -81,7 +81,8 @@ mod tests {
         type Of<'m> = Data<'m>;
     }
 
-    const XML: &str = r#"<mujoco><worldbody><body><freejoint/><geom size="0.1"/></body></worldbody></mujoco>"#;
+    const XML: &str =
+        r#"<mujoco><worldbody><body><freejoint/><geom size="0.1"/></body></worldbody></mujoco>"#;
 
     #[test]
     fn the_model_lives_as_long_as_the_value_and_no_longer() {
@@ -99,8 +100,14 @@ mod tests {
         });
         let ts = sim.with(|m, _| m.timestep());
         let t = 500.0 * ts;
-        assert!((dz + 0.5 * 9.81 * t * t).abs() < 0.02 * t, "fell {dz} m in {t} s");
+        assert!(
+            (dz + 0.5 * 9.81 * t * t).abs() < 0.02 * t,
+            "fell {dz} m in {t} s"
+        );
         drop(sim);
-        assert!(weak.upgrade().is_none(), "the model is freed with its value");
+        assert!(
+            weak.upgrade().is_none(),
+            "the model is freed with its value"
+        );
     }
 }
