@@ -89,17 +89,18 @@ POLICY_ARGS = {
 # mapped for both: lerobot leaves a feature of type ENV unnormalised unless it is named here.
 # ACT regresses its actions in standard units (MEAN_STD, lerobot's default for it). Diffusion
 # Policy clips every denoised sample to [-1, 1] (lerobot's `clip_sample`, on by default), so its
-# actions are MIN_MAX, lerobot's default for it: under MEAN_STD the clip cut every action
-# beyond one standard deviation of its mean. Its first model at 10 000 steps (CrateSync-v0,
-# N = 50, seed 0; 2026-12-24) was trained and evaluated that way: plates commanded about 0.1 m
-# short of the crate in x and 0.1 m below it, 0/50 on its own training starts. A pipeline
-# defect, not a result; `clipped_fraction` checks it for every training unit.
+# actions are MIN_MAX, lerobot's default for it: under MEAN_STD, 29 % of the CrateSync N = 50
+# training actions' entries lay outside the clip. Its first model at 10 000 steps (seed 0;
+# 2026-12-24) was trained and evaluated that way: plates commanded about 0.14 m short of the
+# crate in x and 0.09 m below it, 0/50 on its own training starts. A pipeline defect, not a
+# result; `clipped_fraction` checks it for every training unit.
+MEAN_STD_THROUGHOUT = {"VISUAL": "MEAN_STD", "STATE": "MEAN_STD", "ENV": "MEAN_STD", "ACTION": "MEAN_STD"}
 NORMALISATION = {
-    "act": {"VISUAL": "MEAN_STD", "STATE": "MEAN_STD", "ENV": "MEAN_STD", "ACTION": "MEAN_STD"},
+    "act": MEAN_STD_THROUGHOUT,
     "diffusion": {"VISUAL": "MEAN_STD", "STATE": "MIN_MAX", "ENV": "MIN_MAX", "ACTION": "MIN_MAX"},
 }
 # The mapping of the training units whose record does not name one (all before 2026-12-24).
-UNRECORDED_NORMALISATION = {"VISUAL": "MEAN_STD", "STATE": "MEAN_STD", "ENV": "MEAN_STD", "ACTION": "MEAN_STD"}
+UNRECORDED_NORMALISATION = MEAN_STD_THROUGHOUT
 # Policies that clip their normalised action samples to [-CLIP, CLIP] (lerobot's diffusion
 # `clip_sample_range`, default 1.0).
 ACTION_CLIP = {"diffusion": 1.0}

@@ -1,10 +1,10 @@
 """Diagnoses of a benchmark model on its own training frames (run inside the lerobot venv).
 
 ``release``: where a learned policy's hand lets go and lifts, against the person's. At each
-opening of a gripper in a demonstration (its commanded width crossing the grasp threshold,
-0.07 m, upwards), the model is fed the demonstration's own observations (teacher forcing: no
-error of its own accumulates) and its first predicted action is read at every frame around
-the opening. The person opens and only then lifts; a model that commands the lift before its
+opening of a gripper in a demonstration (its commanded width crossing the environment's grasp
+threshold, `execution.grasp_below_m`, 0.07 m by default, upwards), the model is fed the
+demonstration's own observations (teacher forcing: no error of its own accumulates) and its
+first predicted action is read at every frame around the opening. The person opens and only then lifts; a model that commands the lift before its
 gripper command has crossed the threshold carries the object up with it, and lets it fall
 when the gripper finally opens (the judge's ``dropped``)::
 
@@ -21,11 +21,8 @@ import argparse
 import csv
 import json
 import sys
+import tomllib
 from pathlib import Path
-
-# The grasp threshold of the environments' gripper rule (src/execution/params.rs: the
-# authors' gripper interface grasps below 0.07 m), m.
-GRASP_THRESHOLD_M = 0.07
 # A hand counts as lifted this far above where it let go (the judge's LIFTED_M), m.
 LIFT_M = 0.02
 # The frames read before and after each opening.
@@ -35,14 +32,23 @@ ARMS = {"left": (7, 2), "right": (15, 10)}
 
 
 def first(seq, start, test):
-    """The offset from `start` of the first index k >= start with test(seq[k]), or None."""
+    """The first index k >= start with test(seq[k]), or None."""
     for k in range(start, len(seq)):
         if test(seq[k]):
             return k
     return None
 
 
-def release(unit: Path) -> list[dict]:
+def grasp_threshold_m(task: str) -> float | None:
+    """The width below which `task`'s environment closes a gripper, m (its gripper rule,
+    `execution.grasp_below_m`); None if its grippers follow the width (no binary grasp)."""
+    from . import _core
+
+    execution = tomllib.loads(_core.config_toml("env", task))["execution"]
+    return execution["grasp_below_m"] if execution.get("binary_grasp") else None
+
+
+def release(unit: Path, threshold_m: float) -> list[dict]:
     import numpy as np
     import pandas as pd
     import torch
@@ -62,7 +68,7 @@ def release(unit: Path) -> list[dict]:
         state = np.stack(e["observation.state"].to_numpy())
         env = np.stack(e["observation.environment_state"].to_numpy())
         for arm, (g, z) in ARMS.items():
-            for k0 in [k for k in range(1, len(act)) if act[k - 1, g] < GRASP_THRESHOLD_M <= act[k, g]]:
+            for k0 in [k for k in range(1, len(act)) if act[k - 1, g] < threshold_m <= act[k, g]]:
                 lo, hi = max(0, k0 - BEFORE), min(len(act), k0 + AFTER)
                 predicted = []
                 for k in range(lo, hi):
@@ -76,7 +82,7 @@ def release(unit: Path) -> list[dict]:
                 predicted = np.asarray(predicted)
                 z_let_go = act[k0, z]
                 demo_lift = first(act[:, z], k0, lambda v: v >= z_let_go + LIFT_M)
-                model_open = first(predicted[:, g], 0, lambda v: v >= GRASP_THRESHOLD_M)
+                model_open = first(predicted[:, g], 0, lambda v: v >= threshold_m)
                 model_lift = first(predicted[:, z], 0, lambda v: v >= z_let_go + LIFT_M)
                 rel = lambda k: None if k is None else k + lo - k0  # noqa: E731
                 rows.append({
@@ -98,7 +104,13 @@ def main(argv: list[str] | None = None) -> int:
     if not (a.unit / "done.json").exists():
         print(f"diagnose: {a.unit} is not a finished training unit (no done.json)", file=sys.stderr)
         return 2
-    rows = release(a.unit)
+    task = json.loads((a.unit / "done.json").read_text())["params"]["task"]
+    threshold = grasp_threshold_m(task)
+    if threshold is None:
+        print(f"diagnose: {task}'s grippers have no grasp threshold (execution.binary_grasp is false)",
+              file=sys.stderr)
+        return 2
+    rows = release(a.unit, threshold)
     if not rows:
         print("diagnose: no gripper opening in the unit's demonstrations", file=sys.stderr)
         return 2
