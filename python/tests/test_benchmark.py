@@ -88,12 +88,17 @@ def test_episode_and_budget_per_task_and_policy_and_each_episode_outlasts_its_st
     assert benchmark.episode_length(GRID, "Handover-v0") == 9
     with pytest.raises(SystemExit, match="CrateAsync-v0"):
         benchmark.episode_length(table, "CrateAsync-v0")
-    # The training budget likewise, per policy.
-    budgets = dict(GRID, learned={**GRID["learned"], "steps": {"act": 2000, "diffusion": 10000}})
-    assert benchmark.training_steps(budgets, "diffusion") == 10000
-    assert benchmark.training_steps(GRID, "diffusion") == 2
+    # The training budget likewise, per policy, and within a policy per task.
+    budgets = dict(GRID, learned={**GRID["learned"], "steps": {
+        "act": {"CrateSync-v0": 2000, "Handover-v0": 10000}, "diffusion": 10000}})
+    assert benchmark.training_steps(budgets, "diffusion", "Handover-v0") == 10000
+    assert benchmark.training_steps(budgets, "act", "CrateSync-v0") == 2000
+    assert benchmark.training_steps(budgets, "act", "Handover-v0") == 10000
+    assert benchmark.training_steps(GRID, "diffusion", "CrateSync-v0") == 2
     with pytest.raises(SystemExit, match="vqbet"):
-        benchmark.training_steps(budgets, "vqbet")
+        benchmark.training_steps(budgets, "vqbet", "CrateSync-v0")
+    with pytest.raises(SystemExit, match="CrateAsync-v0"):
+        benchmark.training_steps(budgets, "act", "CrateAsync-v0")
     g = benchmark.load_grid(root / "experiments" / "benchmark" / "default.toml")
     for task, study in benchmark.STUDY_OF_TASK.items():
         rows = list(csv.DictReader(open(root / "results" / study / "executions.csv")))

@@ -139,10 +139,32 @@ def episode_length(g: dict, task: str) -> int:
     return _each(g, "eval", "episode_length", task)
 
 
-def training_steps(g: dict, policy: str) -> int:
-    """The optimiser steps every model of `policy` trains for, at any N, seed and task
-    (`learned.steps`)."""
-    return _each(g, "learned", "steps", policy)
+def training_steps(g: dict, policy: str, task: str) -> int:
+    """The optimiser steps every model of `policy` on `task` trains for, at any N and seed
+    (`learned.steps`: one number for all, a table by policy, and within it a number for all
+    tasks or a table that must name every task)."""
+    v = g["learned"]["steps"]
+    if isinstance(v, dict):
+        if policy not in v:
+            raise SystemExit(f"the grid's learned.steps has no entry for {policy}")
+        v = v[policy]
+    if isinstance(v, dict):
+        if task not in v:
+            raise SystemExit(f"the grid's learned.steps.{policy} has no entry for {task}")
+        v = v[task]
+    return int(v)
+
+
+def budgets_text(g: dict) -> str:
+    """The training budgets in words, per policy (and per task where they differ)."""
+    out = []
+    for pol in g["learned"]["policies"]:
+        per = {t: training_steps(g, pol, t) for t in g["tasks"]}
+        if len(set(per.values())) == 1:
+            out.append(f"{pol} {next(iter(per.values()))} steps")
+        else:
+            out.append(f"{pol} " + ", ".join(f"{n} steps on {t}" for t, n in per.items()))
+    return "; ".join(out)
 
 
 def units(g: dict) -> list[Unit]:
@@ -235,11 +257,12 @@ class Runner:
             return False
         if uid.startswith("train/"):
             # A model trained to another budget than the grid's is not this grid's unit.
-            policy = uid.split("/")[1]
+            policy, task = uid.split("/")[1:3]
             rec = json.loads(f.read_text())
-            if rec.get("steps") is not None and rec["steps"] != training_steps(self.g, policy):
+            steps = training_steps(self.g, policy, task)
+            if rec.get("steps") is not None and rec["steps"] != steps:
                 raise SystemExit(f"{self.dir(uid)} was trained for {rec['steps']} steps, the grid says "
-                                 f"{training_steps(self.g, policy)}: move it (and what was evaluated from it) away")
+                                 f"{steps}: move it (and what was evaluated from it) away")
             # Units trained before the record named its normalisation used MEAN_STD throughout.
             mapping = rec.get("normalization_mapping", UNRECORDED_NORMALISATION)
             if mapping != NORMALISATION[policy]:
@@ -404,7 +427,7 @@ class Runner:
         out = d / "train"
         if out.exists():
             shutil.rmtree(out)
-        steps = training_steps(self.g, p["policy"])
+        steps = training_steps(self.g, p["policy"], p["task"])
         cmd = [str(self.bin / "lerobot-train"), *POLICY_ARGS[p["policy"]],
                f"--dataset.repo_id=local/bench_{p['task']}", f"--dataset.root={data}",
                f"--dataset.episodes={json.dumps(episodes)}",
@@ -821,7 +844,7 @@ def write_readme(g: dict, cells: list[dict], own: list[dict], episodes: list[dic
         if u.kind == "train" and rec.get("parameters") is not None:
             params.setdefault(u.params["policy"], set()).add(rec["parameters"])
     lengths = ", ".join(f"{episode_length(g, t)} ({t})" for t in g["tasks"])
-    budgets = ", ".join(f"{training_steps(g, pol)} ({pol})" for pol in g["learned"]["policies"])
+    budgets = budgets_text(g)
     lines = [
         "# The benchmark: SIMPLe beside ACT and Diffusion Policy (issue 31)",
         "",
@@ -844,7 +867,7 @@ def write_readme(g: dict, cells: list[dict], own: list[dict], episodes: list[dic
         f"* **ACT, Diffusion Policy** (lerobot, state only: `observation.state` 16 and "
         "`observation.environment_state` 7, the object's pose): trained on N of the person's "
         f"complete two-arm demonstrations (N in {g['learned']['n_demos']}, training seeds "
-        f"{g['learned']['seeds']}, each redrawing which N), {budgets} steps at batch "
+        f"{g['learned']['seeds']}, each redrawing which N), {budgets} at batch "
         f"{g['learned']['batch_size']} for every N (fixed before any evaluation), the last checkpoint "
         f"evaluated; normalisation statistics from the N training episodes only, the environment "
         f"state mapped (ACT: MEAN_STD throughout; Diffusion: MIN_MAX, as its samples are clipped to "
