@@ -147,24 +147,81 @@ fn with_bin(python: &Path) -> std::ffi::OsString {
     std::env::join_paths(paths).unwrap_or_default()
 }
 
-/// Builds and installs the checkout's packages `dirs` (under `python/`; pip → maturin →
-/// cargo, into this workspace's target directory, so the library is compiled once per
-/// profile).
+/// The package's wheel (`python/`; pip → maturin → cargo, into this workspace's target
+/// directory, so the library is compiled once per profile), built once for both environments:
+/// pyo3's `abi3-py310` makes it one wheel for every Python from 3.10, where a build per
+/// environment compiled the crate again for the second interpreter.
+fn wheel(python: &Path) -> &'static Path {
+    static WHEEL: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+    WHEEL.get_or_init(|| {
+        let started = std::time::Instant::now();
+        let dir = root().join("target").join("python-wheel");
+        let _ = std::fs::remove_dir_all(&dir);
+        let o = run(Command::new(python)
+            .args([
+                "-m",
+                "pip",
+                "wheel",
+                "--quiet",
+                "--disable-pip-version-check",
+            ])
+            .args(["--no-build-isolation", "--no-deps", "--wheel-dir"])
+            .arg(&dir)
+            .arg(root().join("python"))
+            // pip runs the environment's maturin (no build isolation: the cached one).
+            .env("PATH", with_bin(python))
+            .env("CARGO_TARGET_DIR", root().join("target")));
+        assert!(
+            o.status.success(),
+            "building the wheel failed: {}",
+            text(&o)
+        );
+        let wheels: Vec<PathBuf> = std::fs::read_dir(&dir)
+            .unwrap()
+            .flatten()
+            .map(|e| e.path())
+            .filter(|p| p.extension().is_some_and(|x| x == "whl"))
+            .collect();
+        assert_eq!(
+            wheels.len(),
+            1,
+            "one wheel expected in {}: {wheels:?}",
+            dir.display()
+        );
+        let name = wheels[0]
+            .file_name()
+            .unwrap()
+            .to_string_lossy()
+            .into_owned();
+        assert!(
+            name.contains("-abi3-"),
+            "{name}: not an abi3 wheel, so not one for every Python"
+        );
+        eprintln!(
+            "python: built {name} in {:.0} s",
+            started.elapsed().as_secs_f64()
+        );
+        wheels[0].clone()
+    })
+}
+
+/// Installs the package's wheel and the checkout's pure-Python packages `dirs` (under
+/// `python/`) into the environment of `python`.
 fn install(python: &Path, dirs: &[&str]) {
+    let wheel = wheel(python);
     let started = std::time::Instant::now();
     let o = run(pip(python)
         .args(["--no-build-isolation", "--no-deps", "--force-reinstall"])
+        .arg(wheel)
         .args(dirs.iter().map(|d| root().join("python").join(d)))
-        // pip runs the environment's maturin (no build isolation: the cached one).
-        .env("PATH", with_bin(python))
-        .env("CARGO_TARGET_DIR", root().join("target")));
+        .env("PATH", with_bin(python)));
     assert!(
         o.status.success(),
-        "pip install of {dirs:?} failed: {}",
+        "pip install of the wheel and {dirs:?} failed: {}",
         text(&o)
     );
     eprintln!(
-        "python: built and installed {dirs:?} in {:.0} s",
+        "python: installed the wheel and {dirs:?} in {:.0} s",
         started.elapsed().as_secs_f64()
     );
 }
@@ -172,7 +229,7 @@ fn install(python: &Path, dirs: &[&str]) {
 #[test]
 fn the_python_package_passes_its_tests() {
     let Some(python) = venv() else { return };
-    install(&python, &["."]);
+    install(&python, &[]);
     let versions = run(Command::new(&python).args([
         "-c",
         "import sys, numpy, gymnasium, simple_bimanual as s; \
@@ -184,7 +241,15 @@ fn the_python_package_passes_its_tests() {
         String::from_utf8_lossy(&versions.stdout).trim()
     );
     let o = run(Command::new(&python)
-        .args(["-m", "pytest", "-q", "-p", "no:cacheprovider", "-rs"])
+        .args([
+            "-m",
+            "pytest",
+            "-q",
+            "-p",
+            "no:cacheprovider",
+            "-rs",
+            "--durations=5",
+        ])
         .arg(root().join("python").join("tests"))
         .env("SIMPLE_BIN", env!("CARGO_BIN_EXE_simple"))
         .current_dir(root()));
@@ -236,13 +301,20 @@ fn the_lerobot_plugin_works_in_lerobot() {
     install(
         &python,
         &[
-            ".",
             "lerobot_env_simple_bimanual",
             "lerobot_policy_simple_bimanual",
         ],
     );
     let o = run(Command::new(&python)
-        .args(["-m", "pytest", "-q", "-p", "no:cacheprovider", "-rs"])
+        .args([
+            "-m",
+            "pytest",
+            "-q",
+            "-p",
+            "no:cacheprovider",
+            "-rs",
+            "--durations=5",
+        ])
         .arg(root().join("python").join("tests").join("test_lerobot.py"))
         // Again here, where pyarrow is: its dataset checks skip in the plain venv.
         .arg(

@@ -9,18 +9,33 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 fn reproduce(out: &Path, extra: &[&str]) {
-    let o = simple()
-        .args(["reproduce", "--quick", "--out"])
-        .arg(out)
-        .args(extra)
-        .output()
-        .unwrap();
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "{extra:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    reproduce_all(&[(out, extra)]);
+}
+
+/// Quick runs side by side (one process each), every one of which must succeed.
+fn reproduce_all(runs: &[(&Path, &[&str])]) {
+    let children: Vec<_> = runs
+        .iter()
+        .map(|(out, extra)| {
+            simple()
+                .args(["reproduce", "--quick", "--out"])
+                .arg(out)
+                .args(*extra)
+                .stdout(std::process::Stdio::piped())
+                .stderr(std::process::Stdio::piped())
+                .spawn()
+                .unwrap()
+        })
+        .collect();
+    for ((_, extra), child) in runs.iter().zip(children) {
+        let o = child.wait_with_output().unwrap();
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "{extra:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
 }
 
 /// Every output file below `dir` (fragments and run.log excluded), relative path → bytes.
@@ -44,14 +59,15 @@ fn outputs(dir: &Path) -> Vec<(String, Vec<u8>)> {
     out
 }
 
-/// The run every other is compared with: `--quick --jobs 1`, made once for the whole test
+/// The run every other is compared with: `--quick --jobs 2`, made once for the whole test
 /// binary (each quick run is about a CPU-minute and a half; the comparisons used to make their
-/// own).
+/// own). Two jobs, so that it keeps both cores busy while the other tests wait for it; the
+/// runs compared with it use one.
 fn reference() -> &'static Path {
     static REFERENCE: std::sync::OnceLock<std::path::PathBuf> = std::sync::OnceLock::new();
     REFERENCE.get_or_init(|| {
         let dir = scratch("reference");
-        reproduce(&dir, &["--jobs", "1"]);
+        reproduce(&dir, &["--jobs", "2"]);
         dir
     })
 }
@@ -66,14 +82,16 @@ fn assert_same(a: &Path, b: &Path) {
     }
 }
 
-/// Two shards, each run with 2 jobs, merged, give the bytes of the whole run with 1 job: one
-/// comparison for both the thread count and the shard split (a quick run is about a CPU-minute
-/// and a half, so each comparison of its own cost CI minutes).
+/// Two shards, each run with 1 job (side by side), merged, give the bytes of the whole run
+/// with 2 jobs: one comparison for both the thread count and the shard split (a quick run is
+/// about a CPU-minute and a half, so each comparison of its own cost CI minutes).
 #[test]
-fn shards_run_with_2_jobs_and_merged_equal_the_full_run_with_1() {
+fn shards_run_with_1_job_and_merged_equal_the_full_run_with_2() {
     let (full, s0, s1, merged) = (reference(), scratch("s0"), scratch("s1"), scratch("merged"));
-    reproduce(&s0, &["--shard", "0/2", "--jobs", "2"]);
-    reproduce(&s1, &["--shard", "1/2", "--jobs", "2"]);
+    reproduce_all(&[
+        (&s0, &["--shard", "0/2", "--jobs", "1"]),
+        (&s1, &["--shard", "1/2", "--jobs", "1"]),
+    ]);
     // A shard alone cannot finish the rollouts: its units interleave with the other shard's.
     assert!(!s0.join("rollouts/summary.csv").exists());
     let o = simple()

@@ -317,6 +317,9 @@ impl SimplePolicy {
 /// command does. Returns the command's summary line.
 #[pyfunction]
 #[pyo3(signature = (scene, out, left=None, right=None, files=vec![], sets=vec![], log_rate_hz=50.0))]
+// The arguments are the Python function's keywords, each with its default (a struct would be
+// a Python class the caller must build first).
+#[allow(clippy::too_many_arguments)]
 pub fn execute(
     py: Python<'_>,
     scene: PathBuf,

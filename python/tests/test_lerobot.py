@@ -4,6 +4,9 @@ observations mapped to the policy features lerobot expects, its success reported
 lerobot-eval reads it. Runs only where lerobot is installed (tests/python.rs runs it in the
 cached lerobot venv)."""
 
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
@@ -102,6 +105,15 @@ def test_the_benchmark_pipeline_on_a_tiny_grid(tmp_path, simple_bin, root):
     assert not work.exists() or not any(work.iterdir())
     assert benchmark.main(["run", "--stage", "4", "--only", "demos/*", *args]) == 0
     assert (work / "demos/CrateSync-v0/default/done.json").exists() and not (work / "train").exists()
+    # Two runners side by side share the grid (a lock per unit; a unit whose inputs another
+    # runner is still making waits for the next pass), then one more pass runs what waited.
+    runners = [subprocess.Popen([sys.executable, "-m", "simple_bimanual.benchmark", "run", "--stage", "4", *args],
+                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True) for _ in range(2)]
+    logs = [r.communicate()[0] for r in runners]
+    assert [r.returncode for r in runners] == [0, 0], logs
+    ran = [{line.split()[1] for line in log.splitlines() if line.startswith("[") and " done in " in line}
+           for log in logs]
+    assert not ran[0] & ran[1], ("a unit ran twice", logs)
     assert benchmark.main(["run", "--stage", "4", *args]) == 0
     benchmark.main(["report", *args])
     import csv
