@@ -226,6 +226,22 @@ fn install(python: &Path, dirs: &[&str]) {
     );
 }
 
+/// pytest in the environment of `python`, quiet, with the skipped tests' reasons and the five
+/// slowest tests' times.
+fn pytest(python: &Path) -> Command {
+    let mut c = Command::new(python);
+    c.args([
+        "-m",
+        "pytest",
+        "-q",
+        "-p",
+        "no:cacheprovider",
+        "-rs",
+        "--durations=5",
+    ]);
+    c
+}
+
 #[test]
 fn the_python_package_passes_its_tests() {
     let Some(python) = venv() else { return };
@@ -240,16 +256,7 @@ fn the_python_package_passes_its_tests() {
         "python: {}",
         String::from_utf8_lossy(&versions.stdout).trim()
     );
-    let o = run(Command::new(&python)
-        .args([
-            "-m",
-            "pytest",
-            "-q",
-            "-p",
-            "no:cacheprovider",
-            "-rs",
-            "--durations=5",
-        ])
+    let o = run(pytest(&python)
         .arg(root().join("python").join("tests"))
         .env("SIMPLE_BIN", env!("CARGO_BIN_EXE_simple"))
         .current_dir(root()));
@@ -305,16 +312,7 @@ fn the_lerobot_plugin_works_in_lerobot() {
             "lerobot_policy_simple_bimanual",
         ],
     );
-    let o = run(Command::new(&python)
-        .args([
-            "-m",
-            "pytest",
-            "-q",
-            "-p",
-            "no:cacheprovider",
-            "-rs",
-            "--durations=5",
-        ])
+    let o = run(pytest(&python)
         .arg(root().join("python").join("tests").join("test_lerobot.py"))
         // Again here, where pyarrow is: its dataset checks skip in the plain venv.
         .arg(

@@ -4,9 +4,10 @@
 opening of a gripper in a demonstration (its commanded width crossing the environment's grasp
 threshold, `execution.grasp_below_m`, 0.07 m by default, upwards), the model is fed the
 demonstration's own observations (teacher forcing: no error of its own accumulates) and its
-first predicted action is read at every frame around the opening. The person opens and only then lifts; a model that commands the lift before its
-gripper command has crossed the threshold carries the object up with it, and lets it fall
-when the gripper finally opens (the judge's ``dropped``)::
+first predicted action is read at every frame around the opening. The person opens and only
+then lifts; a model that commands the lift before its gripper command has crossed the
+threshold carries the object up with it, and lets it fall when the gripper finally opens
+(the judge's ``dropped``)::
 
     python -m simple_bimanual.diagnose release --unit WORK/train/act/Handover-v0/default/n50/s0 [--csv OUT]
 
