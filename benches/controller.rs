@@ -1,12 +1,11 @@
 //! The controller's compute time per arm per 1 kHz step, as a ratio to one raw `mj_step` of the
 //! dual-arm crate scene, both measured in the same run (target: ≤ 5 %).
 //!
-//! `cargo bench --bench controller` prints criterion's estimates and then the ratio of the
-//! medians.
+//! `cargo bench --bench controller` prints both medians and then their ratio.
 
 mod common;
 
-use criterion::{black_box, criterion_group, Criterion};
+use common::{Harness, Settings};
 use simple_bimanual::control::{
     ArmCommand, ArmTorque, Controller, CouplingCommand, CouplingParams, ImpedanceParams,
 };
@@ -14,28 +13,24 @@ use simple_bimanual::mujoco::{Data, Model};
 use simple_bimanual::robot::{panda, ArmHandles, ArmState, Side, StateReader, Vector7};
 use simple_bimanual::scene::SceneParams;
 
-const GROUP: &str = "controller_vs_step";
-
 fn model() -> Model {
     Model::from_xml_str(&SceneParams::crate_scene().to_mjcf()).unwrap()
 }
 
-fn bench(c: &mut Criterion) {
+fn main() {
     let model = model();
-    let mut group = c.benchmark_group(GROUP);
+    let mut h = Harness::new("controller_vs_step");
 
     // One raw physics step of the dual-arm scene, arms holding with gravity compensation.
     let mut data = Data::new(&model).unwrap();
     data.reset_to_key(model.key("ready").unwrap()).unwrap();
     let mut steps = 0;
-    group.bench_function("mj_step", |b| {
-        b.iter(|| {
-            data.step().unwrap();
-            steps += 1;
-            if steps % 2000 == 0 {
-                data.reset_to_key(model.key("ready").unwrap()).unwrap();
-            }
-        })
+    let step = h.iter("mj_step", Settings::default(), || {
+        data.step().unwrap();
+        steps += 1;
+        if steps % 2000 == 0 {
+            data.reset_to_key(model.key("ready").unwrap()).unwrap();
+        }
     });
 
     // The controller for both arms: read J, M, Λ, bias; the law, coupling, limits.
@@ -68,25 +63,12 @@ fn bench(c: &mut Criterion) {
         model.timestep(),
     );
     let mut out = vec![ArmTorque::default(); 2];
-    group.bench_function("controller_two_arms", |b| {
-        b.iter(|| {
-            reader.read(&data, &mut states).unwrap();
-            controller.compute(&states, &commands, Some(&coupling), &mut out);
-            black_box(&out);
-        })
+    let ctrl = h.iter("controller_two_arms", Settings::default(), || {
+        reader.read(&data, &mut states).unwrap();
+        controller.compute(&states, &commands, Some(&coupling), &mut out);
+        out[0].tau[0]
     });
-    group.finish();
-}
-
-criterion_group!(benches, bench);
-
-fn main() {
-    benches();
-    Criterion::default().configure_from_args().final_summary();
-    match (
-        common::median_ns(GROUP, "mj_step"),
-        common::median_ns(GROUP, "controller_two_arms"),
-    ) {
+    match (step, ctrl) {
         (Some(step), Some(ctrl)) => {
             let per_arm = ctrl / 2.0;
             println!(
@@ -98,6 +80,9 @@ fn main() {
                 100.0 * per_arm / step
             );
         }
-        _ => println!("\n(ratio not printed: criterion estimates not found; run without a filter)"),
+        _ if h.measuring() => {
+            println!("\n(ratio not printed: both need measuring; run without a filter)")
+        }
+        _ => {}
     }
 }

@@ -1,8 +1,9 @@
 //! Co-simulation throughput: one 1 kHz cycle of the dual-arm crate scene with the SIMPLe
 //! policy (GGP at 30 Hz on a real recording), the impedance controller and mj_step, against
 //! raw mj_step of exactly the same motion, both in the same run (target ≥ 0.98 of raw): timed
-//! by criterion one after the other and, to cancel changes of load, alternating segment by
-//! segment.
+//! one after the other and, to cancel changes of load, alternating segment by segment.
+//! `cargo bench --bench cosim -- none` runs the alternating comparison alone (a filter that
+//! names no benchmark; `scripts/bench-cosim-ab` uses it).
 //!
 //! The same motion: a segment of the co-simulation is recorded once (qpos, qvel, the solver's
 //! warm start and the controls before every step). `cosim_cycle` runs that segment again and
@@ -19,7 +20,7 @@ mod common;
 
 use std::time::{Duration, Instant};
 
-use criterion::{criterion_group, Criterion};
+use common::{quantile, Harness, Settings};
 use simple_bimanual::control::{ArmCommand, Controller, CouplingParams, ImpedanceParams};
 use simple_bimanual::execution::ArmPolicy;
 use simple_bimanual::execution::Cycle;
@@ -28,7 +29,6 @@ use simple_bimanual::policy::{GgpParams, Recording};
 use simple_bimanual::robot::Side;
 use simple_bimanual::scene::SceneParams;
 
-const GROUP: &str = "cosim_vs_step";
 /// Cycles in the replayed segment (2 s of motion), after this many cycles of warm-up.
 const SEGMENT: usize = 2000;
 const WARM_UP: usize = 3000;
@@ -96,7 +96,8 @@ fn save(cycle: &Cycle, c: &Cosim) -> Cosim {
     }
 }
 
-fn bench(c: &mut Criterion) {
+fn main() {
+    let mut h = Harness::new("cosim_vs_step");
     let model = Model::from_xml_str(&SceneParams::crate_scene().to_mjcf()).unwrap();
     // The authors' real recording, kept as a test fixture (tests/data/simple-recordings).
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -177,44 +178,47 @@ fn bench(c: &mut Criterion) {
         );
     }
 
-    let mut group = c.benchmark_group(GROUP);
-    group.bench_function("mj_step_replay", |b| {
-        b.iter_custom(|iters| {
+    let raw = h.custom("mj_step_replay", Settings::default(), |iters| {
+        let t0 = Instant::now();
+        for i in 0..iters as usize {
+            restore(&mut data, &segment[i % SEGMENT]);
+            data.step().unwrap();
+        }
+        t0.elapsed()
+    });
+    let cosim = h.custom("cosim_cycle", Settings::default(), |iters| {
+        let mut total = Duration::ZERO;
+        let mut left = iters as usize;
+        while left > 0 {
+            // Back to the segment's start (not timed).
+            let mut s = rewind(&mut cycle);
+            let n = left.min(SEGMENT);
             let t0 = Instant::now();
-            for i in 0..iters as usize {
-                restore(&mut data, &segment[i % SEGMENT]);
-                data.step().unwrap();
+            for _ in 0..n {
+                step(&mut cycle, &mut s);
             }
-            t0.elapsed()
-        })
+            total += t0.elapsed();
+            left -= n;
+        }
+        total
     });
-    group.bench_function("cosim_cycle", |b| {
-        b.iter_custom(|iters| {
-            let mut total = Duration::ZERO;
-            let mut left = iters as usize;
-            while left > 0 {
-                // Back to the segment's start (not timed).
-                let mut s = rewind(&mut cycle);
-                let n = left.min(SEGMENT);
-                let t0 = Instant::now();
-                for _ in 0..n {
-                    step(&mut cycle, &mut s);
-                }
-                total += t0.elapsed();
-                left -= n;
-            }
-            total
-        })
-    });
-    group.finish();
+    if let (Some(raw), Some(cosim)) = (raw, cosim) {
+        println!(
+            "\nmedians one after the other: mj_step (same motion) {:.2} µs, co-simulation cycle \
+             {:.2} µs → throughput {:.3} of raw (target ≥ {TARGET})",
+            raw / 1e3,
+            cosim / 1e3,
+            raw / cosim
+        );
+    }
 
-    // Criterion times the two one after the other, seconds apart; on a machine shared with
+    // The two above are timed one after the other, seconds apart; on a machine shared with
     // other work a change of load in between moves their ratio by several per cent. Here they
     // alternate in blocks of BLOCK steps of the same stretch of motion, so both halves of a
     // pair see the same load, and each round of the whole segment gives one ratio (summed
     // times); the median over rounds is the figure to hold against the target. Only under
-    // `cargo bench`, not in `cargo test --benches` nor when profiling (`--profile-time`).
-    if !timing() {
+    // `cargo bench`, not in `cargo test --benches`.
+    if !h.measuring() {
         return;
     }
     let mut rounds: Vec<Round> = Vec::with_capacity(ROUNDS);
@@ -244,10 +248,7 @@ fn bench(c: &mut Criterion) {
         rounds.push(round);
     }
     let per_step = |t: f64| t / SEGMENT as f64 * 1e6;
-    let median = |mut v: Vec<f64>, f: f64| {
-        v.sort_by(f64::total_cmp);
-        v[((v.len() - 1) as f64 * f).round() as usize]
-    };
+    let median = |v: Vec<f64>, f: f64| quantile(&v, f);
     let ratios: Vec<f64> = rounds.iter().map(|r| r.raw / r.cosim).collect();
     // Where the loss is: the cycle steps MuJoCo in two halves (mj_step1, then the policy, the
     // state and the controller, then mj_step2) where the raw side calls mj_step; the third
@@ -290,31 +291,4 @@ struct Round {
     raw: f64,
     split: f64,
     cosim: f64,
-}
-
-criterion_group!(benches, bench);
-
-/// Whether this run measures (`cargo bench`), rather than test once or run for a profiler.
-fn timing() -> bool {
-    let args: Vec<String> = std::env::args().collect();
-    args.iter().any(|a| a == "--bench") && !args.iter().any(|a| a == "--profile-time")
-}
-
-fn main() {
-    benches();
-    Criterion::default().configure_from_args().final_summary();
-    if !timing() {
-        return;
-    }
-    if let (Some(raw), Some(cosim)) = (
-        common::median_ns(GROUP, "mj_step_replay"),
-        common::median_ns(GROUP, "cosim_cycle"),
-    ) {
-        println!(
-            "\ncriterion medians: mj_step (same motion) {:.2} µs, co-simulation cycle {:.2} µs → throughput {:.3} of raw (target ≥ {TARGET})",
-            raw / 1e3,
-            cosim / 1e3,
-            raw / cosim
-        );
-    }
 }

@@ -9,13 +9,12 @@ mod common;
 
 use std::time::{Duration, Instant};
 
-use criterion::{criterion_group, BenchmarkId, Criterion};
+use common::{Harness, Settings};
 use simple_bimanual::io::video::{self, VideoWriter};
 use simple_bimanual::mujoco::render::{Camera, EglContext, Frame, FreeCamera, Quality, Renderer};
 use simple_bimanual::mujoco::{Data, Model};
 use simple_bimanual::scene::SceneParams;
 
-const GROUP: &str = "render";
 const SIZES: [(u32, u32); 2] = [(640, 480), (1280, 720)];
 /// Frames per encode run: ffmpeg's start-up and the end of the stream are included, spread over
 /// a second of 30 fps video. Each frame is a different view of the scene.
@@ -29,7 +28,12 @@ fn quality_name(q: Quality) -> &'static str {
     }
 }
 
-fn bench(c: &mut Criterion) {
+fn main() {
+    let mut bench = Harness::new("render");
+    let settings = Settings::default()
+        .samples(10)
+        .warm_up(Duration::from_secs(2))
+        .measure(Duration::from_secs(8));
     let ctx = EglContext::new().expect("headless OpenGL (./scripts/setup installs it)");
     let model = Model::from_xml_str(&SceneParams::crate_scene().to_mjcf()).unwrap();
     let mut data = Data::new(&model).unwrap();
@@ -37,10 +41,6 @@ fn bench(c: &mut Criterion) {
     data.forward().unwrap();
     let camera = Camera::Fixed(model.camera("front").unwrap());
 
-    let mut group = c.benchmark_group(GROUP);
-    group.sample_size(10);
-    group.warm_up_time(Duration::from_secs(2));
-    group.measurement_time(Duration::from_secs(8));
     // Per size, a second of video to encode: the free camera orbiting by 2° a frame, so that
     // the encoder sees motion in every frame (a repeated frame would be nearly free).
     let mut clips: Vec<Vec<Frame>> = Vec::new();
@@ -58,11 +58,8 @@ fn bench(c: &mut Criterion) {
                     .collect();
                 clips.push(clip);
             }
-            let id = BenchmarkId::new(
-                format!("frame_{}", quality_name(quality)),
-                format!("{w}x{h}"),
-            );
-            group.bench_function(id, |b| b.iter(|| r.render(&data, &camera).unwrap()));
+            let id = format!("frame_{}/{w}x{h}", quality_name(quality));
+            bench.iter(&id, settings, || r.render(&data, &camera).unwrap());
         }
     }
     let dir = std::env::temp_dir().join(format!("simple-render-bench-{}", std::process::id()));
@@ -71,49 +68,43 @@ fn bench(c: &mut Criterion) {
         let (w, h) = (clip[0].width, clip[0].height);
         let path = dir.join("bench.mp4");
         // Per frame: the time of a whole encode divided by its frames.
-        group.bench_function(BenchmarkId::new("encode_frame", format!("{w}x{h}")), |b| {
-            b.iter_custom(|iters| {
-                let mut total = Duration::ZERO;
-                let runs = iters.div_ceil(u64::from(ENCODE_FRAMES));
-                for _ in 0..runs {
-                    let t0 = Instant::now();
-                    let mut v = VideoWriter::create(&path, w, h, 30).unwrap();
-                    for frame in clip {
-                        v.write_frame(frame).unwrap();
-                    }
-                    v.finish().unwrap();
-                    total += t0.elapsed();
+        bench.custom(&format!("encode_frame/{w}x{h}"), settings, |iters| {
+            let mut total = Duration::ZERO;
+            let runs = iters.div_ceil(u64::from(ENCODE_FRAMES));
+            for _ in 0..runs {
+                let t0 = Instant::now();
+                let mut v = VideoWriter::create(&path, w, h, 30).unwrap();
+                for frame in clip {
+                    v.write_frame(frame).unwrap();
                 }
-                total.mul_f64(iters as f64 / (runs * u64::from(ENCODE_FRAMES)) as f64)
-            })
+                v.finish().unwrap();
+                total += t0.elapsed();
+            }
+            total.mul_f64(iters as f64 / (runs * u64::from(ENCODE_FRAMES)) as f64)
         });
-        group.bench_function(BenchmarkId::new("png_frame", format!("{w}x{h}")), |b| {
-            b.iter(|| video::png_bytes(&clip[0]).unwrap())
+        bench.iter(&format!("png_frame/{w}x{h}"), settings, || {
+            video::png_bytes(&clip[0]).unwrap()
         });
     }
-    group.finish();
     let _ = std::fs::remove_dir_all(&dir);
-}
-
-criterion_group!(benches, bench);
-
-fn main() {
-    benches();
-    Criterion::default().configure_from_args().final_summary();
+    if !bench.measuring() {
+        return;
+    }
     println!("\nmedians, frames per second (scene update + render + read-back):");
     for name in ["frame_fast", "frame_model", "encode_frame", "png_frame"] {
         let row: Vec<String> = SIZES
             .iter()
             .map(|(w, h)| {
-                common::median_ns(GROUP, &format!("{name}/{w}x{h}"))
+                bench
+                    .median_ns(&format!("{name}/{w}x{h}"))
                     .map_or_else(|| "-".to_owned(), |ns| format!("{w}x{h}: {:.1}", 1e9 / ns))
             })
             .collect();
         println!("  {name:<13} {}", row.join("   "));
     }
     if let (Some(fast), Some(fine)) = (
-        common::median_ns(GROUP, "frame_fast/640x480"),
-        common::median_ns(GROUP, "frame_model/640x480"),
+        bench.median_ns("frame_fast/640x480"),
+        bench.median_ns("frame_model/640x480"),
     ) {
         println!(
             "  the model's quality costs {:.1}× the fast settings at 640x480",

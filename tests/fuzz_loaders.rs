@@ -6,17 +6,68 @@
 //! execute`, which must exit with code 2 and write nothing.
 //!
 //! The runs are seeded (`SIMPLE_FUZZ_SEED=<u64>` explores other inputs; `SIMPLE_FUZZ_SCALE=<k>`
-//! runs k times the cases) and print the number of inputs loaded and refused per loader.
+//! runs k times the cases) and print the number of inputs loaded and refused per loader. Case k
+//! of a run draws from its own stream of the library's generator (`Rng::for_unit`), so a
+//! failure names its case and `SIMPLE_FUZZ_CASE=<k>` replays it alone; a failing input is
+//! shrunk (spans deleted while it still fails) and written under the test's scratch folder.
+//! The generators are ours (`Gen`), not a property-testing crate's: proptest's build was the
+//! second largest of the dev-dependencies, and its shrinking of strategies is replaced by
+//! the shrinking of the failing bytes.
 
 mod common;
 
-use std::cell::Cell;
 use std::path::Path;
+use std::time::{Duration, Instant};
 
 use common::fuzz::{self, zip_entries, zip_of, Loader, Npy, Verdict};
-use proptest::prelude::*;
-use proptest::strategy::ValueTree;
-use proptest::test_runner::{Config, RngAlgorithm, TestCaseError, TestRng, TestRunner};
+use simple_bimanual::rng::Rng;
+
+/// The draws of one case.
+struct Gen(Rng);
+
+impl Gen {
+    /// Case `k` of the run named `what` under the run's seed.
+    fn case(what: &str, k: u64) -> Gen {
+        Gen(Rng::for_unit(run_seed(), what, k))
+    }
+    /// Any value (uniform over the type).
+    fn any(&mut self) -> usize {
+        self.0.next_u64() as usize
+    }
+    fn byte(&mut self) -> u8 {
+        (self.0.next_u64() >> 56) as u8
+    }
+    fn coin(&mut self) -> bool {
+        self.0.next_u64() >> 63 == 1
+    }
+    /// Uniform in lo..hi (hi > lo).
+    fn range(&mut self, lo: u64, hi: u64) -> u64 {
+        // The modulo bias is below 2⁻⁴⁰ for every range here.
+        lo + self.0.next_u64() % (hi - lo)
+    }
+    fn below(&mut self, n: usize) -> usize {
+        self.range(0, n as u64) as usize
+    }
+    /// Which of the weighted choices.
+    fn weighted(&mut self, weights: &[u64]) -> usize {
+        let mut x = self.range(0, weights.iter().sum());
+        for (i, w) in weights.iter().enumerate() {
+            if x < *w {
+                return i;
+            }
+            x -= w;
+        }
+        unreachable!("x < the sum of the weights")
+    }
+    fn bytes(&mut self, lo: usize, hi: usize) -> Vec<u8> {
+        let n = self.range(lo as u64, hi as u64);
+        (0..n).map(|_| self.byte()).collect()
+    }
+    fn vec<T>(&mut self, lo: usize, hi: usize, mut f: impl FnMut(&mut Gen) -> T) -> Vec<T> {
+        let n = self.range(lo as u64, hi as u64);
+        (0..n).map(|_| f(self)).collect()
+    }
+}
 
 /// One change to a file's bytes. Positions are taken modulo the file's length.
 #[derive(Debug, Clone)]
@@ -96,29 +147,46 @@ const STRANGE_NUMBERS: [&str; 18] = [
     "1e",
 ];
 
-fn mutation() -> impl Strategy<Value = Mutation> {
-    prop_oneof![
-        (any::<usize>(), 0u8..8).prop_map(|(at, bit)| Mutation::FlipBit { at, bit }),
-        (any::<usize>(), any::<u8>()).prop_map(|(at, byte)| Mutation::SetByte { at, byte }),
-        (any::<usize>(), prop::collection::vec(any::<u8>(), 1..16))
-            .prop_map(|(at, bytes)| Mutation::Insert { at, bytes }),
-        (any::<usize>(), any::<usize>())
-            .prop_map(|(at, token)| Mutation::InsertToken { at, token }),
-        (any::<usize>(), any::<usize>())
-            .prop_map(|(at, token)| Mutation::InsertTokenAtTag { at, token }),
-        any::<usize>().prop_map(|token| Mutation::InsertTokenAtRoot { token }),
-        (any::<usize>(), 1usize..64).prop_map(|(at, len)| Mutation::Delete { at, len }),
-        any::<usize>().prop_map(|at| Mutation::Truncate { at }),
-        any::<usize>().prop_map(|at| Mutation::DuplicateLine { at }),
-        any::<usize>().prop_map(|at| Mutation::DeleteLine { at }),
-        (any::<usize>(), 0..STRANGE_NUMBERS.len())
-            .prop_map(|(which, with)| Mutation::SwapNumber { which, with }),
-        (any::<usize>(), 1usize..64, 2usize..2000).prop_map(|(at, len, times)| Mutation::Repeat {
-            at,
-            len,
-            times
-        }),
-    ]
+fn mutation(g: &mut Gen) -> Mutation {
+    match g.below(12) {
+        0 => Mutation::FlipBit {
+            at: g.any(),
+            bit: g.range(0, 8) as u8,
+        },
+        1 => Mutation::SetByte {
+            at: g.any(),
+            byte: g.byte(),
+        },
+        2 => Mutation::Insert {
+            at: g.any(),
+            bytes: g.bytes(1, 16),
+        },
+        3 => Mutation::InsertToken {
+            at: g.any(),
+            token: g.any(),
+        },
+        4 => Mutation::InsertTokenAtTag {
+            at: g.any(),
+            token: g.any(),
+        },
+        5 => Mutation::InsertTokenAtRoot { token: g.any() },
+        6 => Mutation::Delete {
+            at: g.any(),
+            len: g.range(1, 64) as usize,
+        },
+        7 => Mutation::Truncate { at: g.any() },
+        8 => Mutation::DuplicateLine { at: g.any() },
+        9 => Mutation::DeleteLine { at: g.any() },
+        10 => Mutation::SwapNumber {
+            which: g.any(),
+            with: g.below(STRANGE_NUMBERS.len()),
+        },
+        _ => Mutation::Repeat {
+            at: g.any(),
+            len: g.range(1, 64) as usize,
+            times: g.range(2, 2000) as usize,
+        },
+    }
 }
 
 /// The spans of the numbers in `bytes` (a digit, with the sign, dots and exponent around it).
@@ -261,37 +329,37 @@ const DESCRS: [&str; 14] = [
     "'<f8' junk",
 ];
 
-fn npy_mutation() -> impl Strategy<Value = NpyMutation> {
-    let dim = prop_oneof![
-        0u64..10,
-        0u64..2000,
-        Just(1_000_000_000u64),
-        Just(1u64 << 40),
-        Just(1u64 << 62),
-        Just(u64::MAX),
+fn npy_mutation(g: &mut Gen) -> NpyMutation {
+    const DIMS: [u64; 4] = [1_000_000_000, 1 << 40, 1 << 62, u64::MAX];
+    const COLUMNS: [u64; 8] = [
+        0,
+        1,
+        3_600_001,
+        1_000_000_000,
+        1 << 61,
+        1 << 62,
+        1 << 63,
+        u64::MAX,
     ];
-    prop_oneof![
-        prop::collection::vec(dim, 0..4).prop_map(NpyMutation::Shape),
-        prop_oneof![
-            Just(0u64),
-            Just(1),
-            Just(3_600_001),
-            Just(1_000_000_000),
-            Just(1 << 61),
-            Just(1 << 62),
-            Just(1 << 63),
-            Just(u64::MAX),
-        ]
-        .prop_map(NpyMutation::Columns),
-        (0..DESCRS.len()).prop_map(|i| NpyMutation::Descr(DESCRS[i])),
-        any::<bool>().prop_map(NpyMutation::FortranOrder),
-        any::<u8>().prop_map(NpyMutation::TruncateData),
-        (1usize..4096).prop_map(NpyMutation::AppendData),
-        prop_oneof![Just(u32::MAX), Just(1u32 << 30), 0u32..300]
-            .prop_map(NpyMutation::HeaderLength),
-        (0u8..5, 0u8..2).prop_map(|(a, b)| NpyMutation::Version(a, b)),
-        Just(NpyMutation::Remove),
-    ]
+    match g.below(9) {
+        0 => NpyMutation::Shape(g.vec(0, 4, |g| match g.below(6) {
+            0 => g.range(0, 10),
+            1 => g.range(0, 2000),
+            k => DIMS[k - 2],
+        })),
+        1 => NpyMutation::Columns(COLUMNS[g.below(COLUMNS.len())]),
+        2 => NpyMutation::Descr(DESCRS[g.below(DESCRS.len())]),
+        3 => NpyMutation::FortranOrder(g.coin()),
+        4 => NpyMutation::TruncateData(g.byte()),
+        5 => NpyMutation::AppendData(g.range(1, 4096) as usize),
+        6 => NpyMutation::HeaderLength(match g.below(3) {
+            0 => u32::MAX,
+            1 => 1 << 30,
+            _ => g.range(0, 300) as u32,
+        }),
+        7 => NpyMutation::Version(g.range(0, 5) as u8, g.range(0, 2) as u8),
+        _ => NpyMutation::Remove,
+    }
 }
 
 /// Applies `mutations` to the arrays of the `.npz` in `bytes`: mutation k changes entry
@@ -340,13 +408,14 @@ fn mutate_npz(bytes: &[u8], mutations: &[(usize, NpyMutation)]) -> Vec<u8> {
 /// changes.
 type MutatedCase = (usize, Vec<(usize, NpyMutation)>, Vec<Mutation>);
 
-fn mutated_case(npz: bool) -> impl Strategy<Value = MutatedCase> {
+fn mutated_case(g: &mut Gen, npz: bool) -> MutatedCase {
+    let seed = g.any();
     let npy = if npz {
-        prop::collection::vec((any::<usize>(), npy_mutation()), 0..4).boxed()
+        g.vec(0, 4, |g| (g.any(), npy_mutation(g)))
     } else {
-        Just(Vec::new()).boxed()
+        Vec::new()
     };
-    (any::<usize>(), npy, prop::collection::vec(mutation(), 0..6))
+    (seed, npy, g.vec(0, 6, mutation))
 }
 
 fn build_mutated(loader: &Loader, (seed, npy, bytes_m): &MutatedCase) -> Vec<u8> {
@@ -364,128 +433,132 @@ fn build_mutated(loader: &Loader, (seed, npy, bytes_m): &MutatedCase) -> Vec<u8>
 
 /// Arbitrary bytes: random, a valid first line then random, one byte repeated (empty files,
 /// NUL runs, a line of up to 2 MiB), or random dictionary tokens.
-fn arbitrary_bytes(loader: &Loader) -> BoxedStrategy<Vec<u8>> {
-    let first_lines: Vec<Vec<u8>> = loader
-        .seeds
-        .iter()
-        .map(|s| s[..line_at(s, 0).end].to_vec())
-        .collect();
-    let dictionary = loader.dictionary.clone();
-    let n_first = first_lines.len();
-    prop_oneof![
-        3 => prop::collection::vec(any::<u8>(), 0..2048),
-        2 => (0..n_first, prop::collection::vec(any::<u8>(), 0..2048)).prop_map(move |(i, tail)| {
-            let mut b = first_lines[i].clone();
-            b.extend(tail);
+fn arbitrary_bytes(g: &mut Gen, loader: &Loader) -> Vec<u8> {
+    match g.weighted(&[3, 2, 1, 1]) {
+        0 => g.bytes(0, 2048),
+        1 => {
+            let seed = &loader.seeds[g.below(loader.seeds.len())];
+            let mut b = seed[..line_at(seed, 0).end].to_vec();
+            b.extend(g.bytes(0, 2048));
             b
-        }),
-        1 => (any::<u8>(), prop_oneof![0usize..4, 0usize..100_000, Just(2 << 20)])
-            .prop_map(|(b, n)| vec![b; n]),
-        1 => prop::collection::vec(any::<usize>(), 0..64).prop_map(move |picks| {
-            if dictionary.is_empty() {
+        }
+        2 => {
+            let byte = g.byte();
+            let n = match g.below(3) {
+                0 => g.below(4),
+                1 => g.below(100_000),
+                _ => 2 << 20,
+            };
+            vec![byte; n]
+        }
+        _ => {
+            let picks = g.vec(0, 64, Gen::any);
+            let d = &loader.dictionary;
+            if d.is_empty() {
                 return Vec::new();
             }
-            picks.iter().flat_map(|p| dictionary[p % dictionary.len()].clone()).collect()
-        }),
-    ]
-    .boxed()
+            picks.iter().flat_map(|p| d[p % d.len()].clone()).collect()
+        }
+    }
 }
 
 /// The fuzz runs' seed: fixed, so that CI runs the same inputs every time.
-fn runner(cases: u32, salt: u64) -> TestRunner {
-    let seed: u64 = std::env::var("SIMPLE_FUZZ_SEED")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(0x5eed_f00d);
-    let scale: u32 = std::env::var("SIMPLE_FUZZ_SCALE")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(1);
-    let mut bytes = [0u8; 32];
-    bytes[..8].copy_from_slice(&seed.to_le_bytes());
-    bytes[8..16].copy_from_slice(&salt.to_le_bytes());
-    let config = Config {
-        cases: cases * scale,
-        failure_persistence: None,
-        max_shrink_iters: 200,
-        max_shrink_time: 60_000,
-        ..Config::default()
-    };
-    TestRunner::new_with_rng(config, TestRng::from_seed(RngAlgorithm::ChaCha, &bytes))
+fn run_seed() -> u64 {
+    env_number("SIMPLE_FUZZ_SEED").unwrap_or(0x5eed_f00d)
 }
 
-fn salt(name: &str) -> u64 {
-    name.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
-        (h ^ b as u64).wrapping_mul(0x100_0000_01b3)
-    })
+fn env_number(name: &str) -> Option<u64> {
+    std::env::var(name).ok().and_then(|s| s.parse().ok())
 }
 
-/// Runs `cases` inputs from `strategy` through the loader; prints and returns how many were
-/// loaded and refused.
-fn fuzz<S: Strategy>(
-    loader: &Loader,
-    what: &str,
-    cases: u32,
-    strategy: S,
-    bytes_of: impl Fn(&S::Value) -> Vec<u8>,
-) -> (u32, u32) {
-    let dir = fuzz::scratch(&format!("{}-{what}", loader.name));
-    let loaded = Cell::new(0u32);
-    let refused = Cell::new(0u32);
-    let mut runner = runner(cases, salt(&format!("{}-{what}", loader.name)));
-    let start = std::time::Instant::now();
-    let result = runner.run(&strategy, |value| {
-        let bytes = bytes_of(&value);
-        match fuzz::run_one(loader, &dir, &bytes) {
-            Ok(Verdict::Loaded) => loaded.set(loaded.get() + 1),
-            Ok(Verdict::Refused(_)) => refused.set(refused.get() + 1),
-            Err(e) => {
-                return Err(TestCaseError::fail(format!(
-                    "{e}\ninput: {}",
-                    fuzz::preview(&bytes)
-                )))
+/// The cases of a run of `cases`: all of them (times `SIMPLE_FUZZ_SCALE`), or the one
+/// `SIMPLE_FUZZ_CASE` names.
+fn case_range(cases: u32) -> std::ops::Range<u64> {
+    match env_number("SIMPLE_FUZZ_CASE") {
+        Some(k) => k..k + 1,
+        None => 0..u64::from(cases) * env_number("SIMPLE_FUZZ_SCALE").unwrap_or(1),
+    }
+}
+
+/// A smaller input that still fails: spans deleted, halves first, for at most a minute.
+fn shrink(loader: &Loader, dir: &Path, bytes: &[u8]) -> Vec<u8> {
+    let start = Instant::now();
+    let mut best = bytes.to_vec();
+    let mut span = best.len().div_ceil(2);
+    while span > 0 && start.elapsed() < Duration::from_secs(60) {
+        let mut at = 0;
+        let mut smaller = false;
+        while at < best.len() && start.elapsed() < Duration::from_secs(60) {
+            let mut candidate = best.clone();
+            candidate.drain(at..(at + span).min(best.len()));
+            if fuzz::run_one(loader, dir, &candidate).is_err() {
+                best = candidate;
+                smaller = true;
+            } else {
+                at += span;
             }
         }
-        Ok(())
-    });
-    if let Err(e) = result {
-        panic!("{} ({what}): {e}", loader.name);
+        if !smaller {
+            span /= 2;
+        }
+    }
+    best
+}
+
+/// Runs `cases` inputs made by `make` through the loader; prints and returns how many were
+/// loaded and refused. A failure panics with its case, the shrunk input and where it is kept.
+fn fuzz(loader: &Loader, what: &str, cases: u32, make: impl Fn(&mut Gen) -> Vec<u8>) -> (u32, u32) {
+    let run = format!("{}-{what}", loader.name);
+    let dir = fuzz::scratch(&run);
+    let (mut loaded, mut refused) = (0u32, 0u32);
+    let start = Instant::now();
+    for k in case_range(cases) {
+        let bytes = make(&mut Gen::case(&run, k));
+        match fuzz::run_one(loader, &dir, &bytes) {
+            Ok(Verdict::Loaded) => loaded += 1,
+            Ok(Verdict::Refused(_)) => refused += 1,
+            Err(e) => {
+                let small = shrink(loader, &dir, &bytes);
+                let kept = dir.join(format!("failing-case-{k}-{}", loader.file_name));
+                let _ = std::fs::write(&kept, &small);
+                panic!(
+                    "{} ({what}), case {k} (replay: SIMPLE_FUZZ_SEED={} SIMPLE_FUZZ_CASE={k}): \
+                     {e}\ninput ({} bytes, shrunk to {}, kept as {}): {}",
+                    loader.name,
+                    run_seed(),
+                    bytes.len(),
+                    small.len(),
+                    kept.display(),
+                    fuzz::preview(&small)
+                );
+            }
+        }
     }
     let _ = std::fs::remove_dir_all(&dir);
-    let (l, r) = (loaded.get(), refused.get());
     eprintln!(
-        "fuzz {} {what}: {} cases, {l} loaded, {r} refused, {:.1} s",
+        "fuzz {} {what}: {} cases, {loaded} loaded, {refused} refused, {:.1} s",
         loader.name,
-        l + r,
+        loaded + refused,
         start.elapsed().as_secs_f64()
     );
-    (l, r)
+    (loaded, refused)
 }
 
 /// Arbitrary bytes then mutated seeds through one loader. Garbage must never load: of the
 /// arbitrary inputs, at most the few that happen to be valid files may.
 fn fuzz_loader(name: &str, random_cases: u32, mutated_cases: u32) {
     let loader = fuzz::loader(name);
-    let (loaded, _) = fuzz(
-        &loader,
-        "bytes",
-        random_cases,
-        arbitrary_bytes(&loader),
-        Vec::clone,
-    );
+    let (loaded, _) = fuzz(&loader, "bytes", random_cases, |g| {
+        arbitrary_bytes(g, &loader)
+    });
     assert!(
         loaded <= random_cases / 20,
         "{name}: {loaded} of {random_cases} arbitrary inputs loaded"
     );
     let npz = loader.file_name.ends_with(".npz");
-    let l = loader.clone();
-    fuzz(
-        &loader,
-        "mutated",
-        mutated_cases,
-        mutated_case(npz),
-        move |c| build_mutated(&l, c),
-    );
+    fuzz(&loader, "mutated", mutated_cases, |g| {
+        build_mutated(&loader, &mutated_case(g, npz))
+    });
 }
 
 // Case counts: about a minute for the whole file on 2 cores (`cargo test --release`). Most
@@ -560,6 +633,43 @@ fn every_loader_is_fuzzed() {
     }
 }
 
+/// The generators reach every kind of change: in 3000 cases each kind of byte and array
+/// mutation is drawn near its share (1/12, 1/9: binomial, within 5 standard deviations), and
+/// the same case draws the same input twice.
+#[test]
+fn the_generators_draw_every_kind_at_its_share() {
+    let n = 3000u32;
+    let mut kinds = std::collections::HashMap::new();
+    let mut npy_kinds = std::collections::HashMap::new();
+    for k in 0..u64::from(n) {
+        let mut g = Gen::case("generators", k);
+        *kinds
+            .entry(std::mem::discriminant(&mutation(&mut g)))
+            .or_insert(0u32) += 1;
+        *npy_kinds
+            .entry(std::mem::discriminant(&npy_mutation(&mut g)))
+            .or_insert(0u32) += 1;
+    }
+    for (counts, variants) in [
+        (kinds.into_values().collect::<Vec<u32>>(), 12.0),
+        (npy_kinds.into_values().collect(), 9.0),
+    ] {
+        assert_eq!(counts.len(), variants as usize, "kinds drawn: {counts:?}");
+        let p = 1.0 / variants;
+        let (mean, sd) = (f64::from(n) * p, (f64::from(n) * p * (1.0 - p)).sqrt());
+        for c in &counts {
+            assert!(
+                (f64::from(*c) - mean).abs() < 5.0 * sd,
+                "{c} against {mean:.0} ± {sd:.0}"
+            );
+        }
+    }
+    let loader = fuzz::loader("demo-csv");
+    let draw = |k| arbitrary_bytes(&mut Gen::case("generators", k), &loader);
+    assert_eq!(draw(7), draw(7));
+    assert_ne!(draw(7), draw(8));
+}
+
 /// Each seed loads: the mutations start from valid files.
 #[test]
 fn every_seed_loads() {
@@ -601,6 +711,23 @@ fn the_harness_fails_a_panic_a_hang_and_a_wrong_exit_code() {
     let dir = fuzz::scratch("harness");
     let e = fuzz::run_one(&wrong, &dir, b"x").unwrap_err();
     assert!(e.contains("exit code 1"), "{e}");
+    // The shrinker keeps what makes an input fail and drops the rest: a loader that fails
+    // (wrongly, exit code 1) on any file holding "boom".
+    let picky = Loader::new(
+        "picky",
+        "x.txt",
+        |p: &Path| -> Result<(), CliError> {
+            let text = std::fs::read(p).map_err(|e| CliError::failure(e.to_string()))?;
+            if text.windows(4).any(|w| w == b"boom") {
+                Err(CliError::failure("internal"))
+            } else {
+                Ok(())
+            }
+        },
+        vec![Vec::new()],
+    );
+    let input = b"a long line before it, boom, and a long line after it\n".repeat(3);
+    assert_eq!(shrink(&picky, &dir, &input), b"boom");
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -615,11 +742,13 @@ fn simple_execute_exits_2_on_mutated_files() {
     let mut refused = Vec::new();
     // The first refused inputs that the mutator makes, per loader.
     for (loader, want) in [(&npz, 3), (&csv, 3), (&mjcf, 2)] {
-        let mut runner = runner(200, salt(&format!("cli-{}", loader.name)));
-        let strategy = mutated_case(loader.file_name.ends_with(".npz"));
+        let npz = loader.file_name.ends_with(".npz");
         let mut found = 0;
-        while found < want {
-            let case = strategy.new_tree(&mut runner).unwrap().current();
+        for k in 0.. {
+            if found == want {
+                break;
+            }
+            let case = mutated_case(&mut Gen::case(&format!("cli-{}", loader.name), k), npz);
             let bytes = build_mutated(loader, &case);
             let probe = dir.join(format!("probe-{}", loader.name));
             if let Ok(Verdict::Refused(_)) = fuzz::run_one(loader, &probe, &bytes) {
