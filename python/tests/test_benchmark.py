@@ -182,3 +182,23 @@ def test_a_diagnostic_grid_reports_into_its_work_folder_not_the_committed_report
     assert benchmark.main(["report", "--grid", str(other), "--work", str(work)]) == 0
     assert (work / "report" / "cells.csv").exists()
     assert not (tmp_path / "results" / "benchmark").exists()
+
+
+def test_a_crossover_is_named_only_on_all_seeds_and_one_seeds_draw_is_provisional():
+    """SIMPLe at 0.33: ACT's N = 5 reaches it on one of three seeds, N = 25 on all three. The
+    answer is N = 25 with N = 5 provisional beside it; with N = 5's three seeds below SIMPLe's
+    rate, nothing provisional; with no cell reaching it, no answer (and no provisional one)."""
+    def cell(method, n, seeds, rate, t):
+        return {"method": method, "task": "CrateSync-v0", "spread": "wide", "n_demos": n, "seeds": seeds,
+                "success_rate": rate, "person_time_s_mean": t}
+    simple = cell("simple", "", 3, 1 / 3, 203.0)
+    r, = benchmark.reaching([simple, cell("act", 1, 3, 0.0, 73.0), cell("act", 5, 1, 1.0, 367.0),
+                             cell("act", 25, 3, 0.7, 1753.0)], n_max=50, n_seeds=3)
+    assert (r["reached_at_n"], r["person_time_s"]) == (25, 1753.0)
+    assert (r["provisional_n"], r["provisional_seeds"], r["provisional_person_time_s"]) == (5, 1, 367.0)
+    r, = benchmark.reaching([simple, cell("act", 5, 3, 0.3, 367.0), cell("act", 25, 3, 0.7, 1753.0)],
+                            n_max=50, n_seeds=3)
+    assert (r["reached_at_n"], r["provisional_n"]) == (25, None)
+    r, = benchmark.reaching([simple, cell("act", 5, 1, 0.2, 367.0), cell("act", 50, 3, 0.3, 4121.0)],
+                            n_max=50, n_seeds=3)
+    assert (r["reached_at_n"], r["provisional_n"]) == (None, None)

@@ -794,10 +794,13 @@ def report(g: dict, work: Path, out: Path, grid_path: Path) -> str:
     return f"{len(done)} of {len(units(g))} units done; {len(cell_rows)} cells"
 
 
-def reaching(cells: list[dict], n_max: int) -> list[dict]:
+def reaching(cells: list[dict], n_max: int, n_seeds: int) -> list[dict]:
     """Per task and spread: SIMPLe's success rate and mean person-time, and for each learned
-    policy the fewest demonstrations (and their person-time) whose cell reaches that rate, or
-    None where no N up to `n_max` does."""
+    policy the fewest demonstrations (and their person-time) whose cell, with all `n_seeds`
+    training seeds evaluated, reaches that rate, or None where no such N up to `n_max` does.
+    A fewer N whose cell reaches it on only some of its seeds is `provisional_n` (with its
+    seed count): one seed's draw of demonstrations moves a model more than N does here, so it
+    does not name a crossover."""
     rows = []
     for task, spread in sorted({(c["task"], c["spread"]) for c in cells if c["method"] == "simple"}):
         simple = next(c for c in cells if c["method"] == "simple" and c["task"] == task and c["spread"] == spread)
@@ -806,13 +809,19 @@ def reaching(cells: list[dict], n_max: int) -> list[dict]:
                 continue
             mine = sorted((c for c in cells if c["method"] == m and c["task"] == task and c["spread"] == spread),
                           key=lambda c: int(c["n_demos"]))
-            hit = next((c for c in mine if c["success_rate"] >= simple["success_rate"]), None)
+            reaches = [c for c in mine if c["success_rate"] >= simple["success_rate"]]
+            hit = next((c for c in reaches if int(c["seeds"]) >= n_seeds), None)
+            early = next((c for c in reaches if hit is None or int(c["n_demos"]) < int(hit["n_demos"])), None)
             rows.append({"task": task, "spread": spread, "simple_rate": simple["success_rate"],
                          "simple_person_time_s": simple["person_time_s_mean"], "method": m,
                          "n_tried": [int(c["n_demos"]) for c in mine], "n_max": n_max,
                          "reached_at_n": int(hit["n_demos"]) if hit else None,
                          "person_time_s": hit["person_time_s_mean"] if hit else None,
-                         "rate": hit["success_rate"] if hit else None})
+                         "rate": hit["success_rate"] if hit else None,
+                         "provisional_n": int(early["n_demos"]) if early else None,
+                         "provisional_seeds": int(early["seeds"]) if early else None,
+                         "provisional_rate": early["success_rate"] if early else None,
+                         "provisional_person_time_s": early["person_time_s_mean"] if early else None})
     return rows
 
 
@@ -895,10 +904,13 @@ def write_readme(g: dict, cells: list[dict], own: list[dict], episodes: list[dic
                      f"{c['successes_per_seed'].replace(';', ', ')} | {c['successes']}/{c['episodes']} | {c['success_rate']:.2f} | "
                      f"{c['ci95_low']:.2f}–{c['ci95_high']:.2f} | {c['person_time_s_mean']:.0f} |")
     n_max = max(g["learned"]["n_demos"])
-    reach = reaching(cells, n_max)
+    n_seeds = len(g["learned"]["seeds"])
+    reach = reaching(cells, n_max, n_seeds)
     if reach:
-        lines += ["", "What each needs to reach SIMPLe's success rate (the fewest N whose cell's rate is at "
-                  "least SIMPLe's; only the N evaluated so far):", "",
+        lines += ["", "What each needs to reach SIMPLe's success rate (the fewest N whose cell, with all "
+                  f"{n_seeds} training seeds evaluated, has a rate at least SIMPLe's; a fewer N that reaches it "
+                  "on only some of its seeds so far is named beside it as provisional, not as the answer; "
+                  "only the N evaluated so far):", "",
                   "| task | spread | SIMPLe: rate, person time | method | N tried | reached at N | person time, s |",
                   "|---|---|---|---|---|---|---|"]
         bad_own = {(o["policy"], o["task"], o["spread"]) for o in own if float(o["success_rate"]) < 0.5}
@@ -911,6 +923,10 @@ def write_readme(g: dict, cells: list[dict], own: list[dict], episodes: list[dic
                 pt = ""
             else:
                 where, pt = f"{r['reached_at_n']} (rate {r['rate']:.2f})", f"{r['person_time_s']:.0f}"
+            if r["provisional_n"] is not None and (r["method"], r["task"], r["spread"]) not in bad_own:
+                where += (f"; provisionally {r['provisional_n']} (rate {r['provisional_rate']:.2f} on "
+                          f"{r['provisional_seeds']} of {n_seeds} seeds, "
+                          f"{r['provisional_person_time_s']:.0f} s)")
             lines.append(f"| {r['task']} | {r['spread']} | {r['simple_rate']:.2f}, {r['simple_person_time_s']:.0f} s | "
                          f"{r['method']} | {', '.join(map(str, r['n_tried']))} | {where} | {pt} |")
     if own:
