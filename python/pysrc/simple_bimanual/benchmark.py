@@ -473,8 +473,12 @@ class Runner:
     def run(self, u: Unit) -> dict:
         self.dir(u.id).mkdir(parents=True, exist_ok=True)
         t0 = time.time()
-        record = getattr(self, u.kind)(u)
+        # The revision the unit starts from (a training runs for an hour, while commits land),
+        # marked -dirty when the tree has uncommitted changes to tracked files.
         revision = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True).stdout.strip()
+        if revision and subprocess.run(["git", "diff", "--quiet", "HEAD"], capture_output=True).returncode != 0:
+            revision += "-dirty"
+        record = getattr(self, u.kind)(u)
         record.update({"unit": u.id, "kind": u.kind, "params": u.params, "unit_s": round(time.time() - t0, 1),
                        "git_revision": revision or None})
         self.finish(u.id, record)
