@@ -248,36 +248,38 @@ fn main() {
         rounds.push(round);
     }
     let per_step = |t: f64| t / SEGMENT as f64 * 1e6;
-    let median = |v: Vec<f64>, f: f64| quantile(&v, f);
-    let ratios: Vec<f64> = rounds.iter().map(|r| r.raw / r.cosim).collect();
+    // One side's seconds per round (per_step is linear: the median of the per-step times is
+    // per_step of the median).
+    let side = |f: fn(&Round) -> f64| rounds.iter().map(f).collect::<Vec<f64>>();
+    let ratios = side(|r| r.raw / r.cosim);
     // Where the loss is: the cycle steps MuJoCo in two halves (mj_step1, then the policy, the
     // state and the controller, then mj_step2) where the raw side calls mj_step; the third
     // side replays the same states through the two halves with the recorded controls and
     // nothing between them. raw / split is what splitting costs MuJoCo, split / cosim what the
     // cycle's own code costs (both as throughputs, 1 = free).
-    let split: Vec<f64> = rounds.iter().map(|r| r.raw / r.split).collect();
-    let ours: Vec<f64> = rounds.iter().map(|r| r.split / r.cosim).collect();
+    let split = side(|r| r.raw / r.split);
+    let ours = side(|r| r.split / r.cosim);
     println!(
         "\ninterleaved, {ROUNDS} rounds of {SEGMENT} steps in blocks of {BLOCK}: mj_step {:.2} µs, \
          co-simulation cycle {:.2} µs (medians) → throughput {:.3} of raw (median over rounds; \
          quartiles {:.3}–{:.3}; target ≥ {TARGET})",
-        median(rounds.iter().map(|r| per_step(r.raw)).collect(), 0.5),
-        median(rounds.iter().map(|r| per_step(r.cosim)).collect(), 0.5),
-        median(ratios.clone(), 0.5),
-        median(ratios.clone(), 0.25),
-        median(ratios, 0.75),
+        per_step(quantile(&side(|r| r.raw), 0.5)),
+        per_step(quantile(&side(|r| r.cosim), 0.5)),
+        quantile(&ratios, 0.5),
+        quantile(&ratios, 0.25),
+        quantile(&ratios, 0.75),
     );
     println!(
         "of which: mj_step1 + mj_step2 {:.2} µs, {:.3} of mj_step (median over rounds; quartiles \
          {:.3}–{:.3}); the cycle's throughput against the split step (what its own code costs: \
          policy, state, controller) {:.3} (quartiles {:.3}–{:.3})",
-        median(rounds.iter().map(|r| per_step(r.split)).collect(), 0.5),
-        median(split.clone(), 0.5),
-        median(split.clone(), 0.25),
-        median(split, 0.75),
-        median(ours.clone(), 0.5),
-        median(ours.clone(), 0.25),
-        median(ours, 0.75),
+        per_step(quantile(&side(|r| r.split), 0.5)),
+        quantile(&split, 0.5),
+        quantile(&split, 0.25),
+        quantile(&split, 0.75),
+        quantile(&ours, 0.5),
+        quantile(&ours, 0.25),
+        quantile(&ours, 0.75),
     );
 }
 

@@ -79,17 +79,19 @@ fn offline(o: &Output) -> bool {
     .any(|m| t.contains(m))
 }
 
+/// `python -m <args…>`.
+fn module(python: &Path, args: &[&str]) -> Command {
+    let mut c = Command::new(python);
+    c.arg("-m").args(args);
+    c
+}
+
 /// `pip install`, quietly, in the environment of `python`.
 fn pip(python: &Path) -> Command {
-    let mut c = Command::new(python);
-    c.args([
-        "-m",
-        "pip",
-        "install",
-        "--quiet",
-        "--disable-pip-version-check",
-    ]);
-    c
+    module(
+        python,
+        &["pip", "install", "--quiet", "--disable-pip-version-check"],
+    )
 }
 
 /// `pip install`s `requirements` from PyPI into the environment of `python`; None (and a
@@ -229,17 +231,17 @@ fn install(python: &Path, dirs: &[&str]) {
 /// pytest in the environment of `python`, quiet, with the skipped tests' reasons and the five
 /// slowest tests' times.
 fn pytest(python: &Path) -> Command {
-    let mut c = Command::new(python);
-    c.args([
-        "-m",
-        "pytest",
-        "-q",
-        "-p",
-        "no:cacheprovider",
-        "-rs",
-        "--durations=5",
-    ]);
-    c
+    module(
+        python,
+        &[
+            "pytest",
+            "-q",
+            "-p",
+            "no:cacheprovider",
+            "-rs",
+            "--durations=5",
+        ],
+    )
 }
 
 #[test]
