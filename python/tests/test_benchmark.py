@@ -202,3 +202,82 @@ def test_a_crossover_is_named_only_on_all_seeds_and_one_seeds_draw_is_provisiona
     r, = benchmark.reaching([simple, cell("act", 5, 1, 0.2, 367.0), cell("act", 50, 3, 0.3, 4121.0)],
                             n_max=50, n_seeds=3)
     assert (r["reached_at_n"], r["provisional_n"]) == (None, None)
+
+
+def finished(root, uid, rec, episodes=None):
+    """A unit as the runner leaves it: its done.json and, for an evaluation, episodes.csv."""
+    d = root / uid
+    d.mkdir(parents=True, exist_ok=True)
+    if episodes is not None:
+        with open(d / "episodes.csv", "w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=benchmark.EPISODE_FIELDS)
+            w.writeheader()
+            w.writerows({"episode": i, "episode_seed": 100 + i, "success": s, "lerobot_success": s or i == 2,
+                         "failures": "" if s else "off_target", "error_m": f"{0.01 + 0.02 * i:.4f}"}
+                        for i, s in enumerate(episodes))
+        rec = {**benchmark.tally(benchmark.read_episodes(d / "episodes.csv")), **rec}
+    (d / "done.json").write_text(json.dumps(rec))
+    return d
+
+
+def whole_grid(root):
+    """Every unit of GRID done, as a runner would have left them (the models and datasets aside)."""
+    t, s = "CrateSync-v0", "default"
+    finished(root, f"simple/{t}/{s}", {"wall_s": 9.0})
+    finished(root, "pipeline/final", {"person_time_s": 83.028}, [True, True, True])
+    finished(root, "pipeline/uncorrected", {"person_time_s": 83.028}, [False, False, False])
+    finished(root, f"eval/simple/{t}/{s}/t0", {"person_time_s": 83.028}, [True, False, True])
+    demos = finished(root, f"demos/{t}/{s}", {"kept": 1})
+    (demos / "study").mkdir()
+    (demos / "study" / "cost.csv").write_text("demonstrations,attempts,person_time_s,hands_on_s\n1,2,45.251,22.513\n")
+    key = f"act/{t}/{s}/n1/s0"
+    finished(root, f"train/{key}", {"episodes": [0], "steps": 2, "train_s": 12.5, "train_cpu_s": 20.1,
+                                    "parameters": 1234, "normalization_mapping": benchmark.NORMALISATION["act"]})
+    finished(root, f"eval/{key}", {}, [False, True, False])
+    finished(root, f"own/{key}", {}, [True, False, True])
+
+
+def test_a_report_imported_into_a_new_work_folder_reports_the_same(tmp_path, monkeypatch):
+    """A new machine has the committed report, not the work folder: `import` rebuilds the units'
+    records from the report, and the report of the rebuilt folder is the same bytes (its manifest's
+    revision aside). An imported set of demonstrations is run again before a training needs its
+    files, and must give the same cost; an imported training stops the evaluation that needs its
+    model."""
+    monkeypatch.chdir(tmp_path)
+    first, second = tmp_path / "first", tmp_path / "second"
+    whole_grid(first)
+    benchmark.report(GRID, first, tmp_path / "report", tmp_path / "grid.toml")
+    said = benchmark.import_report(GRID, tmp_path / "report", second)
+    assert said.startswith(f"{len(benchmark.units(GRID))} units imported"), said
+    benchmark.report(GRID, second, tmp_path / "again", tmp_path / "grid.toml")
+    for f in sorted((tmp_path / "report").iterdir()):
+        if f.name != "manifest.json":
+            assert f.read_bytes() == (tmp_path / "again" / f.name).read_bytes(), f.name
+    # A second import leaves what is done alone.
+    assert benchmark.import_report(GRID, tmp_path / "report", second).startswith(
+        f"0 units imported from {tmp_path / 'report'}")
+
+    runner = benchmark.Runner(GRID, second, tmp_path / "simple", 1)
+    by_id = {u.id: u for u in benchmark.units(GRID)}
+    demos = by_id["demos/CrateSync-v0/default"]
+    assert runner.imported(demos.id) and runner.done(demos.id)
+    redone = {"cost": "demonstrations,attempts,person_time_s,hands_on_s\n1,2,45.251,22.513\n"}
+
+    def demos_again(u):
+        (runner.dir(u.id) / "study").mkdir(parents=True)
+        (runner.dir(u.id) / "study" / "cost.csv").write_text(redone["cost"])
+        return {"kept": 1}
+
+    monkeypatch.setattr(runner, "demos", demos_again)
+    monkeypatch.setattr(benchmark.subprocess, "run", lambda *a, **k: type("R", (), {"stdout": "", "returncode": 0})())
+    runner.redo_imported(demos)
+    assert not runner.imported(demos.id)
+    # Demonstrations that come out otherwise than the imported ones: the imported record is put back.
+    benchmark.write_done(runner.dir(demos.id), {**json.loads((runner.dir(demos.id) / "done.json").read_text()),
+                                                benchmark.IMPORTED: {"from": "report"}})
+    redone["cost"] = "demonstrations,attempts,person_time_s,hands_on_s\n1,3,61.0,22.513\n"
+    with pytest.raises(RuntimeError, match="differ from the imported ones"):
+        runner.redo_imported(demos)
+    assert runner.imported(demos.id)
+    with pytest.raises(RuntimeError, match="without its model"):
+        runner.redo_imported(by_id["train/act/CrateSync-v0/default/n1/s0"])

@@ -7,6 +7,11 @@ Run inside the lerobot venv that has simple_bimanual and both lerobot plugins in
     python -m simple_bimanual.benchmark run    [--grid FILE] [--work DIR] [--shard K/N] [--stage S]
     python -m simple_bimanual.benchmark report [--grid FILE] [--work DIR] [--out results/benchmark]
     python -m simple_bimanual.benchmark plan   [--grid FILE]
+    python -m simple_bimanual.benchmark import [--grid FILE] [--work DIR] [--from results/benchmark]
+
+``import`` rebuilds a work folder's records from a committed report (a new machine has the
+repository, not the work folder of the machine that ran the grid): the evaluations, trainings,
+own-start checks and demonstrations' costs it holds count as done, without their models.
 
 The grid (``experiments/benchmark/default.toml``) becomes units of work, each with its own
 folder under WORK; a unit is done when its ``done.json`` exists (written last, atomically), so
@@ -243,6 +248,13 @@ def units(g: dict) -> list[Unit]:
 # --- running -----------------------------------------------------------------------------
 
 
+def write_done(d: Path, record: dict) -> None:
+    """A unit's done.json, written last and atomically (the unit is done when it exists)."""
+    tmp = d / "done.json.tmp"
+    tmp.write_text(json.dumps(record, indent=1, sort_keys=True))
+    os.replace(tmp, d / "done.json")
+
+
 class Runner:
     def __init__(self, g: dict, work: Path, simple_bin: Path, jobs: int):
         self.g, self.work, self.simple, self.jobs = g, work, simple_bin, jobs
@@ -299,10 +311,33 @@ class Runner:
         (self.dir(uid) / "running.pid").unlink(missing_ok=True)
 
     def finish(self, uid: str, record: dict) -> None:
-        d = self.dir(uid)
-        tmp = d / "done.json.tmp"
-        tmp.write_text(json.dumps(record, indent=1, sort_keys=True))
-        os.replace(tmp, d / "done.json")
+        write_done(self.dir(uid), record)
+
+    def imported(self, uid: str) -> bool:
+        """Whether the unit's record was rebuilt from a report (`import_report`), without its files."""
+        f = self.dir(uid) / "done.json"
+        return f.exists() and IMPORTED in json.loads(f.read_text())
+
+    def redo_imported(self, dep: Unit) -> None:
+        """Runs again an imported unit whose files another unit needs: a set of demonstrations
+        or a SIMPLe study, which the simulated person gives again bit for bit, so the redone
+        demonstrations' cost must equal the imported one (else the imported trainings were not
+        trained on these demonstrations, and the imported record is put back). An imported
+        training is not redone: its evaluations were of the model that was not kept."""
+        d = self.dir(dep.id)
+        if dep.kind == "train":
+            raise RuntimeError(f"{dep.id} was imported from a report, without its model: move its done.json "
+                               "(and those of the units evaluated from it) away to train it again")
+        record = (d / "done.json").read_text()
+        before = (d / "study" / "cost.csv").read_text() if dep.kind == "demos" else None
+        if (d / "study").exists():
+            shutil.rmtree(d / "study")
+        print(f"{dep.id}: imported without its files, run again", flush=True)
+        self.run(dep)
+        if before is not None and (d / "study" / "cost.csv").read_text() != before:
+            (d / "done.json").write_text(record)
+            raise RuntimeError(f"{dep.id}: the person's demonstrations run again differ from the imported ones "
+                               f"(study/cost.csv): the imported trainings were not trained on them")
 
     def sets(self, spread: str) -> list[str]:
         """The environment's settings at `spread` (each task's defaults are its study's)."""
@@ -653,6 +688,117 @@ def rescore(g: dict, work: Path) -> str:
     return "\n".join([*rescored, *(f"{x}: no judge's log, to run again" for x in again)]) or "nothing to rescore"
 
 
+IMPORTED = "imported"
+
+
+class Busy(Exception):
+    """An imported unit that another runner is running again."""
+
+
+def import_report(g: dict, report_dir: Path, work: Path) -> str:
+    """Rebuilds, in `work`, the records of the units a committed report holds (its
+    `manifest.json` `units_done`), from its CSVs: each evaluation's episodes, each training's
+    budget and cost, each own-start check, each set of demonstrations' cost. Models, datasets
+    and logs are not in a report, so an imported unit is marked ``imported`` in its done.json:
+    `report` reads it as any other, and the runner redoes an imported set of demonstrations or
+    SIMPLe study before a unit needs its files (the person is deterministic: the redone cost must
+    equal the imported one), and stops at an evaluation that needs an imported model. A unit
+    already done in `work` is left as it is."""
+    manifest = json.loads((report_dir / "manifest.json").read_text())
+    mark = {"from": str(report_dir), "git_revision": manifest.get("git_revision")}
+    by_id = {u.id: u for u in units(g)}
+    wanted = [uid for uid in manifest["units_done"] if uid in by_id]
+    unknown = [uid for uid in manifest["units_done"] if uid not in by_id]
+
+    def eval_uid(r: dict) -> str:
+        m, t, sp = r["method"], r["task"], r["spread"]
+        if m.startswith("simple_"):
+            return f"pipeline/{m.removeprefix('simple_')}"
+        if m == "simple":
+            return f"eval/simple/{t}/{sp}/t{r['seed']}"
+        return f"eval/{m}/{t}/{sp}/n{r['n_demos']}/s{r['seed']}"
+
+    def csv_rows(name: str) -> list[dict]:
+        f = report_dir / name
+        return list(csv.DictReader(open(f))) if f.exists() else []
+
+    episodes: dict[str, list[dict]] = {}
+    for r in csv_rows("episodes.csv"):
+        episodes.setdefault(eval_uid(r), []).append(r)
+    own_episodes: dict[str, list[dict]] = {}
+    for r in csv_rows("own_starts_episodes.csv"):
+        own_episodes.setdefault(f"own/{r['policy']}/{r['task']}/{r['spread']}/n{r['n_demos']}/s{r['seed']}",
+                                []).append(r)
+    runs = {f"train/{r['method']}/{r['task']}/{r['spread']}/n{r['n_demos']}/s{r['seed']}": r
+            for r in csv_rows("runs.csv") if r["method"] != "simple"}
+    own = {f"own/{r['policy']}/{r['task']}/{r['spread']}/n{r['n_demos']}/s{r['seed']}": r
+           for r in csv_rows("own_starts.csv")}
+    costs: dict[str, list[dict]] = {}
+    for r in csv_rows("demos_cost.csv"):
+        costs.setdefault(f"demos/{r['task']}/{r['spread']}", []).append(
+            {k: r[k] for k in ("demonstrations", "attempts", "person_time_s", "hands_on_s")})
+
+    def number(x: str) -> float | None:
+        return float(x) if x != "" else None
+
+    made, kept, missing = 0, 0, []
+    for uid in wanted:
+        u, d = by_id[uid], work / uid
+        if (d / "done.json").exists():
+            kept += 1
+            continue
+        rec: dict = {}
+        if u.kind in ("eval_simple", "eval_learned") or u.kind == "own_starts":
+            rows = episodes.get(uid) if u.kind != "own_starts" else own_episodes.get(uid)
+            if u.kind == "own_starts":
+                if uid not in own:
+                    missing.append(uid)
+                    continue
+                rec = {"successes": int(own[uid]["successes"]), "episodes": int(own[uid]["episodes"])}
+            elif not rows:
+                missing.append(uid)
+                continue
+            if rows:
+                d.mkdir(parents=True, exist_ok=True)
+                with open(d / "episodes.csv", "w", newline="") as f:
+                    w = csv.DictWriter(f, fieldnames=EPISODE_FIELDS)
+                    w.writeheader()
+                    w.writerows({k: r[k] for k in EPISODE_FIELDS} for r in rows)
+                rec.update(tally(read_episodes(d / "episodes.csv")))
+            if u.kind == "eval_simple":
+                rec["person_time_s"] = float(rows[0]["person_time_s"])
+        elif u.kind == "train":
+            r = runs.get(uid)
+            p = u.params
+            rec = {"steps": int(r["training_steps"]) if r else training_steps(g, p["policy"], p["task"]),
+                   "train_s": number(r["training_wall_s"]) if r else None,
+                   "train_cpu_s": number(r["training_cpu_s"]) if r else None,
+                   "parameters": (manifest.get("parameters") or {}).get(uid),
+                   "normalization_mapping": (manifest.get("normalization_mapping") or NORMALISATION)[p["policy"]],
+                   "episodes": sorted(random.Random(f"benchmark/{p['seed']}/{p['n']}").sample(
+                       range(g["demos"]["kept"]), p["n"]))}
+        elif u.kind == "demos":
+            if uid not in costs:
+                missing.append(uid)
+                continue
+            (d / "study").mkdir(parents=True, exist_ok=True)
+            with open(d / "study" / "cost.csv", "w", newline="") as f:
+                w = csv.DictWriter(f, fieldnames=list(costs[uid][0]))
+                w.writeheader()
+                w.writerows(costs[uid])
+            rec = {"kept": len(costs[uid])}
+        d.mkdir(parents=True, exist_ok=True)
+        rec.update({"unit": uid, "kind": u.kind, "params": u.params, IMPORTED: mark})
+        write_done(d, rec)
+        made += 1
+    lines = [f"{made} units imported from {report_dir} ({mark['git_revision']}), {kept} already done in {work}"]
+    if missing:
+        lines.append(f"{len(missing)} done there but not rebuildable from its files (to run again): {missing}")
+    if unknown:
+        lines.append(f"{len(unknown)} not units of this grid, left out: {unknown[:5]}")
+    return "\n".join(lines)
+
+
 def fx(x: float | None, decimals: int) -> str:
     """A number with a fixed count of decimals (a column keeps one count: tidy for pandas,
     polars and R, as tests/results_tidy.rs holds every committed CSV to); None is empty."""
@@ -789,11 +935,18 @@ def report(g: dict, work: Path, out: Path, grid_path: Path) -> str:
                 "normalization_mapping": NORMALISATION}
     (out / "manifest.json").write_text(json.dumps(manifest, indent=1, sort_keys=True))
     write_figure(cell_rows, out / "success_vs_person_time.svg")
-    # The own-starts episodes join the failure table only (they are not evaluation cells).
+    # The own-starts episodes join the failure table only (they are not evaluation cells); they
+    # are written beside it, so that `import` can rebuild these units from the committed report.
     own_episodes = [{"method": f"{u.params['policy']}, own starts", "task": u.params["task"],
-                     "spread": u.params["spread"], "n_demos": u.params["n"], **r}
+                     "spread": u.params["spread"], "n_demos": u.params["n"], "seed": u.params["seed"], **r}
                     for uid, (u, _) in done.items() if u.kind == "own_starts"
+                    and (work / uid / "episodes.csv").exists()
                     for r in read_episodes(work / uid / "episodes.csv")]
+    with open(out / "own_starts_episodes.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=["policy", "task", "spread", "n_demos", "seed", *EPISODE_FIELDS])
+        w.writeheader()
+        w.writerows({**{k: v for k, v in r.items() if k != "method"}, "policy": r["method"].split(",")[0]}
+                    for r in own_episodes)
     write_readme(g, cell_rows, own_rows, episodes_rows + own_episodes, done, out, len(units(g)))
     return f"{len(done)} of {len(units(g))} units done; {len(cell_rows)} cells"
 
@@ -954,7 +1107,10 @@ def write_readme(g: dict, cells: list[dict], own: list[dict], episodes: list[dic
                   "|---|---|---|---|---|---|---|", *why]
     lines += ["", "Files: `runs.csv` (one row per evaluated policy: a training run or a SIMPLe trial, with its "
               "training steps, wall and CPU time; CPU time is empty for units run before it was recorded), `episodes.csv` (one row per evaluated episode), `cells.csv`, `pipeline_check.csv`, "
-              "`own_starts.csv`, `demos_cost.csv`, `success_vs_person_time.svg`, `manifest.json` (the grid and every rule)."]
+              "`own_starts.csv` (and its episodes, `own_starts_episodes.csv`), `demos_cost.csv`, "
+              "`success_vs_person_time.svg`, `manifest.json` (the grid and every rule). "
+              "`python -m simple_bimanual.benchmark import --work DIR` rebuilds a work folder's records from "
+              "this folder (without the models), so that a new machine goes on with the grid."]
     (out / "README.md").write_text("\n".join(lines) + "\n")
 
 
@@ -1013,7 +1169,9 @@ DEFAULT_GRID = Path("experiments/benchmark/default.toml")
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m simple_bimanual.benchmark", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("command", choices=["plan", "run", "report", "rescore"])
+    ap.add_argument("command", choices=["plan", "run", "report", "rescore", "import"])
+    ap.add_argument("--from", dest="source", type=Path, default=None,
+                    help="import: the report to rebuild the work folder's records from [the --out default]")
     ap.add_argument("--grid", type=Path, default=DEFAULT_GRID)
     ap.add_argument("--work", type=Path, default=Path("results/benchmark-work"))
     ap.add_argument("--out", type=Path, default=None,
@@ -1052,6 +1210,14 @@ def main(argv: list[str] | None = None) -> int:
     if a.command == "rescore":
         print(rescore(g, a.work))
         return 0
+    if a.command == "import":
+        src = a.source or a.out
+        if not (src / "manifest.json").exists():
+            print(f"--from: {src} holds no report (no manifest.json)", file=sys.stderr)
+            return 2
+        a.work.mkdir(parents=True, exist_ok=True)
+        print(import_report(g, src, a.work))
+        return 0
     runner = Runner(g, a.work, a.simple.resolve(), a.jobs)
     mine = [u for i, u in enumerate(us) if i % n == k - 1 and u.stage <= a.stage]
     if a.only is not None:
@@ -1064,6 +1230,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"--only {a.only!r} matches no unit up to stage {a.stage} (`plan` lists them)", file=sys.stderr)
             return 2
     todo = [u for u in mine if not runner.done(u.id)]
+    by_id = {u.id: u for u in us}
     print(f"benchmark: {len(mine)} units in shard {k}/{n} up to stage {a.stage}, {len(todo)} to run", flush=True)
     waiting, failed = [], []
     for i, u in enumerate(todo):
@@ -1078,7 +1245,19 @@ def main(argv: list[str] | None = None) -> int:
         t0 = time.time()
         print(f"[{i + 1}/{len(todo)}] {u.id} ...", flush=True)
         try:
+            for dep in u.needs:
+                if runner.imported(dep):
+                    if not runner.claim(dep):
+                        raise Busy(dep)
+                    try:
+                        runner.redo_imported(by_id[dep])
+                    finally:
+                        runner.release(dep)
             rec = runner.run(u)
+        except Busy as e:
+            waiting.append(u.id)
+            print(f"[{i + 1}/{len(todo)}] {u.id}: another runner is running {e} again", flush=True)
+            continue
         except (RuntimeError, OSError, KeyError, ValueError, json.JSONDecodeError) as e:
             # Recorded and left without its done.json: the next pass retries it; the rest of
             # the grid goes on.
