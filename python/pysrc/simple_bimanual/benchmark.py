@@ -875,12 +875,18 @@ def report(g: dict, work: Path, out: Path, grid_path: Path) -> str:
         # interval is a binomial one and does not hold the spread between seeds.
         per_seed = ";".join(f"{sum(r['success'] for r in rs if r['seed'] == sd)}/"
                             f"{sum(1 for r in rs if r['seed'] == sd)}" for sd in seeds)
+        # The range of the seeds' own rates: the spread between training seeds (or trials),
+        # which the pooled binomial interval does not hold.
+        seed_rates = [sum(r["success"] for r in rs if r["seed"] == sd) / sum(1 for r in rs if r["seed"] == sd)
+                      for sd in seeds]
         cell_rows.append({"method": m, "task": t, "spread": s, "n_demos": n, "seeds": len(seeds),
                           "successes_per_seed": per_seed,
                           "episodes": len(rs), "successes": k, "success_rate": k / len(rs),
                           "ci95_low": lo, "ci95_high": hi, "ci_method": "wilson",
+                          "seed_rate_min": min(seed_rates), "seed_rate_max": max(seed_rates),
                           "person_time_s_mean": sum(pts) / len(pts)})
-    decimals = {"success_rate": 4, "ci95_low": 4, "ci95_high": 4, "person_time_s_mean": 3}
+    decimals = {"success_rate": 4, "ci95_low": 4, "ci95_high": 4, "seed_rate_min": 4, "seed_rate_max": 4,
+                "person_time_s_mean": 3}
     with open(out / "cells.csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(cell_rows[0].keys()) if cell_rows else ["method"])
         w.writeheader()
@@ -1106,7 +1112,9 @@ def write_readme(g: dict, cells: list[dict], own: list[dict], episodes: list[dic
                   "| method | task | spread | N | failed episodes | criteria failed | median error, m |",
                   "|---|---|---|---|---|---|---|", *why]
     lines += ["", "Files: `runs.csv` (one row per evaluated policy: a training run or a SIMPLe trial, with its "
-              "training steps, wall and CPU time; CPU time is empty for units run before it was recorded), `episodes.csv` (one row per evaluated episode), `cells.csv`, `pipeline_check.csv`, "
+              "training steps, wall and CPU time; CPU time is empty for units run before it was recorded), `episodes.csv` (one row per evaluated episode), `cells.csv` (per method, task, spread and N: "
+              "the pooled count and its Wilson interval, each seed's count, `seed_rate_min`/`max` the range of "
+              "the seeds' own rates), `pipeline_check.csv`, "
               "`own_starts.csv` (and its episodes, `own_starts_episodes.csv`), `demos_cost.csv`, "
               "`success_vs_person_time.svg`, `manifest.json` (the grid and every rule). "
               "`python -m simple_bimanual.benchmark import --work DIR` rebuilds a work folder's records from "
