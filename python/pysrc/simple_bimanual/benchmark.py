@@ -248,6 +248,11 @@ def units(g: dict) -> list[Unit]:
 # --- running -----------------------------------------------------------------------------
 
 
+def training_episodes(seed: int, n: int, kept: int) -> list[int]:
+    """Which N of the `kept` demonstrations training seed `seed` trains on (each seed redraws them)."""
+    return sorted(random.Random(f"benchmark/{seed}/{n}").sample(range(kept), n))
+
+
 def write_done(d: Path, record: dict) -> None:
     """A unit's done.json, written last and atomically (the unit is done when it exists)."""
     tmp = d / "done.json.tmp"
@@ -449,7 +454,7 @@ class Runner:
         kept = json.loads((src / "meta" / "info.json").read_text())["total_episodes"]
         if p["n"] > kept:
             raise RuntimeError(f"{src} holds {kept} demonstrations, fewer than N = {p['n']}")
-        episodes = sorted(random.Random(f"benchmark/{p['seed']}/{p['n']}").sample(range(kept), p["n"]))
+        episodes = training_episodes(p["seed"], p["n"], kept)
         data = d / "dataset"
         if data.exists():
             shutil.rmtree(data)
@@ -748,26 +753,29 @@ def import_report(g: dict, report_dir: Path, work: Path) -> str:
             kept += 1
             continue
         rec: dict = {}
-        if u.kind in ("eval_simple", "eval_learned") or u.kind == "own_starts":
-            rows = episodes.get(uid) if u.kind != "own_starts" else own_episodes.get(uid)
-            if u.kind == "own_starts":
-                if uid not in own:
-                    missing.append(uid)
-                    continue
-                rec = {"successes": int(own[uid]["successes"]), "episodes": int(own[uid]["episodes"])}
-            elif not rows:
+        rows: list[dict] = []
+        if u.kind == "own_starts":
+            if uid not in own:
                 missing.append(uid)
                 continue
-            if rows:
-                d.mkdir(parents=True, exist_ok=True)
-                with open(d / "episodes.csv", "w", newline="") as f:
-                    w = csv.DictWriter(f, fieldnames=EPISODE_FIELDS)
-                    w.writeheader()
-                    w.writerows({k: r[k] for k in EPISODE_FIELDS} for r in rows)
-                rec.update(tally(read_episodes(d / "episodes.csv")))
+            # Reports from before own_starts_episodes.csv hold the counts only.
+            rec = {"successes": int(own[uid]["successes"]), "episodes": int(own[uid]["episodes"])}
+            rows = own_episodes.get(uid, [])
+        elif u.kind in ("eval_simple", "eval_learned"):
+            rows = episodes.get(uid, [])
+            if not rows:
+                missing.append(uid)
+                continue
             if u.kind == "eval_simple":
                 rec["person_time_s"] = float(rows[0]["person_time_s"])
-        elif u.kind == "train":
+        if rows:
+            d.mkdir(parents=True, exist_ok=True)
+            with open(d / "episodes.csv", "w", newline="") as f:
+                w = csv.DictWriter(f, fieldnames=EPISODE_FIELDS)
+                w.writeheader()
+                w.writerows({k: r[k] for k in EPISODE_FIELDS} for r in rows)
+            rec.update(tally(read_episodes(d / "episodes.csv")))
+        if u.kind == "train":
             r = runs.get(uid)
             p = u.params
             rec = {"steps": int(r["training_steps"]) if r else training_steps(g, p["policy"], p["task"]),
@@ -775,8 +783,7 @@ def import_report(g: dict, report_dir: Path, work: Path) -> str:
                    "train_cpu_s": number(r["training_cpu_s"]) if r else None,
                    "parameters": (manifest.get("parameters") or {}).get(uid),
                    "normalization_mapping": (manifest.get("normalization_mapping") or NORMALISATION)[p["policy"]],
-                   "episodes": sorted(random.Random(f"benchmark/{p['seed']}/{p['n']}").sample(
-                       range(g["demos"]["kept"]), p["n"]))}
+                   "episodes": training_episodes(p["seed"], p["n"], g["demos"]["kept"])}
         elif u.kind == "demos":
             if uid not in costs:
                 missing.append(uid)
