@@ -1083,16 +1083,25 @@ def write_readme(g: dict, cells: list[dict], own: list[dict], episodes: list[dic
                   "only the N evaluated so far):", "",
                   "| task | spread | SIMPLe: rate, person time | method | N tried | reached at N | person time, s |",
                   "|---|---|---|---|---|---|---|"]
-        bad_own = {(o["policy"], o["task"], o["spread"]) for o in own if float(o["success_rate"]) < 0.5}
+        # A cell whose N_max model fails the second check on some seed gives no answer; what it
+        # measured is still said beside that, with the failing seeds, so the reader sees both.
+        bad_own: dict[tuple, list[str]] = {}
+        for o in own:
+            if float(o["success_rate"]) < 0.5:
+                bad_own.setdefault((o["policy"], o["task"], o["spread"]), []).append(
+                    f"seed {o['seed']} {o['successes']}/{o['episodes']}")
         for r in reach:
-            if (r["method"], r["task"], r["spread"]) in bad_own:
-                where, pt = "no answer yet: its second pipeline check fails (below)", ""
-            elif r["reached_at_n"] is None:
+            if r["reached_at_n"] is None:
                 where = (f"not reached at N = {n_max}" if n_max in r["n_tried"]
                          else f"not reached at N = {max(r['n_tried'])} (N = {n_max} not run yet)")
                 pt = ""
             else:
                 where, pt = f"{r['reached_at_n']} (rate {r['rate']:.2f})", f"{r['person_time_s']:.0f}"
+            failing = bad_own.get((r["method"], r["task"], r["spread"]))
+            if failing:
+                measured = where + (f", {pt} s" if pt else "")
+                where, pt = (f"no answer yet: its second pipeline check fails ({', '.join(failing)} of its own "
+                             f"starts, below); measured: {measured}"), ""
             if r["provisional_n"] is not None and (r["method"], r["task"], r["spread"]) not in bad_own:
                 where += (f"; provisionally {r['provisional_n']} (rate {r['provisional_rate']:.2f} on "
                           f"{r['provisional_seeds']} of {n_seeds} seeds, "
