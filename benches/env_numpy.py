@@ -2,9 +2,9 @@
 bindings and numpy, stepping the same scene (our generated MJCF) with the same 1 kHz law as
 the Rust controller's defaults (src/control/): per arm τ = Jᵀ(K Δx − D ẋ) + Nᵀ τ_posture +
 τ_limits + qfrc_bias with K saturated (eq. 14) and scaled by β (eq. 15), Δx saturated so that
-|D⁻¹KΔx| ≤ v_max (eq. 9) and |KΔx| ≤ F_max, D = 2√K (the paper's), Λ = (J M⁻¹ Jᵀ)⁻¹ damped
-(ρ = 1e-3, computed as the Rust state does although the default kinematic projector does not
-use it), the kinematic nullspace projector, the joint-limit repulsion, torque clamping and the
+|D⁻¹KΔx| ≤ v_max (eq. 9) and |KΔx| ≤ F_max, D = 2√K (the paper's), the arm's block of M read
+each step as the Rust state does (Λ = (J M⁻¹ Jᵀ)⁻¹ is not formed: like the Rust law, the
+paper's damping and the default kinematic projector do not use it), the kinematic nullspace projector, the joint-limit repulsion, torque clamping and the
 torque-rate limit; the coupling (eq. 16–17) between the arms, regulated by β. Only the isotropic stiffness the
 environments use is implemented (K = k I).
 
@@ -30,7 +30,6 @@ Q_RANGE = np.array(
      [-2.8973, 2.8973], [-0.0175, 3.7525], [-2.8973, 2.8973]]
 )
 REP_MARGIN, REP_GAIN, REP_LEN, REP_MAX = 0.1, 4.0, 0.05, 5.0
-RHO = 1e-3
 K_C = 800.0
 C_MAX_ERR = 0.05
 
@@ -123,12 +122,8 @@ class NumpyDualArmEnv:
         pos = d.site_xpos[a["site"]].copy()
         quat = np.zeros(4)
         mj.mju_mat2Quat(quat, d.site_xmat[a["site"]])
-        minv_jt = np.linalg.solve(mass, jac.T)
-        lam_a = jac @ minv_jt
-        w, v = np.linalg.eigh(lam_a)
-        lam = (v * (w / (w * w + RHO * RHO))) @ v.T
         return {"q": q, "dq": dq, "jac": jac, "pos": pos, "quat": quat, "twist": jac @ dq,
-                "minv_jt": minv_jt, "lam": lam, "bias": d.qfrc_bias[dof]}
+                "mass": mass, "bias": d.qfrc_bias[dof]}
 
     def _torque(self, s, goal, beta, q_null, f_couple):
         pos, quat, g = goal

@@ -12,7 +12,11 @@ use super::stiffness::{
     inertia_aware_damping, saturate_displacement, Principal, SafetyLimits, Saturation,
     PAPER_STIFFNESS_ANGULAR, PAPER_STIFFNESS_LINEAR,
 };
-use crate::robot::{damped_inverse, spd_solve, ArmState, Matrix7, Vector7, LAMBDA_DAMPING};
+use std::cell::OnceCell;
+
+use crate::robot::{
+    damped_inverse, spd_solve, ArmState, Matrix6x7, Matrix7, TaskInertia, Vector7, LAMBDA_DAMPING,
+};
 
 /// How the damping matrix is designed from the stiffness.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -168,30 +172,46 @@ fn effective(k: &Matrix3<f64>, limits: &super::stiffness::BlockLimits, beta: f64
     Principal::of(k).saturated(limits).scaled(beta)
 }
 
-fn block_damping(k: &Principal, lambda_block: Matrix3<f64>, design: DampingDesign) -> Matrix3<f64> {
+/// The damping of one block (rows and columns `at`..`at` + 3 of Λ), asking for Λ only if the
+/// design uses it.
+fn block_damping<'a>(
+    k: &Principal,
+    design: DampingDesign,
+    inertia: impl FnOnce() -> &'a TaskInertia,
+    at: usize,
+) -> Matrix3<f64> {
     match design {
         DampingDesign::Paper { zeta } => k.unit_mass_damping(zeta),
         DampingDesign::InertiaAware { zeta } => {
+            let lambda_block = inertia().lambda.fixed_view::<3, 3>(at, at).into_owned();
             inertia_aware_damping(&lambda_block, &k.matrix(), zeta)
         }
     }
 }
 
-/// The nullspace projector of `kind` (see [`Projector`]), applied to the posture torque.
+/// The nullspace projector of `kind` (see [`Projector`]) in `state`, applied to the posture
+/// torque.
 pub fn nullspace_projector(state: &ArmState, kind: Projector) -> Matrix7 {
+    projector(&state.jac, kind, || state.task_inertia())
+}
+
+/// The projector of `kind` for Jacobian `jac`, with the task inertia from `inertia` (asked
+/// for by the dynamically consistent projector only).
+fn projector(jac: &Matrix6x7, kind: Projector, inertia: impl FnOnce() -> TaskInertia) -> Matrix7 {
     match kind {
         Projector::Kinematic => {
             // Jᵀ⁺ = (J Jᵀ)⁻¹ J; J Jᵀ is positive definite away from singularities, and near
             // one the damped inverse keeps the projector bounded.
-            let jjt = state.jac * state.jac.transpose();
-            let pinv_t = spd_solve(&jjt, &state.jac)
-                .unwrap_or_else(|| damped_inverse(&jjt, LAMBDA_DAMPING) * state.jac);
-            Matrix7::identity() - state.jac.transpose() * pinv_t
+            let jjt = jac * jac.transpose();
+            let pinv_t =
+                spd_solve(&jjt, jac).unwrap_or_else(|| damped_inverse(&jjt, LAMBDA_DAMPING) * jac);
+            Matrix7::identity() - jac.transpose() * pinv_t
         }
         Projector::DynamicallyConsistent => {
             // J M⁻¹ = (M⁻¹ Jᵀ)ᵀ, M being symmetric.
-            let jbar_t = state.lambda * state.minv_jt.transpose();
-            Matrix7::identity() - state.jac.transpose() * jbar_t
+            let inertia = inertia();
+            let jbar_t = inertia.lambda * inertia.minv_jt.transpose();
+            Matrix7::identity() - jac.transpose() * jbar_t
         }
     }
 }
@@ -211,10 +231,13 @@ pub fn arm_torque(state: &ArmState, cmd: &ArmCommand, params: &ImpedanceParams) 
     }
     let k_lin = effective(&cmd.stiffness_linear, &params.limits.linear, cmd.beta);
     let k_ang = effective(&cmd.stiffness_angular, &params.limits.angular, cmd.beta);
-    let lambda_lin = state.lambda.fixed_view::<3, 3>(0, 0).into_owned();
-    let lambda_ang = state.lambda.fixed_view::<3, 3>(3, 3).into_owned();
-    let d_lin = block_damping(&k_lin, lambda_lin, params.damping);
-    let d_ang = block_damping(&k_ang, lambda_ang, params.damping);
+    // Λ and M⁻¹ Jᵀ at most once, and only for the options that use them: the paper's damping
+    // and the kinematic projector (the defaults) need neither, which saves two Cholesky
+    // factorisations per arm and cycle.
+    let inertia = OnceCell::new();
+    let task_inertia = || inertia.get_or_init(|| state.task_inertia());
+    let d_lin = block_damping(&k_lin, params.damping, task_inertia, 0);
+    let d_ang = block_damping(&k_ang, params.damping, task_inertia, 3);
     let (kl, ka) = (k_lin.matrix(), k_ang.matrix());
 
     let dx_lin = saturate_displacement(
@@ -244,7 +267,7 @@ pub fn arm_torque(state: &ArmState, cmd: &ArmCommand, params: &ImpedanceParams) 
     let posture =
         (cmd.q_null - state.q) * params.nullspace.stiffness - state.dq * params.nullspace.damping;
     let tau = state.jac.transpose() * wrench
-        + nullspace_projector(state, params.nullspace.projector) * posture
+        + projector(&state.jac, params.nullspace.projector, || *task_inertia()) * posture
         + joint_limit_repulsion(&state.q, &params.joints)
         + state.bias;
     ArmOutput {
@@ -261,7 +284,7 @@ pub fn arm_torque(state: &ArmState, cmd: &ArmCommand, params: &ImpedanceParams) 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::robot::{derive_inertias, Matrix6x7};
+    use crate::robot::Matrix6x7;
 
     /// A made-up but physical 7-DOF state: full-rank J, SPD M.
     fn state() -> ArmState {
@@ -275,7 +298,6 @@ mod tests {
         s.q[5] = 1.5;
         s.dq = Vector7::from_fn(|i, _| 0.05 * (i as f64 - 3.0));
         s.twist = s.jac * s.dq;
-        derive_inertias(&mut s);
         s
     }
 
@@ -287,7 +309,8 @@ mod tests {
         // ẍ = J M⁻¹ τ for τ = N τ0 must vanish. The damped Λ (ρ = 1e-3) is off by a relative
         // (ρ/a_min)² along the weakest direction a_min of J M⁻¹ Jᵀ, and so is the residual.
         let mass_inv = s.mass.try_inverse().unwrap();
-        assert!((s.minv_jt - mass_inv * s.jac.transpose()).norm() < 1e-12);
+        let inertia = s.task_inertia();
+        assert!((inertia.minv_jt - mass_inv * s.jac.transpose()).norm() < 1e-12);
         let a = s.jac * mass_inv * s.jac.transpose();
         let a_min = a.symmetric_eigenvalues().min();
         let scale = (s.jac * mass_inv).norm() * tau0.norm();
@@ -295,13 +318,12 @@ mod tests {
         let rho = crate::robot::LAMBDA_DAMPING;
         assert!(acc.norm() < 10.0 * (rho / a_min).powi(2) * scale, "{acc}");
         // Without damping the projection is exact.
-        let exact = ArmState {
+        let exact = TaskInertia {
             lambda: a.try_inverse().unwrap(),
-            ..s.clone()
+            ..inertia
         };
-        let acc = s.jac
-            * mass_inv
-            * (nullspace_projector(&exact, Projector::DynamicallyConsistent) * tau0);
+        let n = projector(&s.jac, Projector::DynamicallyConsistent, || exact);
+        let acc = s.jac * mass_inv * (n * tau0);
         assert!(acc.norm() < 1e-9 * tau0.norm(), "{acc}");
     }
 

@@ -39,14 +39,38 @@ pub struct ArmState {
     pub jac: Matrix6x7,
     /// TCP twist J q̇: m/s and rad/s.
     pub twist: Vector6<f64>,
-    /// The arm's block of the joint-space mass matrix, kg·m².
+    /// The arm's block of the joint-space mass matrix, kg·m² (its task-space inertia:
+    /// [`ArmState::task_inertia`]).
     pub mass: Matrix7,
+    /// Gravity, Coriolis and centrifugal torques (qfrc_bias), Nm.
+    pub bias: Vector7,
+}
+
+/// An arm's inertia seen from its TCP, in one state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TaskInertia {
     /// M⁻¹ Jᵀ, m/(kg·m²) and 1/(kg·m²): from one Cholesky solve, without forming M⁻¹.
     pub minv_jt: Matrix7x6,
     /// Cartesian inertia Λ = (J M⁻¹ Jᵀ)⁻¹ (damped, see [`LAMBDA_DAMPING`]).
     pub lambda: Matrix6<f64>,
-    /// Gravity, Coriolis and centrifugal torques (qfrc_bias), Nm.
-    pub bias: Vector7,
+}
+
+impl ArmState {
+    /// M⁻¹ Jᵀ and Λ of this state, computed on each call (two Cholesky factorisations). Only
+    /// the laws that use Λ ask for it (inertia-aware damping, the dynamically consistent
+    /// projector): the paper's law, the default, needs neither, and the reader does not compute
+    /// them every cycle.
+    pub fn task_inertia(&self) -> TaskInertia {
+        // M is symmetric positive definite for a physical arm (armature makes it strictly so).
+        let jt = self.jac.transpose();
+        let minv_jt = spd_solve(&self.mass, &jt)
+            .unwrap_or_else(|| self.mass.try_inverse().unwrap_or_else(Matrix7::identity) * jt);
+        let a = self.jac * minv_jt;
+        TaskInertia {
+            minv_jt,
+            lambda: damped_inverse(&((a + a.transpose()) * 0.5), LAMBDA_DAMPING),
+        }
+    }
 }
 
 impl Default for ArmState {
@@ -59,8 +83,6 @@ impl Default for ArmState {
             jac: Matrix6x7::zeros(),
             twist: Vector6::zeros(),
             mass: Matrix7::identity(),
-            minv_jt: Matrix7x6::zeros(),
-            lambda: Matrix6::identity(),
             bias: Vector7::zeros(),
         }
     }
@@ -141,7 +163,6 @@ impl StateReader {
                 &nalgebra::Rotation3::from_matrix_unchecked(m),
             );
             state.twist = state.jac * state.dq;
-            derive_inertias(state);
         }
         Ok(())
     }
@@ -195,16 +216,6 @@ pub fn spd_solve<const N: usize, const M: usize>(
         }
     }
     Some(x)
-}
-
-/// Fills `minv_jt` and `lambda` from `mass` and `jac`.
-pub fn derive_inertias(state: &mut ArmState) {
-    // M is symmetric positive definite for a physical arm (armature makes it strictly so).
-    let jt = state.jac.transpose();
-    state.minv_jt = spd_solve(&state.mass, &jt)
-        .unwrap_or_else(|| state.mass.try_inverse().unwrap_or_else(Matrix7::identity) * jt);
-    let a = state.jac * state.minv_jt;
-    state.lambda = damped_inverse(&((a + a.transpose()) * 0.5), LAMBDA_DAMPING);
 }
 
 /// V diag(a / (a² + ρ²)) Vᵀ of a symmetric positive semi-definite matrix A = V diag(a) Vᵀ,
