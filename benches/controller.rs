@@ -33,7 +33,8 @@ fn main() {
         }
     });
 
-    // The controller for both arms: read J, M, Λ, bias; the law, coupling, limits.
+    // The controller for both arms: read J, M, bias (Λ only where the law asks for it); the
+    // law, coupling, limits.
     let arms: Vec<ArmHandles> = Side::BOTH
         .iter()
         .map(|&s| ArmHandles::resolve(&model, s).unwrap())

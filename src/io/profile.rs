@@ -13,7 +13,7 @@ pub enum Phase {
     /// `mj_step1` and `mj_step2`.
     Physics,
     /// A whole 1 kHz control cycle: the physics above, the arms' states read from MuJoCo
-    /// (J, M, the inertias), the law with its coupling and the safety bounds.
+    /// (J, M, qfrc_bias), the law with its coupling and the safety bounds.
     Cycle,
     /// The GGP's queries of the policies (the 30 Hz step of each arm's primitive).
     Policy,
