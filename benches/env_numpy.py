@@ -4,9 +4,10 @@ the Rust controller's defaults (src/control/): per arm τ = Jᵀ(K Δx − D ẋ
 τ_limits + qfrc_bias with K saturated (eq. 14) and scaled by β (eq. 15), Δx saturated so that
 |D⁻¹KΔx| ≤ v_max (eq. 9) and |KΔx| ≤ F_max, D = 2√K (the paper's), the arm's block of M read
 each step as the Rust state does (Λ = (J M⁻¹ Jᵀ)⁻¹ is not formed: like the Rust law, the
-paper's damping and the default kinematic projector do not use it), the kinematic nullspace projector, the joint-limit repulsion, torque clamping and the
-torque-rate limit; the coupling (eq. 16–17) between the arms, regulated by β. Only the isotropic stiffness the
-environments use is implemented (K = k I).
+paper's damping and the default kinematic projector do not use it), the kinematic nullspace
+projector, the joint-limit repulsion, torque clamping and the torque-rate limit; the coupling
+(eq. 16–17) between the arms, regulated by β. Only the isotropic stiffness the environments
+use is implemented (K = k I).
 
 PyPI's `mujoco` is a newer MuJoCo than Debian's 2.2.2 (the version is printed), so the
 trajectories differ in detail; the point is the cost of the same work done from Python.

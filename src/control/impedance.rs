@@ -192,12 +192,19 @@ fn block_damping<'a>(
 /// The nullspace projector of `kind` (see [`Projector`]) in `state`, applied to the posture
 /// torque.
 pub fn nullspace_projector(state: &ArmState, kind: Projector) -> Matrix7 {
-    projector(&state.jac, kind, || state.task_inertia())
+    let inertia = OnceCell::new();
+    projector(&state.jac, kind, || {
+        inertia.get_or_init(|| state.task_inertia())
+    })
 }
 
 /// The projector of `kind` for Jacobian `jac`, with the task inertia from `inertia` (asked
 /// for by the dynamically consistent projector only).
-fn projector(jac: &Matrix6x7, kind: Projector, inertia: impl FnOnce() -> TaskInertia) -> Matrix7 {
+fn projector<'a>(
+    jac: &Matrix6x7,
+    kind: Projector,
+    inertia: impl FnOnce() -> &'a TaskInertia,
+) -> Matrix7 {
     match kind {
         Projector::Kinematic => {
             // Jᵀ⁺ = (J Jᵀ)⁻¹ J; J Jᵀ is positive definite away from singularities, and near
@@ -267,7 +274,7 @@ pub fn arm_torque(state: &ArmState, cmd: &ArmCommand, params: &ImpedanceParams) 
     let posture =
         (cmd.q_null - state.q) * params.nullspace.stiffness - state.dq * params.nullspace.damping;
     let tau = state.jac.transpose() * wrench
-        + projector(&state.jac, params.nullspace.projector, || *task_inertia()) * posture
+        + projector(&state.jac, params.nullspace.projector, task_inertia) * posture
         + joint_limit_repulsion(&state.q, &params.joints)
         + state.bias;
     ArmOutput {
@@ -322,7 +329,7 @@ mod tests {
             lambda: a.try_inverse().unwrap(),
             ..inertia
         };
-        let n = projector(&s.jac, Projector::DynamicallyConsistent, || exact);
+        let n = projector(&s.jac, Projector::DynamicallyConsistent, || &exact);
         let acc = s.jac * mass_inv * (n * tau0);
         assert!(acc.norm() < 1e-9 * tau0.norm(), "{acc}");
     }

@@ -1,7 +1,7 @@
 //! The robot, second floor: which arm ([`Side`]), the Panda's published parameters
 //! ([`panda`]), the arm handles resolved by name once, the per-step arm state (pose,
-//! Jacobian, mass matrix; the Cartesian inertia on demand) read from MuJoCo without allocation, and the
-//! [`Plant`] that reads states and writes torques and hand forces.
+//! Jacobian, mass matrix; the Cartesian inertia on demand) read from MuJoCo without
+//! allocation, and the [`Plant`] that reads states and writes torques and hand forces.
 
 mod arm;
 pub mod panda;

@@ -1102,7 +1102,7 @@ def write_readme(g: dict, cells: list[dict], own: list[dict], episodes: list[dic
                 measured = where + (f", {pt} s" if pt else "")
                 where, pt = (f"no answer yet: its second pipeline check fails ({', '.join(failing)} of its own "
                              f"starts, below); measured: {measured}"), ""
-            if r["provisional_n"] is not None and (r["method"], r["task"], r["spread"]) not in bad_own:
+            if r["provisional_n"] is not None and not failing:
                 where += (f"; provisionally {r['provisional_n']} (rate {r['provisional_rate']:.2f} on "
                           f"{r['provisional_seeds']} of {n_seeds} seeds, "
                           f"{r['provisional_person_time_s']:.0f} s)")
