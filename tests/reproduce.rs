@@ -8,34 +8,20 @@ use common::{scratch, simple};
 use std::path::Path;
 use std::time::{Duration, Instant};
 
+/// A quick run into `out`, which must succeed.
 fn reproduce(out: &Path, extra: &[&str]) {
-    reproduce_all(&[(out, extra)]);
-}
-
-/// Quick runs side by side (one process each), every one of which must succeed.
-fn reproduce_all(runs: &[(&Path, &[&str])]) {
-    let children: Vec<_> = runs
-        .iter()
-        .map(|(out, extra)| {
-            simple()
-                .args(["reproduce", "--quick", "--out"])
-                .arg(out)
-                .args(*extra)
-                .stdout(std::process::Stdio::piped())
-                .stderr(std::process::Stdio::piped())
-                .spawn()
-                .unwrap()
-        })
-        .collect();
-    for ((_, extra), child) in runs.iter().zip(children) {
-        let o = child.wait_with_output().unwrap();
-        assert_eq!(
-            o.status.code(),
-            Some(0),
-            "{extra:?}: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
-    }
+    let o = simple()
+        .args(["reproduce", "--quick", "--out"])
+        .arg(out)
+        .args(extra)
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{extra:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
 }
 
 /// Every output file below `dir` (fragments and run.log excluded), relative path → bytes.
@@ -62,11 +48,20 @@ fn outputs(dir: &Path) -> Vec<(String, Vec<u8>)> {
 /// The run every other is compared with: `--quick --jobs 2`, made once for the whole test
 /// binary (each quick run is about a CPU-minute and a half; the comparisons used to make their
 /// own). Two jobs, so that it keeps both cores busy while the other tests wait for it; the
-/// runs compared with it use one.
+/// runs compared with it use one. Into `SIMPLE_TEST_KEEP_QUICK_RUN` if it is set (and kept
+/// there): CI's Slurm test (`scripts/test-slurm`) then compares its array with this run
+/// instead of making the same one again.
 fn reference() -> &'static Path {
     static REFERENCE: std::sync::OnceLock<std::path::PathBuf> = std::sync::OnceLock::new();
     REFERENCE.get_or_init(|| {
-        let dir = scratch("reference");
+        let dir = match std::env::var_os("SIMPLE_TEST_KEEP_QUICK_RUN") {
+            Some(d) => {
+                let d = std::path::PathBuf::from(d);
+                let _ = std::fs::remove_dir_all(&d);
+                d
+            }
+            None => scratch("reference"),
+        };
         reproduce(&dir, &["--jobs", "2"]);
         dir
     })
@@ -82,18 +77,72 @@ fn assert_same(a: &Path, b: &Path) {
     }
 }
 
-/// Two shards, each run with 1 job (side by side), merged, give the bytes of the whole run
-/// with 2 jobs: one comparison for both the thread count and the shard split (a quick run is
-/// about a CPU-minute and a half, so each comparison of its own cost CI minutes).
+/// Two shards, each run with 1 job (side by side), the first killed (SIGKILL) after a few
+/// units and resumed, merged, give the bytes of the whole run with 2 jobs: one comparison for
+/// the thread count, the shard split and a killed run's resumption (a quick run is about a
+/// CPU-minute and a half, so each comparison of its own cost CI minutes; the killed run is
+/// half of one).
 #[test]
-fn shards_run_with_1_job_and_merged_equal_the_full_run_with_2() {
+fn shards_run_with_1_job_one_killed_and_resumed_merged_equal_the_full_run_with_2() {
     let (full, s0, s1, merged) = (reference(), scratch("s0"), scratch("s1"), scratch("merged"));
-    reproduce_all(&[
-        (&s0, &["--shard", "0/2", "--jobs", "1"]),
-        (&s1, &["--shard", "1/2", "--jobs", "1"]),
-    ]);
+    let spawn = |dir: &Path, shard: &str, stderr: std::process::Stdio| {
+        simple()
+            .args([
+                "reproduce",
+                "--quick",
+                "--jobs",
+                "1",
+                "--shard",
+                shard,
+                "--out",
+            ])
+            .arg(dir)
+            .stdout(std::process::Stdio::null())
+            .stderr(stderr)
+            .spawn()
+            .unwrap()
+    };
+    let mut killed = spawn(&s0, "0/2", std::process::Stdio::null());
+    let other = spawn(&s1, "1/2", std::process::Stdio::piped());
+    // Kill shard 0 once two of its units are done, long before its end (the longest first:
+    // the user studies' trials, a few seconds each).
+    let units = s0.join(".units");
+    let fragments = || -> usize {
+        let study_dirs = std::fs::read_dir(&units).into_iter().flatten().flatten();
+        study_dirs
+            .filter_map(|d| std::fs::read_dir(d.path()).ok())
+            .flat_map(|f| f.flatten())
+            .filter(|e| {
+                let name = e.file_name().to_string_lossy().into_owned();
+                name.ends_with(".json") && !name.contains(".tmp-")
+            })
+            .count()
+    };
+    let deadline = Instant::now() + Duration::from_secs(120);
+    while fragments() < 2 && Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    killed.kill().unwrap();
+    let status = killed.wait().unwrap();
+    assert_eq!(
+        status.code(),
+        None,
+        "shard 0 ended before it was killed: {status}"
+    );
+    let o = other.wait_with_output().unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    reproduce(&s0, &["--shard", "0/2", "--jobs", "1", "--resume"]);
     // A shard alone cannot finish the rollouts: its units interleave with the other shard's.
     assert!(!s0.join("rollouts/summary.csv").exists());
+    // A file that an earlier run left in a study's folder does not survive the merge: each
+    // study's folder is replaced as a whole.
+    std::fs::create_dir_all(merged.join("controller_checks")).unwrap();
+    std::fs::write(merged.join("controller_checks/stale_check.csv"), "old").unwrap();
     let o = simple()
         .arg("merge")
         .arg(&s0)
@@ -110,6 +159,19 @@ fn shards_run_with_1_job_and_merged_equal_the_full_run_with_2() {
     );
     assert_same(full, &merged);
     assert!(full.join("README.md").is_file() && full.join("rollouts/rollouts.png").is_file());
+    // No temporary file is left anywhere.
+    for dir in [&s0, &merged] {
+        let mut stack = vec![dir.clone()];
+        while let Some(d) = stack.pop() {
+            for e in std::fs::read_dir(&d).unwrap().flatten() {
+                let name = e.file_name().to_string_lossy().into_owned();
+                assert!(!name.contains(".tmp-"), "left behind: {name}");
+                if e.path().is_dir() {
+                    stack.push(e.path());
+                }
+            }
+        }
+    }
     // One shard is not enough to merge.
     let o = simple()
         .arg("merge")
@@ -124,49 +186,62 @@ fn shards_run_with_1_job_and_merged_equal_the_full_run_with_2() {
     }
 }
 
+/// In `simple reproduce` the studies crate_sync and lerobot simulate each trial once for both
+/// (the same configuration but for what only their finishing reads); each alone (`simple run
+/// STUDY`) simulates its own: the same files either way, byte for byte, and run.log says
+/// which units took another's run.
 #[test]
-fn a_killed_run_resumes_to_the_same_bytes() {
-    let (full, killed) = (reference(), scratch("killed"));
-    let mut child = simple()
-        .args(["reproduce", "--quick", "--jobs", "1", "--out"])
-        .arg(&killed)
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
-    // Kill it (SIGKILL) once a few units are done, long before the end.
-    let fragments = killed.join(".units/controller_checks");
-    let deadline = Instant::now() + Duration::from_secs(60);
-    loop {
-        let n = std::fs::read_dir(&fragments).map_or(0, |d| d.count());
-        if n >= 2 || Instant::now() > deadline {
-            break;
+fn a_trial_simulated_once_for_two_studies_gives_each_the_files_of_its_own_run() {
+    let full = reference();
+    let alone: Vec<(&str, std::path::PathBuf)> = ["crate_sync", "lerobot"]
+        .into_iter()
+        .map(|s| (s, scratch(&format!("alone-{s}"))))
+        .collect();
+    let children: Vec<_> = alone
+        .iter()
+        .map(|(study, dir)| {
+            simple()
+                .args(["run", study, "--quick", "--jobs", "1", "--out"])
+                .arg(dir)
+                .stdout(std::process::Stdio::null())
+                .stderr(std::process::Stdio::piped())
+                .spawn()
+                .unwrap()
+        })
+        .collect();
+    for ((study, dir), child) in alone.iter().zip(children) {
+        let o = child.wait_with_output().unwrap();
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "{study}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let (a, b) = (outputs(dir), outputs(&full.join(study)));
+        assert!(a.len() >= 5, "{study}: only {} files", a.len());
+        let names = |v: &[(String, Vec<u8>)]| v.iter().map(|(n, _)| n.clone()).collect::<Vec<_>>();
+        assert_eq!(names(&a), names(&b), "{study}: different files");
+        for ((n, p), (_, q)) in a.iter().zip(&b) {
+            assert!(
+                p == q,
+                "{study}/{n} differs between the shared run and its own"
+            );
         }
-        std::thread::sleep(Duration::from_millis(2));
+        std::fs::remove_dir_all(dir).unwrap();
     }
-    child.kill().unwrap();
-    child.wait().unwrap();
-    assert!(
-        !killed.join("rollouts/summary.csv").exists(),
-        "the run finished before it was killed"
-    );
-    // A file that an earlier run left in a study's folder does not survive the rerun: each
-    // study's folder is replaced as a whole.
-    std::fs::create_dir_all(killed.join("controller_checks")).unwrap();
-    std::fs::write(killed.join("controller_checks/stale_check.csv"), "old").unwrap();
-    reproduce(&killed, &["--jobs", "1", "--resume"]);
-    assert_same(full, &killed);
-    // No temporary file is left anywhere.
-    let mut stack = vec![killed.clone()];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).unwrap().flatten() {
-            let name = e.file_name().to_string_lossy().into_owned();
-            assert!(!name.contains(".tmp-"), "left behind: {name}");
-            if e.path().is_dir() {
-                stack.push(e.path());
-            }
-        }
+    let log = std::fs::read_to_string(full.join("run.log")).unwrap();
+    let shared: Vec<&str> = log
+        .lines()
+        .filter(|l| l.starts_with("lerobot trial-"))
+        .collect();
+    assert!(!shared.is_empty(), "{log}");
+    for l in shared {
+        let trial = l.split(' ').nth(1).unwrap();
+        assert!(
+            l.ends_with(&format!(" (the run of crate_sync/{trial})")),
+            "{l}"
+        );
     }
-    std::fs::remove_dir_all(killed).unwrap();
 }
 
 #[test]

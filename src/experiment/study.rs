@@ -72,6 +72,9 @@ pub enum StudyError {
     /// What all units share could not be prepared (the first error, shared by every unit).
     #[error("{0}")]
     Prepare(Arc<StudyError>),
+    /// The run this unit shares with another study's unit failed (its error, shared).
+    #[error("{0}")]
+    Shared(Arc<StudyError>),
 }
 
 /// An error of one study's own kind: it says whether MuJoCo is what failed inside it.
@@ -116,7 +119,7 @@ impl StudyError {
             StudyError::Engine(m) => Some(m),
             StudyError::Session(e) => e.engine(),
             StudyError::Task(t) => t.engine(),
-            StudyError::Prepare(e) => return e.diverged(),
+            StudyError::Prepare(e) | StudyError::Shared(e) => return e.diverged(),
             _ => None,
         };
         matches!(engine, Some(MjError::Unstable { .. }))
@@ -258,6 +261,38 @@ pub trait Study: Sync {
     fn seed_key(&self) -> Option<&'static str> {
         Some("seed")
     }
+    /// What unit `index` simulates, as a key, when a unit of another study can simulate the
+    /// very same thing (equal keys: the same simulation, down to the last bit): a batch
+    /// holding both runs it once ([`Study::run_shared`]) and gives each its fragment
+    /// ([`Study::from_shared`]). None (the default): the unit is its own.
+    fn shared_key(&self, _config: &Self::Config, _index: usize) -> Option<String> {
+        None
+    }
+    /// Runs unit `index` as the simulation every unit with its [`Study::shared_key`] takes its
+    /// fragment from, as JSON: a superset of what each keeps (the default: the fragment).
+    fn run_shared(
+        &self,
+        context: &Self::Context,
+        config: &Self::Config,
+        index: usize,
+    ) -> Result<Vec<u8>, StudyError> {
+        let fragment = self.run_unit(context, config, index)?;
+        Ok(serde_json::to_vec(&fragment).expect("fragments are plain data"))
+    }
+    /// Unit `index`'s fragment from what [`Study::run_shared`] of a unit with the same key
+    /// returned: the same fragment as [`Study::run_unit`] gives (the default: the JSON read).
+    fn from_shared(
+        &self,
+        _config: &Self::Config,
+        index: usize,
+        shared: &[u8],
+    ) -> Result<Self::Fragment, StudyError> {
+        serde_json::from_slice(shared).map_err(|source| StudyError::Fragment {
+            study: self.name(),
+            unit: format!("unit {index} (from a shared run)"),
+            source,
+        })
+    }
 }
 
 /// A study bound to a plan, without its types: what the batch engine drives.
@@ -278,6 +313,13 @@ pub trait BoundStudy: Sync {
     fn runs(&self, fragments: &[Vec<u8>]) -> Result<Vec<RunRow>, StudyError>;
     /// The metrics a sweep plots first.
     fn headline(&self) -> &'static [&'static str];
+    /// What unit `index` simulates, when another study's unit can simulate the same
+    /// ([`Study::shared_key`]).
+    fn shared_key(&self, index: usize) -> Option<String>;
+    /// Runs unit `index` as the simulation the units with its key share, as JSON.
+    fn run_shared(&self, index: usize) -> Result<Vec<u8>, StudyError>;
+    /// Unit `index`'s fragment (JSON) from a shared run with its key.
+    fn from_shared(&self, index: usize, shared: &[u8]) -> Result<Vec<u8>, StudyError>;
 }
 
 /// A study as the registry lists it.
@@ -338,6 +380,14 @@ impl<'a, S: Study> Bound<'a, S> {
         }
     }
 
+    /// What every unit shares, prepared on first use.
+    fn context(&self) -> Result<&S::Context, StudyError> {
+        self.context
+            .get_or_init(|| self.study.prepare(&self.config).map_err(Arc::new))
+            .as_ref()
+            .map_err(|e| StudyError::Prepare(e.clone()))
+    }
+
     /// The fragments as the study's type.
     fn decode(&self, fragments: &[Vec<u8>]) -> Result<Vec<S::Fragment>, StudyError> {
         fragments
@@ -380,12 +430,20 @@ impl<S: Study> BoundStudy for Bound<'_, S> {
     }
 
     fn run_unit(&self, index: usize) -> Result<Vec<u8>, StudyError> {
-        let context = self
-            .context
-            .get_or_init(|| self.study.prepare(&self.config).map_err(Arc::new))
-            .as_ref()
-            .map_err(|e| StudyError::Prepare(e.clone()))?;
-        let fragment = self.study.run_unit(context, &self.config, index)?;
+        let fragment = self.study.run_unit(self.context()?, &self.config, index)?;
+        Ok(serde_json::to_vec(&fragment).expect("fragments are plain data"))
+    }
+
+    fn shared_key(&self, index: usize) -> Option<String> {
+        self.study.shared_key(&self.config, index)
+    }
+
+    fn run_shared(&self, index: usize) -> Result<Vec<u8>, StudyError> {
+        self.study.run_shared(self.context()?, &self.config, index)
+    }
+
+    fn from_shared(&self, index: usize, shared: &[u8]) -> Result<Vec<u8>, StudyError> {
+        let fragment = self.study.from_shared(&self.config, index, shared)?;
         Ok(serde_json::to_vec(&fragment).expect("fragments are plain data"))
     }
 

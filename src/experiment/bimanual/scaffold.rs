@@ -106,4 +106,56 @@ impl<X: DualArmTask> Study for X {
     fn seed_key(&self) -> Option<&'static str> {
         Some("protocol.seed")
     }
+
+    /// The study, the trial and the configuration but for what only the finishing reads
+    /// (whether every session is kept as a run folder, whether the video is rendered): the
+    /// simulation is the same whatever they say (another study, such as `lerobot`, may keep
+    /// trials of this one it would not).
+    fn shared_key(&self, config: &Self::Config, index: usize) -> Option<String> {
+        let mut simulated = config.clone();
+        simulated.protocol.keep_every_run = false;
+        simulated.video.enabled = false;
+        let json = serde_json::to_string(&simulated).ok()?;
+        Some(format!("{} trial {index} {json}", self.presentation().name))
+    }
+
+    /// The trial with every session kept ([`TrialOutcome::kept`]), whatever the study keeps.
+    fn run_shared(
+        &self,
+        context: &X::Context,
+        config: &Self::Config,
+        index: usize,
+    ) -> Result<Vec<u8>, StudyError> {
+        let mut every_run = config.clone();
+        every_run.protocol.keep_every_run = true;
+        let outcome = self.run_trial(context, &every_run, index)?;
+        Ok(serde_json::to_vec(&outcome).expect("fragments are plain data"))
+    }
+
+    /// The shared trial less the sessions this configuration does not keep.
+    fn from_shared(
+        &self,
+        config: &Self::Config,
+        index: usize,
+        shared: &[u8],
+    ) -> Result<TrialOutcome, StudyError> {
+        let mut outcome = shared_outcome(self.presentation().name, index, shared)?;
+        if !config.protocol.keep_every_run {
+            outcome.kept.clear();
+        }
+        Ok(outcome)
+    }
+}
+
+/// A trial of study `study` as [`Study::run_shared`] wrote it.
+pub fn shared_outcome(
+    study: &'static str,
+    trial: usize,
+    shared: &[u8],
+) -> Result<TrialOutcome, StudyError> {
+    serde_json::from_slice(shared).map_err(|source| StudyError::Fragment {
+        study,
+        unit: format!("trial {trial} (a shared run)"),
+        source,
+    })
 }

@@ -1,9 +1,14 @@
 //! [`run_batch`]: the batch's units (this shard's, the missing ones with `--resume`) run on
 //! worker threads into fragments, longest first, each written atomically as it is done; a
 //! failed unit is recorded and the others go on; a full disk stops new units; `run.log`.
+//! Units of different studies that simulate the same thing (equal
+//! [`super::super::study::BoundStudy::shared_key`]s) run once, in one shard, and each takes
+//! its fragment from that run.
 
+use std::collections::HashMap;
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::Instant;
 
 use super::super::fragments::{
@@ -84,20 +89,33 @@ pub fn run_batch(
     std::fs::create_dir_all(units_dir(out)).map_err(|e| IoError::new(out, e))?;
     remove_stale_temporaries(out);
     write_plan(out, &batch.plan)?;
-    let mine: Vec<UnitRef> = all_units(&batch.jobs)
-        .into_iter()
+    let units = all_units(&batch.jobs);
+    let keys: Vec<Option<String>> = units
+        .iter()
+        .map(|u| batch.jobs[u.job].bound.shared_key(u.unit))
+        .collect();
+    // A unit that shares its simulation with an earlier one belongs to that one's shard, so
+    // that a shard runs it once for both.
+    let mut first_with: HashMap<&str, usize> = HashMap::new();
+    let owner: Vec<usize> = keys
+        .iter()
         .enumerate()
-        .filter(|(k, _)| shard.is_none_or(|s| k % s.count == s.index))
-        .map(|(_, u)| u)
+        .map(|(k, key)| {
+            key.as_deref()
+                .map_or(k, |key| *first_with.entry(key).or_insert(k))
+        })
+        .collect();
+    let mine: Vec<usize> = (0..units.len())
+        .filter(|&k| shard.is_none_or(|s| owner[k] % s.count == s.index))
         .collect();
     let id = |u: &UnitRef| {
         let j = &batch.jobs[u.job];
         (j.label.as_str(), &j.bound.units()[u.unit])
     };
-    let mut pending: Vec<UnitRef> = mine
+    let mut pending: Vec<usize> = mine
         .iter()
-        .filter(|u| {
-            let (label, unit) = id(u);
+        .filter(|&&k| {
+            let (label, unit) = id(&units[k]);
             !(resume && fragment_ok(out, label, unit))
         })
         .copied()
@@ -105,7 +123,22 @@ pub fn run_batch(
     let skipped = mine.len() - pending.len();
     // Longest first, so that the workers finish together (a stable sort keeps the order
     // within a study).
-    pending.sort_by_key(|u| std::cmp::Reverse(batch.jobs[u.job].bound.unit_cost()));
+    pending.sort_by_key(|&k| std::cmp::Reverse(batch.jobs[units[k].job].bound.unit_cost()));
+    // The pending units, grouped by what they simulate: a group's units share one run.
+    let mut groups: Vec<Vec<UnitRef>> = Vec::new();
+    let mut group_of: HashMap<&str, usize> = HashMap::new();
+    for &k in &pending {
+        match keys[k].as_deref() {
+            Some(key) if group_of.contains_key(key) => groups[group_of[key]].push(units[k]),
+            key => {
+                if let Some(key) = key {
+                    group_of.insert(key, groups.len());
+                }
+                groups.push(vec![units[k]]);
+            }
+        }
+    }
+    let pending: Vec<UnitRef> = groups.iter().flatten().copied().collect();
     // Progress per study (a sweep's variants of one study share a line).
     let mut totals: Vec<(&'static str, usize)> = Vec::new();
     for u in &pending {
@@ -119,18 +152,9 @@ pub fn run_batch(
     let log_start = Instant::now();
     // Set when the disk is full: the units not yet started are left for `--resume`.
     let stop = AtomicBool::new(false);
-    let results = map_indexed(pending.len(), jobs, |i| {
-        if stop.load(Ordering::Relaxed) {
-            return (Outcome::NotRun, 0.0, Spent::default());
-        }
-        let u = pending[i];
-        let (label, unit) = id(&u);
-        let name = batch.jobs[u.job].bound.name();
-        progress.start(name);
-        let t0 = Instant::now();
-        // The split of this unit alone (a worker runs one unit at a time).
-        let _ = profile::take();
-        let outcome = match batch.jobs[u.job].bound.run_unit(u.unit) {
+    let write = |u: &UnitRef, fragment: Result<Vec<u8>, StudyError>| {
+        let (label, unit) = id(u);
+        let outcome = match fragment {
             Ok(bytes) => match write_fragment(out, label, unit, &bytes) {
                 Ok(()) => Outcome::Done,
                 Err(e) if storage_full(&e) => Outcome::DiskFull(e),
@@ -142,9 +166,65 @@ pub fn run_batch(
         if matches!(outcome, Outcome::DiskFull(_)) {
             stop.store(true, Ordering::Relaxed);
         }
+        outcome
+    };
+    let results = map_indexed(groups.len(), jobs, |g| {
+        let group = &groups[g];
+        if stop.load(Ordering::Relaxed) {
+            return group
+                .iter()
+                .map(|_| (Outcome::NotRun, 0.0, Spent::default()))
+                .collect::<Vec<_>>();
+        }
+        let bound = |u: &UnitRef| &batch.jobs[u.job].bound;
+        let (leader, name) = (&group[0], bound(&group[0]).name());
+        progress.start(name);
+        let t0 = Instant::now();
+        // The split of this unit alone (a worker runs one unit at a time).
+        let _ = profile::take();
+        let mut outcomes = Vec::with_capacity(group.len());
+        if group.len() == 1 {
+            outcomes.push(write(leader, bound(leader).run_unit(leader.unit)));
+        } else {
+            // One run, each unit's fragment from it (the first unit's study runs it).
+            let shared = bound(leader).run_shared(leader.unit).map_err(Arc::new);
+            for u in group {
+                let fragment = match &shared {
+                    Ok(bytes) => bound(u).from_shared(u.unit, bytes),
+                    Err(e) => Err(StudyError::Shared(e.clone())),
+                };
+                outcomes.push(write(u, fragment));
+            }
+        }
+        let (secs, spent) = (t0.elapsed().as_secs_f64(), profile::take());
         progress.tick(name);
-        (outcome, t0.elapsed().as_secs_f64(), profile::take())
+        // The time is the first unit's; the others took theirs from its run.
+        outcomes
+            .into_iter()
+            .enumerate()
+            .map(|(k, o)| {
+                if k > 0 {
+                    progress.start(bound(&group[k]).name());
+                    progress.tick(bound(&group[k]).name());
+                    (o, 0.0, Spent::default())
+                } else {
+                    (o, secs, spent)
+                }
+            })
+            .collect()
     });
+    let results: Vec<_> = results.into_iter().flatten().collect();
+    // The units that took their fragment from another's run: (unit, the one that ran it).
+    let shared_with: HashMap<(usize, usize), String> = groups
+        .iter()
+        .flat_map(|g| {
+            let (label, unit) = id(&g[0]);
+            let leader = format!("{label}/{unit}");
+            g[1..]
+                .iter()
+                .map(move |u| ((u.job, u.unit), leader.clone()))
+        })
+        .collect();
     let mut failed = Vec::new();
     let mut disk_full = None;
     let (mut ran, mut not_run) = (0, 0);
@@ -164,8 +244,11 @@ pub fn run_batch(
             }
         };
         ran += 1;
+        let shared = shared_with
+            .get(&(u.job, u.unit))
+            .map_or(String::new(), |l| format!(" (the run of {l})"));
         log.push_str(&format!(
-            "{label} {unit} {secs:.3} s ({}){status}\n",
+            "{label} {unit} {secs:.3} s ({}){status}{shared}\n",
             spent.describe(secs)
         ));
         match by_study.iter_mut().find(|(l, ..)| *l == label) {
