@@ -3,25 +3,19 @@
 
 mod common;
 
-use common::{scratch, simple};
+use common::{ok, scratch, simple};
 
 use std::path::Path;
 use std::time::{Duration, Instant};
 
 /// A quick run into `out`, which must succeed.
 fn reproduce(out: &Path, extra: &[&str]) {
-    let o = simple()
+    ok(simple()
         .args(["reproduce", "--quick", "--out"])
         .arg(out)
         .args(extra)
         .output()
-        .unwrap();
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "{extra:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+        .unwrap());
 }
 
 /// Every output file below `dir` (fragments and run.log excluded), relative path → bytes.
@@ -129,13 +123,7 @@ fn shards_run_with_1_job_one_killed_and_resumed_merged_equal_the_full_run_with_2
         None,
         "shard 0 ended before it was killed: {status}"
     );
-    let o = other.wait_with_output().unwrap();
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    ok(other.wait_with_output().unwrap());
     reproduce(&s0, &["--shard", "0/2", "--jobs", "1", "--resume"]);
     // A shard alone cannot finish the rollouts: its units interleave with the other shard's.
     assert!(!s0.join("rollouts/summary.csv").exists());
@@ -143,20 +131,14 @@ fn shards_run_with_1_job_one_killed_and_resumed_merged_equal_the_full_run_with_2
     // study's folder is replaced as a whole.
     std::fs::create_dir_all(merged.join("controller_checks")).unwrap();
     std::fs::write(merged.join("controller_checks/stale_check.csv"), "old").unwrap();
-    let o = simple()
+    ok(simple()
         .arg("merge")
         .arg(&s0)
         .arg(&s1)
         .arg("--out")
         .arg(&merged)
         .output()
-        .unwrap();
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+        .unwrap());
     assert_same(full, &merged);
     assert!(full.join("README.md").is_file() && full.join("rollouts/rollouts.png").is_file());
     // No temporary file is left anywhere.
@@ -210,13 +192,7 @@ fn a_trial_simulated_once_for_two_studies_gives_each_the_files_of_its_own_run() 
         })
         .collect();
     for ((study, dir), child) in alone.iter().zip(children) {
-        let o = child.wait_with_output().unwrap();
-        assert_eq!(
-            o.status.code(),
-            Some(0),
-            "{study}: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
+        ok(child.wait_with_output().unwrap());
         let (a, b) = (outputs(dir), outputs(&full.join(study)));
         assert!(a.len() >= 5, "{study}: only {} files", a.len());
         let names = |v: &[(String, Vec<u8>)]| v.iter().map(|(n, _)| n.clone()).collect::<Vec<_>>();

@@ -264,7 +264,7 @@ pub trait Study: Sync {
     /// What unit `index` simulates, as a key, when a unit of another study can simulate the
     /// very same thing (equal keys: the same simulation, down to the last bit): a batch
     /// holding both runs it once ([`Study::run_shared`]) and gives each its fragment
-    /// ([`Study::from_shared`]). None (the default): the unit is its own.
+    /// ([`Study::shared_fragment`]). None (the default): the unit is its own.
     fn shared_key(&self, _config: &Self::Config, _index: usize) -> Option<String> {
         None
     }
@@ -281,18 +281,27 @@ pub trait Study: Sync {
     }
     /// Unit `index`'s fragment from what [`Study::run_shared`] of a unit with the same key
     /// returned: the same fragment as [`Study::run_unit`] gives (the default: the JSON read).
-    fn from_shared(
+    fn shared_fragment(
         &self,
         _config: &Self::Config,
         index: usize,
         shared: &[u8],
     ) -> Result<Self::Fragment, StudyError> {
-        serde_json::from_slice(shared).map_err(|source| StudyError::Fragment {
-            study: self.name(),
-            unit: format!("unit {index} (from a shared run)"),
-            source,
-        })
+        read_shared(self.name(), index, shared)
     }
+}
+
+/// What a shared run ([`Study::run_shared`]) of unit `index` of `study` wrote, read back.
+pub fn read_shared<T: DeserializeOwned>(
+    study: &'static str,
+    index: usize,
+    shared: &[u8],
+) -> Result<T, StudyError> {
+    serde_json::from_slice(shared).map_err(|source| StudyError::Fragment {
+        study,
+        unit: format!("unit {index} (a shared run)"),
+        source,
+    })
 }
 
 /// A study bound to a plan, without its types: what the batch engine drives.
@@ -319,7 +328,7 @@ pub trait BoundStudy: Sync {
     /// Runs unit `index` as the simulation the units with its key share, as JSON.
     fn run_shared(&self, index: usize) -> Result<Vec<u8>, StudyError>;
     /// Unit `index`'s fragment (JSON) from a shared run with its key.
-    fn from_shared(&self, index: usize, shared: &[u8]) -> Result<Vec<u8>, StudyError>;
+    fn shared_fragment(&self, index: usize, shared: &[u8]) -> Result<Vec<u8>, StudyError>;
 }
 
 /// A study as the registry lists it.
@@ -442,8 +451,8 @@ impl<S: Study> BoundStudy for Bound<'_, S> {
         self.study.run_shared(self.context()?, &self.config, index)
     }
 
-    fn from_shared(&self, index: usize, shared: &[u8]) -> Result<Vec<u8>, StudyError> {
-        let fragment = self.study.from_shared(&self.config, index, shared)?;
+    fn shared_fragment(&self, index: usize, shared: &[u8]) -> Result<Vec<u8>, StudyError> {
+        let fragment = self.study.shared_fragment(&self.config, index, shared)?;
         Ok(serde_json::to_vec(&fragment).expect("fragments are plain data"))
     }
 

@@ -13,7 +13,7 @@ use super::error::TaskError;
 use super::finish::{finish_trials, trial_runs, trial_units, Presentation, TRIAL_HEADLINE};
 use super::outcome::TrialOutcome;
 use super::settings::TrialConfig;
-use crate::experiment::study::{Plan, RunRow, Study, StudyError, StudySummary};
+use crate::experiment::study::{read_shared, Plan, RunRow, Study, StudyError, StudySummary};
 use crate::scene::SceneParams;
 
 /// What one dual-arm study is made of beside the shared machinery.
@@ -133,29 +133,16 @@ impl<X: DualArmTask> Study for X {
     }
 
     /// The shared trial less the sessions this configuration does not keep.
-    fn from_shared(
+    fn shared_fragment(
         &self,
         config: &Self::Config,
         index: usize,
         shared: &[u8],
     ) -> Result<TrialOutcome, StudyError> {
-        let mut outcome = shared_outcome(self.presentation().name, index, shared)?;
+        let mut outcome: TrialOutcome = read_shared(self.presentation().name, index, shared)?;
         if !config.protocol.keep_every_run {
             outcome.kept.clear();
         }
         Ok(outcome)
     }
-}
-
-/// A trial of study `study` as [`Study::run_shared`] wrote it.
-pub fn shared_outcome(
-    study: &'static str,
-    trial: usize,
-    shared: &[u8],
-) -> Result<TrialOutcome, StudyError> {
-    serde_json::from_slice(shared).map_err(|source| StudyError::Fragment {
-        study,
-        unit: format!("trial {trial} (a shared run)"),
-        source,
-    })
 }

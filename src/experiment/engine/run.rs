@@ -190,7 +190,7 @@ pub fn run_batch(
             let shared = bound(leader).run_shared(leader.unit).map_err(Arc::new);
             for u in group {
                 let fragment = match &shared {
-                    Ok(bytes) => bound(u).from_shared(u.unit, bytes),
+                    Ok(bytes) => bound(u).shared_fragment(u.unit, bytes),
                     Err(e) => Err(StudyError::Shared(e.clone())),
                 };
                 outcomes.push(write(u, fragment));

@@ -55,7 +55,7 @@ impl BoundStudy for Fake {
     }
     fn run_unit(&self, index: usize) -> Result<Vec<u8>, StudyError> {
         let shared = self.simulate(index)?;
-        self.from_shared(index, &shared)
+        self.shared_fragment(index, &shared)
     }
     fn finish(&self, fragments: Vec<Vec<u8>>, dir: &Path) -> Result<StudySummary, StudyError> {
         write_atomic(&dir.join("all.txt"), &fragments.concat())?;
@@ -73,7 +73,7 @@ impl BoundStudy for Fake {
     fn run_shared(&self, index: usize) -> Result<Vec<u8>, StudyError> {
         self.simulate(index)
     }
-    fn from_shared(&self, _index: usize, shared: &[u8]) -> Result<Vec<u8>, StudyError> {
+    fn shared_fragment(&self, _index: usize, shared: &[u8]) -> Result<Vec<u8>, StudyError> {
         let tag = self.shares.as_ref().map_or("", |s| s.tag);
         Ok([tag.as_bytes(), shared].concat())
     }

@@ -12,10 +12,11 @@ use std::sync::Arc;
 use super::{EpisodeSource, ExportOptions};
 use crate::experiment::bimanual::crate_sync::{self, CrateSync, OwnedScenes, SyncConfig};
 use crate::experiment::bimanual::kept;
-use crate::experiment::bimanual::scaffold::shared_outcome;
 use crate::experiment::bimanual::RunKind;
 use crate::experiment::bimanual::{self, TrialOutcome};
-use crate::experiment::study::{Plan, ResultRow, RunRow, Study, StudyError, StudySummary};
+use crate::experiment::study::{
+    read_shared, Plan, ResultRow, RunRow, Study, StudyError, StudySummary,
+};
 use crate::mujoco::MjError;
 
 /// How the example is exported.
@@ -160,13 +161,13 @@ impl Study for LerobotExample {
         CrateSync.run_shared(scenes, &config.crate_sync, index)
     }
 
-    fn from_shared(
+    fn shared_fragment(
         &self,
         config: &ExampleConfig,
         index: usize,
         shared: &[u8],
     ) -> Result<TrialOutcome, StudyError> {
-        config.exported(shared_outcome("lerobot", index, shared)?)
+        config.exported(read_shared("lerobot", index, shared)?)
     }
 
     fn finish(
