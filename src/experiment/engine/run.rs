@@ -138,10 +138,9 @@ pub fn run_batch(
             }
         }
     }
-    let pending: Vec<UnitRef> = groups.iter().flatten().copied().collect();
     // Progress per study (a sweep's variants of one study share a line).
     let mut totals: Vec<(&'static str, usize)> = Vec::new();
-    for u in &pending {
+    for u in groups.iter().flatten() {
         let name = batch.jobs[u.job].bound.name();
         match totals.iter_mut().find(|(n, _)| *n == name) {
             Some((_, c)) => *c += 1,
@@ -171,10 +170,8 @@ pub fn run_batch(
     let results = map_indexed(groups.len(), jobs, |g| {
         let group = &groups[g];
         if stop.load(Ordering::Relaxed) {
-            return group
-                .iter()
-                .map(|_| (Outcome::NotRun, 0.0, Spent::default()))
-                .collect::<Vec<_>>();
+            let none = group.iter().map(|_| Outcome::NotRun).collect();
+            return (none, 0.0, Spent::default());
         }
         let bound = |u: &UnitRef| &batch.jobs[u.job].bound;
         let (leader, name) = (&group[0], bound(&group[0]).name());
@@ -197,41 +194,35 @@ pub fn run_batch(
             }
         }
         let (secs, spent) = (t0.elapsed().as_secs_f64(), profile::take());
-        progress.tick(name);
-        // The time is the first unit's; the others took theirs from its run.
-        outcomes
-            .into_iter()
-            .enumerate()
-            .map(|(k, o)| {
-                if k > 0 {
-                    progress.start(bound(&group[k]).name());
-                    progress.tick(bound(&group[k]).name());
-                    (o, 0.0, Spent::default())
-                } else {
-                    (o, secs, spent)
-                }
-            })
-            .collect()
+        for u in group {
+            if !std::ptr::eq(u, leader) {
+                progress.start(bound(u).name());
+            }
+            progress.tick(bound(u).name());
+        }
+        (outcomes, secs, spent)
     });
-    let results: Vec<_> = results.into_iter().flatten().collect();
-    // The units that took their fragment from another's run: (unit, the one that ran it).
-    let shared_with: HashMap<(usize, usize), String> = groups
-        .iter()
-        .flat_map(|g| {
-            let (label, unit) = id(&g[0]);
-            let leader = format!("{label}/{unit}");
-            g[1..]
-                .iter()
-                .map(move |u| ((u.job, u.unit), leader.clone()))
-        })
-        .collect();
     let mut failed = Vec::new();
     let mut disk_full = None;
     let (mut ran, mut not_run) = (0, 0);
     let mut log = String::new();
     // Per study: units, seconds and their split, in the order the studies first appear.
     let mut by_study: Vec<(&str, usize, f64, Spent)> = Vec::new();
-    for (u, (outcome, secs, spent)) in pending.iter().zip(results) {
+    // A group's time is its first unit's; the others took their fragments from its run.
+    let units_run = groups
+        .iter()
+        .zip(results)
+        .flat_map(|(group, (outcomes, secs, spent))| {
+            let leader = &group[0];
+            group.iter().zip(outcomes).map(move |(u, outcome)| {
+                if std::ptr::eq(u, leader) {
+                    (u, outcome, secs, spent, None)
+                } else {
+                    (u, outcome, 0.0, Spent::default(), Some(leader))
+                }
+            })
+        });
+    for (u, outcome, secs, spent, took) in units_run {
         let (label, unit) = id(u);
         let status = match &outcome {
             Outcome::Done => "",
@@ -244,9 +235,10 @@ pub fn run_batch(
             }
         };
         ran += 1;
-        let shared = shared_with
-            .get(&(u.job, u.unit))
-            .map_or(String::new(), |l| format!(" (the run of {l})"));
+        let shared = took.map_or(String::new(), |l| {
+            let (label, unit) = id(l);
+            format!(" (the run of {label}/{unit})")
+        });
         log.push_str(&format!(
             "{label} {unit} {secs:.3} s ({}){status}{shared}\n",
             spent.describe(secs)

@@ -167,7 +167,7 @@ impl Study for LerobotExample {
         index: usize,
         shared: &[u8],
     ) -> Result<TrialOutcome, StudyError> {
-        config.exported(read_shared("lerobot", index, shared)?)
+        config.exported(read_shared(Study::name(self), index, shared)?)
     }
 
     fn finish(
