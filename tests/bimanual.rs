@@ -417,8 +417,10 @@ fn jobs_do_not_change_a_byte_and_bad_input_exits_2() {
 
 #[test]
 fn the_log_rate_changes_only_the_time_series() {
-    // The teacher decides from what it sees at every step, not from the log.
-    let bin = env!("CARGO_BIN_EXE_crate_async");
+    // The teacher decides from what it sees at every step, not from the log: crate_sync's
+    // person watches both plates and holds the early one (its trial is the shortest of the
+    // three tasks with a correction, so the two runs cost the least here).
+    let bin = env!("CARGO_BIN_EXE_crate_sync");
     let dirs = [scratch("rate10"), scratch("rate50")];
     for (dir, rate) in dirs.iter().zip(["10", "50"]) {
         let o = Command::new(bin)
@@ -438,6 +440,16 @@ fn the_log_rate_changes_only_the_time_series() {
             .unwrap();
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     }
+    // The person corrected in this trial (a decision the log could have changed).
+    let mut trials = csv::Reader::from_path(dirs[0].join("trials.csv")).unwrap();
+    let rounds = trials
+        .headers()
+        .unwrap()
+        .iter()
+        .position(|h| h == "correction_rounds")
+        .unwrap();
+    let first = trials.records().next().unwrap().unwrap();
+    assert!(first[rounds].parse::<u32>().unwrap() >= 1, "{first:?}");
     for name in ["executions.csv", "trials.csv", "summary.csv"] {
         let a = std::fs::read(dirs[0].join(name)).unwrap();
         let b = std::fs::read(dirs[1].join(name)).unwrap();

@@ -76,9 +76,11 @@ fn a_manifest_given_back_reruns_the_study_byte_for_byte() {
 
 #[test]
 fn a_dual_arm_manifest_given_back_reruns_the_trial_byte_for_byte() {
+    // crate_sync: the dual-arm task with the shortest trial (one execution: ~30 s of CPU here,
+    // against ~110 s for the hand-over's).
     let (a, b) = (scratch("da"), scratch("db"));
     ok(simple()
-        .args(["run", "handover", "--set", "protocol.trials=1"])
+        .args(["run", "crate_sync", "--set", "protocol.trials=1"])
         .args(["--set", "protocol.executions=1", "--set", "protocol.seed=3"])
         .args([
             "--set",
@@ -90,7 +92,7 @@ fn a_dual_arm_manifest_given_back_reruns_the_trial_byte_for_byte() {
         .arg(&a)
         .output()
         .unwrap());
-    ok(Command::new(env!("CARGO_BIN_EXE_handover"))
+    ok(Command::new(env!("CARGO_BIN_EXE_crate_sync"))
         .arg("--config")
         .arg(a.join("manifest.json"))
         .arg("--out")

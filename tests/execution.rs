@@ -479,6 +479,7 @@ fn a_local_correction_is_followed_and_the_rest_of_the_path_kept() {
 #[test]
 fn npz_csv_npz_round_trip_keeps_every_value() {
     let dir = temp_dir("npz");
+    let mut written = Vec::new();
     for (file, single) in [("dual_last", Side::Right), ("panda_left_last", Side::Left)] {
         let rec =
             Recording::read(&recordings_dir().join(format!("{file}.npz")), 30.0, single).unwrap();
@@ -490,6 +491,19 @@ fn npz_csv_npz_round_trip_keeps_every_value() {
         from_csv.write_npz(&npz).unwrap();
         let back = Recording::read(&npz, 30.0, single).unwrap();
         assert_eq!(back, rec, "{file}: .npz → CSV → .npz changed a value");
+        written.push((file, back, npz));
+    }
+    // The same recording gives the same bytes (no entry dated by the clock): written again
+    // over 2 s later (a zip entry's time has a resolution of 2 s).
+    std::thread::sleep(std::time::Duration::from_millis(2100));
+    for (file, rec, npz) in written {
+        let again = dir.join(format!("{file}-again.npz"));
+        rec.write_npz(&again).unwrap();
+        assert_eq!(
+            std::fs::read(&again).unwrap(),
+            std::fs::read(&npz).unwrap(),
+            "{file}: the same recording written twice gave different .npz bytes"
+        );
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }

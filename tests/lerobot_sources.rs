@@ -152,6 +152,15 @@ fn bad_inputs_exit_2_and_a_failed_export_leaves_nothing_behind() {
 fn a_study_folder_and_the_lerobot_study_give_the_same_dataset() {
     let dir = common::scratch_dir("study");
     let study = dir.join("crate_sync");
+    // The lerobot study runs beside the crate_sync study (one simulation each, on a core each).
+    let example = dir.join("example");
+    let lerobot = simple()
+        .args(["run", "lerobot", "--quick", "--jobs", "1", "--out"])
+        .arg(&example)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
     ok(run(simple()
         .args(["run", "crate_sync", "--quick", "--jobs", "1"])
         .args([
@@ -179,10 +188,7 @@ fn a_study_folder_and_the_lerobot_study_give_the_same_dataset() {
         .arg(&study)
         .args(["--kind", "execution", "--fps", "5", "--no-video", "--out"])
         .arg(&exported)));
-    let example = dir.join("example");
-    ok(run(simple()
-        .args(["run", "lerobot", "--quick", "--jobs", "1", "--out"])
-        .arg(&example)));
+    ok(lerobot.wait_with_output().unwrap());
     for f in [
         "data/chunk-000/file-000.parquet",
         "meta/info.json",

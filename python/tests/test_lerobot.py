@@ -89,15 +89,16 @@ def test_the_benchmark_pipeline_on_a_tiny_grid(tmp_path, simple_bin, root):
     pytest.importorskip("lerobot_policy_simple_bimanual")
     from simple_bimanual import benchmark
 
-    # 600 policy steps (20 s): longer than every execution of crate_sync (12.8 s), as the
-    # committed grid's 900 are, and two thirds of their cost in each of the seven evaluations.
+    # 450 policy steps (15 s): longer than every execution of crate_sync (12.8 s), as the
+    # committed grid's 900 are (SIMPLe's succeeds from step ~303 on), and half their cost in
+    # each of the seven evaluations.
     grid = tmp_path / "grid.toml"
     grid.write_text(
         'tasks = ["CrateSync-v0"]\n[spreads]\ndefault = []\n'
         "[demos]\nkept = 1\nmax_attempts = 2\nseed = 0\n"
         '[learned]\npolicies = ["act", "diffusion"]\nn_demos = [1]\nseeds = [0]\nsteps = 2\nbatch_size = 2\n'
         "[simple]\ntrials = [0]\nquick = true\n"
-        "[eval]\nepisodes = 1\neval_seed = 100000\nepisode_length = 600\n"
+        "[eval]\nepisodes = 1\neval_seed = 100000\nepisode_length = 450\n"
     )
     work, out = tmp_path / "work", tmp_path / "out"
     args = ["--grid", str(grid), "--work", str(work), "--out", str(out), "--simple", simple_bin]

@@ -23,8 +23,15 @@ impl Recording {
                 format!("the rate {rate_hz} Hz is not positive"),
             ));
         }
-        let mut npz = npyz::npz::NpzArchive::open(path).map_err(|e| io_err(path, e))?;
-        let dual = npz.array_names().any(|n| n == "recorded_traj_dual");
+        let file = std::fs::File::open(path).map_err(|e| io_err(path, e))?;
+        let mut npz = zip::ZipArchive::new(std::io::BufReader::new(file)).map_err(|e| {
+            let e = std::io::Error::new(std::io::ErrorKind::InvalidData, e.to_string());
+            io_err(path, e)
+        })?;
+        let dual = npz
+            .file_names()
+            .filter_map(npyz::npz::array_name_from_file_name)
+            .any(|n| n == "recorded_traj_dual");
         let mut read = |name: &str, rows: usize| read_npz_array(&mut npz, path, name, rows);
         let (suffix, sides): (&str, Vec<Side>) = if dual {
             ("_dual", vec![Side::Right, Side::Left])
@@ -71,9 +78,12 @@ impl Recording {
     }
 
     /// Writes the authors' `.npz` format: dual (right arm first) for two arms, single-arm for
-    /// one. The commanded stiffness arrays are not written. The file is written atomically.
+    /// one. The commanded stiffness arrays are not written. The file is written atomically;
+    /// its entries are deflated, as by numpy's `savez_compressed`, and dated 1980-01-01 (zip's
+    /// first date), so that the same recording gives the same bytes.
     pub fn write_npz(&self, path: &Path) -> Result<(), DemoError> {
         use npyz::WriterBuilder;
+        use std::io::Write;
         let mut order: Vec<&(Side, ArmDemo)> = self.arms.iter().collect();
         order.sort_by_key(|(s, _)| *s != Side::Right);
         let dual = order.len() == 2;
@@ -81,12 +91,16 @@ impl Recording {
         let n = order.first().map_or(0, |(_, d)| d.len());
         let tmp = path.with_extension(format!("npz.tmp-{}", std::process::id()));
         let result = (|| -> std::io::Result<()> {
-            let mut npz = npyz::npz::NpzWriter::create(&tmp)?;
+            let file = std::io::BufWriter::new(std::fs::File::create(&tmp)?);
+            let mut npz = zip::ZipWriter::new(file);
             let mut put = |name: &str, rows: Vec<Vec<f64>>| -> std::io::Result<()> {
-                let mut w = npz
-                    .array::<f64>(name, Default::default())?
+                let options = zip::write::FileOptions::default()
+                    .compression_method(zip::CompressionMethod::Deflated);
+                npz.start_file(npyz::npz::file_name_from_array_name(name), options)?;
+                let mut w = npyz::WriteOptions::<f64>::new()
                     .default_dtype()
                     .shape(&[rows.len() as u64, n as u64])
+                    .writer(&mut npz)
                     .begin_nd()?;
                 for r in &rows {
                     w.extend(r.iter().copied())?;
@@ -112,7 +126,7 @@ impl Recording {
             put(&format!("recorded_traj{suffix}"), traj)?;
             put(&format!("recorded_ori{suffix}"), ori)?;
             put(&format!("recorded_gripper{suffix}"), grip)?;
-            drop(npz);
+            npz.finish()?.flush()?;
             std::fs::rename(&tmp, path)
         })();
         if result.is_err() {
@@ -134,7 +148,7 @@ const NPY_DTYPES: [&str; 4] = ["<f8", "<f4", "<i8", "<i4"];
 /// Reads array `name` of an `.npz` as `rows` rows of N samples, checking its header first:
 /// see [`Recording::read_npz`].
 fn read_npz_array(
-    npz: &mut npyz::npz::NpzArchive<std::io::BufReader<std::fs::File>>,
+    npz: &mut zip::ZipArchive<std::io::BufReader<std::fs::File>>,
     path: &Path,
     name: &str,
     rows: usize,
@@ -142,9 +156,9 @@ fn read_npz_array(
     use std::io::Read;
     let bad = |problem: String| format_err(path, format!("`{name}`: {problem}"));
     let file_name = npyz::npz::file_name_from_array_name(name);
-    let mut entry = match npz.zip_archive().by_name(&file_name) {
+    let mut entry = match npz.by_name(&file_name) {
         Ok(entry) => entry,
-        Err(npyz::zip::result::ZipError::FileNotFound) => {
+        Err(zip::result::ZipError::FileNotFound) => {
             return Err(format_err(path, format!("no array `{name}`")))
         }
         Err(e) => return Err(bad(e.to_string())),

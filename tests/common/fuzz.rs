@@ -536,7 +536,7 @@ impl Npy {
 /// The entries of a zip, uncompressed; `None` if it does not open.
 pub fn zip_entries(bytes: &[u8]) -> Option<Vec<(String, Vec<u8>)>> {
     use std::io::Read;
-    let mut zip = npyz::zip::ZipArchive::new(std::io::Cursor::new(bytes)).ok()?;
+    let mut zip = zip::ZipArchive::new(std::io::Cursor::new(bytes)).ok()?;
     (0..zip.len())
         .map(|i| {
             let mut f = zip.by_index(i).ok()?;
@@ -549,18 +549,18 @@ pub fn zip_entries(bytes: &[u8]) -> Option<Vec<(String, Vec<u8>)>> {
 
 /// A zip of `entries`, stored (uncompressed), as numpy's `savez` writes it.
 pub fn zip_of(entries: &[(String, Vec<u8>)]) -> Vec<u8> {
-    zip_with(entries, npyz::zip::CompressionMethod::Stored)
+    zip_with(entries, zip::CompressionMethod::Stored)
 }
 
 /// A zip of `entries`, deflated, as numpy's `savez_compressed` writes it.
 pub fn zip_deflated(entries: &[(String, Vec<u8>)]) -> Vec<u8> {
-    zip_with(entries, npyz::zip::CompressionMethod::Deflated)
+    zip_with(entries, zip::CompressionMethod::Deflated)
 }
 
-fn zip_with(entries: &[(String, Vec<u8>)], method: npyz::zip::CompressionMethod) -> Vec<u8> {
+fn zip_with(entries: &[(String, Vec<u8>)], method: zip::CompressionMethod) -> Vec<u8> {
     use std::io::Write;
-    let mut zip = npyz::zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
-    let options = npyz::zip::write::FileOptions::default().compression_method(method);
+    let mut zip = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
+    let options = zip::write::FileOptions::default().compression_method(method);
     for (name, data) in entries {
         zip.start_file(name.as_str(), options).expect("in memory");
         zip.write_all(data).expect("in memory");
