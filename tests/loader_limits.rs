@@ -97,6 +97,28 @@ fn npz_claiming_more_than_the_sample_cap_was_read_whole() {
     assert!(e.contains("1000000000 samples"), "{e}");
 }
 
+/// A file of up to 64 MiB is read whole before zip searches it (zip seeks backwards a few
+/// bytes at a time, and a file that is not a zip took ~65 000 reads and seeks, 19 ms of system
+/// time each in the fuzz test); a larger one is read as a stream. Both give the same
+/// recording: the two-arm fixture, and the same entries with 65 MiB of padding beside them.
+#[test]
+fn an_npz_over_64_mib_is_read_as_a_stream_and_gives_the_same_recording() {
+    let dir = fuzz::scratch("large-npz");
+    std::fs::create_dir_all(&dir).unwrap();
+    let fixture = common::recordings_dir().join("dual_last.npz");
+    let small = Recording::read_npz(&fixture, 30.0, Side::Right).unwrap();
+    let mut entries = zip_entries(&std::fs::read(&fixture).unwrap()).unwrap();
+    entries.push(("padding.bin".to_owned(), vec![0u8; 65 << 20]));
+    let large = dir.join("large.npz");
+    std::fs::write(&large, zip_of(&entries)).unwrap();
+    assert!(std::fs::metadata(&large).unwrap().len() > 64 << 20);
+    assert_eq!(
+        Recording::read_npz(&large, 30.0, Side::Right).unwrap(),
+        small
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// Unchanged: dtypes other than the four the authors' files use are refused by name.
 #[test]
 fn npz_with_an_unknown_dtype_is_refused_naming_it() {

@@ -23,60 +23,95 @@ impl Recording {
                 format!("the rate {rate_hz} Hz is not positive"),
             ));
         }
+        use std::io::Read;
         let file = std::fs::File::open(path).map_err(|e| io_err(path, e))?;
-        let mut npz = zip::ZipArchive::new(std::io::BufReader::new(file)).map_err(|e| {
-            let e = std::io::Error::new(std::io::ErrorKind::InvalidData, e.to_string());
-            io_err(path, e)
-        })?;
-        let dual = npz
-            .file_names()
-            .filter_map(npyz::npz::array_name_from_file_name)
-            .any(|n| n == "recorded_traj_dual");
-        let mut read = |name: &str, rows: usize| read_npz_array(&mut npz, path, name, rows);
-        let (suffix, sides): (&str, Vec<Side>) = if dual {
-            ("_dual", vec![Side::Right, Side::Left])
-        } else {
-            ("", vec![single_side])
-        };
-        let k = sides.len();
-        let traj = read(&format!("recorded_traj{suffix}"), 3 * k)?;
-        let ori = read(&format!("recorded_ori{suffix}"), 4 * k)?;
-        let grip = read(&format!("recorded_gripper{suffix}"), k)?;
-        let n = traj[0].len();
-        if ori[0].len() != n || grip[0].len() != n {
-            return Err(format_err(path, "arrays have different numbers of samples"));
+        let size = file.metadata().map_err(|e| io_err(path, e))?.len();
+        // zip finds its directory by reading the file backwards a few bytes at a time, and
+        // each seek empties a `BufReader`: on a file that is not a zip, ~65 000 reads and
+        // seeks (the 64 KiB its directory's comment may take). A file of a size every real
+        // recording has is read whole first, and searched in memory.
+        if size <= IN_MEMORY_BYTES {
+            let mut bytes = Vec::with_capacity(size as usize);
+            file.take(IN_MEMORY_BYTES + 1)
+                .read_to_end(&mut bytes)
+                .map_err(|e| io_err(path, e))?;
+            if bytes.len() as u64 <= IN_MEMORY_BYTES {
+                let reader = std::io::Cursor::new(bytes);
+                return read_npz_arrays(reader, path, rate_hz, single_side);
+            }
+            // It grew meanwhile (or is no regular file): read as a stream, as a large one is.
         }
-        let times: Vec<f64> = (0..n).map(|i| i as f64 / rate_hz).collect();
-        let mut arms = Vec::new();
-        for (a, side) in sides.iter().enumerate() {
-            let mut d = Demonstration::new(
-                times.clone(),
-                (0..n)
-                    .map(|i| [traj[3 * a][i], traj[3 * a + 1][i], traj[3 * a + 2][i]])
-                    .collect(),
-            );
-            d.orientations = Some(
-                (0..n)
-                    .map(|i| {
-                        [
-                            ori[4 * a][i],
-                            ori[4 * a + 1][i],
-                            ori[4 * a + 2][i],
-                            ori[4 * a + 3][i],
-                        ]
-                    })
-                    .collect(),
-            );
-            d.gripper = Some(grip[a].clone());
-            arms.push((*side, d));
-        }
-        // Our convention lists the left arm first.
-        arms.sort_by_key(|(s, _)| *s != Side::Left);
-        let rec = Recording { arms };
-        rec.validate(path)?;
-        Ok(rec)
+        let file = std::fs::File::open(path).map_err(|e| io_err(path, e))?;
+        read_npz_arrays(std::io::BufReader::new(file), path, rate_hz, single_side)
     }
+}
 
+/// Files up to this size are read whole before zip opens them, bytes: 64 MiB, over 8 minutes
+/// of two arms at 1 kHz stored as float64 (16 rows, 128 kB/s); a larger file (up to the caps)
+/// is read as a stream.
+const IN_MEMORY_BYTES: u64 = 64 << 20;
+
+/// [`Recording::read_npz`] on the file's bytes.
+fn read_npz_arrays<R: std::io::Read + std::io::Seek>(
+    reader: R,
+    path: &Path,
+    rate_hz: f64,
+    single_side: Side,
+) -> Result<Recording, DemoError> {
+    let mut npz = zip::ZipArchive::new(reader).map_err(|e| {
+        let e = std::io::Error::new(std::io::ErrorKind::InvalidData, e.to_string());
+        io_err(path, e)
+    })?;
+    let dual = npz
+        .file_names()
+        .filter_map(npyz::npz::array_name_from_file_name)
+        .any(|n| n == "recorded_traj_dual");
+    let mut read = |name: &str, rows: usize| read_npz_array(&mut npz, path, name, rows);
+    let (suffix, sides): (&str, Vec<Side>) = if dual {
+        ("_dual", vec![Side::Right, Side::Left])
+    } else {
+        ("", vec![single_side])
+    };
+    let k = sides.len();
+    let traj = read(&format!("recorded_traj{suffix}"), 3 * k)?;
+    let ori = read(&format!("recorded_ori{suffix}"), 4 * k)?;
+    let grip = read(&format!("recorded_gripper{suffix}"), k)?;
+    let n = traj[0].len();
+    if ori[0].len() != n || grip[0].len() != n {
+        return Err(format_err(path, "arrays have different numbers of samples"));
+    }
+    let times: Vec<f64> = (0..n).map(|i| i as f64 / rate_hz).collect();
+    let mut arms = Vec::new();
+    for (a, side) in sides.iter().enumerate() {
+        let mut d = Demonstration::new(
+            times.clone(),
+            (0..n)
+                .map(|i| [traj[3 * a][i], traj[3 * a + 1][i], traj[3 * a + 2][i]])
+                .collect(),
+        );
+        d.orientations = Some(
+            (0..n)
+                .map(|i| {
+                    [
+                        ori[4 * a][i],
+                        ori[4 * a + 1][i],
+                        ori[4 * a + 2][i],
+                        ori[4 * a + 3][i],
+                    ]
+                })
+                .collect(),
+        );
+        d.gripper = Some(grip[a].clone());
+        arms.push((*side, d));
+    }
+    // Our convention lists the left arm first.
+    arms.sort_by_key(|(s, _)| *s != Side::Left);
+    let rec = Recording { arms };
+    rec.validate(path)?;
+    Ok(rec)
+}
+
+impl Recording {
     /// Writes the authors' `.npz` format: dual (right arm first) for two arms, single-arm for
     /// one. The commanded stiffness arrays are not written. The file is written atomically;
     /// its entries are deflated, as by numpy's `savez_compressed`, and dated 1980-01-01 (zip's
@@ -147,8 +182,8 @@ const NPY_DTYPES: [&str; 4] = ["<f8", "<f4", "<i8", "<i4"];
 
 /// Reads array `name` of an `.npz` as `rows` rows of N samples, checking its header first:
 /// see [`Recording::read_npz`].
-fn read_npz_array(
-    npz: &mut zip::ZipArchive<std::io::BufReader<std::fs::File>>,
+fn read_npz_array<R: std::io::Read + std::io::Seek>(
+    npz: &mut zip::ZipArchive<R>,
     path: &Path,
     name: &str,
     rows: usize,
