@@ -441,15 +441,8 @@ fn the_log_rate_changes_only_the_time_series() {
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     }
     // The person corrected in this trial (a decision the log could have changed).
-    let mut trials = csv::Reader::from_path(dirs[0].join("trials.csv")).unwrap();
-    let rounds = trials
-        .headers()
-        .unwrap()
-        .iter()
-        .position(|h| h == "correction_rounds")
-        .unwrap();
-    let first = trials.records().next().unwrap().unwrap();
-    assert!(first[rounds].parse::<u32>().unwrap() >= 1, "{first:?}");
+    let rounds = common::csv_column(&dirs[0].join("trials.csv"), "correction_rounds");
+    assert!(rounds[0].parse::<u32>().unwrap() >= 1, "{rounds:?}");
     for name in ["executions.csv", "trials.csv", "summary.csv"] {
         let a = std::fs::read(dirs[0].join(name)).unwrap();
         let b = std::fs::read(dirs[1].join(name)).unwrap();

@@ -223,16 +223,9 @@ fn a_study_folder_and_the_lerobot_study_give_the_same_dataset() {
     );
     // Each episode's verdict is the study's own for that execution (executions.csv).
     let ours = json(&example.join("meta/simple_bimanual.json"));
-    let mut table = csv::Reader::from_path(study.join("executions.csv")).unwrap();
-    let success = table
-        .headers()
-        .unwrap()
+    let judged: Vec<bool> = common::csv_column(&study.join("executions.csv"), "success")
         .iter()
-        .position(|h| h == "success")
-        .unwrap();
-    let judged: Vec<bool> = table
-        .records()
-        .map(|r| &r.unwrap()[success] == "true")
+        .map(|s| s == "true")
         .collect();
     let episodes = ours["episodes"].as_array().unwrap();
     assert_eq!(episodes.len(), judged.len());

@@ -181,3 +181,16 @@ pub fn ffprobe(path: &std::path::Path, entries: &str) -> serde_json::Value {
     );
     serde_json::from_slice(&out.stdout).unwrap()
 }
+
+/// The cells of column `name` of the CSV at `path`, row by row (the test fails if the file or
+/// the column is missing).
+pub fn csv_column(path: &std::path::Path, name: &str) -> Vec<String> {
+    let mut table = csv::Reader::from_path(path).unwrap();
+    let k = table
+        .headers()
+        .unwrap()
+        .iter()
+        .position(|h| h == name)
+        .unwrap_or_else(|| panic!("{}: no column `{name}`", path.display()));
+    table.records().map(|r| r.unwrap()[k].to_owned()).collect()
+}
